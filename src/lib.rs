@@ -33,6 +33,7 @@ pub mod irl;
 pub mod mdp;
 pub mod measure;
 pub mod online;
+pub mod optim;
 pub mod plan;
 pub mod rl;
 
