@@ -43,11 +43,12 @@ use rand::Rng;
 use crate::error::Result;
 
 use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{check_interactive, mix_with_expert, roll_in, roll_out, sampled_cost, Data};
+use super::common::{check_interactive, roll_in, roll_out, Data};
 use super::dagger::BetaSchedule;
 use super::expert::{Expert, ExpertTable};
+use super::interactive::{best_on_validation, mean, Round};
 use super::learner::ObservationPolicy;
-use super::problem::{average_l1_distance, ImitationProblem};
+use super::problem::ImitationProblem;
 
 /// The exploration action of the sampled variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -174,44 +175,42 @@ impl Aggrevate {
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let values = expert.values(problem)?;
-        let expert_policy = expert.policy();
         learner.reset(map)?;
         let mut rng = self.data.rng();
         let mut iterates = Vec::with_capacity(self.iterations);
         let mut total = LinearLoss::zero(map);
         let mut rollouts = 0;
         let scale = 1.0 / horizon as f64;
+        let exact = self.data == Data::Exact;
         for i in 1..=self.iterations {
-            let policy = learner.current()?;
-            let beta = self.beta.beta(i);
-            let lifted = policy.lift();
-            let own_policy = problem.repeat(&lifted)?;
-            // With β = 0 the mixture is the learner itself: no second copy, no second DP.
-            let mixed = (beta > 0.0).then(|| mix_with_expert(problem, &expert, beta, &lifted));
-            let mixture = mixed.as_ref().unwrap_or(&own_policy);
-            let mixture_d = problem.distributions(mixture)?;
+            let round = Round::start(problem, &expert, learner, &self.beta, i)?;
             let mut loss = LinearLoss::zero(map);
             let (mut min_q, mut expert_value) = (0.0, 0.0);
-            for t in 0..horizon {
-                for (s, &ds) in mixture_d.states[t].iter().enumerate() {
-                    if ds == 0.0 {
-                        continue;
-                    }
-                    let w = scale * ds;
-                    let qs = &values.q[t][mdp.rows_of(s)];
-                    min_q += w * qs.iter().copied().fold(f64::INFINITY, f64::min);
-                    expert_value += w * values.v[t][s];
-                    if self.data == Data::Exact {
-                        let o = map.observation(s);
-                        loss.weights[o] += w;
-                        for (a, &q) in qs.iter().enumerate() {
-                            loss.costs[map.row(s, a)] += w * q;
+            let (shift, cost) = round.distributions(
+                problem,
+                |t, d| {
+                    for (s, &ds) in d.iter().enumerate() {
+                        if ds == 0.0 {
+                            continue;
+                        }
+                        let w = scale * ds;
+                        let qs = &values.q[t][mdp.rows_of(s)];
+                        min_q += w * qs.iter().copied().fold(f64::INFINITY, f64::min);
+                        expert_value += w * values.v[t][s];
+                        if exact {
+                            let o = map.observation(s);
+                            loss.weights[o] += w;
+                            for (a, &q) in qs.iter().enumerate() {
+                                loss.costs[map.row(s, a)] += w * q;
+                            }
                         }
                     }
-                }
-            }
+                },
+                |_, _| {},
+            )?;
             if let Data::Sampled { episodes, .. } = self.data {
                 let m = episodes as f64;
+                let mixture = round.mixture();
                 for _ in 0..episodes {
                     let t = rng.random_range(0..horizon);
                     let s = roll_in(mdp, mixture, t, &mut rng);
@@ -221,39 +220,33 @@ impl Aggrevate {
                     match self.exploration {
                         Exploration::AllActions => {
                             for a in 0..k {
-                                let q = roll_out(problem, &expert_policy, t, s, a, &mut rng);
+                                let q = roll_out(problem, &expert, t, s, a, &mut rng);
                                 loss.costs[map.row(s, a)] += q / m;
                                 rollouts += 1;
                             }
                         }
                         Exploration::Uniform => {
                             let a = rng.random_range(0..k);
-                            let q = roll_out(problem, &expert_policy, t, s, a, &mut rng);
+                            let q = roll_out(problem, &expert, t, s, a, &mut rng);
                             loss.costs[map.row(s, a)] += k as f64 * q / m;
                             rollouts += 1;
                         }
                     }
                 }
             }
-            let online_loss = loss.value(&policy);
-            learner.update(&loss)?;
-            total.add(&loss);
-            let own_computed = match mixed {
-                Some(_) => Some(problem.distributions(&own_policy)?),
-                None => None,
-            };
-            let own_d = own_computed.as_ref().unwrap_or(&mixture_d);
-            let cost = problem.cost(&own_policy)?;
-            let validation_cost = match self.data {
-                Data::Exact => cost,
-                Data::Sampled { .. } => {
-                    sampled_cost(problem, &own_policy, self.validation_episodes, &mut rng)
-                }
-            };
+            let (online_loss, validation_cost) = round.finish(
+                problem,
+                &loss,
+                cost,
+                learner,
+                &mut total,
+                (&self.data, self.validation_episodes),
+                &mut rng,
+            )?;
             iterates.push(AggrevateIterate {
-                shift: average_l1_distance(&mixture_d, own_d),
-                policy,
-                beta,
+                shift,
+                policy: round.policy,
+                beta: round.beta,
                 cost,
                 validation_cost,
                 loss,
@@ -282,14 +275,9 @@ impl Aggrevate {
                 .iter()
                 .map(|it| (t * it.beta).min(1.0))
                 .sum::<f64>();
-        let best = (0..iterates.len())
-            .min_by(|&a, &b| {
-                iterates[a]
-                    .validation_cost
-                    .total_cmp(&iterates[b].validation_cost)
-            })
-            .unwrap_or(0);
-        let mixture_cost = iterates.iter().map(|it| it.cost).sum::<f64>() / n;
+        let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
+        let best = best_on_validation(&validation);
+        let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.iterations);
         Ok(AggrevateOutcome {
             best,
             mixture_cost,

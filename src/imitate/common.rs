@@ -72,21 +72,84 @@ pub(crate) fn check_interactive(
     Ok(())
 }
 
+/// The per-step policies of a Markov policy: `at(t)` is the policy of step `t` (0-based). A
+/// stationary [`Policy`] is its own step at every `t`, so the stationary fast paths need no `T`
+/// copies of it.
+pub(crate) trait Steps {
+    /// The policy of step `t`.
+    fn at(&self, t: usize) -> &Policy;
+}
+
+impl Steps for Policy {
+    #[inline]
+    fn at(&self, _t: usize) -> &Policy {
+        self
+    }
+}
+
+impl Steps for NonStationaryPolicy {
+    #[inline]
+    fn at(&self, t: usize) -> &Policy {
+        &self.steps[t]
+    }
+}
+
+impl Steps for ExpertTable {
+    #[inline]
+    fn at(&self, t: usize) -> &Policy {
+        self.step(t)
+    }
+}
+
+/// A Markov policy that is stationary whenever it can be (one table for every step), else one
+/// table per step.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Markov {
+    /// The same policy at every step.
+    Stationary(Policy),
+    /// One policy per step.
+    PerStep(NonStationaryPolicy),
+}
+
+impl Steps for Markov {
+    #[inline]
+    fn at(&self, t: usize) -> &Policy {
+        match self {
+            Markov::Stationary(p) => p,
+            Markov::PerStep(p) => &p.steps[t],
+        }
+    }
+}
+
+impl Markov {
+    /// The policy as `T` explicit steps (a copy per step when stationary).
+    pub(crate) fn into_non_stationary(self, horizon: usize) -> NonStationaryPolicy {
+        match self {
+            Markov::Stationary(p) => NonStationaryPolicy::repeat(p, horizon),
+            Markov::PerStep(p) => p,
+        }
+    }
+}
+
 /// The per-step mixture `β E_t + (1 − β) π` (THEORY §0: the expert acts with probability β at
-/// every step, independently): a Markov policy, non-stationary when the expert is.
-pub(crate) fn mix_with_expert(
+/// every step, independently): a Markov policy, stationary when the expert is (or β = 0).
+pub(crate) fn mix_steps(
     problem: &ImitationProblem,
     expert: &ExpertTable,
     beta: f64,
     learner: &Policy,
-) -> NonStationaryPolicy {
+) -> Markov {
     let mdp = problem.mdp();
     let horizon = problem.horizon();
     if beta == 0.0 {
-        return NonStationaryPolicy::repeat(learner.clone(), horizon);
+        return Markov::Stationary(learner.clone());
     }
     if beta == 1.0 {
-        return expert.policy();
+        return if expert.is_stationary() {
+            Markov::Stationary(expert.step(0).clone())
+        } else {
+            Markov::PerStep(expert.policy())
+        };
     }
     let lp = learner.row_probs(mdp);
     let mix = |t: usize| {
@@ -99,19 +162,28 @@ pub(crate) fn mix_with_expert(
         )
     };
     if expert.is_stationary() {
-        NonStationaryPolicy::repeat(mix(0), horizon)
+        Markov::Stationary(mix(0))
     } else {
-        NonStationaryPolicy {
+        Markov::PerStep(NonStationaryPolicy {
             steps: (0..horizon).map(mix).collect(),
-        }
+        })
     }
 }
 
-/// One step of the forward recursion `d^{t+1}(s') = Σ_{s,a} d^t(s) π(a|s) P(s'|s,a)` (the
-/// recursion of [`crate::measure::occupancy::finite_horizon_occupancy`], one step at a time for
-/// algorithms that choose `π_t` after seeing `d^t`).
-pub(crate) fn propagate(mdp: &Mdp, d: &[f64], policy: &Policy) -> Result<Vec<f64>> {
-    let mut next = vec![0.0; mdp.n_states()];
+/// [`mix_steps`] as `T` explicit steps (for the general evaluators of [`ImitationProblem`]).
+pub(crate) fn mix_with_expert(
+    problem: &ImitationProblem,
+    expert: &ExpertTable,
+    beta: f64,
+    learner: &Policy,
+) -> NonStationaryPolicy {
+    mix_steps(problem, expert, beta, learner).into_non_stationary(problem.horizon())
+}
+
+/// `next(s') = Σ_{s,a} d(s) π(a|s) P(s'|s,a)` into `next` (overwritten), in the summation order
+/// of [`crate::measure::occupancy::finite_horizon_occupancy`] (so results agree to the bit).
+fn propagate_into(mdp: &Mdp, d: &[f64], policy: &Policy, next: &mut [f64]) {
+    next.fill(0.0);
     for (s, &ds) in d.iter().enumerate() {
         if ds == 0.0 {
             continue;
@@ -124,15 +196,52 @@ pub(crate) fn propagate(mdp: &Mdp, d: &[f64], policy: &Policy) -> Result<Vec<f64
             }
         });
     }
+}
+
+/// One step of the forward recursion `d^{t+1}(s') = Σ_{s,a} d^t(s) π(a|s) P(s'|s,a)` (the
+/// recursion of [`crate::measure::occupancy::finite_horizon_occupancy`], one step at a time for
+/// algorithms that choose `π_t` after seeing `d^t`).
+pub(crate) fn propagate(mdp: &Mdp, d: &[f64], policy: &Policy) -> Result<Vec<f64>> {
+    let mut next = vec![0.0; mdp.n_states()];
+    propagate_into(mdp, d, policy, &mut next);
     crate::error::ensure_finite(&next, "forward propagation")?;
     Ok(next)
+}
+
+/// The forward DP `d^0 = ρ`, `d^{t+1} = d^t P_{π_t}` for `t = 0..T`, calling `visit(t, d^t)` at
+/// every step and storing nothing: two buffers of `S` numbers, allocated once. Same arithmetic
+/// as [`crate::measure::occupancy::finite_horizon_occupancy`] (bit-identical `d^t`); the
+/// policies are not checked here (callers check once). Errors: a non-finite distribution
+/// (`Error::NonFinite`, naming the step).
+pub(crate) fn forward_pass(
+    mdp: &Mdp,
+    horizon: usize,
+    policy: &(impl Steps + ?Sized),
+    mut visit: impl FnMut(usize, &[f64]),
+) -> Result<()> {
+    let mut d = mdp.initial().to_vec();
+    let mut next = vec![0.0; mdp.n_states()];
+    for t in 0..horizon {
+        visit(t, &d);
+        propagate_into(mdp, &d, policy.at(t), &mut next);
+        if let Some(i) = next.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                context: format!(
+                    "finite-horizon occupancy, step {t} (index {i}: {})",
+                    next[i]
+                ),
+            });
+        }
+        std::mem::swap(&mut d, &mut next);
+    }
+    Ok(())
 }
 
 /// Samples one trajectory of `policy` for steps `0..until`, calling `visit(t, s_t)` before the
 /// action at each step.
 pub(crate) fn sample_trajectory(
     mdp: &Mdp,
-    policy: &NonStationaryPolicy,
+    policy: &(impl Steps + ?Sized),
     until: usize,
     rng: &mut ChaCha8Rng,
     mut visit: impl FnMut(usize, usize, &mut ChaCha8Rng),
@@ -140,7 +249,7 @@ pub(crate) fn sample_trajectory(
     let mut s = sampling::initial_state(mdp, rng);
     for t in 0..until {
         visit(t, s, rng);
-        let a = sampling::action(mdp, &policy.steps[t], s, rng);
+        let a = sampling::action(mdp, policy.at(t), s, rng);
         s = sampling::next_state(mdp, s, a, rng);
     }
     s
@@ -149,7 +258,7 @@ pub(crate) fn sample_trajectory(
 /// Samples the state at step `t` (0-based) of a roll-in with `policy`.
 pub(crate) fn roll_in(
     mdp: &Mdp,
-    policy: &NonStationaryPolicy,
+    policy: &(impl Steps + ?Sized),
     t: usize,
     rng: &mut ChaCha8Rng,
 ) -> usize {
@@ -159,7 +268,7 @@ pub(crate) fn roll_in(
 /// The sampled cost of taking `a` in `s` at step `t`, then following `policy` until `T`.
 pub(crate) fn roll_out(
     problem: &ImitationProblem,
-    policy: &NonStationaryPolicy,
+    policy: &(impl Steps + ?Sized),
     t: usize,
     s: usize,
     a: usize,
@@ -170,7 +279,7 @@ pub(crate) fn roll_out(
     let mut total = costs[mdp.row(s, a)];
     let mut state = sampling::next_state(mdp, s, a, rng);
     for k in t + 1..problem.horizon() {
-        let b = sampling::action(mdp, &policy.steps[k], state, rng);
+        let b = sampling::action(mdp, policy.at(k), state, rng);
         total += costs[mdp.row(state, b)];
         state = sampling::next_state(mdp, state, b, rng);
     }
@@ -180,7 +289,7 @@ pub(crate) fn roll_out(
 /// Monte Carlo estimate of `J(π)` from `episodes` trajectories.
 pub(crate) fn sampled_cost(
     problem: &ImitationProblem,
-    policy: &NonStationaryPolicy,
+    policy: &(impl Steps + ?Sized),
     episodes: usize,
     rng: &mut ChaCha8Rng,
 ) -> f64 {
@@ -190,7 +299,7 @@ pub(crate) fn sampled_cost(
     for _ in 0..episodes {
         let mut s = sampling::initial_state(mdp, rng);
         for t in 0..problem.horizon() {
-            let a = sampling::action(mdp, &policy.steps[t], s, rng);
+            let a = sampling::action(mdp, policy.at(t), s, rng);
             total += costs[mdp.row(s, a)];
             s = sampling::next_state(mdp, s, a, rng);
         }

@@ -50,12 +50,11 @@ use rand::Rng;
 use crate::error::{Error, Result};
 
 use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{
-    check_interactive, check_probability, mix_with_expert, sample_trajectory, sampled_cost, Data,
-};
+use super::common::{check_interactive, check_probability, sample_trajectory, Data, Steps};
 use super::expert::{Expert, ExpertTable};
+use super::interactive::{best_on_validation, mean, Round};
 use super::learner::ObservationPolicy;
-use super::problem::{average_l1_distance, ImitationProblem};
+use super::problem::ImitationProblem;
 
 /// The probability `β_i` that the expert acts in round `i` (1-based).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -249,90 +248,66 @@ impl Dagger {
         let mut iterates = Vec::with_capacity(self.iterations);
         let mut total = LinearLoss::zero(map);
         let mut labels = 0;
+        let scale = 1.0 / horizon as f64;
         for i in 1..=self.iterations {
-            let policy = learner.current()?;
-            let beta = self.beta.beta(i);
-            let lifted = policy.lift();
-            let own_policy = problem.repeat(&lifted)?;
-            // With β = 0 the mixture is the learner itself: no second copy, no second DP.
-            let mixed = (beta > 0.0).then(|| mix_with_expert(problem, &expert, beta, &lifted));
-            let mixture = mixed.as_ref().unwrap_or(&own_policy);
-            let mixture_d = problem.distributions(mixture)?;
+            let round = Round::start(problem, &expert, learner, &self.beta, i)?;
             let mut loss = LinearLoss::zero(map);
-            match self.data {
-                Data::Exact => {
-                    for t in 0..horizon {
-                        add_disagreement(
-                            problem,
-                            &expert,
-                            t,
-                            &mixture_d.states[t],
-                            1.0 / horizon as f64,
-                            &mut loss,
-                        );
+            let mut errors = vec![0.0; horizon];
+            let exact = self.data == Data::Exact;
+            let (shift, cost) = round.distributions(
+                problem,
+                |t, d| {
+                    if exact {
+                        add_disagreement(problem, &expert, t, d, scale, &mut loss);
                     }
-                }
-                Data::Sampled { episodes, .. } => {
-                    let w = 1.0 / (episodes * horizon) as f64;
-                    sample_labels(problem, &expert, mixture, episodes, w, &mut rng, &mut loss);
-                    labels += episodes * horizon;
-                }
+                },
+                |t, d| errors[t] = expert.error_at(mdp, t, d, &round.lifted),
+            )?;
+            if let Data::Sampled { episodes, .. } = self.data {
+                let w = 1.0 / (episodes * horizon) as f64;
+                let mixture = round.mixture();
+                sample_labels(problem, &expert, mixture, episodes, w, &mut rng, &mut loss);
+                labels += episodes * horizon;
             }
-            let online_loss = loss.value(&policy);
-            learner.update(&loss)?;
-            total.add(&loss);
-            let own_computed = match mixed {
-                Some(_) => Some(problem.distributions(&own_policy)?),
-                None => None,
-            };
-            let own_d = own_computed.as_ref().unwrap_or(&mixture_d);
-            let errors = expert.errors_on(problem, &own_policy, own_d)?;
-            let own_loss = errors.iter().sum::<f64>() / horizon as f64;
-            let cost = problem.cost(&own_policy)?;
-            let validation_cost = match self.data {
-                Data::Exact => cost,
-                Data::Sampled { .. } => {
-                    sampled_cost(problem, &own_policy, self.validation_episodes, &mut rng)
-                }
-            };
+            let (online_loss, validation_cost) = round.finish(
+                problem,
+                &loss,
+                cost,
+                learner,
+                &mut total,
+                (&self.data, self.validation_episodes),
+                &mut rng,
+            )?;
             iterates.push(DaggerIterate {
-                shift: average_l1_distance(&mixture_d, own_d),
-                policy,
-                beta,
+                shift,
+                policy: round.policy,
+                beta: round.beta,
                 cost,
                 validation_cost,
                 loss,
                 online_loss,
-                own_loss,
+                own_loss: errors.iter().sum::<f64>() / horizon as f64,
             });
         }
-        let n = self.iterations as f64;
-        let epsilon_n = total.minimum(map) / n;
-        let regret = iterates.iter().map(|it| it.online_loss).sum::<f64>() / n - epsilon_n;
-        let mean_own_loss = iterates.iter().map(|it| it.own_loss).sum::<f64>() / n;
+        let n = self.iterations;
+        let epsilon_n = total.minimum(map) / n as f64;
+        let regret = mean(iterates.iter().map(|it| it.online_loss), n) - epsilon_n;
+        let mean_own_loss = mean(iterates.iter().map(|it| it.own_loss), n);
         let betas: Vec<f64> = iterates.iter().map(|it| it.beta).collect();
         let (n_beta, mixing) = mixing_term(&betas, horizon, 1.0);
-        let best = (0..iterates.len())
-            .min_by(|&a, &b| {
-                iterates[a]
-                    .validation_cost
-                    .total_cmp(&iterates[b].validation_cost)
-            })
-            .unwrap_or(0);
-        let mixture_cost = iterates.iter().map(|it| it.cost).sum::<f64>() / n;
-        let values = expert.values(problem)?;
-        let u = values.max_advantage(mdp, None);
+        let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
+        let (expert_cost, u) = expert.cost_and_max_advantage(problem)?;
         Ok(DaggerOutcome {
-            best,
-            mixture_cost,
-            expert_cost: values.cost,
+            best: best_on_validation(&validation),
+            mixture_cost: mean(iterates.iter().map(|it| it.cost), n),
+            expert_cost,
             epsilon_n,
             regret,
             mean_own_loss,
             n_beta,
             mixing_term: mixing,
             u,
-            bound: values.cost + u * horizon as f64 * (epsilon_n + regret + mixing),
+            bound: expert_cost + u * horizon as f64 * (epsilon_n + regret + mixing),
             learner: learner.name(),
             labels,
             expert_deterministic: expert.is_deterministic(),
@@ -368,7 +343,7 @@ pub(crate) fn add_disagreement(
 fn sample_labels(
     problem: &ImitationProblem,
     expert: &ExpertTable,
-    policy: &crate::mdp::NonStationaryPolicy,
+    policy: &(impl Steps + ?Sized),
     episodes: usize,
     w: f64,
     rng: &mut rand_chacha::ChaCha8Rng,

@@ -257,31 +257,66 @@ impl ExpertTable {
         let mdp = problem.mdp();
         policy.check(mdp, problem.horizon())?;
         Ok((0..problem.horizon())
-            .map(|t| {
-                distributions.states[t]
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, &d)| d > 0.0)
-                    .map(|(s, &d)| d * self.disagreement(mdp, t, s, &policy.steps[t]))
-                    .sum()
-            })
+            .map(|t| self.error_at(mdp, t, &distributions.states[t], &policy.steps[t]))
             .collect())
+    }
+
+    /// `ε_t = Σ_{s: d(s) > 0} d(s) e_{π_t}(s)` at one step (the summand of
+    /// [`ExpertTable::errors_on`]; the policy is not checked).
+    pub(crate) fn error_at(&self, mdp: &Mdp, t: usize, d: &[f64], policy: &Policy) -> f64 {
+        d.iter()
+            .enumerate()
+            .filter(|(_, &d)| d > 0.0)
+            .map(|(s, &d)| d * self.disagreement(mdp, t, s, policy))
+            .sum()
+    }
+
+    /// The expert's cost-to-go `V^E_t` for `t = 0..=T` (exact backward DP; no per-step copies
+    /// of a stationary expert).
+    fn cost_to_go(&self, problem: &ImitationProblem) -> Result<Vec<Vec<f64>>> {
+        if self.is_stationary() {
+            problem.stationary_cost_to_go(self.step(0))
+        } else {
+            problem.cost_to_go(&self.policy())
+        }
     }
 
     /// The expert's cost-to-go on the problem (exact backward DP).
     pub fn values(&self, problem: &ImitationProblem) -> Result<ExpertValues> {
-        let policy = self.policy();
-        let v = problem.cost_to_go(&policy)?;
-        let q = problem.q_costs(&policy)?;
-        let cost = problem
-            .mdp()
-            .initial()
-            .iter()
-            .zip(&v[0])
-            .map(|(r, x)| r * x)
-            .sum();
+        let v = self.cost_to_go(problem)?;
+        let q = problem.q_costs_from(&v);
+        let cost = initial_value(problem, &v[0]);
         Ok(ExpertValues { q, v, cost })
     }
+
+    /// `(J(E), u)` with `u = max_{t,s,a} A^E_t(s, a)` over all states: the numbers of
+    /// [`ExpertValues::cost`] and [`ExpertValues::max_advantage`]`(mdp, None)`, with the same
+    /// arithmetic, without storing the `T` tables of `Q^E` (one value table per step instead).
+    pub fn cost_and_max_advantage(&self, problem: &ImitationProblem) -> Result<(f64, f64)> {
+        let mdp = problem.mdp();
+        let costs = problem.costs();
+        let v = self.cost_to_go(problem)?;
+        let mut u = 0.0f64;
+        for t in 0..problem.horizon() {
+            for s in 0..mdp.n_states() {
+                for row in mdp.rows_of(s) {
+                    u = u.max(costs[row] + mdp.expect(row, &v[t + 1]) - v[t][s]);
+                }
+            }
+        }
+        Ok((initial_value(problem, &v[0]), u))
+    }
+}
+
+/// `ρᵀ v`.
+fn initial_value(problem: &ImitationProblem, v: &[f64]) -> f64 {
+    problem
+        .mdp()
+        .initial()
+        .iter()
+        .zip(v)
+        .map(|(r, x)| r * x)
+        .sum()
 }
 
 fn check_distribution(out: &[f64], t: usize, s: usize) -> Result<()> {

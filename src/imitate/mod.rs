@@ -37,6 +37,7 @@ pub mod common;
 pub mod dagger;
 pub mod expert;
 pub mod forward_training;
+mod interactive;
 pub mod learner;
 pub mod problem;
 pub mod sampling;

@@ -255,16 +255,31 @@ impl ImitationProblem {
             .collect())
     }
 
+    /// The cost-to-go of a stationary policy used at every step, `t = 0..=T` (index `T` is 0).
+    pub fn stationary_cost_to_go(&self, policy: &Policy) -> Result<Vec<Vec<f64>>> {
+        let ev = evaluate_stationary_finite_horizon(&self.mdp, policy, Some(self.horizon))?;
+        Ok(ev
+            .values
+            .into_iter()
+            .map(|v| v.into_iter().map(|x| -x).collect())
+            .collect())
+    }
+
     /// `Q^π_t(s, a) = C(s, a) + Σ_{s'} P(s'|s,a) V^π_{t+1}(s')` per row, for `t = 0..T`.
     pub fn q_costs(&self, policy: &NonStationaryPolicy) -> Result<Vec<Vec<f64>>> {
-        let v = self.cost_to_go(policy)?;
-        Ok((0..self.horizon)
+        Ok(self.q_costs_from(&self.cost_to_go(policy)?))
+    }
+
+    /// `Q_t(s, a) = C(s, a) + Σ_{s'} P(s'|s,a) V_{t+1}(s')` per row, `t = 0..T`, from a
+    /// cost-to-go table `V_0..=V_T`.
+    pub fn q_costs_from(&self, v: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        (0..self.horizon)
             .map(|t| {
                 (0..self.mdp.n_rows())
                     .map(|row| self.costs[row] + self.mdp.expect(row, &v[t + 1]))
                     .collect()
             })
-            .collect())
+            .collect()
     }
 
     /// The per-step state distributions `d^t_π` (forward DP from `ρ`).

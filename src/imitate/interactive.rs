@@ -1,0 +1,164 @@
+//! The round loop shared by the interactive reductions (DAgger, AggreVaTe): the round's
+//! policies `π̂_i` and `π_i = β_i π* + (1 − β_i) π̂_i`, their distributions by one forward pass
+//! each (one in all when `β_i = 0`), the learner's update, and the exact and validation costs of
+//! `π̂_i`.
+//!
+//! **Stationary fast path.** `π̂_i` is stationary, and so is `π_i` when the expert is: every
+//! pass then reuses one policy table for all `T` steps (no `T` copies), the policies are checked
+//! once per round, and the per-step distributions are streamed through two buffers instead of
+//! being stored. The arithmetic is that of the general evaluators
+//! ([`crate::measure::occupancy::finite_horizon_occupancy`], [`ExpertTable::errors_on`],
+//! [`ImitationProblem::cost`] on `T` repeated steps), in the same order, so the results are
+//! bit-identical (`tests/theory_imitation.rs` compares them on random models).
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::Result;
+use crate::mdp::Policy;
+
+use super::aggregation::{LinearLoss, OnlineLearner};
+use super::common::{forward_pass, mix_steps, sampled_cost, Data, Markov, Steps};
+use super::dagger::BetaSchedule;
+use super::expert::ExpertTable;
+use super::learner::ObservationPolicy;
+use super::problem::ImitationProblem;
+
+/// The policies of round `i`.
+#[derive(Debug)]
+pub(crate) struct Round {
+    /// `π̂_i`, the learner's decision.
+    pub(crate) policy: ObservationPolicy,
+    /// `π̂_i` on states (checked against the model).
+    pub(crate) lifted: Policy,
+    /// `β_i`.
+    pub(crate) beta: f64,
+    /// `π_i` when `β_i > 0` (with `β_i = 0` it is `π̂_i` itself).
+    mixed: Option<Markov>,
+}
+
+impl Round {
+    /// Asks the learner for `π̂_i` and builds `π_i`.
+    pub(crate) fn start(
+        problem: &ImitationProblem,
+        expert: &ExpertTable,
+        learner: &dyn OnlineLearner,
+        schedule: &BetaSchedule,
+        i: usize,
+    ) -> Result<Round> {
+        let policy = learner.current()?;
+        let beta = schedule.beta(i);
+        let lifted = policy.lift();
+        lifted.check(problem.mdp())?;
+        let mixed = (beta > 0.0).then(|| mix_steps(problem, expert, beta, &lifted));
+        Ok(Round {
+            policy,
+            lifted,
+            beta,
+            mixed,
+        })
+    }
+
+    /// The executed policy `π_i`.
+    pub(crate) fn mixture(&self) -> &dyn Steps {
+        match &self.mixed {
+            Some(m) => m,
+            None => &self.lifted,
+        }
+    }
+
+    /// Streams the round's distributions: `on_mixture(t, d^t_{π_i})` for every step, then
+    /// `on_own(t, d^t_{π̂_i})` (in the same pass when `β_i = 0`). Returns the shift
+    /// `‖d_{π_i} − d_{π̂_i}‖₁` of the step-averaged distributions (0 when `β_i = 0`) and
+    /// `J(π̂_i) = Σ_t Σ_s d^t_{π̂_i}(s) Σ_a π̂_i(a|s) C(s, a)`, accumulated on the own pass (the
+    /// forward form of the cost: equal to the backward DP's [`ImitationProblem::cost`] up to
+    /// rounding, checked in `tests/theory_imitation.rs`).
+    pub(crate) fn distributions(
+        &self,
+        problem: &ImitationProblem,
+        mut on_mixture: impl FnMut(usize, &[f64]),
+        mut on_own: impl FnMut(usize, &[f64]),
+    ) -> Result<(f64, f64)> {
+        let (mdp, horizon) = (problem.mdp(), problem.horizon());
+        // C_π(s) = Σ_a π(a|s) C(s, a), once per round.
+        let costs = problem.costs();
+        let step_cost: Vec<f64> = (0..mdp.n_states())
+            .map(|s| {
+                let mut c = 0.0;
+                self.lifted
+                    .for_each_action(mdp, s, |row, p| c += p * costs[row]);
+                c
+            })
+            .collect();
+        let mut cost = 0.0;
+        let mut own = |t: usize, d: &[f64]| {
+            on_own(t, d);
+            cost += d.iter().zip(&step_cost).map(|(x, c)| x * c).sum::<f64>();
+        };
+        let Some(mixed) = &self.mixed else {
+            forward_pass(mdp, horizon, &self.lifted, |t, d| {
+                on_mixture(t, d);
+                own(t, d);
+            })?;
+            return Ok((0.0, cost));
+        };
+        let c = 1.0 / horizon as f64;
+        let accumulate = |avg: &mut [f64], d: &[f64]| {
+            for (o, x) in avg.iter_mut().zip(d) {
+                *o += c * x;
+            }
+        };
+        let mut mixture_avg = vec![0.0; mdp.n_states()];
+        forward_pass(mdp, horizon, mixed, |t, d| {
+            on_mixture(t, d);
+            accumulate(&mut mixture_avg, d);
+        })?;
+        let mut own_avg = vec![0.0; mdp.n_states()];
+        forward_pass(mdp, horizon, &self.lifted, |t, d| {
+            own(t, d);
+            accumulate(&mut own_avg, d);
+        })?;
+        let shift = mixture_avg
+            .iter()
+            .zip(&own_avg)
+            .map(|(p, q)| (p - q).abs())
+            .sum();
+        Ok((shift, cost))
+    }
+
+    /// Ends the round: feeds `loss` to the learner (and adds it to `total`), then gives the
+    /// validation estimate of `J(π̂_i)` (`validation_episodes` sampled episodes for sampled data,
+    /// the exact `cost` otherwise). Returns `(ℓ_i(π̂_i), validation estimate)`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn finish(
+        &self,
+        problem: &ImitationProblem,
+        loss: &LinearLoss,
+        cost: f64,
+        learner: &mut dyn OnlineLearner,
+        total: &mut LinearLoss,
+        settings: (&Data, usize),
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(f64, f64)> {
+        let online_loss = loss.value(&self.policy);
+        learner.update(loss)?;
+        total.add(loss);
+        let (data, validation_episodes) = settings;
+        let validation_cost = match data {
+            Data::Exact => cost,
+            Data::Sampled { .. } => sampled_cost(problem, &self.lifted, validation_episodes, rng),
+        };
+        Ok((online_loss, validation_cost))
+    }
+}
+
+/// The index of the least validation cost (the first on ties; 0 when empty).
+pub(crate) fn best_on_validation(validation: &[f64]) -> usize {
+    (0..validation.len())
+        .min_by(|&a, &b| validation[a].total_cmp(&validation[b]))
+        .unwrap_or(0)
+}
+
+/// `(1/n) Σ x`.
+pub(crate) fn mean(xs: impl Iterator<Item = f64>, n: usize) -> f64 {
+    xs.sum::<f64>() / n as f64
+}
