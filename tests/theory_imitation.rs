@@ -21,12 +21,14 @@ use apprentice::envs::imitation::{
 };
 use apprentice::envs::Garnet;
 use apprentice::imitate::{
-    Aggrevate, BehaviourCloning, BetaSchedule, ControlledError, Dagger, DaggerOutcome, Data,
-    DeterministicExpert, ExpertTable, FollowTheLeader, ForwardTraining, ImitationProblem,
-    ObservationPolicy, PerObservation, Searn, Smile, TabularClassifier, Unvisited,
+    non_stationary_expert, Aggrevate, BehaviourCloning, BetaSchedule, ControlledError, Dagger,
+    DaggerOutcome, Data, DeterministicExpert, ExpertTable, FollowTheLeader, ForwardTraining,
+    ImitationProblem, ObservationPolicy, PerObservation, Searn, Smile, TabularClassifier,
+    Unvisited,
 };
 use apprentice::mdp::{Mdp, NonStationaryPolicy, Policy};
 use apprentice::Error;
+use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -1350,5 +1352,111 @@ fn hedge_per_observation_is_no_regret_on_oscillator() {
         assert!(out.regret < last, "γ_N decreases with N");
         last = out.regret;
         assert_theorem_4_1_chain(&il4.family, &out);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stationary fast path of the interactive rounds (src/imitate/interactive.rs)
+// ---------------------------------------------------------------------------------------------
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    /// The stationary fast path of DAgger and AggreVaTe (one policy table for all T steps,
+    /// streamed forward passes, J accumulated on the own pass) against the general paths, on
+    /// random Garnet(n, 3, 3) models with costs U(0,1), a random deterministic expert, a random
+    /// stochastic initial policy (FTL's policy where it has no data) and a random β schedule.
+    /// (a) The same expert given as a non-stationary expert (T equal steps: the general
+    /// per-step code for every mixture) gives the same outcome to the bit. (b) Every iterate's
+    /// loss c_i, own-distribution loss and shift equal, to the bit, the same quantities formed
+    /// from the library's general evaluators on T explicit copies of the policies
+    /// (`ImitationProblem::distributions`, `ExpertTable::errors_on`), summed in the documented
+    /// order; (c) J(π̂_i) agrees with the backward DP `ImitationProblem::cost` and with the
+    /// test's own forward recursion within 1e-12·max(1, T)·T (two summation orders of at most
+    /// T·S·A products of numbers in [0, 1]: error ≤ 2·T·S·A·2⁻⁵²·T ≪ 1e-12·T² here).
+    #[test]
+    fn stationary_fast_path_matches_the_general_path(
+        seed in 0u64..1_000,
+        n in 3usize..8,
+        horizon in 1usize..9,
+        iterations in 1usize..5,
+        schedule in 0usize..4,
+    ) {
+        let mdp = garnet_problem(n, 3, horizon, seed);
+        let problem = ImitationProblem::new(&mdp, None).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+        let ex: Vec<u32> = (0..n).map(|_| rng.random_range(0..3u32)).collect();
+        let initial = match random_stochastic(&mdp, &mut rng) {
+            Policy::Stochastic(p) => ObservationPolicy::new(problem.observations(), p).unwrap(),
+            Policy::Deterministic(_) => unreachable!(),
+        };
+        let beta = match schedule {
+            0 => BetaSchedule::FirstOnly,
+            1 => BetaSchedule::Exponential { p: 0.5 },
+            2 => BetaSchedule::Constant { beta: 0.3 },
+            _ => BetaSchedule::Constant { beta: 0.0 },
+        };
+        let stationary = DeterministicExpert(ex.clone());
+        let steps = NonStationaryPolicy::repeat(Policy::Deterministic(ex.clone()), horizon);
+        let general = non_stationary_expert(&mdp, &steps).unwrap();
+        let dagger = Dagger { iterations, beta: beta.clone(), ..Default::default() };
+        let fast = dagger
+            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        let slow = dagger
+            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        prop_assert_eq!(&fast, &slow);
+        let aggrevate = Aggrevate { iterations, beta, ..Default::default() };
+        let fast_a = aggrevate
+            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        let slow_a = aggrevate
+            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial))
+            .unwrap();
+        prop_assert_eq!(&fast_a, &slow_a);
+        // (b), (c) against the general evaluators on explicit copies.
+        let table = ExpertTable::new(&problem, &stationary).unwrap();
+        let map = problem.observations();
+        let scale = 1.0 / horizon as f64;
+        for it in &fast.iterates {
+            let lifted = it.policy.lift();
+            let own = problem.repeat(&lifted).unwrap();
+            let mixed = if it.beta == 0.0 {
+                own.clone()
+            } else if it.beta == 1.0 {
+                table.policy()
+            } else {
+                let lp = lifted.row_probs(&mdp);
+                let ep = Policy::Deterministic(ex.clone()).row_probs(&mdp);
+                let rows = ep.iter().zip(&lp).map(|(e, l)| it.beta * e + (1.0 - it.beta) * l);
+                NonStationaryPolicy::repeat(Policy::Stochastic(rows.collect()), horizon)
+            };
+            let d_mix = problem.distributions(&mixed).unwrap();
+            let d_own = problem.distributions(&own).unwrap();
+            let (mut costs, mut weights) = (vec![0.0; map.n_rows()], vec![0.0; map.n_observations()]);
+            for t in 0..horizon {
+                for (s, &ds) in d_mix.states[t].iter().enumerate() {
+                    if ds == 0.0 {
+                        continue;
+                    }
+                    let w = scale * ds;
+                    weights[map.observation(s)] += w;
+                    for a in 0..3 {
+                        costs[map.row(s, a)] += w * (1.0 - f64::from(ex[s] as usize == a));
+                    }
+                }
+            }
+            prop_assert_eq!(&it.loss.costs, &costs);
+            prop_assert_eq!(&it.loss.weights, &weights);
+            let errors = table.errors_on(&problem, &own, &d_own).unwrap();
+            prop_assert_eq!(it.own_loss, errors.iter().sum::<f64>() / horizon as f64);
+            prop_assert_eq!(it.shift, apprentice::imitate::average_l1_distance(&d_mix, &d_own));
+            let tol = 1e-12 * horizon as f64 * horizon.max(1) as f64;
+            let backward = problem.cost(&own).unwrap();
+            let independent = cost_of(&mdp, horizon, &|_, s, a| lifted.prob(&mdp, s, a));
+            prop_assert!((it.cost - backward).abs() <= tol, "{} vs {}", it.cost, backward);
+            prop_assert!((it.cost - independent).abs() <= tol);
+        }
     }
 }
