@@ -1,6 +1,11 @@
 //! One exact DAgger iteration on the 32×32 navigation maze (T = 200): prints the time per
 //! iteration (`cargo bench --bench imitation`). Timings are reported, never asserted.
 //!
+//! `cargo bench --bench imitation -- navigation` prints instead the navigation tables of
+//! `docs/navigation.md`: shortest path, behaviour cloning and DAgger on the mazes of
+//! ENVIRONMENTS.md §5 at equal label budgets, mean ± standard error over data seeds (exact
+//! `J` and exact success probabilities; only the training data are sampled).
+//!
 //! Both wall-clock time and the thread's own CPU time (Linux `/proc/thread-self/schedstat`,
 //! when available) are printed: on a machine shared with other jobs the wall clock includes
 //! waiting for a core, the CPU time does not (it still includes cache and memory contention).
@@ -8,7 +13,11 @@
 use std::time::Instant;
 
 use apprentice::envs::navigation::Navigation;
-use apprentice::imitate::{Dagger, DeterministicExpert, FollowTheLeader, ImitationProblem};
+use apprentice::imitate::{
+    BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
+    TabularClassifier,
+};
+use apprentice::{Mdp, Policy};
 
 /// Seconds this thread has run on a CPU, if the kernel tells.
 fn cpu_seconds() -> Option<f64> {
@@ -18,6 +27,11 @@ fn cpu_seconds() -> Option<f64> {
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "navigation") {
+        navigation_table(8, &[4, 8, 16, 32], 10);
+        navigation_table(32, &[16, 64, 256], 5);
+        return;
+    }
     let task = Navigation::new().size(32).horizon(200).build().unwrap();
     let problem = ImitationProblem::new(&task.mdp, Some(200)).unwrap();
     let expert = DeterministicExpert(task.expert.clone());
@@ -67,4 +81,105 @@ fn main() {
             (twenty.1 - ten.1) * 1e2
         );
     }
+}
+
+/// `Pr(the goal is reached in fewer than 500 steps) = Σ_{goal states} d^{499}(s)` under a
+/// stationary policy (forward recursion with the model's successor lists).
+fn success(mdp: &Mdp, policy: &Policy, goal: &[usize]) -> f64 {
+    let mut d = mdp.initial().to_vec();
+    for _ in 0..499 {
+        let mut next = vec![0.0; d.len()];
+        for (s, &ds) in d.iter().enumerate() {
+            if ds > 0.0 {
+                policy.for_each_action(mdp, s, |row, p| {
+                    let (ns, ps) = mdp.successors(row);
+                    for (&j, &q) in ns.iter().zip(ps) {
+                        next[j as usize] += ds * p * q;
+                    }
+                });
+            }
+        }
+        d = next;
+    }
+    goal.iter().map(|&s| d[s]).sum()
+}
+
+/// `mean ± standard error` of a sample.
+fn mean_se(x: &[f64]) -> String {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
+    format!("{m:.1} ± {:.1}", (var / n).sqrt())
+}
+
+/// One table: maze `size` × `size` (seed 3, horizon 1000); for each number of expert
+/// trajectories `M`, BC on `M` expert trajectories and DAgger (β₁ = 1 then 0, FTL) with 4 rounds
+/// of `M/4` trajectories, over data seeds `0..seeds`.
+fn navigation_table(size: usize, budgets: &[usize], seeds: u64) {
+    let start = Instant::now();
+    let task = Navigation::new()
+        .size(size)
+        .seed(3)
+        .horizon(1000)
+        .build()
+        .unwrap();
+    let problem = ImitationProblem::new(&task.mdp, None).unwrap();
+    let expert = DeterministicExpert(task.expert.clone());
+    let goal: Vec<usize> = (0..4).map(|h| task.state(task.goal, h)).collect();
+    let shortest = Policy::Deterministic(task.expert.clone());
+    println!(
+        "\nmaze {size}×{size} (seed 3), {} states; shortest path: length {:.2}, success {:.1} %",
+        task.mdp.n_states(),
+        problem.stationary_cost(&shortest).unwrap(),
+        100.0 * success(&task.mdp, &shortest, &goal)
+    );
+    println!(
+        "| M | labels | BC: length | BC: success % | DAgger: length | DAgger: success % | \
+         DAgger, best of π̂_1..π̂_N: length | π̂_N+1: length | output is π̂_N+1 |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for &m in budgets {
+        let (mut bc_len, mut bc_ok, mut dg_len, mut dg_ok) = (vec![], vec![], vec![], vec![]);
+        let (mut old_len, mut last_len) = (vec![], vec![]);
+        let (mut labels, mut picks_last) = (0, 0);
+        for seed in 0..seeds {
+            let bc = BehaviourCloning::new(TabularClassifier::majority())
+                .with_data(Data::Sampled { episodes: m, seed })
+                .fit(&problem, &expert)
+                .unwrap();
+            let dg = Dagger {
+                iterations: 4,
+                data: Data::Sampled {
+                    episodes: m / 4,
+                    seed,
+                },
+                ..Default::default()
+            }
+            .run(&problem, &expert, &mut FollowTheLeader::new())
+            .unwrap();
+            assert_eq!(bc.labels, dg.labels, "equal label budgets");
+            labels = bc.labels;
+            let (policy, cost) = dg.output();
+            picks_last += usize::from(std::ptr::eq(policy, &dg.last.policy));
+            bc_len.push(bc.cost);
+            bc_ok.push(100.0 * success(&task.mdp, &bc.policy.lift(), &goal));
+            dg_len.push(cost);
+            dg_ok.push(100.0 * success(&task.mdp, &policy.lift(), &goal));
+            old_len.push(dg.iterates[dg.best].cost);
+            last_len.push(dg.last.cost);
+        }
+        println!(
+            "| {m} | {labels} | {} | {} | {} | {} | {} | {} | {picks_last}/{seeds} |",
+            mean_se(&bc_len),
+            mean_se(&bc_ok),
+            mean_se(&dg_len),
+            mean_se(&dg_ok),
+            mean_se(&old_len),
+            mean_se(&last_len)
+        );
+    }
+    println!(
+        "({seeds} data seeds, {:.1} s)",
+        start.elapsed().as_secs_f64()
+    );
 }

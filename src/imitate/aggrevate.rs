@@ -18,7 +18,8 @@
 //! `(2T A_max/N) Σ_i min(1, Tβ_i)`, `A_max = max |A^E|`. The middle term can be negative when the
 //! expert is suboptimal: AggreVaTe can beat the expert.
 //!
-//! **Returns** every iterate, the best on validation and the uniform per-episode mixture.
+//! **Returns** every iterate, the best on validation, the uniform per-episode mixture and
+//! `π̂_{N+1}` (trained on every round; [`AggrevateOutcome::output`] picks among all `N + 1`).
 //!
 //! **Cost.** Per round: one forward DP and one evaluation O(T·(nnz + S·A)), plus `Q^E` once
 //! (O(T·rows) memory). Sampled: O(m·A·T) draws per round.
@@ -44,9 +45,9 @@ use crate::error::Result;
 
 use super::aggregation::{LinearLoss, OnlineLearner};
 use super::common::{check_interactive, roll_in, roll_out, Data};
-use super::dagger::BetaSchedule;
+use super::dagger::{BetaSchedule, FinalPolicy};
 use super::expert::{Expert, ExpertTable};
-use super::interactive::{best_on_validation, mean, Round};
+use super::interactive::{best_on_validation, last_policy, mean, output, Round};
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
 
@@ -118,6 +119,8 @@ pub struct AggrevateOutcome {
     pub iterates: Vec<AggrevateIterate>,
     /// Index of the best iterate on validation.
     pub best: usize,
+    /// `π̂_{N+1}`, trained on every round's data.
+    pub last: FinalPolicy,
     /// `(1/N) Σ_i J(π̂_i)`, the uniform per-episode mixture.
     pub mixture_cost: f64,
     /// `J(π*)`.
@@ -144,6 +147,11 @@ impl AggrevateOutcome {
     /// The best iterate on validation.
     pub fn best_policy(&self) -> &ObservationPolicy {
         &self.iterates[self.best].policy
+    }
+    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`.
+    pub fn output(&self) -> (&ObservationPolicy, f64) {
+        let b = &self.iterates[self.best];
+        output((&b.policy, b.validation_cost, b.cost), &self.last)
     }
     /// The uniform per-episode mixture: each iterate with weight `1/N` (not a Markov policy;
     /// its `J` is [`AggrevateOutcome::mixture_cost`]).
@@ -278,8 +286,15 @@ impl Aggrevate {
         let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
         let best = best_on_validation(&validation);
         let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.iterations);
+        let last = last_policy(
+            problem,
+            learner,
+            (&self.data, self.validation_episodes),
+            &mut rng,
+        )?;
         Ok(AggrevateOutcome {
             best,
+            last,
             mixture_cost,
             expert_cost: values.cost,
             epsilon_regret,

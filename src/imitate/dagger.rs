@@ -21,9 +21,11 @@
 //! best iterate and for the uniform mixture. The outcome carries every term.
 //!
 //! **Returns** every iterate, the best on validation (exact `J`, or `validation_episodes`
-//! sampled episodes per iterate in the sampled variant) and the uniform per-episode mixture
-//! (one iterate drawn per episode: its `J` is the mean of the iterates'). Never the last iterate
-//! alone: the guarantee is not for it.
+//! sampled episodes per iterate in the sampled variant), the uniform per-episode mixture
+//! (one iterate drawn per episode: its `J` is the mean of the iterates') and `π̂_{N+1}`
+//! ([`FinalPolicy`], trained on all `N` rounds); [`DaggerOutcome::output`] is the best on
+//! validation among `π̂_1..π̂_{N+1}`. Without `π̂_{N+1}` the last round's labels would train no
+//! returned policy (with few rounds, a large share of the labels: `docs/navigation.md`).
 //!
 //! **Cost.** Per iteration: two forward DPs and one evaluation, O(T·(nnz + S·A)) (sampled:
 //! O(m·T) draws plus the exact evaluation of the iterate).
@@ -52,7 +54,7 @@ use crate::error::{Error, Result};
 use super::aggregation::{LinearLoss, OnlineLearner};
 use super::common::{check_interactive, check_probability, sample_trajectory, Data, Steps};
 use super::expert::{Expert, ExpertTable};
-use super::interactive::{best_on_validation, mean, Round};
+use super::interactive::{best_on_validation, last_policy, mean, output, Round};
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
 
@@ -175,13 +177,29 @@ pub struct DaggerIterate {
     pub shift: f64,
 }
 
+/// `π̂_{N+1}`: the learner's decision after the last round, trained on the data of all `N`
+/// rounds. It is never executed, so it is not among Theorem 4.1's `π̂_1..π̂_N`, but it is the
+/// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
+/// and returns the best `π̂_i` on validation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinalPolicy {
+    /// `π̂_{N+1}`.
+    pub policy: ObservationPolicy,
+    /// `J(π̂_{N+1})` (exact).
+    pub cost: f64,
+    /// The validation estimate of `J(π̂_{N+1})` (equal to `cost` for exact data).
+    pub validation_cost: f64,
+}
+
 /// What DAgger returns, with every term of Theorem 4.1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DaggerOutcome {
     /// Every iterate.
     pub iterates: Vec<DaggerIterate>,
-    /// Index of the best iterate on validation.
+    /// Index of the best iterate on validation (among `π̂_1..π̂_N`, the theorem's candidates).
     pub best: usize,
+    /// `π̂_{N+1}`, trained on every round's data.
+    pub last: FinalPolicy,
     /// `J` of the uniform per-episode mixture of the iterates: `(1/N) Σ_i J(π̂_i)`.
     pub mixture_cost: f64,
     /// `J(π*)`.
@@ -212,6 +230,13 @@ impl DaggerOutcome {
     /// The best iterate on validation.
     pub fn best_policy(&self) -> &ObservationPolicy {
         &self.iterates[self.best].policy
+    }
+
+    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`
+    /// (the best iterate unless [`DaggerOutcome::last`] is strictly better on validation).
+    pub fn output(&self) -> (&ObservationPolicy, f64) {
+        let b = &self.iterates[self.best];
+        output((&b.policy, b.validation_cost, b.cost), &self.last)
     }
 
     /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per episode
@@ -296,9 +321,16 @@ impl Dagger {
         let betas: Vec<f64> = iterates.iter().map(|it| it.beta).collect();
         let (n_beta, mixing) = mixing_term(&betas, horizon, 1.0);
         let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
+        let last = last_policy(
+            problem,
+            learner,
+            (&self.data, self.validation_episodes),
+            &mut rng,
+        )?;
         let (expert_cost, u) = expert.cost_and_max_advantage(problem)?;
         Ok(DaggerOutcome {
             best: best_on_validation(&validation),
+            last,
             mixture_cost: mean(iterates.iter().map(|it| it.cost), n),
             expert_cost,
             epsilon_n,

@@ -18,7 +18,7 @@ use crate::mdp::Policy;
 
 use super::aggregation::{LinearLoss, OnlineLearner};
 use super::common::{forward_pass, mix_steps, sampled_cost, Data, Markov, Steps};
-use super::dagger::BetaSchedule;
+use super::dagger::{BetaSchedule, FinalPolicy};
 use super::expert::ExpertTable;
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -79,16 +79,7 @@ impl Round {
         mut on_own: impl FnMut(usize, &[f64]),
     ) -> Result<(f64, f64)> {
         let (mdp, horizon) = (problem.mdp(), problem.horizon());
-        // C_π(s) = Σ_a π(a|s) C(s, a), once per round.
-        let costs = problem.costs();
-        let step_cost: Vec<f64> = (0..mdp.n_states())
-            .map(|s| {
-                let mut c = 0.0;
-                self.lifted
-                    .for_each_action(mdp, s, |row, p| c += p * costs[row]);
-                c
-            })
-            .collect();
+        let step_cost = step_costs(problem, &self.lifted);
         let mut cost = 0.0;
         let mut own = |t: usize, d: &[f64]| {
             on_own(t, d);
@@ -148,6 +139,58 @@ impl Round {
             Data::Sampled { .. } => sampled_cost(problem, &self.lifted, validation_episodes, rng),
         };
         Ok((online_loss, validation_cost))
+    }
+}
+
+/// `C_π(s) = Σ_a π(a|s) C(s, a)` for every state.
+fn step_costs(problem: &ImitationProblem, policy: &Policy) -> Vec<f64> {
+    let (mdp, costs) = (problem.mdp(), problem.costs());
+    (0..mdp.n_states())
+        .map(|s| {
+            let mut c = 0.0;
+            policy.for_each_action(mdp, s, |row, p| c += p * costs[row]);
+            c
+        })
+        .collect()
+}
+
+/// `π̂_{N+1}`, the learner's decision after the last round, with its exact `J` (forward form,
+/// as for the iterates) and its validation estimate.
+pub(crate) fn last_policy(
+    problem: &ImitationProblem,
+    learner: &dyn OnlineLearner,
+    settings: (&Data, usize),
+    rng: &mut ChaCha8Rng,
+) -> Result<FinalPolicy> {
+    let policy = learner.current()?;
+    let lifted = policy.lift();
+    lifted.check(problem.mdp())?;
+    let step_cost = step_costs(problem, &lifted);
+    let mut cost = 0.0;
+    forward_pass(problem.mdp(), problem.horizon(), &lifted, |_, d| {
+        cost += d.iter().zip(&step_cost).map(|(x, c)| x * c).sum::<f64>();
+    })?;
+    let validation_cost = match settings.0 {
+        Data::Exact => cost,
+        Data::Sampled { .. } => sampled_cost(problem, &lifted, settings.1, rng),
+    };
+    Ok(FinalPolicy {
+        policy,
+        cost,
+        validation_cost,
+    })
+}
+
+/// The returned policy: the iterate `best` unless `π̂_{N+1}` is strictly better on validation.
+pub(crate) fn output<'a>(
+    best: (&'a ObservationPolicy, f64, f64),
+    last: &'a FinalPolicy,
+) -> (&'a ObservationPolicy, f64) {
+    let (policy, validation, cost) = best;
+    if last.validation_cost < validation {
+        (&last.policy, last.cost)
+    } else {
+        (policy, cost)
     }
 }
 

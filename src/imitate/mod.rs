@@ -48,7 +48,7 @@ pub use aggregation::{FollowTheLeader, LearnerFactory, LinearLoss, OnlineLearner
 pub use aggrevate::{Aggrevate, AggrevateIterate, AggrevateOutcome, Exploration};
 pub use behaviour_cloning::{BcOutcome, BehaviourCloning};
 pub use common::Data;
-pub use dagger::{mixing_term, BetaSchedule, Dagger, DaggerIterate, DaggerOutcome};
+pub use dagger::{mixing_term, BetaSchedule, Dagger, DaggerIterate, DaggerOutcome, FinalPolicy};
 pub use expert::{
     non_stationary_expert, policy_expert, DeterministicExpert, Expert, ExpertTable, ExpertValues,
     NonStationaryExpert, PolicyExpert,
