@@ -47,7 +47,9 @@ use super::aggregation::{LinearLoss, OnlineLearner};
 use super::common::{check_interactive, roll_in, roll_out, Data};
 use super::dagger::{BetaSchedule, FinalPolicy};
 use super::expert::{Expert, ExpertTable};
-use super::interactive::{best_on_validation, last_policy, mean, output, Round};
+use super::interactive::{
+    best_on_validation, mean, output, play_rounds, uniform_mixture, Settings,
+};
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
 
@@ -156,8 +158,7 @@ impl AggrevateOutcome {
     /// The uniform per-episode mixture: each iterate with weight `1/N` (not a Markov policy;
     /// its `J` is [`AggrevateOutcome::mixture_cost`]).
     pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        let w = 1.0 / self.iterates.len() as f64;
-        self.iterates.iter().map(|it| (&it.policy, w)).collect()
+        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
     }
 }
 
@@ -183,16 +184,16 @@ impl Aggrevate {
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let values = expert.values(problem)?;
-        learner.reset(map)?;
-        let mut rng = self.data.rng();
-        let mut iterates = Vec::with_capacity(self.iterations);
-        let mut total = LinearLoss::zero(map);
         let mut rollouts = 0;
         let scale = 1.0 / horizon as f64;
         let exact = self.data == Data::Exact;
-        for i in 1..=self.iterations {
-            let round = Round::start(problem, &expert, learner, &self.beta, i)?;
-            let mut loss = LinearLoss::zero(map);
+        let settings = Settings {
+            iterations: self.iterations,
+            beta: &self.beta,
+            data: &self.data,
+            validation_episodes: self.validation_episodes,
+        };
+        let rounds = play_rounds(problem, &expert, learner, settings, |round, loss, rng| {
             let (mut min_q, mut expert_value) = (0.0, 0.0);
             let (shift, cost) = round.distributions(
                 problem,
@@ -221,48 +222,45 @@ impl Aggrevate {
                 let mixture = round.mixture();
                 for _ in 0..episodes {
                     let t = rng.random_range(0..horizon);
-                    let s = roll_in(mdp, mixture, t, &mut rng);
+                    let s = roll_in(mdp, mixture, t, rng);
                     let k = mdp.n_actions(s);
                     let o = map.observation(s);
                     loss.weights[o] += 1.0 / m;
                     match self.exploration {
                         Exploration::AllActions => {
                             for a in 0..k {
-                                let q = roll_out(problem, &expert, t, s, a, &mut rng);
+                                let q = roll_out(problem, &expert, t, s, a, rng);
                                 loss.costs[map.row(s, a)] += q / m;
                                 rollouts += 1;
                             }
                         }
                         Exploration::Uniform => {
                             let a = rng.random_range(0..k);
-                            let q = roll_out(problem, &expert, t, s, a, &mut rng);
+                            let q = roll_out(problem, &expert, t, s, a, rng);
                             loss.costs[map.row(s, a)] += k as f64 * q / m;
                             rollouts += 1;
                         }
                     }
                 }
             }
-            let (online_loss, validation_cost) = round.finish(
-                problem,
-                &loss,
-                cost,
-                learner,
-                &mut total,
-                (&self.data, self.validation_episodes),
-                &mut rng,
-            )?;
-            iterates.push(AggrevateIterate {
-                shift,
-                policy: round.policy,
-                beta: round.beta,
-                cost,
-                validation_cost,
-                loss,
-                online_loss,
-                min_q,
-                expert_value,
-            });
-        }
+            Ok((shift, cost, (min_q, expert_value)))
+        })?;
+        let iterates: Vec<AggrevateIterate> = rounds
+            .played
+            .into_iter()
+            .map(|p| AggrevateIterate {
+                policy: p.policy,
+                beta: p.beta,
+                cost: p.cost,
+                validation_cost: p.validation_cost,
+                loss: p.loss,
+                online_loss: p.online_loss,
+                min_q: p.extra.0,
+                expert_value: p.extra.1,
+                shift: p.shift,
+            })
+            .collect();
+        let (total, last) = (rounds.total, rounds.last);
         let n = self.iterations as f64;
         let t = horizon as f64;
         let best_fixed = total.minimum(map);
@@ -286,12 +284,6 @@ impl Aggrevate {
         let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
         let best = best_on_validation(&validation);
         let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.iterations);
-        let last = last_policy(
-            problem,
-            learner,
-            (&self.data, self.validation_episodes),
-            &mut rng,
-        )?;
         Ok(AggrevateOutcome {
             best,
             last,

@@ -54,7 +54,7 @@ use crate::error::{Error, Result};
 use super::aggregation::{LinearLoss, OnlineLearner};
 use super::common::{check_interactive, check_probability, sample_trajectory, Data, Steps};
 use super::expert::{Expert, ExpertTable};
-use super::interactive::{best_on_validation, last_policy, mean, output, Round};
+use super::interactive::{output, play_rounds, uniform_mixture, Settings};
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
 
@@ -242,8 +242,7 @@ impl DaggerOutcome {
     /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per episode
     /// and keep it; not a Markov policy — its `J` is [`DaggerOutcome::mixture_cost`]).
     pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        let w = 1.0 / self.iterates.len() as f64;
-        self.iterates.iter().map(|it| (&it.policy, w)).collect()
+        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
     }
 }
 
@@ -268,70 +267,43 @@ impl Dagger {
         self.check()?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
-        learner.reset(map)?;
-        let mut rng = self.data.rng();
-        let mut iterates = Vec::with_capacity(self.iterations);
-        let mut total = LinearLoss::zero(map);
         let mut labels = 0;
         let scale = 1.0 / horizon as f64;
-        for i in 1..=self.iterations {
-            let round = Round::start(problem, &expert, learner, &self.beta, i)?;
-            let mut loss = LinearLoss::zero(map);
-            let mut errors = vec![0.0; horizon];
-            let exact = self.data == Data::Exact;
-            let (shift, cost) = round.distributions(
-                problem,
-                |t, d| {
-                    if exact {
-                        add_disagreement(problem, &expert, t, d, scale, &mut loss);
-                    }
-                },
-                |t, d| errors[t] = expert.error_at(mdp, t, d, &round.lifted),
-            )?;
-            if let Data::Sampled { episodes, .. } = self.data {
-                let w = 1.0 / (episodes * horizon) as f64;
-                let mixture = round.mixture();
-                sample_labels(problem, &expert, mixture, episodes, w, &mut rng, &mut loss);
-                labels += episodes * horizon;
-            }
-            let (online_loss, validation_cost) = round.finish(
-                problem,
-                &loss,
-                cost,
-                learner,
-                &mut total,
-                (&self.data, self.validation_episodes),
-                &mut rng,
-            )?;
-            iterates.push(DaggerIterate {
-                shift,
-                policy: round.policy,
-                beta: round.beta,
-                cost,
-                validation_cost,
-                loss,
-                online_loss,
-                own_loss: errors.iter().sum::<f64>() / horizon as f64,
-            });
-        }
-        let n = self.iterations;
-        let epsilon_n = total.minimum(map) / n as f64;
-        let regret = mean(iterates.iter().map(|it| it.online_loss), n) - epsilon_n;
-        let mean_own_loss = mean(iterates.iter().map(|it| it.own_loss), n);
-        let betas: Vec<f64> = iterates.iter().map(|it| it.beta).collect();
-        let (n_beta, mixing) = mixing_term(&betas, horizon, 1.0);
-        let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
-        let last = last_policy(
+        let exact = self.data == Data::Exact;
+        let rounds = play_rounds(
             problem,
+            &expert,
             learner,
-            (&self.data, self.validation_episodes),
-            &mut rng,
+            self.settings(),
+            |round, loss, rng| {
+                let mut errors = vec![0.0; horizon];
+                let (shift, cost) = round.distributions(
+                    problem,
+                    |t, d| {
+                        if exact {
+                            add_disagreement(problem, &expert, t, d, scale, loss);
+                        }
+                    },
+                    |t, d| errors[t] = expert.error_at(mdp, t, d, &round.lifted),
+                )?;
+                if let Data::Sampled { episodes, .. } = self.data {
+                    let w = 1.0 / (episodes * horizon) as f64;
+                    sample_labels(problem, &expert, round.mixture(), episodes, w, rng, loss);
+                    labels += episodes * horizon;
+                }
+                Ok((shift, cost, errors.iter().sum::<f64>() / horizon as f64))
+            },
         )?;
+        let n = self.iterations as f64;
+        let epsilon_n = rounds.total.minimum(map) / n;
+        let regret = rounds.mean(|p| p.online_loss) - epsilon_n;
+        let mean_own_loss = rounds.mean(|p| p.extra);
+        let betas: Vec<f64> = rounds.played.iter().map(|p| p.beta).collect();
+        let (n_beta, mixing) = mixing_term(&betas, horizon, 1.0);
         let (expert_cost, u) = expert.cost_and_max_advantage(problem)?;
         Ok(DaggerOutcome {
-            best: best_on_validation(&validation),
-            last,
-            mixture_cost: mean(iterates.iter().map(|it| it.cost), n),
+            best: rounds.best(),
+            mixture_cost: rounds.mean(|p| p.cost),
             expert_cost,
             epsilon_n,
             regret,
@@ -343,8 +315,31 @@ impl Dagger {
             learner: learner.name(),
             labels,
             expert_deterministic: expert.is_deterministic(),
-            iterates,
+            last: rounds.last,
+            iterates: rounds
+                .played
+                .into_iter()
+                .map(|p| DaggerIterate {
+                    policy: p.policy,
+                    beta: p.beta,
+                    cost: p.cost,
+                    validation_cost: p.validation_cost,
+                    loss: p.loss,
+                    online_loss: p.online_loss,
+                    own_loss: p.extra,
+                    shift: p.shift,
+                })
+                .collect(),
         })
+    }
+
+    fn settings(&self) -> Settings<'_> {
+        Settings {
+            iterations: self.iterations,
+            beta: &self.beta,
+            data: &self.data,
+            validation_episodes: self.validation_episodes,
+        }
     }
 }
 

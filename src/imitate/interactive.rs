@@ -142,6 +142,103 @@ impl Round {
     }
 }
 
+/// The settings every interactive reduction shares.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settings<'a> {
+    /// Rounds `N`.
+    pub(crate) iterations: usize,
+    /// The β schedule.
+    pub(crate) beta: &'a BetaSchedule,
+    /// Exact or sampled data.
+    pub(crate) data: &'a Data,
+    /// Validation episodes per candidate (sampled data).
+    pub(crate) validation_episodes: usize,
+}
+
+/// What every interactive reduction records of a round, plus the algorithm's own `extra`.
+#[derive(Debug)]
+pub(crate) struct Played<X> {
+    pub(crate) policy: ObservationPolicy,
+    pub(crate) beta: f64,
+    pub(crate) cost: f64,
+    pub(crate) validation_cost: f64,
+    pub(crate) loss: LinearLoss,
+    pub(crate) online_loss: f64,
+    pub(crate) shift: f64,
+    pub(crate) extra: X,
+}
+
+/// The rounds of a run: every round, the aggregated loss `Σ_i c_i` and `π̂_{N+1}`.
+#[derive(Debug)]
+pub(crate) struct Rounds<X> {
+    pub(crate) played: Vec<Played<X>>,
+    pub(crate) total: LinearLoss,
+    pub(crate) last: FinalPolicy,
+}
+
+impl<X> Rounds<X> {
+    /// The index of the best round on validation.
+    pub(crate) fn best(&self) -> usize {
+        let validation: Vec<f64> = self.played.iter().map(|p| p.validation_cost).collect();
+        best_on_validation(&validation)
+    }
+    /// `(1/N) Σ_i f(round i)`.
+    pub(crate) fn mean(&self, f: impl Fn(&Played<X>) -> f64) -> f64 {
+        mean(self.played.iter().map(f), self.played.len())
+    }
+}
+
+/// The loop of the interactive reductions: resets the learner, then for `i = 1..N` starts the
+/// round ([`Round::start`]), lets `round_data` fill the round's loss (and return the shift,
+/// `J(π̂_i)` and its own numbers, usually from [`Round::distributions`]), and ends it
+/// ([`Round::finish`]); finally evaluates `π̂_{N+1}`.
+pub(crate) fn play_rounds<X>(
+    problem: &ImitationProblem,
+    expert: &ExpertTable,
+    learner: &mut dyn OnlineLearner,
+    settings: Settings<'_>,
+    mut round_data: impl FnMut(&Round, &mut LinearLoss, &mut ChaCha8Rng) -> Result<(f64, f64, X)>,
+) -> Result<Rounds<X>> {
+    let map = problem.observations();
+    learner.reset(map)?;
+    let mut rng = settings.data.rng();
+    let mut played = Vec::with_capacity(settings.iterations);
+    let mut total = LinearLoss::zero(map);
+    let validation = (settings.data, settings.validation_episodes);
+    for i in 1..=settings.iterations {
+        let round = Round::start(problem, expert, learner, settings.beta, i)?;
+        let mut loss = LinearLoss::zero(map);
+        let (shift, cost, extra) = round_data(&round, &mut loss, &mut rng)?;
+        let (online_loss, validation_cost) = round.finish(
+            problem, &loss, cost, learner, &mut total, validation, &mut rng,
+        )?;
+        played.push(Played {
+            policy: round.policy,
+            beta: round.beta,
+            cost,
+            validation_cost,
+            loss,
+            online_loss,
+            shift,
+            extra,
+        });
+    }
+    let last = last_policy(problem, learner, validation, &mut rng)?;
+    Ok(Rounds {
+        played,
+        total,
+        last,
+    })
+}
+
+/// The uniform per-episode mixture of the iterates' policies (weights `1/N`).
+pub(crate) fn uniform_mixture<'a>(
+    policies: impl ExactSizeIterator<Item = &'a ObservationPolicy>,
+) -> Vec<(&'a ObservationPolicy, f64)> {
+    let w = 1.0 / policies.len() as f64;
+    policies.map(|p| (p, w)).collect()
+}
+
 /// `C_π(s) = Σ_a π(a|s) C(s, a)` for every state.
 fn step_costs(problem: &ImitationProblem, policy: &Policy) -> Vec<f64> {
     let (mdp, costs) = (problem.mdp(), problem.costs());
