@@ -1373,7 +1373,9 @@ proptest! {
     /// (`ImitationProblem::distributions`, `ExpertTable::errors_on`), summed in the documented
     /// order; (c) J(π̂_i) agrees with the backward DP `ImitationProblem::cost` and with the
     /// test's own forward recursion within 1e-12·max(1, T)·T (two summation orders of at most
-    /// T·S·A products of numbers in [0, 1]: error ≤ 2·T·S·A·2⁻⁵²·T ≪ 1e-12·T² here).
+    /// T·S·A products of numbers in [0, 1]: error ≤ 2·T·S·A·2⁻⁵²·T ≪ 1e-12·T² here). (d) The
+    /// extra candidate π̂_{N+1} is Follow-the-Leader's argmin of the summed round losses and the
+    /// returned policy is the best on validation.
     #[test]
     fn stationary_fast_path_matches_the_general_path(
         seed in 0u64..1_000,
@@ -1412,7 +1414,7 @@ proptest! {
             .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
             .unwrap();
         let slow_a = aggrevate
-            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial))
+            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
             .unwrap();
         prop_assert_eq!(&fast_a, &slow_a);
         // (b), (c) against the general evaluators on explicit copies.
@@ -1457,6 +1459,45 @@ proptest! {
             let independent = cost_of(&mdp, horizon, &|_, s, a| lifted.prob(&mdp, s, a));
             prop_assert!((it.cost - backward).abs() <= tol, "{} vs {}", it.cost, backward);
             prop_assert!((it.cost - independent).abs() <= tol);
+        }
+        // (d) π̂_{N+1} is FTL's decision on all N rounds: per observation with data, the argmin
+        // (lowest action on ties) of Σ_i c_i(o, ·); the initial policy elsewhere. Its J agrees
+        // with the test's recursion (tolerance as in (c)); the output is the least validation
+        // cost among π̂_1..π̂_{N+1}, preferring an iterate on ties.
+        let mut sum = vec![0.0; map.n_rows()];
+        let mut mass = vec![0.0; map.n_observations()];
+        for it in &fast.iterates {
+            for (x, c) in sum.iter_mut().zip(&it.loss.costs) {
+                *x += c;
+            }
+            for (x, w) in mass.iter_mut().zip(&it.loss.weights) {
+                *x += w;
+            }
+        }
+        for o in 0..map.n_observations() {
+            let rows = map.rows_of(o);
+            let got = fast.last.policy.action_probs(o);
+            if mass[o] > 0.0 {
+                let c = &sum[rows];
+                let best = (0..c.len()).fold(0, |b, a| if c[a] < c[b] { a } else { b });
+                for a in 0..c.len() {
+                    prop_assert_eq!(got[a], f64::from(a == best));
+                }
+            } else {
+                prop_assert_eq!(got, initial.action_probs(o));
+            }
+        }
+        let last = fast.last.policy.lift();
+        let independent = cost_of(&mdp, horizon, &|_, s, a| last.prob(&mdp, s, a));
+        let tol = 1e-12 * horizon as f64 * horizon.max(1) as f64;
+        prop_assert!((fast.last.cost - independent).abs() <= tol);
+        let least = fast.iterates.iter().map(|it| it.validation_cost).fold(f64::INFINITY, f64::min);
+        let (_, out_cost) = fast.output();
+        if fast.last.validation_cost < least {
+            prop_assert_eq!(out_cost, fast.last.cost);
+        } else {
+            prop_assert_eq!(out_cost, fast.iterates[fast.best].cost);
+            prop_assert_eq!(fast.iterates[fast.best].validation_cost, least);
         }
     }
 }

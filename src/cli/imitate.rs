@@ -213,6 +213,24 @@ fn stationary(mdp: &Mdp, p: &ObservationPolicy) -> (PolicyProbs, Option<Vec<u32>
     (PolicyProbs::Stationary(probs), Some(greedy))
 }
 
+/// The report of a method with a stationary output policy.
+fn stationary_report(
+    mdp: &Mdp,
+    policy: &ObservationPolicy,
+    cost: f64,
+    expert_cost: f64,
+    terms: Vec<(&'static str, f64)>,
+) -> Report {
+    let (probs, greedy) = stationary(mdp, policy);
+    Report {
+        probs,
+        greedy,
+        cost,
+        expert_cost,
+        terms,
+    }
+}
+
 fn learn(
     args: &ImitateArgs,
     problem: &ImitationProblem,
@@ -243,19 +261,18 @@ fn learn(
             let out = BehaviourCloning::new(TabularClassifier::majority())
                 .with_data(data)
                 .fit(problem, expert)?;
-            let (probs, greedy) = stationary(mdp, &out.policy);
-            Report {
-                probs,
-                greedy,
-                cost: out.cost,
-                expert_cost: out.expert_cost,
-                terms: vec![
+            stationary_report(
+                mdp,
+                &out.policy,
+                out.cost,
+                out.expert_cost,
+                vec![
                     ("epsilon", out.epsilon),
                     ("refined_bound", out.refined_bound),
                     ("bound", out.bound),
                     ("labels", out.labels as f64),
                 ],
-            }
+            )
         }
         ImitateMethod::Forward => {
             let out = ForwardTraining::new(TabularClassifier::majority())
@@ -283,13 +300,12 @@ fn learn(
                 data,
             }
             .fit(problem, expert)?;
-            let (probs, greedy) = stationary(mdp, &out.policy);
-            Report {
-                probs,
-                greedy,
-                cost: out.cost,
-                expert_cost: out.expert_cost,
-                terms: vec![
+            stationary_report(
+                mdp,
+                &out.policy,
+                out.cost,
+                out.expert_cost,
+                vec![
                     ("expert_weight", out.expert_weight),
                     (
                         "mixture_cost",
@@ -297,7 +313,7 @@ fn learn(
                     ),
                     ("labels", out.labels as f64),
                 ],
-            }
+            )
         }
         ImitateMethod::Searn => {
             let out = Searn {
@@ -307,13 +323,12 @@ fn learn(
                 ..Default::default()
             }
             .fit(problem, expert)?;
-            let (probs, greedy) = stationary(mdp, &out.policy);
-            Report {
-                probs,
-                greedy,
-                cost: out.cost,
-                expert_cost: out.expert_cost,
-                terms: vec![
+            stationary_report(
+                mdp,
+                &out.policy,
+                out.cost,
+                out.expert_cost,
+                vec![
                     ("expert_weight", out.expert_weight),
                     (
                         "mixture_cost",
@@ -321,7 +336,7 @@ fn learn(
                     ),
                     ("rollouts", out.rollouts as f64),
                 ],
-            }
+            )
         }
         ImitateMethod::Dagger => {
             let mut learner = aggregation_learner(args.learner, 1.0)?;
@@ -332,13 +347,12 @@ fn learn(
                 ..Default::default()
             }
             .run(problem, expert, learner.as_mut())?;
-            let (probs, greedy) = stationary(mdp, out.best_policy());
-            Report {
-                probs,
-                greedy,
-                cost: out.iterates[out.best].cost,
-                expert_cost: out.expert_cost,
-                terms: vec![
+            stationary_report(
+                mdp,
+                out.best_policy(),
+                out.iterates[out.best].cost,
+                out.expert_cost,
+                vec![
                     ("mixture_cost", out.mixture_cost),
                     ("epsilon_n", out.epsilon_n),
                     ("regret", out.regret),
@@ -347,7 +361,7 @@ fn learn(
                     ("bound", out.bound),
                     ("labels", out.labels as f64),
                 ],
-            }
+            )
         }
         ImitateMethod::Aggrevate => {
             let mut learner = aggregation_learner(args.learner, problem.horizon() as f64)?;
@@ -358,13 +372,12 @@ fn learn(
                 ..Default::default()
             }
             .run(problem, expert, learner.as_mut())?;
-            let (probs, greedy) = stationary(mdp, out.best_policy());
-            Report {
-                probs,
-                greedy,
-                cost: out.iterates[out.best].cost,
-                expert_cost: out.expert_cost,
-                terms: vec![
+            stationary_report(
+                mdp,
+                out.best_policy(),
+                out.iterates[out.best].cost,
+                out.expert_cost,
+                vec![
                     ("mixture_cost", out.mixture_cost),
                     ("epsilon_class", out.epsilon_class),
                     ("epsilon_regret", out.epsilon_regret),
@@ -372,7 +385,7 @@ fn learn(
                     ("bound", out.bound),
                     ("rollouts", out.rollouts as f64),
                 ],
-            }
+            )
         }
     })
 }

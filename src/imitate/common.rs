@@ -255,6 +255,40 @@ pub(crate) fn sample_trajectory(
     s
 }
 
+/// The per-step mixture `π_n = w π* + (1 − w) π̃` of an iteration of the mixing reductions
+/// (SMILe, SEARN), with its exact `J` appended to `mixture_costs`.
+pub(crate) fn mixed_and_costed(
+    problem: &ImitationProblem,
+    expert: &ExpertTable,
+    expert_weight: f64,
+    learner: &Policy,
+    mixture_costs: &mut Vec<f64>,
+) -> Result<NonStationaryPolicy> {
+    let current = mix_with_expert(problem, expert, expert_weight, learner);
+    mixture_costs.push(problem.cost(&current)?);
+    Ok(current)
+}
+
+/// The output of the mixing reductions (SMILe, SEARN): the learners' mixture
+/// `π̃ = Σ_j w_j π̂_j` (expert removed, `weights` summing to 1), with `J` of the final mixture
+/// `expert_weight·π* + (1 − expert_weight) π̃` appended to `mixture_costs`. Returns `π̃`,
+/// `J(π̃)` and `J(π*)`.
+pub(crate) fn mixture_output(
+    problem: &ImitationProblem,
+    expert: &ExpertTable,
+    learners: &[super::learner::ObservationPolicy],
+    weights: &[f64],
+    expert_weight: f64,
+    mixture_costs: &mut Vec<f64>,
+) -> Result<(super::learner::ObservationPolicy, f64, f64)> {
+    let policy = super::learner::ObservationPolicy::mixture(learners, weights)?;
+    let lifted = policy.lift();
+    mixed_and_costed(problem, expert, expert_weight, &lifted, mixture_costs)?;
+    let cost = problem.cost(&problem.repeat(&lifted)?)?;
+    let expert_cost = problem.cost(&expert.policy())?;
+    Ok((policy, cost, expert_cost))
+}
+
 /// Samples the state at step `t` (0-based) of a roll-in with `policy`.
 pub(crate) fn roll_in(
     mdp: &Mdp,

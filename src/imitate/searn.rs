@@ -37,7 +37,7 @@ use crate::mdp::Policy;
 
 use super::aggregation::LinearLoss;
 use super::common::{
-    check_iterations, check_probability, mix_with_expert, roll_in, roll_out, Data,
+    check_iterations, check_probability, mixed_and_costed, mixture_output, roll_in, roll_out, Data,
 };
 use super::expert::{Expert, ExpertTable};
 use super::learner::{ObservationPolicy, Unvisited};
@@ -129,8 +129,13 @@ impl Searn {
                 let w: Vec<f64> = weights.iter().map(|w| w / total).collect();
                 ObservationPolicy::mixture(&learners, &w)?.lift()
             };
-            let current = mix_with_expert(problem, &expert, expert_weight, &learner);
-            mixture_costs.push(problem.cost(&current)?);
+            let current = mixed_and_costed(
+                problem,
+                &expert,
+                expert_weight,
+                &learner,
+                &mut mixture_costs,
+            )?;
             let mut loss = LinearLoss::zero(map);
             match self.data {
                 Data::Exact => {
@@ -180,10 +185,14 @@ impl Searn {
         }
         let total: f64 = weights.iter().sum();
         let normalised_weights: Vec<f64> = weights.iter().map(|w| w / total).collect();
-        let policy = ObservationPolicy::mixture(&learners, &normalised_weights)?;
-        let final_mix = mix_with_expert(problem, &expert, expert_weight, &policy.lift());
-        mixture_costs.push(problem.cost(&final_mix)?);
-        let cost = problem.cost(&problem.repeat(&policy.lift())?)?;
+        let (policy, cost, expert_cost) = mixture_output(
+            problem,
+            &expert,
+            &learners,
+            &normalised_weights,
+            expert_weight,
+            &mut mixture_costs,
+        )?;
         Ok(SearnOutcome {
             learners,
             weights,
@@ -192,7 +201,7 @@ impl Searn {
             policy,
             cost,
             mixture_costs,
-            expert_cost: problem.cost(&expert.policy())?,
+            expert_cost,
             rollouts,
         })
     }

@@ -31,7 +31,7 @@
 use crate::error::{Error, Result};
 use crate::mdp::Policy;
 
-use super::common::{check_iterations, mix_with_expert, sample_trajectory, Data};
+use super::common::{check_iterations, mixed_and_costed, mixture_output, sample_trajectory, Data};
 use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
@@ -114,8 +114,8 @@ impl Smile {
             // π_{n−1} = (1−α)^{n−1} π* + (1 − (1−α)^{n−1}) π̃_{n−1}.
             let expert_w = (1.0 - alpha).powi(n as i32 - 1);
             let learner = pi_tilde.clone().unwrap_or_else(|| Policy::uniform(mdp));
-            let current = mix_with_expert(problem, &expert, expert_w, &learner);
-            mixture_costs.push(problem.cost(&current)?);
+            let current =
+                mixed_and_costed(problem, &expert, expert_w, &learner, &mut mixture_costs)?;
             let mut data = LabelledData::empty(map);
             match self.data {
                 Data::Exact => {
@@ -153,10 +153,14 @@ impl Smile {
         // The weights sum to 1 − (1−α)^N up to rounding; renormalise by their computed sum.
         let sum: f64 = normalised_weights.iter().sum();
         let exact_weights: Vec<f64> = normalised_weights.iter().map(|w| w / sum).collect();
-        let policy = ObservationPolicy::mixture(&learners, &exact_weights)?;
-        let final_mix = mix_with_expert(problem, &expert, expert_weight, &policy.lift());
-        mixture_costs.push(problem.cost(&final_mix)?);
-        let cost = problem.cost(&problem.repeat(&policy.lift())?)?;
+        let (policy, cost, expert_cost) = mixture_output(
+            problem,
+            &expert,
+            &learners,
+            &exact_weights,
+            expert_weight,
+            &mut mixture_costs,
+        )?;
         Ok(SmileOutcome {
             learners,
             weights,
@@ -165,7 +169,7 @@ impl Smile {
             policy,
             cost,
             mixture_costs,
-            expert_cost: problem.cost(&expert.policy())?,
+            expert_cost,
             labels,
         })
     }
