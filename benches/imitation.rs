@@ -135,12 +135,14 @@ fn navigation_table(size: usize, budgets: &[usize], seeds: u64) {
     );
     println!(
         "| M | labels | BC: length | BC: success % | DAgger: length | DAgger: success % | \
-         DAgger, best of π̂_1..π̂_N: length | π̂_N+1: length | output is π̂_N+1 |"
+         DAgger, best of π̂_1..π̂_N: length | π̂_N+1: length | output is π̂_N+1 | \
+         labelled states: BC | labelled states: DAgger |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &m in budgets {
         let (mut bc_len, mut bc_ok, mut dg_len, mut dg_ok) = (vec![], vec![], vec![], vec![]);
         let (mut old_len, mut last_len) = (vec![], vec![]);
+        let (mut bc_states, mut dg_states) = (vec![], vec![]);
         let (mut labels, mut picks_last) = (0, 0);
         for seed in 0..seeds {
             let bc = BehaviourCloning::new(TabularClassifier::majority())
@@ -167,15 +169,28 @@ fn navigation_table(size: usize, budgets: &[usize], seeds: u64) {
             dg_ok.push(100.0 * success(&task.mdp, &policy.lift(), &goal));
             old_len.push(dg.iterates[dg.best].cost);
             last_len.push(dg.last.cost);
+            // Distinct states that received a label: BC's majority classifier is one-hot
+            // exactly where it has data (uniform elsewhere); DAgger's rounds put weight there.
+            let map = problem.observations();
+            let one_hot = (0..map.n_observations())
+                .filter(|&o| bc.policy.action_probs(o).contains(&1.0))
+                .count();
+            let visited = (0..map.n_observations())
+                .filter(|&o| dg.iterates.iter().any(|it| it.loss.weights[o] > 0.0))
+                .count();
+            bc_states.push(one_hot as f64);
+            dg_states.push(visited as f64);
         }
         println!(
-            "| {m} | {labels} | {} | {} | {} | {} | {} | {} | {picks_last}/{seeds} |",
+            "| {m} | {labels} | {} | {} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} |",
             mean_se(&bc_len),
             mean_se(&bc_ok),
             mean_se(&dg_len),
             mean_se(&dg_ok),
             mean_se(&old_len),
-            mean_se(&last_len)
+            mean_se(&last_len),
+            mean_se(&bc_states),
+            mean_se(&dg_states)
         );
     }
     println!(
