@@ -1367,7 +1367,8 @@ proptest! {
     /// random Garnet(n, 3, 3) models with costs U(0,1), a random deterministic expert, a random
     /// stochastic initial policy (FTL's policy where it has no data) and a random β schedule.
     /// (a) The same expert given as a non-stationary expert (T equal steps: the general
-    /// per-step code for every mixture) gives the same outcome to the bit. (b) Every iterate's
+    /// per-step code for every mixture) gives the same outcome to the bit, exact and sampled
+    /// (the same random numbers are drawn on both paths). (b) Every iterate's
     /// loss c_i, own-distribution loss and shift equal, to the bit, the same quantities formed
     /// from the library's general evaluators on T explicit copies of the policies
     /// (`ImitationProblem::distributions`, `ExpertTable::errors_on`), summed in the documented
@@ -1417,6 +1418,24 @@ proptest! {
             .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
             .unwrap();
         prop_assert_eq!(&fast_a, &slow_a);
+        // The sampled variants draw the same numbers on both paths.
+        let sampled = Data::Sampled { episodes: 3, seed };
+        let dagger_s = Dagger { data: sampled, validation_episodes: 5, ..dagger.clone() };
+        let fast_s = dagger_s
+            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        let slow_s = dagger_s
+            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        prop_assert_eq!(&fast_s, &slow_s);
+        let aggrevate_s = Aggrevate { data: sampled, validation_episodes: 5, ..aggrevate.clone() };
+        let fast_sa = aggrevate_s
+            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        let slow_sa = aggrevate_s
+            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
+            .unwrap();
+        prop_assert_eq!(&fast_sa, &slow_sa);
         // (b), (c) against the general evaluators on explicit copies.
         let table = ExpertTable::new(&problem, &stationary).unwrap();
         let map = problem.observations();
