@@ -22,9 +22,9 @@ use apprentice::envs::imitation::{
 use apprentice::envs::Garnet;
 use apprentice::imitate::{
     non_stationary_expert, Aggrevate, BehaviourCloning, BetaSchedule, ControlledError, Dagger,
-    DaggerOutcome, Data, DeterministicExpert, ExpertTable, FollowTheLeader, ForwardTraining,
-    ImitationProblem, ObservationPolicy, PerObservation, Searn, Smile, TabularClassifier,
-    Unvisited,
+    DaggerOutcome, Data, DeterministicExpert, Expert, ExpertTable, FollowTheLeader,
+    ForwardTraining, ImitationProblem, ObservationPolicy, PerObservation, Searn, Smile,
+    TabularClassifier, Unvisited,
 };
 use apprentice::mdp::{Mdp, NonStationaryPolicy, Policy};
 use apprentice::Error;
@@ -1402,40 +1402,23 @@ proptest! {
         let stationary = DeterministicExpert(ex.clone());
         let steps = NonStationaryPolicy::repeat(Policy::Deterministic(ex.clone()), horizon);
         let general = non_stationary_expert(&mdp, &steps).unwrap();
-        let dagger = Dagger { iterations, beta: beta.clone(), ..Default::default() };
-        let fast = dagger
-            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        let slow = dagger
-            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        prop_assert_eq!(&fast, &slow);
-        let aggrevate = Aggrevate { iterations, beta, ..Default::default() };
-        let fast_a = aggrevate
-            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        let slow_a = aggrevate
-            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        prop_assert_eq!(&fast_a, &slow_a);
-        // The sampled variants draw the same numbers on both paths.
+        // Each run once with either expert (the learner restarts from the same initial policy).
+        let ftl = || FollowTheLeader::with_initial(initial.clone());
         let sampled = Data::Sampled { episodes: 3, seed };
-        let dagger_s = Dagger { data: sampled, validation_episodes: 5, ..dagger.clone() };
-        let fast_s = dagger_s
-            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        let slow_s = dagger_s
-            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        prop_assert_eq!(&fast_s, &slow_s);
-        let aggrevate_s = Aggrevate { data: sampled, validation_episodes: 5, ..aggrevate.clone() };
-        let fast_sa = aggrevate_s
-            .run(&problem, &stationary, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        let slow_sa = aggrevate_s
-            .run(&problem, &general, &mut FollowTheLeader::with_initial(initial.clone()))
-            .unwrap();
-        prop_assert_eq!(&fast_sa, &slow_sa);
+        let mut fast = None;
+        for data in [Data::Exact, sampled] {
+            let dagger = Dagger { iterations, beta: beta.clone(), data, validation_episodes: 5 };
+            let on = |e: &dyn Expert| dagger.run(&problem, e, &mut ftl()).unwrap();
+            let out = on(&stationary);
+            prop_assert_eq!(&out, &on(&general));
+            fast.get_or_insert(out);
+            let aggrevate = Aggrevate {
+                iterations, beta: beta.clone(), data, validation_episodes: 5, ..Default::default()
+            };
+            let on = |e: &dyn Expert| aggrevate.run(&problem, e, &mut ftl()).unwrap();
+            prop_assert_eq!(on(&stationary), on(&general));
+        }
+        let fast = fast.unwrap();
         // (b), (c) against the general evaluators on explicit copies.
         let table = ExpertTable::new(&problem, &stationary).unwrap();
         let map = problem.observations();
