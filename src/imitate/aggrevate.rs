@@ -21,8 +21,8 @@
 //! **Returns** every iterate, the best on validation, the uniform per-episode mixture and
 //! `π̂_{N+1}` (trained on every round; [`AggrevateOutcome::output`] picks among all `N + 1`).
 //!
-//! **Cost.** Per round: one forward DP and one evaluation O(T·(nnz + S·A)), plus `Q^E` once
-//! (O(T·rows) memory). Sampled: O(m·A·T) draws per round.
+//! **Cost.** Per round: one streamed forward pass (two when `β_i > 0`, which also give `J(π̂_i)`),
+//! O(T·(nnz + S·A)), plus `Q^E` once (O(T·rows) memory). Sampled: O(m·A·T) draws per round.
 //!
 //! ```
 //! use apprentice::envs::imitation::aliased_cliff_edge;

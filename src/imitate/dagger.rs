@@ -27,8 +27,10 @@
 //! validation among `π̂_1..π̂_{N+1}`. Without `π̂_{N+1}` the last round's labels would train no
 //! returned policy (with few rounds, a large share of the labels: `docs/navigation.md`).
 //!
-//! **Cost.** Per iteration: two forward DPs and one evaluation, O(T·(nnz + S·A)) (sampled:
-//! O(m·T) draws plus the exact evaluation of the iterate).
+//! **Cost.** Per iteration: one streamed forward pass (two when `β_i > 0`) that also gives the
+//! loss, the own-distribution errors and `J(π̂_i)`, O(T·(nnz + S·A)) time and O(S + S·A) memory
+//! when the expert is stationary (one policy table for all steps; see the `interactive` module
+//! of `src/imitate`); sampled: O(m·T) draws more. Setup: one backward DP for `J(π*)` and `u`.
 //!
 //! ```
 //! use apprentice::envs::imitation::oscillator;
