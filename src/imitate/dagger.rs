@@ -21,12 +21,16 @@
 //! best iterate and for the uniform mixture. The outcome carries every term.
 //!
 //! **Returns** every iterate, the best on validation (exact `J`, or `validation_episodes`
-//! sampled episodes per iterate in the sampled variant) and the uniform per-episode mixture
-//! (one iterate drawn per episode: its `J` is the mean of the iterates'). Never the last iterate
-//! alone: the guarantee is not for it.
+//! sampled episodes per iterate in the sampled variant), the uniform per-episode mixture
+//! (one iterate drawn per episode: its `J` is the mean of the iterates') and `π̂_{N+1}`
+//! ([`FinalPolicy`], trained on all `N` rounds); [`DaggerOutcome::output`] is the best on
+//! validation among `π̂_1..π̂_{N+1}`. Without `π̂_{N+1}` the last round's labels would train no
+//! returned policy (with few rounds, a large share of the labels: `docs/navigation.md`).
 //!
-//! **Cost.** Per iteration: two forward DPs and one evaluation, O(T·(nnz + S·A)) (sampled:
-//! O(m·T) draws plus the exact evaluation of the iterate).
+//! **Cost.** Per iteration: one streamed forward pass (two when `β_i > 0`) that also gives the
+//! loss, the own-distribution errors and `J(π̂_i)`, O(T·(nnz + S·A)) time and O(S + S·A) memory
+//! when the expert is stationary (one policy table for all steps; see the `interactive` module
+//! of `src/imitate`); sampled: O(m·T) draws more. Setup: one backward DP for `J(π*)` and `u`.
 //!
 //! ```
 //! use apprentice::envs::imitation::oscillator;
@@ -50,12 +54,11 @@ use rand::Rng;
 use crate::error::{Error, Result};
 
 use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{
-    check_interactive, check_probability, mix_with_expert, sample_trajectory, sampled_cost, Data,
-};
+use super::common::{check_interactive, check_probability, sample_trajectory, Data, Steps};
 use super::expert::{Expert, ExpertTable};
+use super::interactive::{output, play_rounds, uniform_mixture, Settings};
 use super::learner::ObservationPolicy;
-use super::problem::{average_l1_distance, ImitationProblem};
+use super::problem::ImitationProblem;
 
 /// The probability `β_i` that the expert acts in round `i` (1-based).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -176,13 +179,29 @@ pub struct DaggerIterate {
     pub shift: f64,
 }
 
+/// `π̂_{N+1}`: the learner's decision after the last round, trained on the data of all `N`
+/// rounds. It is never executed, so it is not among Theorem 4.1's `π̂_1..π̂_N`, but it is the
+/// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
+/// and returns the best `π̂_i` on validation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinalPolicy {
+    /// `π̂_{N+1}`.
+    pub policy: ObservationPolicy,
+    /// `J(π̂_{N+1})` (exact).
+    pub cost: f64,
+    /// The validation estimate of `J(π̂_{N+1})` (equal to `cost` for exact data).
+    pub validation_cost: f64,
+}
+
 /// What DAgger returns, with every term of Theorem 4.1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DaggerOutcome {
     /// Every iterate.
     pub iterates: Vec<DaggerIterate>,
-    /// Index of the best iterate on validation.
+    /// Index of the best iterate on validation (among `π̂_1..π̂_N`, the theorem's candidates).
     pub best: usize,
+    /// `π̂_{N+1}`, trained on every round's data.
+    pub last: FinalPolicy,
     /// `J` of the uniform per-episode mixture of the iterates: `(1/N) Σ_i J(π̂_i)`.
     pub mixture_cost: f64,
     /// `J(π*)`.
@@ -215,11 +234,17 @@ impl DaggerOutcome {
         &self.iterates[self.best].policy
     }
 
+    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`
+    /// (the best iterate unless [`DaggerOutcome::last`] is strictly better on validation).
+    pub fn output(&self) -> (&ObservationPolicy, f64) {
+        let b = &self.iterates[self.best];
+        output((&b.policy, b.validation_cost, b.cost), &self.last)
+    }
+
     /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per episode
     /// and keep it; not a Markov policy — its `J` is [`DaggerOutcome::mixture_cost`]).
     pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        let w = 1.0 / self.iterates.len() as f64;
-        self.iterates.iter().map(|it| (&it.policy, w)).collect()
+        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
     }
 }
 
@@ -244,100 +269,79 @@ impl Dagger {
         self.check()?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
-        learner.reset(map)?;
-        let mut rng = self.data.rng();
-        let mut iterates = Vec::with_capacity(self.iterations);
-        let mut total = LinearLoss::zero(map);
         let mut labels = 0;
-        for i in 1..=self.iterations {
-            let policy = learner.current()?;
-            let beta = self.beta.beta(i);
-            let lifted = policy.lift();
-            let own_policy = problem.repeat(&lifted)?;
-            // With β = 0 the mixture is the learner itself: no second copy, no second DP.
-            let mixed = (beta > 0.0).then(|| mix_with_expert(problem, &expert, beta, &lifted));
-            let mixture = mixed.as_ref().unwrap_or(&own_policy);
-            let mixture_d = problem.distributions(mixture)?;
-            let mut loss = LinearLoss::zero(map);
-            match self.data {
-                Data::Exact => {
-                    for t in 0..horizon {
-                        add_disagreement(
-                            problem,
-                            &expert,
-                            t,
-                            &mixture_d.states[t],
-                            1.0 / horizon as f64,
-                            &mut loss,
-                        );
-                    }
-                }
-                Data::Sampled { episodes, .. } => {
+        let scale = 1.0 / horizon as f64;
+        let exact = self.data == Data::Exact;
+        let rounds = play_rounds(
+            problem,
+            &expert,
+            learner,
+            self.settings(),
+            |round, loss, rng| {
+                let mut errors = vec![0.0; horizon];
+                let (shift, cost) = round.distributions(
+                    problem,
+                    |t, d| {
+                        if exact {
+                            add_disagreement(problem, &expert, t, d, scale, loss);
+                        }
+                    },
+                    |t, d| errors[t] = expert.error_at(mdp, t, d, &round.lifted),
+                )?;
+                if let Data::Sampled { episodes, .. } = self.data {
                     let w = 1.0 / (episodes * horizon) as f64;
-                    sample_labels(problem, &expert, mixture, episodes, w, &mut rng, &mut loss);
+                    sample_labels(problem, &expert, round.mixture(), episodes, w, rng, loss);
                     labels += episodes * horizon;
                 }
-            }
-            let online_loss = loss.value(&policy);
-            learner.update(&loss)?;
-            total.add(&loss);
-            let own_computed = match mixed {
-                Some(_) => Some(problem.distributions(&own_policy)?),
-                None => None,
-            };
-            let own_d = own_computed.as_ref().unwrap_or(&mixture_d);
-            let errors = expert.errors_on(problem, &own_policy, own_d)?;
-            let own_loss = errors.iter().sum::<f64>() / horizon as f64;
-            let cost = problem.cost(&own_policy)?;
-            let validation_cost = match self.data {
-                Data::Exact => cost,
-                Data::Sampled { .. } => {
-                    sampled_cost(problem, &own_policy, self.validation_episodes, &mut rng)
-                }
-            };
-            iterates.push(DaggerIterate {
-                shift: average_l1_distance(&mixture_d, own_d),
-                policy,
-                beta,
-                cost,
-                validation_cost,
-                loss,
-                online_loss,
-                own_loss,
-            });
-        }
+                Ok((shift, cost, errors.iter().sum::<f64>() / horizon as f64))
+            },
+        )?;
         let n = self.iterations as f64;
-        let epsilon_n = total.minimum(map) / n;
-        let regret = iterates.iter().map(|it| it.online_loss).sum::<f64>() / n - epsilon_n;
-        let mean_own_loss = iterates.iter().map(|it| it.own_loss).sum::<f64>() / n;
-        let betas: Vec<f64> = iterates.iter().map(|it| it.beta).collect();
+        let epsilon_n = rounds.total.minimum(map) / n;
+        let regret = rounds.mean(|p| p.online_loss) - epsilon_n;
+        let mean_own_loss = rounds.mean(|p| p.extra);
+        let betas: Vec<f64> = rounds.played.iter().map(|p| p.beta).collect();
         let (n_beta, mixing) = mixing_term(&betas, horizon, 1.0);
-        let best = (0..iterates.len())
-            .min_by(|&a, &b| {
-                iterates[a]
-                    .validation_cost
-                    .total_cmp(&iterates[b].validation_cost)
-            })
-            .unwrap_or(0);
-        let mixture_cost = iterates.iter().map(|it| it.cost).sum::<f64>() / n;
-        let values = expert.values(problem)?;
-        let u = values.max_advantage(mdp, None);
+        let (expert_cost, u) = expert.cost_and_max_advantage(problem)?;
         Ok(DaggerOutcome {
-            best,
-            mixture_cost,
-            expert_cost: values.cost,
+            best: rounds.best(),
+            mixture_cost: rounds.mean(|p| p.cost),
+            expert_cost,
             epsilon_n,
             regret,
             mean_own_loss,
             n_beta,
             mixing_term: mixing,
             u,
-            bound: values.cost + u * horizon as f64 * (epsilon_n + regret + mixing),
+            bound: expert_cost + u * horizon as f64 * (epsilon_n + regret + mixing),
             learner: learner.name(),
             labels,
             expert_deterministic: expert.is_deterministic(),
-            iterates,
+            last: rounds.last,
+            iterates: rounds
+                .played
+                .into_iter()
+                .map(|p| DaggerIterate {
+                    policy: p.policy,
+                    beta: p.beta,
+                    cost: p.cost,
+                    validation_cost: p.validation_cost,
+                    loss: p.loss,
+                    online_loss: p.online_loss,
+                    own_loss: p.extra,
+                    shift: p.shift,
+                })
+                .collect(),
         })
+    }
+
+    fn settings(&self) -> Settings<'_> {
+        Settings {
+            iterations: self.iterations,
+            beta: &self.beta,
+            data: &self.data,
+            validation_episodes: self.validation_episodes,
+        }
     }
 }
 
@@ -368,7 +372,7 @@ pub(crate) fn add_disagreement(
 fn sample_labels(
     problem: &ImitationProblem,
     expert: &ExpertTable,
-    policy: &crate::mdp::NonStationaryPolicy,
+    policy: &(impl Steps + ?Sized),
     episodes: usize,
     w: f64,
     rng: &mut rand_chacha::ChaCha8Rng,

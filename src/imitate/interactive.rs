@@ -1,0 +1,304 @@
+//! The round loop shared by the interactive reductions (DAgger, AggreVaTe): the round's
+//! policies `π̂_i` and `π_i = β_i π* + (1 − β_i) π̂_i`, their distributions by one forward pass
+//! each (one in all when `β_i = 0`), the learner's update, and the exact and validation costs of
+//! `π̂_i`.
+//!
+//! **Stationary fast path.** `π̂_i` is stationary, and so is `π_i` when the expert is: every
+//! pass then reuses one policy table for all `T` steps (no `T` copies), the policies are checked
+//! once per round, and the per-step distributions are streamed through two buffers instead of
+//! being stored. The arithmetic is that of the general evaluators
+//! ([`crate::measure::occupancy::finite_horizon_occupancy`], [`ExpertTable::errors_on`],
+//! [`ImitationProblem::cost`] on `T` repeated steps), in the same order, so the results are
+//! bit-identical (`tests/theory_imitation.rs` compares them on random models).
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::Result;
+use crate::mdp::Policy;
+
+use super::aggregation::{LinearLoss, OnlineLearner};
+use super::common::{forward_pass, mix_steps, sampled_cost, Data, Markov, Steps};
+use super::dagger::{BetaSchedule, FinalPolicy};
+use super::expert::ExpertTable;
+use super::learner::ObservationPolicy;
+use super::problem::ImitationProblem;
+
+/// The policies of round `i`.
+#[derive(Debug)]
+pub(crate) struct Round {
+    /// `π̂_i`, the learner's decision.
+    pub(crate) policy: ObservationPolicy,
+    /// `π̂_i` on states (checked against the model).
+    pub(crate) lifted: Policy,
+    /// `β_i`.
+    pub(crate) beta: f64,
+    /// `π_i` when `β_i > 0` (with `β_i = 0` it is `π̂_i` itself).
+    mixed: Option<Markov>,
+}
+
+impl Round {
+    /// Asks the learner for `π̂_i` and builds `π_i`.
+    pub(crate) fn start(
+        problem: &ImitationProblem,
+        expert: &ExpertTable,
+        learner: &dyn OnlineLearner,
+        schedule: &BetaSchedule,
+        i: usize,
+    ) -> Result<Round> {
+        let policy = learner.current()?;
+        let beta = schedule.beta(i);
+        let lifted = policy.lift();
+        lifted.check(problem.mdp())?;
+        let mixed = (beta > 0.0).then(|| mix_steps(problem, expert, beta, &lifted));
+        Ok(Round {
+            policy,
+            lifted,
+            beta,
+            mixed,
+        })
+    }
+
+    /// The executed policy `π_i`.
+    pub(crate) fn mixture(&self) -> &dyn Steps {
+        match &self.mixed {
+            Some(m) => m,
+            None => &self.lifted,
+        }
+    }
+
+    /// Streams the round's distributions: `on_mixture(t, d^t_{π_i})` for every step, then
+    /// `on_own(t, d^t_{π̂_i})` (in the same pass when `β_i = 0`). Returns the shift
+    /// `‖d_{π_i} − d_{π̂_i}‖₁` of the step-averaged distributions (0 when `β_i = 0`) and
+    /// `J(π̂_i) = Σ_t Σ_s d^t_{π̂_i}(s) Σ_a π̂_i(a|s) C(s, a)`, accumulated on the own pass (the
+    /// forward form of the cost: equal to the backward DP's [`ImitationProblem::cost`] up to
+    /// rounding, checked in `tests/theory_imitation.rs`).
+    pub(crate) fn distributions(
+        &self,
+        problem: &ImitationProblem,
+        mut on_mixture: impl FnMut(usize, &[f64]),
+        mut on_own: impl FnMut(usize, &[f64]),
+    ) -> Result<(f64, f64)> {
+        let (mdp, horizon) = (problem.mdp(), problem.horizon());
+        let step_cost = step_costs(problem, &self.lifted);
+        let mut cost = 0.0;
+        let mut own = |t: usize, d: &[f64]| {
+            on_own(t, d);
+            cost += d.iter().zip(&step_cost).map(|(x, c)| x * c).sum::<f64>();
+        };
+        let Some(mixed) = &self.mixed else {
+            forward_pass(mdp, horizon, &self.lifted, |t, d| {
+                on_mixture(t, d);
+                own(t, d);
+            })?;
+            return Ok((0.0, cost));
+        };
+        let c = 1.0 / horizon as f64;
+        let accumulate = |avg: &mut [f64], d: &[f64]| {
+            for (o, x) in avg.iter_mut().zip(d) {
+                *o += c * x;
+            }
+        };
+        let mut mixture_avg = vec![0.0; mdp.n_states()];
+        forward_pass(mdp, horizon, mixed, |t, d| {
+            on_mixture(t, d);
+            accumulate(&mut mixture_avg, d);
+        })?;
+        let mut own_avg = vec![0.0; mdp.n_states()];
+        forward_pass(mdp, horizon, &self.lifted, |t, d| {
+            own(t, d);
+            accumulate(&mut own_avg, d);
+        })?;
+        let shift = mixture_avg
+            .iter()
+            .zip(&own_avg)
+            .map(|(p, q)| (p - q).abs())
+            .sum();
+        Ok((shift, cost))
+    }
+
+    /// Ends the round: feeds `loss` to the learner (and adds it to `total`), then gives the
+    /// validation estimate of `J(π̂_i)` (`validation_episodes` sampled episodes for sampled data,
+    /// the exact `cost` otherwise). Returns `(ℓ_i(π̂_i), validation estimate)`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn finish(
+        &self,
+        problem: &ImitationProblem,
+        loss: &LinearLoss,
+        cost: f64,
+        learner: &mut dyn OnlineLearner,
+        total: &mut LinearLoss,
+        settings: (&Data, usize),
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(f64, f64)> {
+        let online_loss = loss.value(&self.policy);
+        learner.update(loss)?;
+        total.add(loss);
+        let (data, validation_episodes) = settings;
+        let validation_cost = match data {
+            Data::Exact => cost,
+            Data::Sampled { .. } => sampled_cost(problem, &self.lifted, validation_episodes, rng),
+        };
+        Ok((online_loss, validation_cost))
+    }
+}
+
+/// The settings every interactive reduction shares.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settings<'a> {
+    /// Rounds `N`.
+    pub(crate) iterations: usize,
+    /// The β schedule.
+    pub(crate) beta: &'a BetaSchedule,
+    /// Exact or sampled data.
+    pub(crate) data: &'a Data,
+    /// Validation episodes per candidate (sampled data).
+    pub(crate) validation_episodes: usize,
+}
+
+/// What every interactive reduction records of a round, plus the algorithm's own `extra`.
+#[derive(Debug)]
+pub(crate) struct Played<X> {
+    pub(crate) policy: ObservationPolicy,
+    pub(crate) beta: f64,
+    pub(crate) cost: f64,
+    pub(crate) validation_cost: f64,
+    pub(crate) loss: LinearLoss,
+    pub(crate) online_loss: f64,
+    pub(crate) shift: f64,
+    pub(crate) extra: X,
+}
+
+/// The rounds of a run: every round, the aggregated loss `Σ_i c_i` and `π̂_{N+1}`.
+#[derive(Debug)]
+pub(crate) struct Rounds<X> {
+    pub(crate) played: Vec<Played<X>>,
+    pub(crate) total: LinearLoss,
+    pub(crate) last: FinalPolicy,
+}
+
+impl<X> Rounds<X> {
+    /// The index of the best round on validation.
+    pub(crate) fn best(&self) -> usize {
+        let validation: Vec<f64> = self.played.iter().map(|p| p.validation_cost).collect();
+        best_on_validation(&validation)
+    }
+    /// `(1/N) Σ_i f(round i)`.
+    pub(crate) fn mean(&self, f: impl Fn(&Played<X>) -> f64) -> f64 {
+        mean(self.played.iter().map(f), self.played.len())
+    }
+}
+
+/// The loop of the interactive reductions: resets the learner, then for `i = 1..N` starts the
+/// round ([`Round::start`]), lets `round_data` fill the round's loss (and return the shift,
+/// `J(π̂_i)` and its own numbers, usually from [`Round::distributions`]), and ends it
+/// ([`Round::finish`]); finally evaluates `π̂_{N+1}`.
+pub(crate) fn play_rounds<X>(
+    problem: &ImitationProblem,
+    expert: &ExpertTable,
+    learner: &mut dyn OnlineLearner,
+    settings: Settings<'_>,
+    mut round_data: impl FnMut(&Round, &mut LinearLoss, &mut ChaCha8Rng) -> Result<(f64, f64, X)>,
+) -> Result<Rounds<X>> {
+    let map = problem.observations();
+    learner.reset(map)?;
+    let mut rng = settings.data.rng();
+    let mut played = Vec::with_capacity(settings.iterations);
+    let mut total = LinearLoss::zero(map);
+    let validation = (settings.data, settings.validation_episodes);
+    for i in 1..=settings.iterations {
+        let round = Round::start(problem, expert, learner, settings.beta, i)?;
+        let mut loss = LinearLoss::zero(map);
+        let (shift, cost, extra) = round_data(&round, &mut loss, &mut rng)?;
+        let (online_loss, validation_cost) = round.finish(
+            problem, &loss, cost, learner, &mut total, validation, &mut rng,
+        )?;
+        played.push(Played {
+            policy: round.policy,
+            beta: round.beta,
+            cost,
+            validation_cost,
+            loss,
+            online_loss,
+            shift,
+            extra,
+        });
+    }
+    let last = last_policy(problem, learner, validation, &mut rng)?;
+    Ok(Rounds {
+        played,
+        total,
+        last,
+    })
+}
+
+/// The uniform per-episode mixture of the iterates' policies (weights `1/N`).
+pub(crate) fn uniform_mixture<'a>(
+    policies: impl ExactSizeIterator<Item = &'a ObservationPolicy>,
+) -> Vec<(&'a ObservationPolicy, f64)> {
+    let w = 1.0 / policies.len() as f64;
+    policies.map(|p| (p, w)).collect()
+}
+
+/// `C_π(s) = Σ_a π(a|s) C(s, a)` for every state.
+fn step_costs(problem: &ImitationProblem, policy: &Policy) -> Vec<f64> {
+    let (mdp, costs) = (problem.mdp(), problem.costs());
+    (0..mdp.n_states())
+        .map(|s| {
+            let mut c = 0.0;
+            policy.for_each_action(mdp, s, |row, p| c += p * costs[row]);
+            c
+        })
+        .collect()
+}
+
+/// `π̂_{N+1}`, the learner's decision after the last round, with its exact `J` (forward form,
+/// as for the iterates) and its validation estimate.
+pub(crate) fn last_policy(
+    problem: &ImitationProblem,
+    learner: &dyn OnlineLearner,
+    settings: (&Data, usize),
+    rng: &mut ChaCha8Rng,
+) -> Result<FinalPolicy> {
+    let policy = learner.current()?;
+    let lifted = policy.lift();
+    lifted.check(problem.mdp())?;
+    let step_cost = step_costs(problem, &lifted);
+    let mut cost = 0.0;
+    forward_pass(problem.mdp(), problem.horizon(), &lifted, |_, d| {
+        cost += d.iter().zip(&step_cost).map(|(x, c)| x * c).sum::<f64>();
+    })?;
+    let validation_cost = match settings.0 {
+        Data::Exact => cost,
+        Data::Sampled { .. } => sampled_cost(problem, &lifted, settings.1, rng),
+    };
+    Ok(FinalPolicy {
+        policy,
+        cost,
+        validation_cost,
+    })
+}
+
+/// The returned policy: the iterate `best` unless `π̂_{N+1}` is strictly better on validation.
+pub(crate) fn output<'a>(
+    best: (&'a ObservationPolicy, f64, f64),
+    last: &'a FinalPolicy,
+) -> (&'a ObservationPolicy, f64) {
+    let (policy, validation, cost) = best;
+    if last.validation_cost < validation {
+        (&last.policy, last.cost)
+    } else {
+        (policy, cost)
+    }
+}
+
+/// The index of the least validation cost (the first on ties; 0 when empty).
+pub(crate) fn best_on_validation(validation: &[f64]) -> usize {
+    (0..validation.len())
+        .min_by(|&a, &b| validation[a].total_cmp(&validation[b]))
+        .unwrap_or(0)
+}
+
+/// `(1/n) Σ x`.
+pub(crate) fn mean(xs: impl Iterator<Item = f64>, n: usize) -> f64 {
+    xs.sum::<f64>() / n as f64
+}
