@@ -1,5 +1,6 @@
 //! The small planning families of THEORY.md §1, as named constructors with their exact
-//! parameters. They make bounds tight or scaling visible, and the theory tests use them.
+//! parameters. They make bounds tight or scaling visible, and the theory tests use them. Also
+//! the IRL pitfall family [`risky_lottery`] (THEORY §4.4).
 
 use crate::error::Result;
 use crate::mdp::{Mdp, Rewards};
@@ -76,5 +77,28 @@ pub fn leak(discount: f64, leak: f64) -> Result<Mdp> {
     Ok(b.transition(1, 0, 1, 1.0)
         .rewards(Rewards::PerRow(vec![1.0, 0.0]))
         .discount(discount)
+        .build()?)
+}
+
+/// The "risky lottery" of THEORY §4.4 (M-pitfall): one decision, then the episode ends.
+/// State 0 (start, reward 0) has action 0 "safe" (to state 3, reward 0) and action 1 "risky"
+/// (to state 1, reward +2, or state 2, reward −10, with probability ½ each). States 1–3 have
+/// one action, a self-loop. Per-state rewards `(0, 2, −10, 0)`, `γ = 1`, horizon 2 (the
+/// decision at step 0, the outcome's reward at step 1), `ρ = δ_0`. The non-causal MaxEnt model
+/// gives `P(risky) = (½e² + ½e⁻¹⁰)/(½e² + ½e⁻¹⁰ + 1) ≈ 0.787`; the causal (MCE) model
+/// `e⁻⁴/(1 + e⁻⁴) ≈ 0.018`.
+pub fn risky_lottery() -> Result<Mdp> {
+    Ok(Mdp::builder_per_state(vec![2, 1, 1, 1])
+        .transitions_rows(vec![
+            vec![(3, 1.0)],
+            vec![(1, 0.5), (2, 0.5)],
+            vec![(1, 1.0)],
+            vec![(2, 1.0)],
+            vec![(3, 1.0)],
+        ])
+        .rewards(Rewards::PerState(vec![0.0, 2.0, -10.0, 0.0]))
+        .discount(1.0)
+        .horizon(Some(2))
+        .initial(vec![1.0, 0.0, 0.0, 0.0])
         .build()?)
 }

@@ -6,10 +6,17 @@
 //! - [`abbeel_ng`]: Abbeel & Ng (2004) apprenticeship learning, max-margin and projection.
 //! - [`mwal`], [`mwal_lp`]: Syed & Schapire's MWAL and the LP form of the same game.
 //! - [`apprenticeship`]: shared pieces (mixtures of policies, planning for `R = w·φ`).
+//! - [`maxent`]: MaxEnt IRL (Ziebart et al. 2008), log-space partition functions.
+//! - [`mce`]: maximum-causal-entropy IRL (Ziebart et al. 2010), the soft Bellman dual.
+//! - [`reward_model`], [`soft_passes`]: their reward parameterisations and shared passes.
 
 pub mod abbeel_ng;
 pub mod apprenticeship;
+pub mod maxent;
+pub mod mce;
 pub mod mwal;
 pub mod mwal_lp;
 pub mod ng_russell;
 pub mod ng_russell_trajectories;
+pub mod reward_model;
+pub mod soft_passes;

@@ -1,0 +1,308 @@
+//! Maximum-causal-entropy IRL (Ziebart, Bagnell & Dey, ICML 2010; Ziebart's 2010 thesis;
+//! THEORY §4.5, `proofs/mce_irl.md`).
+//!
+//! **Model.** For `r_θ(s,a) = θ·f(s,a)` ([`RewardModel`]) the causal-entropy policy is the soft
+//! Bellman policy:
+//! - *finite horizon* `T` (steps `t = 0..T`): `V_T = 0`, `Q_t = r_θ + γ P V_{t+1}`,
+//!   `V_t(s) = log Σ_a exp Q_t(s,a)`, `π_t(a|s) = exp(Q_t(s,a) − V_t(s))`, computed in log space
+//!   with max subtraction ([`soft_passes`](super::soft_passes)); `γ` is the model's discount
+//!   (THEORY writes the undiscounted `γ = 1` case, which is a model with discount 1);
+//! - *discounted* (no horizon): `V` is the fixed point of the γ-contraction
+//!   `V(s) = log Σ_a exp(r_θ(s,a) + γ P V(s,a))`, found by
+//!   [`SoftValueIteration`] with its contraction-based stopping rule
+//!   (`γ/(1−γ)‖V_{k+1} − V_k‖∞ ≤ tolerance`) at tolerance
+//!   `value_tolerance · max(1, max|r_θ|/(1−γ))`, and `π = exp(Q − V)`.
+//!
+//! **Dual.** `g(θ) = θ·f̃ − Σ_s ρ(s) V_0(s; θ)` (discounted: `V`), concave in `θ` (`V_0` is built
+//! from log-sum-exp, expectations and affine maps). Its gradient is
+//! `∇g = f̃ − μ_θ`, `μ_θ = E_{π_θ}[Σ_t γ^t f(s_t,a_t)] = Σ_{(s,a)} x_θ(s,a) f(s,a)`, with the
+//! occupancy `x_θ` by the exact forward DP `d_{t+1} = Pᵀ(d_t π_t)` (finite horizon) or one sparse
+//! linear solve `(I − γP_πᵀ) x = ρ` ([`OccupancyMeasure`]). If `f̃` is the exact expectation
+//! under any policy `π_D`, then `g(θ) = E_{π_D}[Σ_t γ^t log π_{θ,t}(a_t|s_t)]`: maximising `g`
+//! maximises the causal likelihood.
+//!
+//! **Cost per gradient:** finite horizon O(T · nnz) time (one backward and one forward sweep per
+//! step, parallel over states for large models), O(T · rows) memory for the per-step policies;
+//! discounted O(nnz) per soft-VI sweep plus one sparse solve. Nothing dense in `S × A × S`.
+//!
+//! **Fitting** ([`MaxCausalEntropy::fit`]): `f̃` is the demonstrations' empirical count
+//! ([`RewardModel::empirical`], discount `γ`, cut at the horizon), the start distribution `ρ` is
+//! the demonstrations' empirical one (as for the other IRL methods, so that start-state
+//! sampling noise is not mistaken for behaviour), and `g(θ) − (λ/2)‖θ‖²` is maximised by
+//! [`Lbfgs`] from `θ = 0`, stopping on the gradient norm.
+//!
+//! ```
+//! use apprentice::irl::mce::MaxCausalEntropy;
+//! use apprentice::mdp::{Mdp, Rewards};
+//! // One decision between two absorbing states, horizon 2, γ = 1, reward θ per state.
+//! let mdp = Mdp::builder(3, 2)
+//!     .transitions_rows(vec![vec![(1, 1.0)], vec![(2, 1.0)], vec![(1, 1.0)], vec![(1, 1.0)],
+//!                            vec![(2, 1.0)], vec![(2, 1.0)]])
+//!     .rewards(Rewards::PerState(vec![0.0; 3])).discount(1.0).horizon(Some(2))
+//!     .initial(vec![1.0, 0.0, 0.0]).build()?;
+//! let theta = [0.0, 1.0, 0.0];
+//! let model = MaxCausalEntropy::new().evaluate(&mdp, &theta)?;
+//! // V_1 = (·, 1 + ln 2, ln 2); π_0(a=0|0) = e/(1 + e).
+//! let e = 1f64.exp();
+//! assert!((model.policy_prob(&mdp, 0, 0, 0) - e / (1.0 + e)).abs() < 1e-12);
+//! // The expected counts μ_θ of state 1 are π_0(0|0); the gradient at f̃ = μ_θ is 0.
+//! let g = MaxCausalEntropy::new().gradient(&mdp, &model.expected_features, &theta)?;
+//! assert!(g.gradient.iter().all(|x| x.abs() < 1e-12));
+//! # Ok::<(), apprentice::Error>(())
+//! ```
+
+use super::reward_model::RewardModel;
+use super::soft_passes::{dot, Passes};
+use crate::error::{ensure_finite, Error, Result};
+use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::measure::OccupancyMeasure;
+use crate::plan::soft::SoftValueIteration;
+
+/// Settings of maximum-causal-entropy IRL (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaxCausalEntropy {
+    /// Reward parameterisation (default [`RewardModel::States`]).
+    pub reward: RewardModel,
+    /// Horizon `T`; `None` uses the model's, and a model without one is solved discounted.
+    pub horizon: Option<usize>,
+    /// L2 regularisation `λ ≥ 0` of the fit: maximises `g(θ) − (λ/2)‖θ‖²` (default 0).
+    pub l2: f64,
+    /// Discounted only: soft value iteration's certified tolerance relative to
+    /// `max(1, max|r_θ|/(1−γ))` (default 1e-12).
+    pub value_tolerance: f64,
+    /// Stop the fit when `‖∇‖₂ ≤ gradient_tolerance` (default 1e-6).
+    pub gradient_tolerance: f64,
+    /// Most optimiser iterations (default 1000).
+    pub max_iterations: usize,
+    /// L-BFGS memory (default 10; 0 is plain gradient ascent).
+    pub memory: usize,
+}
+
+impl Default for MaxCausalEntropy {
+    fn default() -> Self {
+        MaxCausalEntropy {
+            reward: RewardModel::States,
+            horizon: None,
+            l2: 0.0,
+            value_tolerance: 1e-12,
+            gradient_tolerance: 1e-6,
+            max_iterations: 1000,
+            memory: 10,
+        }
+    }
+}
+
+/// The dual value and gradient at one `θ`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MceGradient {
+    /// `g(θ) − (λ/2)‖θ‖²`.
+    pub objective: f64,
+    /// `f̃ − μ_θ − λθ`.
+    pub gradient: Vec<f64>,
+    /// `μ_θ`, the model's expected feature counts.
+    pub expected_features: Vec<f64>,
+}
+
+/// The soft-optimal model of one `θ`: values, policy, occupancy and expected features.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MceModel {
+    /// `Some(T)` for the finite-horizon model, `None` for the discounted one.
+    pub horizon: Option<usize>,
+    /// `V_0` (finite horizon) or `V` (discounted), per state.
+    pub values: Vec<f64>,
+    /// `ρ·V_0` (or `ρ·V`): the log-partition term of the dual.
+    pub log_partition: f64,
+    /// `π_t(a|s)` for `t = 0..T`, flat (`t·rows + row`); one step when discounted.
+    policies: Vec<f64>,
+    /// `Σ_t γ^t d_t(s,a)` (finite horizon) or `x(s,a) = d(s,a)/(1−γ)` (discounted), per row.
+    pub occupancy: Vec<f64>,
+    /// `μ_θ = Σ_{(s,a)} occupancy(s,a) f(s,a)`.
+    pub expected_features: Vec<f64>,
+    /// Discounted only: soft value iteration's sweeps (0 for finite horizon).
+    pub sweeps: usize,
+}
+
+impl MceModel {
+    /// `π_t(a|s)` (`t` is ignored for the discounted model).
+    pub fn policy_prob(&self, mdp: &Mdp, t: usize, s: usize, a: usize) -> f64 {
+        let t = if self.horizon.is_some() { t } else { 0 };
+        self.policies[t * mdp.n_rows() + mdp.row(s, a)]
+    }
+
+    /// The per-row probabilities of step `t` (`t` ignored when discounted).
+    pub fn step_probs(&self, t: usize) -> &[f64] {
+        let rows = self.policies.len() / self.horizon.unwrap_or(1);
+        let t = if self.horizon.is_some() { t } else { 0 };
+        &self.policies[t * rows..(t + 1) * rows]
+    }
+
+    /// The finite-horizon policy (`None` when discounted).
+    pub fn non_stationary_policy(&self) -> Option<NonStationaryPolicy> {
+        let t = self.horizon?;
+        Some(NonStationaryPolicy {
+            steps: (0..t)
+                .map(|i| Policy::Stochastic(self.step_probs(i).to_vec()))
+                .collect(),
+        })
+    }
+
+    /// The discounted policy (`None` for finite horizon).
+    pub fn stationary_policy(&self) -> Option<Policy> {
+        self.horizon
+            .is_none()
+            .then(|| Policy::Stochastic(self.policies.clone()))
+    }
+}
+
+impl MaxCausalEntropy {
+    /// Default settings (see the field docs).
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Sets the reward parameterisation.
+    pub fn with_reward(mut self, reward: RewardModel) -> Self {
+        self.reward = reward;
+        self
+    }
+    /// Sets the horizon explicitly.
+    pub fn with_horizon(mut self, horizon: usize) -> Self {
+        self.horizon = Some(horizon);
+        self
+    }
+    /// Sets the L2 regularisation `λ`.
+    pub fn with_l2(mut self, l2: f64) -> Self {
+        self.l2 = l2;
+        self
+    }
+    /// Sets the optimiser's gradient tolerance.
+    pub fn with_gradient_tolerance(mut self, tol: f64) -> Self {
+        self.gradient_tolerance = tol;
+        self
+    }
+    /// Sets the optimiser's iteration limit.
+    pub fn with_max_iterations(mut self, n: usize) -> Self {
+        self.max_iterations = n;
+        self
+    }
+
+    /// Checks the settings against the model and returns the horizon (`None`: discounted).
+    pub fn check(&self, mdp: &Mdp) -> Result<Option<usize>> {
+        if !(self.l2.is_finite() && self.l2 >= 0.0) {
+            return Err(Error::setting(
+                "l2",
+                format!("must be a finite number ≥ 0, got {}", self.l2),
+            ));
+        }
+        crate::plan::check_tolerance("value_tolerance", self.value_tolerance)?;
+        crate::plan::check_tolerance("gradient_tolerance", self.gradient_tolerance)?;
+        if self.max_iterations == 0 {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
+        }
+        self.reward.dim(mdp)?;
+        match self.horizon.or(mdp.horizon()) {
+            Some(0) => Err(Error::setting("horizon", "must be at least 1")),
+            Some(t) => Ok(Some(t)),
+            None if mdp.discount() < 1.0 => Ok(None),
+            None => Err(Error::Unsupported(
+                "maximum causal entropy IRL needs a horizon or a discount below 1".into(),
+            )),
+        }
+    }
+
+    /// The soft-optimal model of `θ` on `mdp` (module docs), from the model's `ρ`.
+    pub fn evaluate(&self, mdp: &Mdp, theta: &[f64]) -> Result<MceModel> {
+        let horizon = self.check(mdp)?;
+        self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None)
+    }
+
+    fn evaluate_with(
+        &self,
+        mdp: &Mdp,
+        passes: &Passes<'_>,
+        horizon: Option<usize>,
+        theta: &[f64],
+        warm: Option<Vec<f64>>,
+    ) -> Result<MceModel> {
+        let rewards = self.reward.row_rewards(mdp, theta)?;
+        let g = mdp.discount();
+        let (values, policies, occupancy, sweeps) = match horizon {
+            Some(t) => {
+                let mut pol = vec![0.0; t * mdp.n_rows()];
+                let v0 = passes.soft_backward(&rewards, t, g, &mut pol)?;
+                let occ = passes.forward(&pol, mdp.initial(), t, g)?;
+                (v0, pol, occ, 0)
+            }
+            None => {
+                let learned = mdp.with_rewards(rewards)?;
+                let scale = (learned.reward_scale() / (1.0 - g)).max(1.0);
+                let sol = SoftValueIteration {
+                    initial_values: warm,
+                    ..SoftValueIteration::new(1.0).with_tolerance(self.value_tolerance * scale)
+                }
+                .solve(&learned)?;
+                let occ = OccupancyMeasure::default().compute(&learned, &sol.policy)?;
+                let pol = match sol.policy {
+                    Policy::Stochastic(p) => p,
+                    Policy::Deterministic(_) => unreachable!("soft policies are stochastic"),
+                };
+                (
+                    sol.values,
+                    pol,
+                    occ.unnormalised_state_action(),
+                    sol.iterations,
+                )
+            }
+        };
+        let expected_features = self.reward.expected_features(mdp, &occupancy)?;
+        ensure_finite(&expected_features, "expected feature counts μ_θ")?;
+        let log_partition = dot(mdp.initial(), &values);
+        Ok(MceModel {
+            horizon,
+            values,
+            log_partition,
+            policies,
+            occupancy,
+            expected_features,
+            sweeps,
+        })
+    }
+
+    fn check_target(&self, mdp: &Mdp, target: &[f64]) -> Result<()> {
+        let k = self.reward.dim(mdp)?;
+        if target.len() != k {
+            return Err(Error::Shape {
+                what: "target feature counts",
+                expected: k,
+                found: target.len(),
+            });
+        }
+        ensure_finite(target, "target feature counts f̃")
+    }
+
+    /// The regularised dual `g(θ) − (λ/2)‖θ‖²` and its gradient `f̃ − μ_θ − λθ` for the target
+    /// counts `target = f̃`, from the model's `ρ`. Cost: module docs.
+    pub fn gradient(&self, mdp: &Mdp, target: &[f64], theta: &[f64]) -> Result<MceGradient> {
+        let horizon = self.check(mdp)?;
+        self.check_target(mdp, target)?;
+        let model = self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None)?;
+        Ok(self.dual(target, theta, &model))
+    }
+
+    fn dual(&self, target: &[f64], theta: &[f64], model: &MceModel) -> MceGradient {
+        let l2 = self.l2;
+        let objective = dot(theta, target)
+            - model.log_partition
+            - 0.5 * l2 * theta.iter().map(|x| x * x).sum::<f64>();
+        let gradient = target
+            .iter()
+            .zip(&model.expected_features)
+            .zip(theta)
+            .map(|((f, m), th)| f - m - l2 * th)
+            .collect();
+        MceGradient {
+            objective,
+            gradient,
+            expected_features: model.expected_features.clone(),
+        }
+    }
+}
