@@ -49,8 +49,10 @@
 
 use super::reward_model::RewardModel;
 use super::soft_passes::{dot, Passes};
+use crate::demos::{empirical_initial, Demonstrations};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::optim::{Lbfgs, OptimTermination};
 
 /// Which of Ziebart's path models the dynamics give (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,6 +153,31 @@ pub struct MaxEntModel {
     pub visitation: Vec<f64>,
     /// `Σ_{t<T} Σ_{(s,a)} D_t(s,a) f(s,a)`.
     pub expected_features: Vec<f64>,
+}
+
+/// The answer of [`MaxEnt::fit`] with its evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaxEntFit {
+    /// The fitted `θ`.
+    pub theta: Vec<f64>,
+    /// `r_θ(s,a)` per state-action row.
+    pub rewards: Vec<f64>,
+    /// `r_θ(s)` per state, when the reward does not depend on the action.
+    pub state_rewards: Option<Vec<f64>>,
+    /// The local policies `π_t` of `θ`.
+    pub policy: NonStationaryPolicy,
+    /// The path distribution at `θ`.
+    pub model: MaxEntModel,
+    /// `L(θ) − (λ/2)‖θ‖²` at `θ`.
+    pub objective: f64,
+    /// `‖∇‖₂` at `θ`.
+    pub gradient_norm: f64,
+    /// Optimiser iterations.
+    pub iterations: usize,
+    /// Objective-and-gradient evaluations.
+    pub evaluations: usize,
+    /// Why the optimiser stopped.
+    pub termination: OptimTermination,
 }
 
 impl MaxEntModel {
@@ -280,6 +307,54 @@ impl MaxEnt {
         self.check_target(mdp, target)?;
         let model = self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta)?;
         Ok(self.likelihood(target, theta, &model))
+    }
+
+    /// The optimiser settings of the fit.
+    pub fn optimiser(&self) -> Lbfgs {
+        Lbfgs::new()
+            .memory(self.memory)
+            .gradient_tolerance(self.gradient_tolerance)
+            .max_iterations(self.max_iterations)
+    }
+
+    /// Fits `θ` to demonstrations: `f̃` is their undiscounted count over the first `T` steps
+    /// ([`RewardModel::empirical`] with `γ = 1`, cut `T`) and `ρ` their empirical start
+    /// distribution.
+    pub fn fit(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MaxEntFit> {
+        let horizon = self.check(mdp)?;
+        let target = self.reward.empirical(mdp, demos, Some(horizon), 1.0)?;
+        let learn = mdp.with_initial(empirical_initial(mdp, demos)?)?;
+        self.fit_target(&learn, &target)
+    }
+
+    /// Maximises `L(θ) − (λ/2)‖θ‖²` for given target counts `f̃` from the model's `ρ`,
+    /// starting at `θ = 0`.
+    pub fn fit_target(&self, mdp: &Mdp, target: &[f64]) -> Result<MaxEntFit> {
+        let horizon = self.check(mdp)?;
+        self.check_target(mdp, target)?;
+        let passes = Passes::new(mdp);
+        let max = self.optimiser().maximise(
+            |theta, grad| {
+                let model = self.evaluate_with(mdp, &passes, horizon, theta)?;
+                let d = self.likelihood(target, theta, &model);
+                grad.copy_from_slice(&d.gradient);
+                Ok(d.objective)
+            },
+            vec![0.0; target.len()],
+        )?;
+        let model = self.evaluate_with(mdp, &passes, horizon, &max.x)?;
+        Ok(MaxEntFit {
+            rewards: self.reward.row_rewards(mdp, &max.x)?,
+            state_rewards: self.reward.state_rewards(mdp, &max.x)?,
+            theta: max.x,
+            policy: model.local_policy(),
+            objective: max.value,
+            gradient_norm: max.gradient_norm,
+            iterations: max.iterations,
+            evaluations: max.evaluations,
+            termination: max.termination,
+            model,
+        })
     }
 
     pub(crate) fn likelihood(

@@ -53,9 +53,11 @@
 
 use super::reward_model::RewardModel;
 use super::soft_passes::{dot, Passes};
+use crate::demos::{empirical_initial, Demonstrations};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
-use crate::measure::OccupancyMeasure;
+use crate::measure::{LearnerPolicy, OccupancyMeasure};
+use crate::optim::{Lbfgs, OptimTermination};
 use crate::plan::soft::SoftValueIteration;
 
 /// Settings of maximum-causal-entropy IRL (see the module docs).
@@ -120,6 +122,67 @@ pub struct MceModel {
     pub expected_features: Vec<f64>,
     /// Discounted only: soft value iteration's sweeps (0 for finite horizon).
     pub sweeps: usize,
+}
+
+/// The dual of one model and target, with reusable buffers ([`MaxCausalEntropy::problem`]).
+pub struct MceProblem<'a> {
+    settings: MaxCausalEntropy,
+    mdp: &'a Mdp,
+    horizon: Option<usize>,
+    target: Vec<f64>,
+    passes: Passes<'a>,
+    buffer: Vec<f64>,
+    warm: Option<Vec<f64>>,
+}
+
+impl MceProblem<'_> {
+    /// The regularised dual and its gradient at `θ` (as [`MaxCausalEntropy::gradient`]).
+    pub fn gradient(&mut self, theta: &[f64]) -> Result<MceGradient> {
+        let mut model = self.model(theta)?;
+        let out = self.settings.dual(&self.target, theta, &model);
+        self.buffer = std::mem::take(&mut model.policies);
+        if self.horizon.is_none() {
+            self.warm = Some(model.values);
+        }
+        Ok(out)
+    }
+
+    /// The soft-optimal model of `θ` (as [`MaxCausalEntropy::evaluate`]).
+    pub fn model(&mut self, theta: &[f64]) -> Result<MceModel> {
+        self.settings.evaluate_with(
+            self.mdp,
+            &self.passes,
+            self.horizon,
+            theta,
+            self.warm.clone(),
+            std::mem::take(&mut self.buffer),
+        )
+    }
+}
+
+/// The answer of [`MaxCausalEntropy::fit`] with its evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MceFit {
+    /// The fitted `θ`.
+    pub theta: Vec<f64>,
+    /// `r_θ(s,a)` per state-action row.
+    pub rewards: Vec<f64>,
+    /// `r_θ(s)` per state, when the reward does not depend on the action.
+    pub state_rewards: Option<Vec<f64>>,
+    /// The soft-optimal policy of `θ`: non-stationary (finite horizon) or stationary.
+    pub policy: LearnerPolicy,
+    /// The model at `θ` (values, occupancy, expected features `μ_θ`).
+    pub model: MceModel,
+    /// `g(θ) − (λ/2)‖θ‖²` at `θ`.
+    pub objective: f64,
+    /// `‖∇‖₂` at `θ`.
+    pub gradient_norm: f64,
+    /// Optimiser iterations.
+    pub iterations: usize,
+    /// Objective-and-gradient evaluations.
+    pub evaluations: usize,
+    /// Why the optimiser stopped.
+    pub termination: OptimTermination,
 }
 
 impl MceModel {
@@ -212,9 +275,10 @@ impl MaxCausalEntropy {
     /// The soft-optimal model of `θ` on `mdp` (module docs), from the model's `ρ`.
     pub fn evaluate(&self, mdp: &Mdp, theta: &[f64]) -> Result<MceModel> {
         let horizon = self.check(mdp)?;
-        self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None)
+        self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None, Vec::new())
     }
 
+    /// Evaluates `θ`, reusing `buffer` (any length) for the per-step policies.
     fn evaluate_with(
         &self,
         mdp: &Mdp,
@@ -222,12 +286,15 @@ impl MaxCausalEntropy {
         horizon: Option<usize>,
         theta: &[f64],
         warm: Option<Vec<f64>>,
+        buffer: Vec<f64>,
     ) -> Result<MceModel> {
         let rewards = self.reward.row_rewards(mdp, theta)?;
         let g = mdp.discount();
         let (values, policies, occupancy, sweeps) = match horizon {
             Some(t) => {
-                let mut pol = vec![0.0; t * mdp.n_rows()];
+                let mut pol = buffer;
+                // Every entry is overwritten by the backward pass.
+                pol.resize(t * mdp.n_rows(), 0.0);
                 let v0 = passes.soft_backward(&rewards, t, g, &mut pol)?;
                 let occ = passes.forward(&pol, mdp.initial(), t, g)?;
                 (v0, pol, occ, 0)
@@ -235,6 +302,11 @@ impl MaxCausalEntropy {
             None => {
                 let learned = mdp.with_rewards(rewards)?;
                 let scale = (learned.reward_scale() / (1.0 - g)).max(1.0);
+                if !scale.is_finite() {
+                    return Err(Error::NonFinite {
+                        context: "soft values: max|r_θ|/(1−γ) overflows".into(),
+                    });
+                }
                 let sol = SoftValueIteration {
                     initial_values: warm,
                     ..SoftValueIteration::new(1.0).with_tolerance(self.value_tolerance * scale)
@@ -280,12 +352,79 @@ impl MaxCausalEntropy {
     }
 
     /// The regularised dual `g(θ) − (λ/2)‖θ‖²` and its gradient `f̃ − μ_θ − λθ` for the target
-    /// counts `target = f̃`, from the model's `ρ`. Cost: module docs.
+    /// counts `target = f̃`, from the model's `ρ`. Cost: module docs. For many gradients on
+    /// one model use [`MaxCausalEntropy::problem`], which keeps its buffers.
     pub fn gradient(&self, mdp: &Mdp, target: &[f64], theta: &[f64]) -> Result<MceGradient> {
+        self.problem(mdp, target)?.gradient(theta)
+    }
+
+    /// A reusable dual for `mdp` and target counts `f̃`: the transposed transitions and the
+    /// per-step policy buffer (`T · rows` f64) are allocated once, and discounted evaluations
+    /// warm-start soft value iteration at the previous `V`.
+    pub fn problem<'a>(&self, mdp: &'a Mdp, target: &[f64]) -> Result<MceProblem<'a>> {
         let horizon = self.check(mdp)?;
         self.check_target(mdp, target)?;
-        let model = self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None)?;
-        Ok(self.dual(target, theta, &model))
+        Ok(MceProblem {
+            settings: self.clone(),
+            mdp,
+            horizon,
+            target: target.to_vec(),
+            passes: Passes::new(mdp),
+            buffer: Vec::new(),
+            warm: None,
+        })
+    }
+
+    /// The optimiser settings of the fit.
+    pub fn optimiser(&self) -> Lbfgs {
+        Lbfgs::new()
+            .memory(self.memory)
+            .gradient_tolerance(self.gradient_tolerance)
+            .max_iterations(self.max_iterations)
+    }
+
+    /// Fits `θ` to demonstrations: `f̃` is their empirical count with the model's `γ`, cut at
+    /// the horizon, and `ρ` their empirical start distribution (module docs).
+    pub fn fit(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MceFit> {
+        let horizon = self.check(mdp)?;
+        let target = self
+            .reward
+            .empirical(mdp, demos, horizon, mdp.discount())?;
+        let learn = mdp.with_initial(empirical_initial(mdp, demos)?)?;
+        self.fit_target(&learn, &target)
+    }
+
+    /// Maximises `g(θ) − (λ/2)‖θ‖²` for given target counts `f̃` from the model's `ρ`, starting
+    /// at `θ = 0`.
+    pub fn fit_target(&self, mdp: &Mdp, target: &[f64]) -> Result<MceFit> {
+        let mut problem = self.problem(mdp, target)?;
+        let max = self.optimiser().maximise(
+            |theta, grad| {
+                let d = problem.gradient(theta)?;
+                grad.copy_from_slice(&d.gradient);
+                Ok(d.objective)
+            },
+            vec![0.0; target.len()],
+        )?;
+        let model = problem.model(&max.x)?;
+        let policy = match model.horizon {
+            Some(_) => LearnerPolicy::NonStationary(
+                model.non_stationary_policy().expect("finite horizon"),
+            ),
+            None => LearnerPolicy::Stationary(model.stationary_policy().expect("discounted")),
+        };
+        Ok(MceFit {
+            rewards: self.reward.row_rewards(mdp, &max.x)?,
+            state_rewards: self.reward.state_rewards(mdp, &max.x)?,
+            theta: max.x,
+            objective: max.value,
+            gradient_norm: max.gradient_norm,
+            iterations: max.iterations,
+            evaluations: max.evaluations,
+            termination: max.termination,
+            policy,
+            model,
+        })
     }
 
     fn dual(&self, target: &[f64], theta: &[f64], model: &MceModel) -> MceGradient {

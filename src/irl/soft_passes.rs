@@ -101,8 +101,9 @@ impl<'a> Passes<'a> {
         self.mdp.n_rows() >= PARALLEL_MIN_ROWS
     }
 
-    /// Soft backup of state `s` (rows `lo..hi`): writes `π(a|s)` into `pol` and returns
-    /// `log Σ_a exp Q(s,a)`.
+    /// Soft backup of one state (rows `lo..lo + pol.len()`): writes `π(a|s)` into `pol` and
+    /// returns `log Σ_a exp Q(s,a)`. A NaN or infinite Q-value makes the result non-finite,
+    /// which the caller reports.
     #[inline(always)]
     fn soft_state(
         &self,
@@ -114,11 +115,13 @@ impl<'a> Passes<'a> {
     ) -> f64 {
         let (rp, ci, pv) = self.mdp.csr();
         let mut m = f64::NEG_INFINITY;
+        let mut bad = false;
         for (j, p) in pol.iter_mut().enumerate() {
             let row = lo + j;
             let (a, b) = (rp[row] as usize, rp[row + 1] as usize);
             let q = rewards[row] + gamma * dot_gather(&ci[a..b], &pv[a..b], v_next);
             *p = q;
+            bad |= !q.is_finite();
             m = m.max(q);
         }
         let mut sum = 0.0;
@@ -131,9 +134,11 @@ impl<'a> Passes<'a> {
         for p in pol.iter_mut() {
             *p *= inv;
         }
-        // A NaN Q-value makes `sum` NaN (max ignores NaN, exp does not); an infinite one makes
-        // `Q − m` NaN. Either way the value is non-finite and is reported by the caller.
-        m + sum.ln()
+        if bad {
+            f64::NAN
+        } else {
+            m + sum.ln()
+        }
     }
 
     /// The finite-horizon soft Bellman recursion (module docs) for per-row `rewards`: writes

@@ -1,0 +1,132 @@
+//! Maximum-causal-entropy IRL on the slippery gridworld (ENVIRONMENTS.md §3): `n × n`,
+//! `w = 0.3`, `γ = 0.9`, finite horizon `3n`, one-hot state rewards, 64 demonstrations of `3n`
+//! steps from state 0. Times one MCE gradient (the minimum of several runs at `θ = 0` on one
+//! [`MceProblem`](apprentice::irl::mce::MceProblem), whose buffers persist as they do across the
+//! iterations of a fit; the first, cold call is reported on stderr) and the
+//! L-BFGS fit to convergence, and reports the hard EVD of the fitted reward under the true one.
+//!
+//! Run: `cargo bench --bench mce_gradient [-- --sizes 16,32,64,128] [--repeats K]
+//! [--instances DIR]`.
+//!
+//! Without `--instances` the instances are generated: the expert is the optimal finite-horizon
+//! policy of the true reward (backward induction, ties to the lowest action), sampled with seed
+//! `n`. With `--instances DIR` the model is read from `DIR/slippery-{n}.npz` and the
+//! demonstrations from `DIR/slippery-{n}.demos.jsonl` (the files the Python peers read); the
+//! horizon is the model's (or `3n` if it has none). One JSON line per size is printed:
+//! `{"impl":"apprentice","n":..,"states":..,"horizon":..,"gradient_seconds":..,"fit_seconds":..,
+//! "iterations":..,"gradient_norm":..,"evd":..}`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use apprentice::demos::{empirical_initial, Demonstrations, Sampling};
+use apprentice::envs::{SlipperyFeatures, SlipperyGridworld};
+use apprentice::io;
+use apprentice::irl::mce::MaxCausalEntropy;
+use apprentice::irl::reward_model::RewardModel;
+use apprentice::mdp::Mdp;
+use apprentice::measure::expected_value_difference;
+use apprentice::plan::BackwardInduction;
+
+fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map(String::as_str)
+}
+
+fn instance(n: usize, dir: Option<&PathBuf>) -> (Mdp, Demonstrations) {
+    match dir {
+        Some(d) => {
+            let mdp = io::read_mdp(d.join(format!("slippery-{n}.npz")))
+                .expect("reading the model")
+                .mdp;
+            let mdp = if mdp.horizon().is_none() {
+                mdp.with_horizon(Some(3 * n)).expect("horizon 3n")
+            } else {
+                mdp
+            };
+            let demos = io::read_demos(d.join(format!("slippery-{n}.demos.jsonl")))
+                .expect("reading the demonstrations");
+            (mdp, demos)
+        }
+        None => {
+            let mdp = SlipperyGridworld::new(n)
+                .finite_horizon()
+                .features(SlipperyFeatures::None)
+                .build()
+                .expect("slippery gridworld");
+            let expert = BackwardInduction::default()
+                .solve(&mdp)
+                .expect("backward induction")
+                .policy();
+            let demos = Sampling::new(64, 3 * n)
+                .seed(n as u64)
+                .sample_non_stationary(&mdp, &expert)
+                .expect("sampling");
+            (mdp, demos)
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = arg(&args, "--instances").map(PathBuf::from);
+    let repeats: usize = arg(&args, "--repeats")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
+    let sizes: Vec<usize> = arg(&args, "--sizes")
+        .map(|v| v.split(',').map(|x| x.parse().expect("a size")).collect())
+        .unwrap_or_else(|| vec![16, 32, 64, 128]);
+    let fit = !args.iter().any(|a| a == "--gradient-only");
+    for n in sizes {
+        let (mdp, demos) = instance(n, dir.as_ref());
+        let horizon = mdp.horizon().expect("finite horizon");
+        let settings = MaxCausalEntropy::new()
+            .with_reward(RewardModel::States)
+            .with_horizon(horizon);
+        let target = RewardModel::States
+            .empirical(&mdp, &demos, Some(horizon), mdp.discount())
+            .expect("empirical counts");
+        let learn = mdp
+            .with_initial(empirical_initial(&mdp, &demos).expect("start distribution"))
+            .expect("initial");
+        let theta = vec![0.0; mdp.n_states()];
+        let mut problem = settings.problem(&learn, &target).expect("problem");
+        let mut best = f64::INFINITY;
+        for i in 0..repeats {
+            let start = Instant::now();
+            let g = problem.gradient(&theta).expect("gradient");
+            let secs = start.elapsed().as_secs_f64();
+            if i == 0 {
+                eprintln!("n = {n}: cold gradient {secs:.4} s");
+            }
+            best = best.min(secs);
+            assert!(g.objective.is_finite());
+        }
+        let (mut fit_seconds, mut iterations, mut gradient_norm, mut evd) =
+            (f64::NAN, 0usize, f64::NAN, f64::NAN);
+        if fit {
+            let start = Instant::now();
+            let out = settings.fit(&mdp, &demos).expect("fit");
+            fit_seconds = start.elapsed().as_secs_f64();
+            iterations = out.iterations;
+            gradient_norm = out.gradient_norm;
+            evd = expected_value_difference(&mdp, &out.rewards).expect("EVD");
+        }
+        println!(
+            "{}",
+            serde_json::json!({
+                "impl": "apprentice",
+                "n": n,
+                "states": mdp.n_states(),
+                "horizon": horizon,
+                "gradient_seconds": best,
+                "fit_seconds": fit_seconds,
+                "iterations": iterations,
+                "gradient_norm": gradient_norm,
+                "evd": evd,
+            })
+        );
+    }
+}

@@ -1,0 +1,659 @@
+//! Theory checks for MaxEnt IRL (Ziebart et al. 2008) and maximum-causal-entropy IRL (Ziebart
+//! et al. 2010): THEORY §4.4, §4.5, §4.8; `proofs/maxent_irl.md`, `proofs/mce_irl.md`.
+//!
+//! Models: Garnet(n, A, b) (stochastic, THEORY family P3), deterministic Garnets (b = 1), the
+//! deterministic 4×4 grid of family M1 and a layered model (every state belongs to one time
+//! step) built inline below, and the risky lottery (`envs::theory::risky_lottery`). Expected
+//! values come from closed forms, finite differences, or a second computation through
+//! independent code (`measure::finite_horizon_occupancy`, `measure::occupancy`,
+//! `plan::soft`), never from the output under test. Tolerances are stated at each test.
+
+// Index loops over states and steps mirror the formulas being checked.
+#![allow(clippy::needless_range_loop)]
+
+use apprentice::envs::theory::risky_lottery;
+use apprentice::envs::Garnet;
+use apprentice::irl::maxent::{MaxEnt, MaxEntForward, PathModel};
+use apprentice::irl::mce::MaxCausalEntropy;
+use apprentice::irl::reward_model::RewardModel;
+use apprentice::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy, Rewards};
+use apprentice::measure::{finite_horizon_occupancy, occupancy, LearnerPolicy};
+use apprentice::optim::OptimTermination;
+use apprentice::Error;
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------------
+
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
+fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5eed)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn normal_vec(r: &mut ChaCha8Rng, k: usize, scale: f64) -> Vec<f64> {
+    (0..k).map(|_| scale * (2.0 * r.random::<f64>() - 1.0)).collect()
+}
+
+/// A Garnet with random state features (k = 3), a random initial distribution, and either a
+/// horizon with discount `gamma` or (horizon `None`) the discounted model.
+fn garnet(seed: u64, n: usize, a: usize, b: usize, horizon: Option<usize>, gamma: f64) -> Mdp {
+    let mut r = rng(seed);
+    let base = Garnet::new(n, a, b).seed(seed).discount(0.9).build().unwrap();
+    let phi: Vec<f64> = (0..n * 3).map(|_| r.random::<f64>()).collect();
+    let mut init: Vec<f64> = (0..n).map(|_| r.random::<f64>() + 0.05).collect();
+    let z: f64 = init.iter().sum();
+    init.iter_mut().for_each(|x| *x /= z);
+    base.with_features(Some(FeatureMap::states(n, 3, phi).unwrap()))
+        .unwrap()
+        .with_initial(init)
+        .unwrap()
+        .with_horizon(horizon)
+        .unwrap()
+        .with_discount(gamma)
+        .unwrap()
+}
+
+/// A random stochastic policy with every probability ≥ 0.05/A.
+fn random_policy(mdp: &Mdp, r: &mut ChaCha8Rng) -> Policy {
+    let mut rows = Vec::with_capacity(mdp.n_rows());
+    for s in 0..mdp.n_states() {
+        let w: Vec<f64> = (0..mdp.n_actions(s))
+            .map(|_| r.random::<f64>() + 0.05)
+            .collect();
+        let z: f64 = w.iter().sum();
+        rows.extend(w.iter().map(|x| x / z));
+    }
+    Policy::stochastic(mdp, rows).unwrap()
+}
+
+fn random_non_stationary(mdp: &Mdp, horizon: usize, r: &mut ChaCha8Rng) -> NonStationaryPolicy {
+    NonStationaryPolicy {
+        steps: (0..horizon).map(|_| random_policy(mdp, r)).collect(),
+    }
+}
+
+/// `Σ_t γ^t d_t(s,a)` of a non-stationary policy, by `measure::finite_horizon_occupancy`.
+fn discounted_rows(mdp: &Mdp, pi: &NonStationaryPolicy, gamma: f64) -> Vec<f64> {
+    let fh = finite_horizon_occupancy(mdp, pi).unwrap();
+    let mut out = vec![0.0; mdp.n_rows()];
+    let mut w = 1.0;
+    for d in &fh.state_actions {
+        for (o, x) in out.iter_mut().zip(d) {
+            *o += w * x;
+        }
+        w *= gamma;
+    }
+    out
+}
+
+/// The exact `f̃` of a demonstrator with per-row occupancy `x`, in the coordinates of `model`.
+fn counts(mdp: &Mdp, model: RewardModel, x: &[f64]) -> Vec<f64> {
+    model.expected_features(mdp, x).unwrap()
+}
+
+const MODELS: [RewardModel; 3] = [
+    RewardModel::States,
+    RewardModel::StateActions,
+    RewardModel::Features,
+];
+
+/// The deterministic 4×4 grid of family M1: 4 moves (+x, +y, −x, −y), moves off the grid stay,
+/// `γ = 1`, horizon 6, start in the corner 0.
+fn grid_m1() -> Mdp {
+    let side = 4;
+    let mut rows = Vec::new();
+    for s in 0..side * side {
+        let (x, y) = (s % side, s / side);
+        for (dx, dy) in [(1i64, 0i64), (0, 1), (-1, 0), (0, -1)] {
+            let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+            let next = if (0..side as i64).contains(&nx) && (0..side as i64).contains(&ny) {
+                (ny as usize) * side + nx as usize
+            } else {
+                s
+            };
+            rows.push(vec![(next, 1.0)]);
+        }
+    }
+    let mut init = vec![0.0; side * side];
+    init[0] = 1.0;
+    Mdp::builder(side * side, 4)
+        .transitions_rows(rows)
+        .rewards(Rewards::PerState(vec![0.0; side * side]))
+        .discount(1.0)
+        .horizon(Some(6))
+        .initial(init)
+        .build()
+        .unwrap()
+}
+
+/// A layered model: `layers` layers of `width` states; a state of layer `l < layers − 1` moves
+/// to random states of layer `l + 1` (2 successors per action), the last layer moves to the
+/// absorbing sink `z` (the last state). `ρ` is spread over layer 0 and the horizon is
+/// `layers + 1`, so the state at step `t ≤ layers` is in layer `t` (the sink at `t = layers`)
+/// and a potential with `Φ(z) = 0` telescopes to `−Φ(s_0)` over an episode.
+fn layered(seed: u64, layers: usize, width: usize, gamma: f64) -> Mdp {
+    let mut r = rng(seed);
+    let n = layers * width + 1;
+    let z = n - 1;
+    let mut rows = Vec::new();
+    for s in 0..n {
+        for _ in 0..2 {
+            if s == z || s / width == layers - 1 {
+                rows.push(vec![(z, 1.0)]);
+            } else {
+                let l = s / width + 1;
+                let a = l * width + r.random_range(0..width);
+                let mut b = l * width + r.random_range(0..width);
+                if b == a {
+                    b = l * width + (b - l * width + 1) % width;
+                }
+                let p = 0.2 + 0.6 * r.random::<f64>();
+                let mut row = vec![(a, p), (b, 1.0 - p)];
+                row.sort_by_key(|e| e.0);
+                rows.push(row);
+            }
+        }
+    }
+    let mut init = vec![0.0; n];
+    for s in 0..width {
+        init[s] = 1.0 / width as f64;
+    }
+    Mdp::builder(n, 2)
+        .transitions_rows(rows)
+        .rewards(Rewards::PerState(vec![0.0; n]))
+        .discount(gamma)
+        .horizon(Some(layers + 1))
+        .initial(init)
+        .build()
+        .unwrap()
+}
+
+/// `(g(θ + h u) − g(θ − h u))/(2h)` against `∇g·u`; returns `|fd − analytic|/max(1, |analytic|)`.
+fn fd_error(
+    f: &dyn Fn(&[f64]) -> (f64, Vec<f64>),
+    theta: &[f64],
+    u: &[f64],
+    h: f64,
+) -> f64 {
+    let (_, grad) = f(theta);
+    let shifted = |c: f64| -> Vec<f64> { theta.iter().zip(u).map(|(t, d)| t + c * d).collect() };
+    let fd = (f(&shifted(h)).0 - f(&shifted(-h)).0) / (2.0 * h);
+    let an = dot(&grad, u);
+    (fd - an).abs() / an.abs().max(1.0)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Finite-difference gradients (THEORY §4.4 check 1, §4.5 check 3)
+// ---------------------------------------------------------------------------------------------
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases(12)))]
+
+    /// ∇g = f̃ − μ_θ of the MCE dual matches central differences along random directions, for
+    /// every reward parameterisation, finite horizon (γ = 1 and γ = 0.8) and discounted
+    /// (γ = 0.8). Step h = 1e-4: the truncation error is O(h²·g''') ≈ 1e-8·T³ and the rounding
+    /// error O(ε|g|/h) ≈ 1e-11 (discounted: soft VI's certified 1e-12 relative error divided by
+    /// h, ≈ 1e-8), both far below the 1e-6 relative tolerance.
+    #[test]
+    fn mce_gradient_matches_finite_differences(seed in 0u64..10_000) {
+        let mut r = rng(seed);
+        for (horizon, gamma) in [(Some(5), 1.0), (Some(4), 0.8), (None, 0.8)] {
+            let mdp = garnet(seed, 7, 3, 3, horizon, gamma);
+            let demo = random_policy(&mdp, &mut r);
+            for model in MODELS {
+                let k = model.dim(&mdp).unwrap();
+                let settings = MaxCausalEntropy::new().with_reward(model);
+                let x = match horizon {
+                    Some(t) => discounted_rows(&mdp, &NonStationaryPolicy::repeat(demo.clone(), t), gamma),
+                    None => occupancy(&mdp, &demo).unwrap().unnormalised_state_action(),
+                };
+                let target = counts(&mdp, model, &x);
+                let theta = normal_vec(&mut r, k, 1.0);
+                let u = normal_vec(&mut r, k, 1.0);
+                let f = |th: &[f64]| {
+                    let g = settings.gradient(&mdp, &target, th).unwrap();
+                    (g.objective, g.gradient)
+                };
+                let e = fd_error(&f, &theta, &u, 1e-4);
+                prop_assert!(e < 1e-6, "{model:?} {horizon:?} γ={gamma}: relative error {e}");
+            }
+        }
+    }
+
+    /// ∇L = f̃ − Σ_t D_t·f of the MaxEnt log-likelihood (path-model forward pass) matches central
+    /// differences on stochastic Garnets, for every parameterisation (same step and tolerance
+    /// as above).
+    #[test]
+    fn maxent_gradient_matches_finite_differences(seed in 0u64..10_000) {
+        let mut r = rng(seed);
+        let mdp = garnet(seed, 6, 3, 2, Some(5), 1.0);
+        for model in MODELS {
+            let k = model.dim(&mdp).unwrap();
+            let settings = MaxEnt::new().with_reward(model);
+            let target = normal_vec(&mut r, k, 1.0).iter().map(|x| x.abs()).collect::<Vec<_>>();
+            let theta = normal_vec(&mut r, k, 1.0);
+            let u = normal_vec(&mut r, k, 1.0);
+            let f = |th: &[f64]| {
+                let g = settings.gradient(&mdp, &target, th).unwrap();
+                (g.objective, g.gradient)
+            };
+            let e = fd_error(&f, &theta, &u, 1e-4);
+            prop_assert!(e < 1e-6, "{model:?}: relative error {e}");
+        }
+    }
+
+    /// Concavity of the MCE dual along random lines (THEORY §4.5 check 2): second differences
+    /// g(θ + (j+1)h u) − 2g(θ + jh u) + g(θ + (j−1)h u) ≤ 1e-9·max(1, |g|) for h = 0.3 over 12
+    /// points, finite horizon and discounted. (Rounding of g is ~1e-14 relative; discounted
+    /// g carries soft VI's certified 1e-12 relative error, so 1e-9 is a safe allowance.)
+    #[test]
+    fn mce_dual_is_concave_along_random_lines(seed in 0u64..10_000) {
+        let mut r = rng(seed);
+        for (horizon, gamma) in [(Some(6), 1.0), (None, 0.7)] {
+            let mdp = garnet(seed, 6, 3, 3, horizon, gamma);
+            for model in MODELS {
+                let k = model.dim(&mdp).unwrap();
+                let settings = MaxCausalEntropy::new().with_reward(model);
+                let target = normal_vec(&mut r, k, 2.0);
+                let theta = normal_vec(&mut r, k, 2.0);
+                let u = normal_vec(&mut r, k, 1.0);
+                let g: Vec<f64> = (0..12)
+                    .map(|j| {
+                        let th: Vec<f64> = theta.iter().zip(&u).map(|(t, d)| t + 0.3 * j as f64 * d).collect();
+                        settings.gradient(&mdp, &target, &th).unwrap().objective
+                    })
+                    .collect();
+                for j in 1..11 {
+                    let second = g[j + 1] - 2.0 * g[j] + g[j - 1];
+                    prop_assert!(second <= 1e-9 * g[j].abs().max(1.0), "{model:?} {horizon:?}: {second}");
+                }
+            }
+        }
+    }
+
+    /// The identity of THEORY §4.5: for f̃ the exact counts of a random non-stationary π_D,
+    /// g(θ) = E_{π_D}[Σ_t γ^t log π_{θ,t}(a_t|s_t)], the right side computed from π_D's per-step
+    /// occupancy by `measure::finite_horizon_occupancy` and the model's log-probabilities
+    /// (relative 1e-10). Discounted analogue: g(θ) = Σ_{s,a} x_D(s,a) log π_θ(a|s) with x_D from
+    /// an occupancy solve (relative 1e-9: soft VI's certified 1e-12 error times ‖x‖₁ = 1/(1−γ)).
+    #[test]
+    fn mce_dual_equals_the_causal_log_likelihood(seed in 0u64..10_000) {
+        let mut r = rng(seed);
+        let (t, gamma) = (5, 0.9);
+        let mdp = garnet(seed, 7, 3, 3, Some(t), gamma);
+        let pi_d = random_non_stationary(&mdp, t, &mut r);
+        let fh = finite_horizon_occupancy(&mdp, &pi_d).unwrap();
+        let x = discounted_rows(&mdp, &pi_d, gamma);
+        for model in MODELS {
+            let settings = MaxCausalEntropy::new().with_reward(model);
+            let theta = normal_vec(&mut r, model.dim(&mdp).unwrap(), 1.5);
+            let g = settings.gradient(&mdp, &counts(&mdp, model, &x), &theta).unwrap().objective;
+            let m = settings.evaluate(&mdp, &theta).unwrap();
+            let mut rhs = 0.0;
+            let mut w = 1.0;
+            for step in 0..t {
+                let p = m.step_probs(step);
+                for (row, d) in fh.state_actions[step].iter().enumerate() {
+                    rhs += w * d * p[row].ln();
+                }
+                w *= gamma;
+            }
+            prop_assert!((g - rhs).abs() <= 1e-10 * rhs.abs().max(1.0), "{model:?}: {g} vs {rhs}");
+        }
+        let disc = garnet(seed, 7, 3, 3, None, gamma);
+        let pi = random_policy(&disc, &mut r);
+        let xd = occupancy(&disc, &pi).unwrap().unnormalised_state_action();
+        for model in MODELS {
+            let settings = MaxCausalEntropy::new().with_reward(model);
+            let theta = normal_vec(&mut r, model.dim(&disc).unwrap(), 1.5);
+            let g = settings.gradient(&disc, &counts(&disc, model, &xd), &theta).unwrap().objective;
+            let p = settings.evaluate(&disc, &theta).unwrap();
+            let rhs: f64 = xd.iter().zip(p.step_probs(0)).map(|(x, q)| x * q.ln()).sum();
+            prop_assert!((g - rhs).abs() <= 1e-9 * rhs.abs().max(1.0), "{model:?}: {g} vs {rhs}");
+        }
+    }
+
+    /// For deterministic dynamics MaxEnt's local policy is exactly the MCE policy (γ = 1), and
+    /// log Z^0 = V_0 (THEORY §4.4 check 3); both forward rules then give the same visitation.
+    /// Tolerance 1e-12 (the two recursions perform the same operations up to a log of 1).
+    #[test]
+    fn maxent_local_policy_is_the_mce_policy_for_deterministic_dynamics(seed in 0u64..10_000) {
+        let mut r = rng(seed);
+        let mdp = garnet(seed, 8, 3, 1, Some(6), 1.0);
+        prop_assert_eq!(PathModel::of(&mdp), PathModel::Deterministic);
+        let theta = normal_vec(&mut r, 8, 2.0);
+        let me = MaxEnt::new().evaluate(&mdp, &theta).unwrap();
+        let mce = MaxCausalEntropy::new().evaluate(&mdp, &theta).unwrap();
+        for t in 0..6 {
+            for s in 0..8 {
+                for a in 0..3 {
+                    let (p, q) = (me.policy_prob(&mdp, t, s, a), mce.policy_prob(&mdp, t, s, a));
+                    prop_assert!((p - q).abs() < 1e-12, "t={t} s={s} a={a}: {p} vs {q}");
+                }
+            }
+        }
+        for (z, v) in me.log_partition_per_state.iter().zip(&mce.values) {
+            prop_assert!((z - v).abs() < 1e-12 * v.abs().max(1.0));
+        }
+        let dyn_forward = MaxEnt::new().with_forward(MaxEntForward::Dynamics).evaluate(&mdp, &theta).unwrap();
+        for (a, b) in dyn_forward.visitation.iter().zip(&me.visitation) {
+            prop_assert!((a - b).abs() < 1e-12);
+        }
+        for (a, b) in me.visitation.iter().zip(&mce.occupancy) {
+            prop_assert!((a - b).abs() < 1e-12);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Feature matching and family M1 (THEORY §4.4 checks 2, §4.5 check 4)
+// ---------------------------------------------------------------------------------------------
+
+/// At the maximiser of the dual the model matches the target counts: f̃ from a random
+/// full-support stationary π_D (so f̃ is in the relative interior of the achievable set), three
+/// random features, finite horizon and discounted. The fit stops on ‖∇‖₂ = ‖f̃ − μ_θ‖₂ ≤ 1e-8,
+/// so feature matching is checked by recomputing μ_θ at the returned θ with a fresh evaluation.
+#[test]
+fn mce_fit_matches_the_target_features() {
+    for seed in 0..4u64 {
+        let mut r = rng(seed);
+        for horizon in [Some(6), None] {
+            let mdp = garnet(seed, 8, 3, 3, horizon, 0.8);
+            let pi = random_policy(&mdp, &mut r);
+            let x = match horizon {
+                Some(t) => discounted_rows(&mdp, &NonStationaryPolicy::repeat(pi.clone(), t), 0.8),
+                None => occupancy(&mdp, &pi).unwrap().unnormalised_state_action(),
+            };
+            let target = counts(&mdp, RewardModel::Features, &x);
+            let settings = MaxCausalEntropy::new()
+                .with_reward(RewardModel::Features)
+                .with_gradient_tolerance(1e-8);
+            let fit = settings.fit_target(&mdp, &target).unwrap();
+            assert_eq!(fit.termination, OptimTermination::GradientTolerance);
+            let mu = settings.evaluate(&mdp, &fit.theta).unwrap().expected_features;
+            let gap = mu.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            assert!(gap <= 1e-8, "seed {seed} {horizon:?}: ‖μ − f̃‖ = {gap}");
+            assert!(matches!(
+                (&fit.policy, horizon),
+                (LearnerPolicy::NonStationary(_), Some(_)) | (LearnerPolicy::Stationary(_), None)
+            ));
+        }
+    }
+}
+
+/// Σ_t Σ_s d*_t(s) KL(π*_t(·|s) ‖ π̂_t(·|s)), the KL divergence between the path distributions
+/// of two non-stationary policies from the same start (chain rule of KL).
+fn path_kl(mdp: &Mdp, star: &NonStationaryPolicy, hat: &NonStationaryPolicy) -> f64 {
+    let fh = finite_horizon_occupancy(mdp, star).unwrap();
+    let mut kl = 0.0;
+    for (t, d) in fh.states.iter().enumerate() {
+        for s in 0..mdp.n_states() {
+            for a in 0..mdp.n_actions(s) {
+                let (p, q) = (star.steps[t].prob(mdp, s, a), hat.steps[t].prob(mdp, s, a));
+                if p > 0.0 {
+                    kl += d[s] * p * (p / q).ln();
+                }
+            }
+        }
+    }
+    kl
+}
+
+/// Family M1: deterministic 4×4 grid, one-hot state features, horizon 6, f̃ the exact counts of
+/// π_{θ*} (computed by `measure::finite_horizon_occupancy` of the MCE policy of θ*). Both MaxEnt
+/// and MCE fits recover the path distribution: KL(P_θ* ‖ P_θ̂) ≤ 1e-9 and ‖μ − f̃‖₂ ≤ 1e-6.
+/// θ̂ = θ* is not tested: θ is identified only up to invariances (THEORY §4.4).
+#[test]
+fn family_m1_recovers_the_path_distribution() {
+    let mdp = grid_m1();
+    let mut r = rng(11);
+    let theta_star = normal_vec(&mut r, 16, 1.0);
+    let star = MaxCausalEntropy::new()
+        .evaluate(&mdp, &theta_star)
+        .unwrap()
+        .non_stationary_policy()
+        .unwrap();
+    let fh = finite_horizon_occupancy(&mdp, &star).unwrap();
+    let mut target = vec![0.0; 16];
+    for d in &fh.states {
+        for (t, x) in target.iter_mut().zip(d) {
+            *t += x;
+        }
+    }
+    let mce = MaxCausalEntropy::new()
+        .with_gradient_tolerance(1e-9)
+        .fit_target(&mdp, &target)
+        .unwrap();
+    let me = MaxEnt::new()
+        .with_gradient_tolerance(1e-9)
+        .fit_target(&mdp, &target)
+        .unwrap();
+    let LearnerPolicy::NonStationary(mce_policy) = &mce.policy else {
+        panic!("finite horizon gives a non-stationary policy")
+    };
+    for (name, hat, mu) in [
+        ("mce", mce_policy, &mce.model.expected_features),
+        ("maxent", &me.policy, &me.model.expected_features),
+    ] {
+        let kl = path_kl(&mdp, &star, hat);
+        assert!((0.0..=1e-9).contains(&kl.max(0.0)) && kl > -1e-12, "{name}: KL {kl}");
+        let gap = mu.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        assert!(gap <= 1e-6, "{name}: ‖μ − f̃‖ = {gap}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The risky lottery (THEORY §4.4 pitfall)
+// ---------------------------------------------------------------------------------------------
+
+/// With the lottery's true rewards θ = (0, 2, −10, 0) as state rewards, the non-causal model
+/// picks "risky" with probability (½e² + ½e⁻¹⁰)/(½e² + ½e⁻¹⁰ + 1) ≈ 0.787 (E[e^r] weighting) and
+/// the causal one with e⁻⁴/(1 + e⁻⁴) ≈ 0.018 (e^{E[r]}); closed forms to 1e-12, and the
+/// THEORY's rounded values to 5e-4.
+#[test]
+fn risky_lottery_gap() {
+    let mdp = risky_lottery().unwrap();
+    let theta = [0.0, 2.0, -10.0, 0.0];
+    let me = MaxEnt::new().evaluate(&mdp, &theta).unwrap();
+    assert_eq!(me.path_model, PathModel::StochasticApproximation);
+    let w = 0.5 * 2f64.exp() + 0.5 * (-10f64).exp();
+    let p_noncausal = me.policy_prob(&mdp, 0, 0, 1);
+    assert!((p_noncausal - w / (w + 1.0)).abs() < 1e-12);
+    assert!((p_noncausal - 0.787).abs() < 5e-4, "{p_noncausal}");
+    let mce = MaxCausalEntropy::new().evaluate(&mdp, &theta).unwrap();
+    let p_causal = mce.policy_prob(&mdp, 0, 0, 1);
+    let e4 = (-4f64).exp();
+    assert!((p_causal - e4 / (1.0 + e4)).abs() < 1e-12);
+    assert!((p_causal - 0.018).abs() < 5e-4, "{p_causal}");
+    // The dynamics-only forward pass (Algorithm 1) puts ½ of the risky mass on each outcome,
+    // the path model reweights by Z: the win gets ½e²/(½e² + ½e⁻¹⁰) of it.
+    let alg1 = MaxEnt::new()
+        .with_forward(MaxEntForward::Dynamics)
+        .evaluate(&mdp, &theta)
+        .unwrap();
+    let win = mdp.row(1, 0);
+    assert!((alg1.visitation[win] - 0.5 * p_noncausal).abs() < 1e-12);
+    let share = 0.5 * 2f64.exp() / w;
+    assert!((me.visitation[win] - share * p_noncausal).abs() < 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shaping invariance (THEORY §4.8, §4.5 check 5)
+// ---------------------------------------------------------------------------------------------
+
+/// The per-row shaping term `γ Σ_{s'} P(s'|s,a) Φ(s') − Φ(s)`.
+fn shaping_rows(mdp: &Mdp, phi: &[f64]) -> Vec<f64> {
+    (0..mdp.n_states())
+        .flat_map(|s| mdp.rows_of(s).map(move |row| (s, row)))
+        .map(|(s, row)| mdp.discount() * mdp.expect(row, phi) - phi[s])
+        .collect()
+}
+
+/// MCE with state-action rewards θ and shaped θ' = θ + (γPΦ − Φ): (a) discounted Garnet — the
+/// policy is unchanged (1e-10) and the dual at the exact counts of a random π_D is unchanged
+/// (1e-9 relative); (b) finite horizon on the layered model with Φ(sink) = 0 — the policy at
+/// every (step, state) pair that can occur (the state's own layer) and the dual are unchanged.
+/// Potential shaping telescopes to −Φ(s_0), which the ρ·V term absorbs (THEORY §4.8).
+#[test]
+fn mce_is_invariant_to_potential_shaping() {
+    let settings = MaxCausalEntropy::new().with_reward(RewardModel::StateActions);
+    for seed in 0..4u64 {
+        let mut r = rng(100 + seed);
+        // (a) discounted
+        let mdp = garnet(seed, 7, 3, 3, None, 0.85);
+        let theta = normal_vec(&mut r, mdp.n_rows(), 1.0);
+        let phi = normal_vec(&mut r, 7, 3.0);
+        let shaped: Vec<f64> = theta.iter().zip(shaping_rows(&mdp, &phi)).map(|(a, b)| a + b).collect();
+        let x = occupancy(&mdp, &random_policy(&mdp, &mut r)).unwrap().unnormalised_state_action();
+        let (p, q) = (settings.evaluate(&mdp, &theta).unwrap(), settings.evaluate(&mdp, &shaped).unwrap());
+        for (a, b) in p.step_probs(0).iter().zip(q.step_probs(0)) {
+            assert!((a - b).abs() < 1e-10);
+        }
+        let (g, gs) = (
+            settings.gradient(&mdp, &x, &theta).unwrap().objective,
+            settings.gradient(&mdp, &x, &shaped).unwrap().objective,
+        );
+        assert!((g - gs).abs() <= 1e-9 * g.abs().max(1.0), "discounted: {g} vs {gs}");
+        // (b) finite horizon, layered
+        let (layers, width) = (4, 3);
+        let lm = layered(seed, layers, width, 0.9);
+        let n = lm.n_states();
+        let theta = normal_vec(&mut r, lm.n_rows(), 1.0);
+        let mut phi = normal_vec(&mut r, n, 3.0);
+        phi[n - 1] = 0.0;
+        let shaped: Vec<f64> = theta.iter().zip(shaping_rows(&lm, &phi)).map(|(a, b)| a + b).collect();
+        let pi_d = random_non_stationary(&lm, layers + 1, &mut r);
+        let x = discounted_rows(&lm, &pi_d, 0.9);
+        let (p, q) = (settings.evaluate(&lm, &theta).unwrap(), settings.evaluate(&lm, &shaped).unwrap());
+        for t in 0..layers {
+            for s in t * width..(t + 1) * width {
+                for a in 0..2 {
+                    let (u, v) = (p.policy_prob(&lm, t, s, a), q.policy_prob(&lm, t, s, a));
+                    assert!((u - v).abs() < 1e-10, "t={t} s={s}: {u} vs {v}");
+                }
+            }
+        }
+        let (g, gs) = (
+            settings.gradient(&lm, &x, &theta).unwrap().objective,
+            settings.gradient(&lm, &x, &shaped).unwrap().objective,
+        );
+        assert!((g - gs).abs() <= 1e-10 * g.abs().max(1.0), "finite horizon: {g} vs {gs}");
+    }
+}
+
+/// MaxEnt's log-likelihood and local policy are invariant to potential shaping of the rewards
+/// under deterministic dynamics (γ = 1), where the path reward telescopes exactly: the layered
+/// construction with one successor per action, Φ(sink) = 0, f̃ the exact counts of a random
+/// π_D. (Under stochastic dynamics the approximation's path weight uses E[Φ(s')] per step and
+/// does not telescope path by path.)
+#[test]
+fn maxent_is_invariant_to_potential_shaping_for_deterministic_dynamics() {
+    let settings = MaxEnt::new().with_reward(RewardModel::StateActions);
+    for seed in 0..4u64 {
+        let mut r = rng(200 + seed);
+        let (layers, width) = (4, 3);
+        // Deterministic layered model: each action moves to one state of the next layer.
+        let n = layers * width + 1;
+        let z = n - 1;
+        let mut rows = Vec::new();
+        for s in 0..n {
+            for _ in 0..2 {
+                if s == z || s / width == layers - 1 {
+                    rows.push(vec![(z, 1.0)]);
+                } else {
+                    rows.push(vec![((s / width + 1) * width + r.random_range(0..width), 1.0)]);
+                }
+            }
+        }
+        let mut init = vec![0.0; n];
+        init[..width].iter_mut().for_each(|x| *x = 1.0 / width as f64);
+        let mdp = Mdp::builder(n, 2)
+            .transitions_rows(rows)
+            .rewards(Rewards::PerState(vec![0.0; n]))
+            .discount(1.0)
+            .horizon(Some(layers + 1))
+            .initial(init)
+            .build()
+            .unwrap();
+        let theta = normal_vec(&mut r, mdp.n_rows(), 1.0);
+        let mut phi = normal_vec(&mut r, n, 3.0);
+        phi[z] = 0.0;
+        let shaped: Vec<f64> = theta.iter().zip(shaping_rows(&mdp, &phi)).map(|(a, b)| a + b).collect();
+        let x = discounted_rows(&mdp, &random_non_stationary(&mdp, layers + 1, &mut r), 1.0);
+        let (l, ls) = (
+            settings.gradient(&mdp, &x, &theta).unwrap().objective,
+            settings.gradient(&mdp, &x, &shaped).unwrap().objective,
+        );
+        assert!((l - ls).abs() <= 1e-10 * l.abs().max(1.0), "{l} vs {ls}");
+        let (p, q) = (settings.evaluate(&mdp, &theta).unwrap(), settings.evaluate(&mdp, &shaped).unwrap());
+        for t in 0..layers {
+            for s in t * width..(t + 1) * width {
+                for a in 0..2 {
+                    assert!((p.policy_prob(&mdp, t, s, a) - q.policy_prob(&mdp, t, s, a)).abs() < 1e-10);
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input
+// ---------------------------------------------------------------------------------------------
+
+/// Non-finite θ or f̃, overflowing rewards, wrong lengths and horizon 0 are typed errors.
+#[test]
+fn bad_input_is_a_typed_error() {
+    let mdp = garnet(1, 5, 2, 2, Some(4), 1.0);
+    let mce = MaxCausalEntropy::new();
+    let me = MaxEnt::new();
+    let ok = vec![0.0; 5];
+    let nan = vec![0.0, f64::NAN, 0.0, 0.0, 0.0];
+    let inf = vec![0.0, 0.0, f64::INFINITY, 0.0, 0.0];
+    assert!(matches!(mce.gradient(&mdp, &ok, &nan), Err(Error::NonFinite { .. })));
+    assert!(matches!(mce.gradient(&mdp, &inf, &ok), Err(Error::NonFinite { .. })));
+    assert!(matches!(me.gradient(&mdp, &ok, &nan), Err(Error::NonFinite { .. })));
+    assert!(matches!(me.gradient(&mdp, &inf, &ok), Err(Error::NonFinite { .. })));
+    // Rewards near the largest double overflow the soft values: an error, never a value.
+    let huge = vec![1.7e308; 5];
+    assert!(matches!(mce.gradient(&mdp, &ok, &huge), Err(Error::NonFinite { .. })));
+    assert!(matches!(me.gradient(&mdp, &ok, &huge), Err(Error::NonFinite { .. })));
+    let disc = garnet(1, 5, 2, 2, None, 0.9);
+    assert!(matches!(mce.gradient(&disc, &ok, &huge), Err(Error::NonFinite { .. })));
+    assert!(matches!(
+        mce.gradient(&mdp, &ok, &[0.0; 3]),
+        Err(Error::Shape { what: "theta", .. })
+    ));
+    assert!(matches!(
+        mce.gradient(&mdp, &[0.0; 4], &ok),
+        Err(Error::Shape { .. })
+    ));
+    assert!(matches!(
+        mce.clone().with_horizon(0).gradient(&mdp, &ok, &ok),
+        Err(Error::Setting { name: "horizon", .. })
+    ));
+    assert!(matches!(
+        me.clone().with_horizon(0).gradient(&mdp, &ok, &ok),
+        Err(Error::Setting { name: "horizon", .. })
+    ));
+    assert!(matches!(
+        me.gradient(&disc, &ok, &ok),
+        Err(Error::Unsupported(_))
+    ));
+    assert!(matches!(
+        mce.clone().with_l2(f64::NAN).gradient(&mdp, &ok, &ok),
+        Err(Error::Setting { name: "l2", .. })
+    ));
+}
