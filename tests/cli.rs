@@ -1844,3 +1844,109 @@ fn imitate_with_online_learners() {
     let o = run(["imitate", "dagger", "--mdp", m, "--learner", "newton"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `apprentice irl maxent|mce` on a 6×6 slippery gridworld with horizon 18 (written by `env`),
+/// from 32 demonstrations of the optimal expert: with `--l2 0.01` the regularised objective has
+/// a unique maximiser, so L-BFGS stops on the gradient norm (termination
+/// "gradient-tolerance", norm ≤ 1e-6), and the document holds one finite reward per state (or
+/// per row with `--reward state-action`, per feature with `--reward features`), the policy and a
+/// finite EVD ≥ 0 (up to rounding). Horizon 0, non-finite or negative settings, a policy instead
+/// of demonstrations and a demonstration visiting state 999 exit 1 with one line naming the
+/// problem.
+#[test]
+fn irl_entropy_methods_fit_and_reject_bad_inputs() {
+    let dir = scratch("irl-entropy");
+    let mdp = dir.join("slip.json");
+    let sol = dir.join("sol.json");
+    let demos = dir.join("slip.demos");
+    let (m, s, d) = (
+        mdp.to_str().unwrap(),
+        sol.to_str().unwrap(),
+        demos.to_str().unwrap(),
+    );
+    assert_ok(&run([
+        "env",
+        "slippery-gridworld",
+        "--size",
+        "6",
+        "--horizon",
+        "18",
+        "--out",
+        m,
+    ]));
+    assert_ok(&run(["solve", m, "--out", s]));
+    assert_ok(&run([
+        "sample",
+        m,
+        "--policy",
+        s,
+        "--episodes",
+        "32",
+        "--length",
+        "18",
+        "--seed",
+        "9",
+        "--out",
+        d,
+    ]));
+    for method in ["mce", "maxent"] {
+        for (reward, field, len) in [
+            ("state", "state_rewards", 36),
+            ("state-action", "rewards", 144),
+            ("features", "weights", 36),
+        ] {
+            let o = run([
+                "irl",
+                method,
+                "--mdp",
+                m,
+                "--demos",
+                d,
+                "--l2",
+                "0.01",
+                "--reward",
+                reward,
+                "--iterations",
+                "1000",
+            ]);
+            assert_ok(&o);
+            let r = json(&o);
+            assert_eq!(r["format"], "apprentice.reward/1");
+            assert_eq!(r["method"], method);
+            let x = floats(&r[field]);
+            assert_eq!(x.len(), len, "{method} {reward}");
+            assert!(x.iter().all(|v| v.is_finite()));
+            assert_eq!(r["termination"], "gradient-tolerance", "{method} {reward}");
+            assert!(r["gradient_norm"].as_f64().unwrap() <= 1e-6);
+            assert!(r["iterations"].as_u64().unwrap() >= 1);
+            assert!(r["objective"].as_f64().unwrap().is_finite());
+            let evd = r["evd"].as_f64().unwrap();
+            assert!(evd.is_finite() && evd >= -1e-9, "{evd}");
+            assert_eq!(r["policy_probs"].as_array().unwrap().len(), 36);
+        }
+    }
+    let bad = write(
+        &dir,
+        "bad.demos",
+        "{\"states\": [0, 999], \"actions\": [1]}\n",
+    );
+    let b = bad.to_str().unwrap();
+    for method in ["mce", "maxent"] {
+        for (extra, needle) in [
+            (["--horizon", "0"], "--horizon"),
+            (["--tolerance", "nan"], "--tolerance"),
+            (["--tolerance", "inf"], "--tolerance"),
+            (["--l2", "-1"], "--l2"),
+            (["--iterations", "0"], "--iterations"),
+        ] {
+            let mut args = vec!["irl", method, "--mdp", m, "--demos", d];
+            args.extend(extra);
+            assert_one_line_error(&run(args), &[needle]);
+        }
+        assert_one_line_error(&run(["irl", method, "--mdp", m, "--demos", b]), &["999"]);
+        assert_one_line_error(
+            &run(["irl", method, "--mdp", m, "--policy", s]),
+            &["--demos"],
+        );
+    }
+}

@@ -44,14 +44,20 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn normal_vec(r: &mut ChaCha8Rng, k: usize, scale: f64) -> Vec<f64> {
-    (0..k).map(|_| scale * (2.0 * r.random::<f64>() - 1.0)).collect()
+    (0..k)
+        .map(|_| scale * (2.0 * r.random::<f64>() - 1.0))
+        .collect()
 }
 
 /// A Garnet with random state features (k = 3), a random initial distribution, and either a
 /// horizon with discount `gamma` or (horizon `None`) the discounted model.
 fn garnet(seed: u64, n: usize, a: usize, b: usize, horizon: Option<usize>, gamma: f64) -> Mdp {
     let mut r = rng(seed);
-    let base = Garnet::new(n, a, b).seed(seed).discount(0.9).build().unwrap();
+    let base = Garnet::new(n, a, b)
+        .seed(seed)
+        .discount(0.9)
+        .build()
+        .unwrap();
     let phi: Vec<f64> = (0..n * 3).map(|_| r.random::<f64>()).collect();
     let mut init: Vec<f64> = (0..n).map(|_| r.random::<f64>() + 0.05).collect();
     let z: f64 = init.iter().sum();
@@ -182,12 +188,7 @@ fn layered(seed: u64, layers: usize, width: usize, gamma: f64) -> Mdp {
 }
 
 /// `(g(θ + h u) − g(θ − h u))/(2h)` against `∇g·u`; returns `|fd − analytic|/max(1, |analytic|)`.
-fn fd_error(
-    f: &dyn Fn(&[f64]) -> (f64, Vec<f64>),
-    theta: &[f64],
-    u: &[f64],
-    h: f64,
-) -> f64 {
+fn fd_error(f: &dyn Fn(&[f64]) -> (f64, Vec<f64>), theta: &[f64], u: &[f64], h: f64) -> f64 {
     let (_, grad) = f(theta);
     let shifted = |c: f64| -> Vec<f64> { theta.iter().zip(u).map(|(t, d)| t + c * d).collect() };
     let fd = (f(&shifted(h)).0 - f(&shifted(-h)).0) / (2.0 * h);
@@ -383,8 +384,16 @@ fn mce_fit_matches_the_target_features() {
                 .with_gradient_tolerance(1e-8);
             let fit = settings.fit_target(&mdp, &target).unwrap();
             assert_eq!(fit.termination, OptimTermination::GradientTolerance);
-            let mu = settings.evaluate(&mdp, &fit.theta).unwrap().expected_features;
-            let gap = mu.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            let mu = settings
+                .evaluate(&mdp, &fit.theta)
+                .unwrap()
+                .expected_features;
+            let gap = mu
+                .iter()
+                .zip(&target)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt();
             assert!(gap <= 1e-8, "seed {seed} {horizon:?}: ‖μ − f̃‖ = {gap}");
             assert!(matches!(
                 (&fit.policy, horizon),
@@ -449,8 +458,16 @@ fn family_m1_recovers_the_path_distribution() {
         ("maxent", &me.policy, &me.model.expected_features),
     ] {
         let kl = path_kl(&mdp, &star, hat);
-        assert!((0.0..=1e-9).contains(&kl.max(0.0)) && kl > -1e-12, "{name}: KL {kl}");
-        let gap = mu.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        assert!(
+            (0.0..=1e-9).contains(&kl.max(0.0)) && kl > -1e-12,
+            "{name}: KL {kl}"
+        );
+        let gap = mu
+            .iter()
+            .zip(&target)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!(gap <= 1e-6, "{name}: ‖μ − f̃‖ = {gap}");
     }
 }
@@ -516,9 +533,18 @@ fn mce_is_invariant_to_potential_shaping() {
         let mdp = garnet(seed, 7, 3, 3, None, 0.85);
         let theta = normal_vec(&mut r, mdp.n_rows(), 1.0);
         let phi = normal_vec(&mut r, 7, 3.0);
-        let shaped: Vec<f64> = theta.iter().zip(shaping_rows(&mdp, &phi)).map(|(a, b)| a + b).collect();
-        let x = occupancy(&mdp, &random_policy(&mdp, &mut r)).unwrap().unnormalised_state_action();
-        let (p, q) = (settings.evaluate(&mdp, &theta).unwrap(), settings.evaluate(&mdp, &shaped).unwrap());
+        let shaped: Vec<f64> = theta
+            .iter()
+            .zip(shaping_rows(&mdp, &phi))
+            .map(|(a, b)| a + b)
+            .collect();
+        let x = occupancy(&mdp, &random_policy(&mdp, &mut r))
+            .unwrap()
+            .unnormalised_state_action();
+        let (p, q) = (
+            settings.evaluate(&mdp, &theta).unwrap(),
+            settings.evaluate(&mdp, &shaped).unwrap(),
+        );
         for (a, b) in p.step_probs(0).iter().zip(q.step_probs(0)) {
             assert!((a - b).abs() < 1e-10);
         }
@@ -526,7 +552,10 @@ fn mce_is_invariant_to_potential_shaping() {
             settings.gradient(&mdp, &x, &theta).unwrap().objective,
             settings.gradient(&mdp, &x, &shaped).unwrap().objective,
         );
-        assert!((g - gs).abs() <= 1e-9 * g.abs().max(1.0), "discounted: {g} vs {gs}");
+        assert!(
+            (g - gs).abs() <= 1e-9 * g.abs().max(1.0),
+            "discounted: {g} vs {gs}"
+        );
         // (b) finite horizon, layered
         let (layers, width) = (4, 3);
         let lm = layered(seed, layers, width, 0.9);
@@ -534,10 +563,17 @@ fn mce_is_invariant_to_potential_shaping() {
         let theta = normal_vec(&mut r, lm.n_rows(), 1.0);
         let mut phi = normal_vec(&mut r, n, 3.0);
         phi[n - 1] = 0.0;
-        let shaped: Vec<f64> = theta.iter().zip(shaping_rows(&lm, &phi)).map(|(a, b)| a + b).collect();
+        let shaped: Vec<f64> = theta
+            .iter()
+            .zip(shaping_rows(&lm, &phi))
+            .map(|(a, b)| a + b)
+            .collect();
         let pi_d = random_non_stationary(&lm, layers + 1, &mut r);
         let x = discounted_rows(&lm, &pi_d, 0.9);
-        let (p, q) = (settings.evaluate(&lm, &theta).unwrap(), settings.evaluate(&lm, &shaped).unwrap());
+        let (p, q) = (
+            settings.evaluate(&lm, &theta).unwrap(),
+            settings.evaluate(&lm, &shaped).unwrap(),
+        );
         for t in 0..layers {
             for s in t * width..(t + 1) * width {
                 for a in 0..2 {
@@ -550,7 +586,10 @@ fn mce_is_invariant_to_potential_shaping() {
             settings.gradient(&lm, &x, &theta).unwrap().objective,
             settings.gradient(&lm, &x, &shaped).unwrap().objective,
         );
-        assert!((g - gs).abs() <= 1e-10 * g.abs().max(1.0), "finite horizon: {g} vs {gs}");
+        assert!(
+            (g - gs).abs() <= 1e-10 * g.abs().max(1.0),
+            "finite horizon: {g} vs {gs}"
+        );
     }
 }
 
@@ -574,12 +613,17 @@ fn maxent_is_invariant_to_potential_shaping_for_deterministic_dynamics() {
                 if s == z || s / width == layers - 1 {
                     rows.push(vec![(z, 1.0)]);
                 } else {
-                    rows.push(vec![((s / width + 1) * width + r.random_range(0..width), 1.0)]);
+                    rows.push(vec![(
+                        (s / width + 1) * width + r.random_range(0..width),
+                        1.0,
+                    )]);
                 }
             }
         }
         let mut init = vec![0.0; n];
-        init[..width].iter_mut().for_each(|x| *x = 1.0 / width as f64);
+        init[..width]
+            .iter_mut()
+            .for_each(|x| *x = 1.0 / width as f64);
         let mdp = Mdp::builder(n, 2)
             .transitions_rows(rows)
             .rewards(Rewards::PerState(vec![0.0; n]))
@@ -591,18 +635,27 @@ fn maxent_is_invariant_to_potential_shaping_for_deterministic_dynamics() {
         let theta = normal_vec(&mut r, mdp.n_rows(), 1.0);
         let mut phi = normal_vec(&mut r, n, 3.0);
         phi[z] = 0.0;
-        let shaped: Vec<f64> = theta.iter().zip(shaping_rows(&mdp, &phi)).map(|(a, b)| a + b).collect();
+        let shaped: Vec<f64> = theta
+            .iter()
+            .zip(shaping_rows(&mdp, &phi))
+            .map(|(a, b)| a + b)
+            .collect();
         let x = discounted_rows(&mdp, &random_non_stationary(&mdp, layers + 1, &mut r), 1.0);
         let (l, ls) = (
             settings.gradient(&mdp, &x, &theta).unwrap().objective,
             settings.gradient(&mdp, &x, &shaped).unwrap().objective,
         );
         assert!((l - ls).abs() <= 1e-10 * l.abs().max(1.0), "{l} vs {ls}");
-        let (p, q) = (settings.evaluate(&mdp, &theta).unwrap(), settings.evaluate(&mdp, &shaped).unwrap());
+        let (p, q) = (
+            settings.evaluate(&mdp, &theta).unwrap(),
+            settings.evaluate(&mdp, &shaped).unwrap(),
+        );
         for t in 0..layers {
             for s in t * width..(t + 1) * width {
                 for a in 0..2 {
-                    assert!((p.policy_prob(&mdp, t, s, a) - q.policy_prob(&mdp, t, s, a)).abs() < 1e-10);
+                    assert!(
+                        (p.policy_prob(&mdp, t, s, a) - q.policy_prob(&mdp, t, s, a)).abs() < 1e-10
+                    );
                 }
             }
         }
@@ -622,16 +675,37 @@ fn bad_input_is_a_typed_error() {
     let ok = vec![0.0; 5];
     let nan = vec![0.0, f64::NAN, 0.0, 0.0, 0.0];
     let inf = vec![0.0, 0.0, f64::INFINITY, 0.0, 0.0];
-    assert!(matches!(mce.gradient(&mdp, &ok, &nan), Err(Error::NonFinite { .. })));
-    assert!(matches!(mce.gradient(&mdp, &inf, &ok), Err(Error::NonFinite { .. })));
-    assert!(matches!(me.gradient(&mdp, &ok, &nan), Err(Error::NonFinite { .. })));
-    assert!(matches!(me.gradient(&mdp, &inf, &ok), Err(Error::NonFinite { .. })));
+    assert!(matches!(
+        mce.gradient(&mdp, &ok, &nan),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        mce.gradient(&mdp, &inf, &ok),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        me.gradient(&mdp, &ok, &nan),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        me.gradient(&mdp, &inf, &ok),
+        Err(Error::NonFinite { .. })
+    ));
     // Rewards near the largest double overflow the soft values: an error, never a value.
     let huge = vec![1.7e308; 5];
-    assert!(matches!(mce.gradient(&mdp, &ok, &huge), Err(Error::NonFinite { .. })));
-    assert!(matches!(me.gradient(&mdp, &ok, &huge), Err(Error::NonFinite { .. })));
+    assert!(matches!(
+        mce.gradient(&mdp, &ok, &huge),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        me.gradient(&mdp, &ok, &huge),
+        Err(Error::NonFinite { .. })
+    ));
     let disc = garnet(1, 5, 2, 2, None, 0.9);
-    assert!(matches!(mce.gradient(&disc, &ok, &huge), Err(Error::NonFinite { .. })));
+    assert!(matches!(
+        mce.gradient(&disc, &ok, &huge),
+        Err(Error::NonFinite { .. })
+    ));
     assert!(matches!(
         mce.gradient(&mdp, &ok, &[0.0; 3]),
         Err(Error::Shape { what: "theta", .. })
@@ -642,11 +716,17 @@ fn bad_input_is_a_typed_error() {
     ));
     assert!(matches!(
         mce.clone().with_horizon(0).gradient(&mdp, &ok, &ok),
-        Err(Error::Setting { name: "horizon", .. })
+        Err(Error::Setting {
+            name: "horizon",
+            ..
+        })
     ));
     assert!(matches!(
         me.clone().with_horizon(0).gradient(&mdp, &ok, &ok),
-        Err(Error::Setting { name: "horizon", .. })
+        Err(Error::Setting {
+            name: "horizon",
+            ..
+        })
     ));
     assert!(matches!(
         me.gradient(&disc, &ok, &ok),

@@ -45,6 +45,10 @@ pub enum IrlMethod {
     MaxMargin,
     /// Syed & Schapire's multiplicative-weights apprenticeship learning.
     Mwal,
+    /// Ziebart et al. (2008) maximum-entropy IRL (src/cli/irl_entropy.rs).
+    Maxent,
+    /// Ziebart et al. (2010) maximum-causal-entropy IRL (src/cli/irl_entropy.rs).
+    Mce,
 }
 
 /// Arguments of `apprentice irl`.
@@ -65,7 +69,8 @@ pub struct IrlArgs {
     /// Stop when the margin / distance is at most ε (projection, max-margin).
     #[arg(long, default_value_t = 1e-2, allow_negative_numbers = true)]
     pub epsilon: f64,
-    /// Rounds (projection, max-margin: at most; mwal: exactly; ng-russell with demos: at most).
+    /// Rounds (projection, max-margin: at most; mwal: exactly; ng-russell with demos: at most;
+    /// maxent, mce: optimiser iterations, at most).
     #[arg(long, default_value_t = 100)]
     pub iterations: usize,
     /// ℓ1 penalty λ of the Ng–Russell LP.
@@ -80,6 +85,9 @@ pub struct IrlArgs {
     /// Output file for the reward (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
+    /// Options of maxent and mce.
+    #[command(flatten)]
+    pub entropy: super::irl_entropy::EntropyArgs,
 }
 
 /// The expert as given on the command line.
@@ -180,6 +188,11 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
             file.weights = Some(w);
             out.mixture.stationary.clone()
         }
+        (IrlMethod::Maxent | IrlMethod::Mce, _) => {
+            return Err(Error::Unsupported(
+                "maxent and mce run in irl_entropy".into(),
+            ))
+        }
         (IrlMethod::Mwal, _) => {
             let (mu, learn_mdp) = expert_features(mdp, expert)?;
             let out = Mwal {
@@ -204,6 +217,8 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
         IrlMethod::Projection => "projection",
         IrlMethod::MaxMargin => "max-margin",
         IrlMethod::Mwal => "mwal",
+        IrlMethod::Maxent => "maxent",
+        IrlMethod::Mce => "mce",
     }
     .into();
     file.diagnostics = diag;
@@ -212,6 +227,12 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
 
 /// Runs `apprentice irl`.
 pub fn run(args: IrlArgs, _global: Global) -> Result<(), Failure> {
+    use super::irl_entropy::{run as run_entropy, EntropyMethod};
+    match args.method {
+        IrlMethod::Maxent => return run_entropy(EntropyMethod::MaxEnt, &args, _global),
+        IrlMethod::Mce => return run_entropy(EntropyMethod::Mce, &args, _global),
+        _ => {}
+    }
     if !(args.epsilon.is_finite() && args.epsilon > 0.0) {
         return Err(Failure::msg(format!(
             "--epsilon must be a positive finite number, got {}",

@@ -387,9 +387,7 @@ impl MaxCausalEntropy {
     /// the horizon, and `ρ` their empirical start distribution (module docs).
     pub fn fit(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MceFit> {
         let horizon = self.check(mdp)?;
-        let target = self
-            .reward
-            .empirical(mdp, demos, horizon, mdp.discount())?;
+        let target = self.reward.empirical(mdp, demos, horizon, mdp.discount())?;
         let learn = mdp.with_initial(empirical_initial(mdp, demos)?)?;
         self.fit_target(&learn, &target)
     }
@@ -408,9 +406,9 @@ impl MaxCausalEntropy {
         )?;
         let model = problem.model(&max.x)?;
         let policy = match model.horizon {
-            Some(_) => LearnerPolicy::NonStationary(
-                model.non_stationary_policy().expect("finite horizon"),
-            ),
+            Some(_) => {
+                LearnerPolicy::NonStationary(model.non_stationary_policy().expect("finite horizon"))
+            }
             None => LearnerPolicy::Stationary(model.stationary_policy().expect("discounted")),
         };
         Ok(MceFit {

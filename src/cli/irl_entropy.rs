@@ -1,0 +1,241 @@
+//! `apprentice irl maxent|mce --mdp MDP --demos DEMOS [--horizon T] [--reward
+//! state|state-action|features] [--tolerance TOL] [--iterations N] [--l2 λ] --out REWARD`:
+//! MaxEnt IRL (Ziebart et al. 2008) and maximum-causal-entropy IRL (Ziebart et al. 2010),
+//! fitted by L-BFGS from the demonstrations' empirical feature counts and start distribution
+//! (see `apprentice::irl::mce` and `apprentice::irl::maxent`).
+//!
+//! The reward document holds `state_rewards` (state and feature rewards, with `weights` for the
+//! latter) or per-row `rewards` (state-action rewards), the learned policy as `policy_probs`
+//! (the stationary soft policy when discounted, step 0 of the non-stationary one with a
+//! horizon), and the diagnostics `iterations`, `evaluations`, `gradient_norm`, `objective`,
+//! `termination`, `horizon`, `reward_model` (MaxEnt also `path_model`), `seconds`, and, under the
+//! model's own reward, `evd` (the optimal policy of the learned reward, Levine et al. 2011) and
+//! `evd_soft_policy` (the learned soft policy itself).
+
+use std::time::Instant;
+
+use apprentice::io::{self, RewardFile};
+use apprentice::irl::maxent::{MaxEnt, PathModel};
+use apprentice::irl::mce::MaxCausalEntropy;
+use apprentice::irl::reward_model::RewardModel;
+use apprentice::mdp::NonStationaryPolicy;
+use apprentice::measure::{evd_of_policy, expected_value_difference, PolicyRef};
+use apprentice::{Error, Mdp, Policy};
+use clap::{Args, ValueEnum};
+use serde_json::{json, Map};
+
+use super::irl::IrlArgs;
+use super::output::{self, Failure};
+use super::Global;
+
+/// The two entropy methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EntropyMethod {
+    /// Ziebart et al. (2008).
+    MaxEnt,
+    /// Ziebart et al. (2010).
+    Mce,
+}
+
+/// Reward parameterisations on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RewardArg {
+    /// One weight per state.
+    State,
+    /// One weight per state-action row.
+    StateAction,
+    /// One weight per feature of the model's state features.
+    Features,
+}
+
+/// Options of `irl maxent` and `irl mce`.
+#[derive(Debug, Args)]
+pub struct EntropyArgs {
+    /// Horizon T (maxent, mce; default: the model's; mce without one is discounted).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Reward parameterisation (maxent, mce).
+    #[arg(long, value_enum, default_value = "state")]
+    pub reward: RewardArg,
+    /// Stop when the gradient norm is at most this (maxent, mce).
+    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
+    pub tolerance: f64,
+    /// L2 regularisation λ ≥ 0 (maxent, mce).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub l2: f64,
+}
+
+/// What a fit returns to the command.
+struct Fitted {
+    theta: Vec<f64>,
+    rewards: Vec<f64>,
+    state_rewards: Option<Vec<f64>>,
+    policy_probs: Vec<Vec<f64>>,
+    soft_evd: Option<f64>,
+    diagnostics: Map<String, serde_json::Value>,
+}
+
+fn per_state(mdp: &Mdp, p: &Policy) -> Vec<Vec<f64>> {
+    (0..mdp.n_states())
+        .map(|s| p.action_probs(mdp, s))
+        .collect()
+}
+
+fn first_step(mdp: &Mdp, p: &NonStationaryPolicy) -> Vec<Vec<f64>> {
+    per_state(mdp, &p.steps[0])
+}
+
+fn fit(
+    method: EntropyMethod,
+    mdp: &Mdp,
+    demos: &apprentice::demos::Demonstrations,
+    args: &IrlArgs,
+) -> apprentice::Result<Fitted> {
+    let e = &args.entropy;
+    let reward = match e.reward {
+        RewardArg::State => RewardModel::States,
+        RewardArg::StateAction => RewardModel::StateActions,
+        RewardArg::Features => RewardModel::Features,
+    };
+    let mut diag = Map::new();
+    diag.insert("reward_model".into(), json!(reward.name()));
+    Ok(match method {
+        EntropyMethod::Mce => {
+            let mut s = MaxCausalEntropy::new()
+                .with_reward(reward)
+                .with_l2(e.l2)
+                .with_gradient_tolerance(e.tolerance)
+                .with_max_iterations(args.iterations);
+            s.horizon = e.horizon;
+            let out = s.fit(mdp, demos)?;
+            diag.insert("horizon".into(), json!(out.model.horizon));
+            diag.insert("iterations".into(), json!(out.iterations));
+            diag.insert("evaluations".into(), json!(out.evaluations));
+            diag.insert("gradient_norm".into(), json!(out.gradient_norm));
+            diag.insert("objective".into(), json!(out.objective));
+            diag.insert("termination".into(), json!(out.termination.as_str()));
+            let eval = match out.model.horizon {
+                Some(t) => mdp.with_horizon(Some(t))?,
+                None => mdp.clone(),
+            };
+            let soft_evd = evd_of_policy(&eval, PolicyRef::from(&out.policy))
+                .ok()
+                .map(|v| v.value);
+            let policy_probs = match &out.policy {
+                apprentice::measure::LearnerPolicy::Stationary(p) => per_state(mdp, p),
+                apprentice::measure::LearnerPolicy::NonStationary(p) => first_step(mdp, p),
+            };
+            Fitted {
+                theta: out.theta,
+                rewards: out.rewards,
+                state_rewards: out.state_rewards,
+                policy_probs,
+                soft_evd,
+                diagnostics: diag,
+            }
+        }
+        EntropyMethod::MaxEnt => {
+            let mut s = MaxEnt::new()
+                .with_reward(reward)
+                .with_l2(e.l2)
+                .with_gradient_tolerance(e.tolerance)
+                .with_max_iterations(args.iterations);
+            s.horizon = e.horizon;
+            let out = s.fit(mdp, demos)?;
+            diag.insert("horizon".into(), json!(out.model.horizon));
+            diag.insert("path_model".into(), json!(PathModel::of(mdp).name()));
+            diag.insert("iterations".into(), json!(out.iterations));
+            diag.insert("evaluations".into(), json!(out.evaluations));
+            diag.insert("gradient_norm".into(), json!(out.gradient_norm));
+            diag.insert("objective".into(), json!(out.objective));
+            diag.insert("termination".into(), json!(out.termination.as_str()));
+            let eval = mdp.with_horizon(Some(out.model.horizon))?;
+            let soft_evd = evd_of_policy(&eval, PolicyRef::from(&out.policy))
+                .ok()
+                .map(|v| v.value);
+            Fitted {
+                policy_probs: first_step(mdp, &out.policy),
+                theta: out.theta,
+                rewards: out.rewards,
+                state_rewards: out.state_rewards,
+                soft_evd,
+                diagnostics: diag,
+            }
+        }
+    })
+}
+
+/// Runs `apprentice irl maxent|mce` (the common arguments were parsed by `irl`).
+pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(), Failure> {
+    let e = &args.entropy;
+    if e.horizon == Some(0) {
+        return Err(Failure::msg("--horizon must be at least 1"));
+    }
+    if !(e.tolerance.is_finite() && e.tolerance > 0.0) {
+        return Err(Failure::msg(format!(
+            "--tolerance must be a positive finite number, got {}",
+            e.tolerance
+        )));
+    }
+    if !(e.l2.is_finite() && e.l2 >= 0.0) {
+        return Err(Failure::msg(format!(
+            "--l2 must be a finite number ≥ 0, got {}",
+            e.l2
+        )));
+    }
+    if args.iterations == 0 {
+        return Err(Failure::msg("--iterations must be at least 1"));
+    }
+    let Some(demos_path) = &args.demos else {
+        return Err(Failure::msg(
+            "maxent and mce learn from demonstrations: give --demos",
+        ));
+    };
+    let file = io::read_mdp(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
+    let mdp = &file.mdp;
+    let demos = io::read_demos(demos_path).map_err(|e| Failure::reading(demos_path, e))?;
+    demos
+        .validate(mdp)
+        .map_err(|e| Failure::reading(demos_path, e.into()))?;
+    let start = Instant::now();
+    let out = fit(method, mdp, &demos, args).map_err(|e| Failure::reading(&args.mdp, e))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut doc = RewardFile {
+        method: match method {
+            EntropyMethod::MaxEnt => "maxent",
+            EntropyMethod::Mce => "mce",
+        }
+        .into(),
+        diagnostics: out.diagnostics,
+        policy_probs: Some(out.policy_probs),
+        ..RewardFile::default()
+    };
+    match (e.reward, out.state_rewards) {
+        (RewardArg::StateAction, _) | (_, None) => doc.rewards = Some(out.rewards.clone()),
+        (RewardArg::Features, Some(r)) => {
+            doc.weights = Some(out.theta);
+            doc.state_rewards = Some(r);
+        }
+        (RewardArg::State, Some(r)) => doc.state_rewards = Some(r),
+    }
+    // Against the model's own (true) reward, on the model as learned (with its horizon).
+    let eval = match doc.diagnostics.get("horizon").and_then(|h| h.as_u64()) {
+        Some(t) => mdp.with_horizon(Some(t as usize)).ok(),
+        None => Some(mdp.clone()),
+    };
+    if let Some(eval) = eval {
+        if let Ok(evd) = expected_value_difference(&eval, &out.rewards) {
+            doc.diagnostics.insert("evd".into(), json!(evd));
+        }
+    }
+    if let Some(v) = out.soft_evd {
+        doc.diagnostics.insert("evd_soft_policy".into(), json!(v));
+    }
+    doc.diagnostics.insert("seconds".into(), json!(seconds));
+    output::write_result(args.out.as_deref(), |w| {
+        io::write_reward(w, &doc).map_err(|e| Error::Io {
+            context: "writing the reward".into(),
+            source: e,
+        })
+    })
+}
