@@ -6,7 +6,12 @@
 //! L-BFGS fit to convergence, and reports the hard EVD of the fitted reward under the true one.
 //!
 //! Run: `cargo bench --bench mce_gradient [-- --sizes 16,32,64,128] [--repeats K]
-//! [--instances DIR]`.
+//! [--instances DIR] [--l2 λ] [--gradient-only]`.
+//!
+//! The fit maximises `g(θ) − (λ/2)‖θ‖²` with `λ = 1e-3` by default (`--l2`), stopping at
+//! `‖∇‖₂ ≤ 1e-6`: empirical counts under slippery dynamics are not exactly achievable by any
+//! policy, and then the unregularised dual is unbounded above (`proofs/mce_irl.md`), so "fit to
+//! convergence" needs the regulariser.
 //!
 //! Without `--instances` the instances are generated: the expert is the optimal finite-horizon
 //! policy of the true reward (backward induction, ties to the lowest action), sampled with seed
@@ -79,12 +84,16 @@ fn main() {
         .map(|v| v.split(',').map(|x| x.parse().expect("a size")).collect())
         .unwrap_or_else(|| vec![16, 32, 64, 128]);
     let fit = !args.iter().any(|a| a == "--gradient-only");
+    let l2: f64 = arg(&args, "--l2")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1e-3);
     for n in sizes {
         let (mdp, demos) = instance(n, dir.as_ref());
         let horizon = mdp.horizon().expect("finite horizon");
         let settings = MaxCausalEntropy::new()
             .with_reward(RewardModel::States)
-            .with_horizon(horizon);
+            .with_horizon(horizon)
+            .with_l2(l2);
         let target = RewardModel::States
             .empirical(&mdp, &demos, Some(horizon), mdp.discount())
             .expect("empirical counts");

@@ -31,6 +31,13 @@
 //! sampling noise is not mistaken for behaviour), and `g(θ) − (λ/2)‖θ‖²` is maximised by
 //! [`Lbfgs`] from `θ = 0`, stopping on the gradient norm.
 //!
+//! **When to regularise.** The dual is bounded above only if `f̃` lies in the closure of the
+//! set of achievable `μ_π` (`proofs/mce_irl.md`, item 5). Exact expectations always do;
+//! *empirical* counts under stochastic dynamics usually do not (they need not satisfy the flow
+//! constraints), and then `g` grows without bound along a separating direction and the fit ends
+//! at `max_iterations` with a huge objective. Use `l2 > 0` for such data (the objective is then
+//! strongly concave with a unique maximiser, where `f̃ − μ_θ = λθ`).
+//!
 //! ```
 //! use apprentice::irl::mce::MaxCausalEntropy;
 //! use apprentice::mdp::{Mdp, Rewards};
