@@ -145,7 +145,7 @@ pub struct MceProblem<'a> {
 impl MceProblem<'_> {
     /// The regularised dual and its gradient at `θ` (as [`MaxCausalEntropy::gradient`]).
     pub fn gradient(&mut self, theta: &[f64]) -> Result<MceGradient> {
-        let mut model = self.model(theta)?;
+        let mut model = self.evaluate(theta, true)?;
         let out = self.settings.dual(&self.target, theta, &model);
         self.buffer = std::mem::take(&mut model.policies);
         if self.horizon.is_none() {
@@ -156,6 +156,10 @@ impl MceProblem<'_> {
 
     /// The soft-optimal model of `θ` (as [`MaxCausalEntropy::evaluate`]).
     pub fn model(&mut self, theta: &[f64]) -> Result<MceModel> {
+        self.evaluate(theta, false)
+    }
+
+    fn evaluate(&mut self, theta: &[f64], prune: bool) -> Result<MceModel> {
         self.settings.evaluate_with(
             self.mdp,
             &self.passes,
@@ -163,6 +167,7 @@ impl MceProblem<'_> {
             theta,
             self.warm.clone(),
             std::mem::take(&mut self.buffer),
+            prune,
         )
     }
 }
@@ -282,10 +287,15 @@ impl MaxCausalEntropy {
     /// The soft-optimal model of `θ` on `mdp` (module docs), from the model's `ρ`.
     pub fn evaluate(&self, mdp: &Mdp, theta: &[f64]) -> Result<MceModel> {
         let horizon = self.check(mdp)?;
-        self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None, Vec::new())
+        self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta, None, Vec::new(), false)
     }
 
-    /// Evaluates `θ`, reusing `buffer` (any length) for the per-step policies.
+    /// Evaluates `θ`, reusing `buffer` (any length) for the per-step policies. With `prune`
+    /// (gradients only) the finite-horizon passes skip the states that cannot be occupied at
+    /// each step: `log_partition`, `occupancy` and `expected_features` are bitwise unchanged,
+    /// but `values` off the support of `ρ` and the policies of unreachable (step, state) pairs
+    /// are unspecified.
+    #[allow(clippy::too_many_arguments)]
     fn evaluate_with(
         &self,
         mdp: &Mdp,
@@ -294,6 +304,7 @@ impl MaxCausalEntropy {
         theta: &[f64],
         warm: Option<Vec<f64>>,
         buffer: Vec<f64>,
+        prune: bool,
     ) -> Result<MceModel> {
         let rewards = self.reward.row_rewards(mdp, theta)?;
         let g = mdp.discount();
@@ -302,8 +313,8 @@ impl MaxCausalEntropy {
                 let mut pol = buffer;
                 // Every entry is overwritten by the backward pass.
                 pol.resize(t * mdp.n_rows(), 0.0);
-                let v0 = passes.soft_backward(&rewards, t, g, &mut pol)?;
-                let occ = passes.forward(&pol, mdp.initial(), t, g)?;
+                let v0 = passes.soft_backward(&rewards, t, g, &mut pol, prune)?;
+                let occ = passes.forward(&pol, mdp.initial(), t, g, prune)?;
                 (v0, pol, occ, 0)
             }
             None => {

@@ -40,6 +40,9 @@ pub(crate) struct Passes<'a> {
     tr_ptr: Vec<usize>,
     tr_row: Vec<u32>,
     tr_prob: Vec<f64>,
+    /// `prefix[t] = 1 + max{s : s reachable from supp ρ in at most t steps}`, until it stops
+    /// growing (later steps use the last entry).
+    prefix: Vec<usize>,
 }
 
 /// Splits `rows` (one entry per state-action row) and `states` (one per state) into aligned
@@ -49,7 +52,7 @@ fn blocks<'s, T: Send, U: Send>(
     states: &'s mut [T],
     rows: &'s mut [U],
 ) -> Vec<(usize, &'s mut [T], &'s mut [U])> {
-    let n = mdp.n_states();
+    let n = states.len();
     let off = mdp.offsets();
     let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
     let (mut st, mut rw) = (states, rows);
@@ -94,6 +97,17 @@ impl<'a> Passes<'a> {
             tr_ptr,
             tr_row,
             tr_prob,
+            prefix: reachable_prefixes(mdp),
+        }
+    }
+
+    /// The states `0..live(t)` are the only ones that can be occupied at step `t` (all states
+    /// when not pruning).
+    fn live(&self, t: usize, prune: bool) -> usize {
+        if prune {
+            self.prefix[t.min(self.prefix.len() - 1)]
+        } else {
+            self.mdp.n_states()
         }
     }
 
@@ -142,13 +156,17 @@ impl<'a> Passes<'a> {
     }
 
     /// The finite-horizon soft Bellman recursion (module docs) for per-row `rewards`: writes
-    /// `π_t` into `policies[t·rows .. (t+1)·rows]` and returns `V_0`.
+    /// `π_t` into `policies[t·rows .. (t+1)·rows]` and returns `V_0`. With `prune`, step `t`
+    /// only computes the states `0..live(t)` (those that can be occupied at step `t` and the
+    /// states below them): `ρ·V_0` and every value the forward pass reads are unchanged
+    /// (bitwise), while `V_t` and `π_t` of the skipped states are left unspecified.
     pub(crate) fn soft_backward(
         &self,
         rewards: &[f64],
         horizon: usize,
         gamma: f64,
         policies: &mut [f64],
+        prune: bool,
     ) -> Result<Vec<f64>> {
         let mdp = self.mdp;
         let (n, rows) = (mdp.n_states(), mdp.n_rows());
@@ -157,7 +175,9 @@ impl<'a> Passes<'a> {
         let mut v_next = vec![0.0; n];
         let mut v = vec![0.0; n];
         for t in (0..horizon).rev() {
-            let pol_t = &mut policies[t * rows..(t + 1) * rows];
+            let m = self.live(t, prune);
+            let pol_t = &mut policies[t * rows..t * rows + off[m]];
+            let vm = &mut v[..m];
             let work = |s0: usize, vs: &mut [f64], pol: &mut [f64]| -> bool {
                 let base = off[s0];
                 let mut finite = true;
@@ -176,15 +196,15 @@ impl<'a> Passes<'a> {
                 finite
             };
             let finite = if self.parallel() {
-                blocks(mdp, &mut v, pol_t)
+                blocks(mdp, vm, pol_t)
                     .into_par_iter()
                     .map(|(s0, vs, pol)| work(s0, vs, pol))
                     .reduce(|| true, |a, b| a && b)
             } else {
-                work(0, &mut v, pol_t)
+                work(0, vm, pol_t)
             };
             if !finite {
-                let s = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+                let s = v[..m].iter().position(|x| !x.is_finite()).unwrap_or(0);
                 return Err(Error::NonFinite {
                     context: format!("soft Bellman recursion, step {t}, state {s}"),
                 });
@@ -194,7 +214,7 @@ impl<'a> Passes<'a> {
         Ok(v_next)
     }
 
-    /// `d_{t+1} = Pᵀ w` by a gather over the transposed matrix.
+    /// `d_{t+1} = Pᵀ w` by a gather over the transposed matrix (for the states of `out`).
     fn propagate(&self, w: &[f64], out: &mut [f64]) {
         let gather = |s0: usize, o: &mut [f64]| {
             for (j, x) in o.iter_mut().enumerate() {
@@ -213,13 +233,16 @@ impl<'a> Passes<'a> {
     }
 
     /// The forward pass (module docs): returns `Σ_{t<T} γ^t d_t(s,a)` per row for the
-    /// per-step policies `policies[t·rows ..]` from `initial`.
+    /// per-step policies `policies[t·rows ..]` from `initial`. With `prune`, step `t` touches
+    /// only the states `0..live(t)` (the others have `d_t = 0`; `initial` must be the model's
+    /// `ρ`, whose support defines `live`).
     pub(crate) fn forward(
         &self,
         policies: &[f64],
         initial: &[f64],
         horizon: usize,
         gamma: f64,
+        prune: bool,
     ) -> Result<Vec<f64>> {
         let mdp = self.mdp;
         let rows = mdp.n_rows();
@@ -230,6 +253,7 @@ impl<'a> Passes<'a> {
         let mut weight = 1.0;
         for t in 0..horizon {
             let pol_t = &policies[t * rows..(t + 1) * rows];
+            let m = self.live(t, prune);
             let step = |s0: usize, ds: &mut [f64], ws: &mut [f64], os: &mut [f64]| {
                 let base = off[s0];
                 for (j, &dj) in ds.iter().enumerate() {
@@ -243,7 +267,7 @@ impl<'a> Passes<'a> {
             };
             if self.parallel() {
                 let mut dd = std::mem::take(&mut d);
-                let b1 = blocks(mdp, &mut dd, &mut w);
+                let b1 = blocks(mdp, &mut dd[..m], &mut w[..off[m]]);
                 let mut occ_chunks = Vec::with_capacity(b1.len());
                 let mut rest = occ.as_mut_slice();
                 for (s0, ds, _) in &b1 {
@@ -257,10 +281,13 @@ impl<'a> Passes<'a> {
                     .for_each(|((s0, ds, ws), os)| step(s0, ds, ws, os));
                 d = dd;
             } else {
-                step(0, &mut d, &mut w, &mut occ);
+                step(0, &mut d[..m], &mut w[..off[m]], &mut occ[..off[m]]);
             }
             if t + 1 < horizon {
-                self.propagate(&w, &mut d);
+                // States at or beyond live(t + 1) keep d = 0: no row below off[live(t)]
+                // reaches them.
+                let m1 = self.live(t + 1, prune);
+                self.propagate(&w, &mut d[..m1]);
                 if let Some(s) = d.iter().position(|x| !x.is_finite()) {
                     return Err(Error::NonFinite {
                         context: format!("forward visitation pass, step {}, state {s}", t + 1),
@@ -361,6 +388,38 @@ impl<'a> Passes<'a> {
     }
 }
 
+/// `prefix[t] = 1 + max{s : dist(s) ≤ t}`, `dist` the breadth-first distance from the support
+/// of `ρ` over all transitions; the list stops when it stops growing. A state is occupied at step
+/// `t` only if `dist(s) ≤ t`, so only the states `0..prefix[t]` can be. Cost O(nnz).
+fn reachable_prefixes(mdp: &Mdp) -> Vec<usize> {
+    let n = mdp.n_states();
+    let mut dist = vec![u32::MAX; n];
+    let mut frontier: Vec<usize> = (0..n).filter(|&s| mdp.initial()[s] > 0.0).collect();
+    frontier.iter().for_each(|&s| dist[s] = 0);
+    let mut prefix = vec![frontier.iter().max().map_or(0, |m| m + 1)];
+    let mut d = 0u32;
+    while !frontier.is_empty() {
+        d += 1;
+        let mut next = Vec::new();
+        for &s in &frontier {
+            for row in mdp.rows_of(s) {
+                for &j in mdp.successors(row).0 {
+                    let j = j as usize;
+                    if dist[j] == u32::MAX {
+                        dist[j] = d;
+                        next.push(j);
+                    }
+                }
+            }
+        }
+        let last = *prefix.last().unwrap_or(&0);
+        let grown = next.iter().map(|s| s + 1).max().unwrap_or(0).max(last);
+        prefix.push(grown);
+        frontier = next;
+    }
+    prefix
+}
+
 /// `log Σ_i exp(x_i)` with max subtraction; NaN in, NaN out.
 #[inline]
 pub(crate) fn log_sum_exp(x: &[f64]) -> f64 {
@@ -380,6 +439,28 @@ mod tests {
     use crate::measure::finite_horizon_occupancy;
     use crate::plan::soft::SoftFiniteHorizon;
 
+    /// Pruning to the reachable prefix changes nothing the gradient uses: on the slippery
+    /// gridworld from the corner (where the prefix grows by about n states per step) the pruned
+    /// passes give bitwise the same occupancy and the same V_0 on the support of ρ.
+    #[test]
+    fn pruned_passes_are_bitwise_identical() {
+        let mdp = crate::envs::SlipperyGridworld::new(7)
+            .horizon(Some(12))
+            .build()
+            .unwrap();
+        let p = Passes::new(&mdp);
+        assert!(p.prefix[0] == 1 && p.prefix[3] < mdp.n_states());
+        let rows = mdp.n_rows();
+        let r: Vec<f64> = (0..rows).map(|i| ((i * 7919) % 13) as f64 * 0.1).collect();
+        let (mut a, mut b) = (vec![0.0; 12 * rows], vec![0.0; 12 * rows]);
+        let va = p.soft_backward(&r, 12, 0.9, &mut a, false).unwrap();
+        let vb = p.soft_backward(&r, 12, 0.9, &mut b, true).unwrap();
+        assert_eq!(va[0], vb[0]);
+        let oa = p.forward(&a, mdp.initial(), 12, 0.9, false).unwrap();
+        let ob = p.forward(&b, mdp.initial(), 12, 0.9, true).unwrap();
+        assert_eq!(oa, ob);
+    }
+
     /// The backward pass equals plan::soft's soft backward induction (a separate
     /// implementation) and the forward pass equals measure's finite-horizon occupancy.
     #[test]
@@ -395,7 +476,7 @@ mod tests {
         let p = Passes::new(&mdp);
         let rows = mdp.n_rows();
         let mut pol = vec![0.0; 5 * rows];
-        let v0 = p.soft_backward(mdp.rewards(), 5, 0.8, &mut pol).unwrap();
+        let v0 = p.soft_backward(mdp.rewards(), 5, 0.8, &mut pol, false).unwrap();
         let reference = SoftFiniteHorizon::new(1.0).solve(&mdp).unwrap();
         for (a, b) in v0.iter().zip(&reference.values[0]) {
             assert!((a - b).abs() < 1e-12);
@@ -405,7 +486,7 @@ mod tests {
             .collect();
         assert_eq!(steps.len(), reference.policy.steps.len());
         let nsp = NonStationaryPolicy { steps };
-        let occ = p.forward(&pol, mdp.initial(), 5, 0.8).unwrap();
+        let occ = p.forward(&pol, mdp.initial(), 5, 0.8, false).unwrap();
         let fh = finite_horizon_occupancy(&mdp, &nsp).unwrap();
         let mut expect = vec![0.0; rows];
         let mut w = 1.0;
