@@ -156,6 +156,21 @@ pub struct MaxEntModel {
 }
 
 /// The answer of [`MaxEnt::fit`] with its evidence.
+///
+/// ```
+/// use apprentice::demos::Sampling;
+/// use apprentice::envs::Garnet;
+/// use apprentice::irl::maxent::MaxEnt;
+/// // Demonstrations of a uniform policy on a deterministic Garnet (b = 1); with a small L2
+/// // penalty the maximiser is unique and L-BFGS stops on the gradient norm.
+/// let mdp = Garnet::new(6, 2, 1).seed(2).build()?.with_horizon(Some(5))?;
+/// let pi = apprentice::Policy::uniform(&mdp);
+/// let demos = Sampling::new(40, 5).seed(1).sample(&mdp, &pi)?;
+/// let fit = MaxEnt::new().with_l2(1e-2).fit(&mdp, &demos)?;
+/// assert!(fit.termination.converged() && fit.gradient_norm <= 1e-6);
+/// assert_eq!(fit.policy.steps.len(), 5);
+/// # Ok::<(), apprentice::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaxEntFit {
     /// The fitted `θ`.
@@ -270,9 +285,9 @@ impl MaxEnt {
         ensure_finite(&expected_features, "expected path features")?;
         let mut policies = Vec::with_capacity(horizon * mdp.n_rows());
         for (t, za) in log_za.iter().enumerate() {
-            for s in 0..mdp.n_states() {
+            for (s, lz) in log_z[t].iter().enumerate() {
                 for row in mdp.rows_of(s) {
-                    policies.push((za[row] - log_z[t][s]).exp());
+                    policies.push((za[row] - lz).exp());
                 }
             }
         }

@@ -28,6 +28,9 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::mdp::{dot_gather, Mdp};
 
+/// `(log Z^t per state for t = 0..=T, log Z^t_a per row for t = 0..T)`.
+pub(crate) type LogPartitions = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
 /// States per parallel task.
 const BLOCK: usize = 2048;
 /// Smallest number of rows swept in parallel.
@@ -305,7 +308,7 @@ impl<'a> Passes<'a> {
         &self,
         rewards: &[f64],
         horizon: usize,
-    ) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>)> {
+    ) -> Result<LogPartitions> {
         let mdp = self.mdp;
         let n = mdp.n_states();
         let (rp, ci, pv) = mdp.csr();
@@ -476,7 +479,9 @@ mod tests {
         let p = Passes::new(&mdp);
         let rows = mdp.n_rows();
         let mut pol = vec![0.0; 5 * rows];
-        let v0 = p.soft_backward(mdp.rewards(), 5, 0.8, &mut pol, false).unwrap();
+        let v0 = p
+            .soft_backward(mdp.rewards(), 5, 0.8, &mut pol, false)
+            .unwrap();
         let reference = SoftFiniteHorizon::new(1.0).solve(&mdp).unwrap();
         for (a, b) in v0.iter().zip(&reference.values[0]) {
             assert!((a - b).abs() < 1e-12);
