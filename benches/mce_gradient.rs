@@ -123,19 +123,17 @@ fn main() {
             gradient_norm = out.gradient_norm;
             evd = expected_value_difference(&mdp, &out.rewards).expect("EVD");
         }
+        // Keys in the documented order (serde_json's map would sort them); NaN prints as null.
+        let num = |x: f64| serde_json::Value::from(x).to_string();
         println!(
-            "{}",
-            serde_json::json!({
-                "impl": "apprentice",
-                "n": n,
-                "states": mdp.n_states(),
-                "horizon": horizon,
-                "gradient_seconds": best,
-                "fit_seconds": fit_seconds,
-                "iterations": iterations,
-                "gradient_norm": gradient_norm,
-                "evd": evd,
-            })
+            "{{\"impl\":\"apprentice\",\"n\":{n},\"states\":{},\"horizon\":{horizon},\
+             \"gradient_seconds\":{},\"fit_seconds\":{},\"iterations\":{iterations},\
+             \"gradient_norm\":{},\"evd\":{}}}",
+            mdp.n_states(),
+            num(best),
+            num(fit_seconds),
+            num(gradient_norm),
+            num(evd),
         );
     }
 }
