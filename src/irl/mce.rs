@@ -5,7 +5,7 @@
 //! Bellman policy:
 //! - *finite horizon* `T` (steps `t = 0..T`): `V_T = 0`, `Q_t = r_θ + γ P V_{t+1}`,
 //!   `V_t(s) = log Σ_a exp Q_t(s,a)`, `π_t(a|s) = exp(Q_t(s,a) − V_t(s))`, computed in log space
-//!   with max subtraction ([`soft_passes`](super::soft_passes)); `γ` is the model's discount
+//!   with max subtraction (the crate-internal `irl::soft_passes`); `γ` is the model's discount
 //!   (THEORY writes the undiscounted `γ = 1` case, which is a model with discount 1);
 //! - *discounted* (no horizon): `V` is the fixed point of the γ-contraction
 //!   `V(s) = log Σ_a exp(r_θ(s,a) + γ P V(s,a))`, found by

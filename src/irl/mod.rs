@@ -8,7 +8,8 @@
 //! - [`apprenticeship`]: shared pieces (mixtures of policies, planning for `R = w·φ`).
 //! - [`maxent`]: MaxEnt IRL (Ziebart et al. 2008), log-space partition functions.
 //! - [`mce`]: maximum-causal-entropy IRL (Ziebart et al. 2010), the soft Bellman dual.
-//! - [`reward_model`], [`soft_passes`]: their reward parameterisations and shared passes.
+//! - [`reward_model`]: their reward parameterisations (`soft_passes`: their shared log-space
+//!   passes, crate-internal).
 
 pub mod abbeel_ng;
 pub mod apprenticeship;
@@ -19,4 +20,4 @@ pub mod mwal_lp;
 pub mod ng_russell;
 pub mod ng_russell_trajectories;
 pub mod reward_model;
-pub mod soft_passes;
+pub(crate) mod soft_passes;

@@ -15,7 +15,7 @@
 //! `f̃ = (1/m) Σ_i Σ_{t < L_i} γ^t f_t`, where for state-based variants `f_t = f(s_t)` runs over the
 //! trajectory's recorded states and `L_i = min(#states, H)`, and for state-action rows `f_t`
 //! runs over the acted pairs and `L_i = min(#steps, H)` — the convention of
-//! [`FeatureEstimator`](crate::demos::FeatureEstimator), which gives the same numbers with
+//! [`FeatureEstimator`], which gives the same numbers with
 //! explicit one-hot features. With `H = T` and trajectories of at least `T` steps this is the
 //! unbiased estimate of the model's `E[Σ_{t<T} γ^t f(s_t,a_t)]`.
 //!
