@@ -187,8 +187,11 @@ fn layered(seed: u64, layers: usize, width: usize, gamma: f64) -> Mdp {
         .unwrap()
 }
 
+/// An objective returning its value and gradient.
+type Objective<'a> = &'a dyn Fn(&[f64]) -> (f64, Vec<f64>);
+
 /// `(g(θ + h u) − g(θ − h u))/(2h)` against `∇g·u`; returns `|fd − analytic|/max(1, |analytic|)`.
-fn fd_error(f: &dyn Fn(&[f64]) -> (f64, Vec<f64>), theta: &[f64], u: &[f64], h: f64) -> f64 {
+fn fd_error(f: Objective<'_>, theta: &[f64], u: &[f64], h: f64) -> f64 {
     let (_, grad) = f(theta);
     let shifted = |c: f64| -> Vec<f64> { theta.iter().zip(u).map(|(t, d)| t + c * d).collect() };
     let fd = (f(&shifted(h)).0 - f(&shifted(-h)).0) / (2.0 * h);
