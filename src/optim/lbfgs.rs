@@ -410,8 +410,8 @@ mod tests {
             )
             .unwrap();
         let lse = max.x.iter().map(|v| v.exp()).sum::<f64>().ln();
-        for i in 0..3 {
-            assert!(((max.x[i] - lse).exp() - p[i]).abs() < 1e-11);
+        for (theta, target) in max.x.iter().zip(p) {
+            assert!(((theta - lse).exp() - target).abs() < 1e-11);
         }
         // The maximum value is −H(p) (the negative entropy).
         let neg_entropy: f64 = p.iter().map(|q| q * q.ln()).sum();
