@@ -78,3 +78,35 @@ pub fn leak(discount: f64, leak: f64) -> Result<Mdp> {
         .discount(discount)
         .build()?)
 }
+
+/// Bayesian-IRL family B1 (THEORY §4.7): three states on a line, two actions, γ = 0.8.
+/// Action 0 ("left") moves to `max(s − 1, 0)` with probability 0.8 and stays with 0.2; action 1
+/// ("right") moves to `min(s + 1, 2)` with probability 0.8 and stays with 0.2 (at an end, the
+/// move is a stay). Every reward is 0 (the true reward is unknown to the test: BIRL infers it)
+/// and the start distribution is uniform. Returns the model and the six demonstration pairs
+/// `(state, action)` of an expert that heads right and once, in the middle, goes left:
+/// `(0,1), (1,1), (2,1), (2,1), (1,0), (0,1)`.
+///
+/// Used with the grid `{−1, −½, 0, ½, 1}³` (δ = ½, `R_max` = 1), a uniform prior and α = 2:
+/// 125 rewards, small enough to enumerate the exact posterior.
+pub fn bayes_b1() -> Result<(Mdp, Vec<(usize, usize)>)> {
+    let mut rows = Vec::new();
+    for s in 0..3usize {
+        for target in [s.saturating_sub(1), (s + 1).min(2)] {
+            if target == s {
+                rows.push(vec![(s, 1.0)]);
+            } else {
+                let mut r = vec![(s, 0.2), (target, 0.8)];
+                r.sort_by_key(|x| x.0);
+                rows.push(r);
+            }
+        }
+    }
+    let mdp = Mdp::builder(3, 2)
+        .transitions_rows(rows)
+        .rewards(Rewards::PerState(vec![0.0; 3]))
+        .discount(0.8)
+        .initial(vec![1.0 / 3.0; 3])
+        .build()?;
+    Ok((mdp, vec![(0, 1), (1, 1), (2, 1), (2, 1), (1, 0), (0, 1)]))
+}

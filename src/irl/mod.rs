@@ -6,9 +6,11 @@
 //! - [`abbeel_ng`]: Abbeel & Ng (2004) apprenticeship learning, max-margin and projection.
 //! - [`mwal`], [`mwal_lp`]: Syed & Schapire's MWAL and the LP form of the same game.
 //! - [`apprenticeship`]: shared pieces (mixtures of policies, planning for `R = w·φ`).
+//! - [`birl`]: Bayesian IRL (Ramachandran & Amir 2007) with PolicyWalk.
 
 pub mod abbeel_ng;
 pub mod apprenticeship;
+pub mod birl;
 pub mod mwal;
 pub mod mwal_lp;
 pub mod ng_russell;
