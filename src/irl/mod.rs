@@ -7,10 +7,13 @@
 //! - [`mwal`], [`mwal_lp`]: Syed & Schapire's MWAL and the LP form of the same game.
 //! - [`apprenticeship`]: shared pieces (mixtures of policies, planning for `R = w·φ`).
 //! - [`birl`]: Bayesian IRL (Ramachandran & Amir 2007) with PolicyWalk.
+//! - [`mlirl`], [`mlirl_em`]: maximum-likelihood IRL (Babeş-Vroman et al. 2011) and its EM
+//!   over several intentions.
 
 pub mod abbeel_ng;
 pub mod apprenticeship;
 pub mod birl;
+pub mod mlirl;
 pub mod mwal;
 pub mod mwal_lp;
 pub mod ng_russell;

@@ -1,0 +1,776 @@
+//! Maximum-likelihood IRL (MLIRL; Babeş-Vroman, Marivate, Subramanian & Littman, ICML 2011),
+//! THEORY §4.6, `proofs/mlirl.md`.
+//!
+//! **Model.** A linear reward `R_θ(s,a) = θ·φ(s,a)` (state features are lifted to every action
+//! of the state; a model without features gets one-hot state features), and the Boltzmann
+//! policy `π_θ(a|s) = e^{βQ_θ(s,a)}/Σ_b e^{βQ_θ(s,b)}` where `Q_θ` uses the Boltzmann-mean
+//! backup `⊗_a Q(s,a) = Σ_a π(a|s)Q(s,a)`:
+//! - **finite horizon** (the default, [`Horizon::Auto`] / [`Horizon::Finite`]): `V_T = 0`,
+//!   `Q_t = R_θ + γPV_{t+1}`, `V_t = ⊗Q_t` for `t = T−1, …, 0` — an exact backward pass; the
+//!   policy is non-stationary and a demonstration's `t`-th pair is scored by `π_t`;
+//! - **discounted** ([`Horizon::Discounted`]): the fixed point `Q = R_θ + γP⊗Q`, by iteration.
+//!   The Boltzmann mean is **not** a sup-norm non-expansion (Asadi & Littman 2017), so the
+//!   iteration need not converge and the fixed point need not be unique. The iteration stops
+//!   when `‖Q_{k+1} − Q_k‖∞ ≤ fixed_point_tolerance·max(1, ‖Q_k‖∞)`; if that has not happened
+//!   after `max_sweeps` sweeps, or any value is non-finite, the result is an
+//!   [`Error::Solver`] — never a silent answer.
+//!
+//! **Likelihood.** `L(θ) = Σ_v w_v log π_θ(a_v|s_v)` over weighted visits `v` ([`Visit`]).
+//! **Gradient** (THEORY §4.6 (D)): `∇ log π(a|s) = β[∇Q(s,a) − Σ_b π(b|s)∇Q(s,b)]`, and `∇Q`
+//! solves the linear fixed point
+//! `∇Q(s,a) = φ(s,a) + γΣ_{s'}P(s'|s,a)Σ_{a'}π(a'|s')[1 + β(Q(s',a') − ⊗Q(s'))]∇Q(s',a')`.
+//! It is computed in adjoint (reverse) form, one pass for all `k` features: with
+//! `D(s,a) = ∂L/∂Q(s,a)` held fixed `= β(W(s,a) − W(s)π(a|s))` (`W` the visit weights),
+//! `G = D + Jᵀ G` where `J` is the Jacobian of `Q ↦ γP⊗Q`, and `∇L = Σ_{(s,a)} G(s,a)φ(s,a)`.
+//! Finite horizon: a forward recursion `G_t = D_t + (∂⊗Q_t)ᵀ γPᵀ G_{t−1}` (exact). Discounted:
+//! `G(s,a) = D(s,a) + b(s,a)u(s)` with `b = π[1 + β(Q − ⊗Q)]` and `u` the solution of the
+//! `n × n` system `(I − γMᵀ)u = γPᵀD`, `M(s,s') = Σ_{a} b(s,a)P(s'|s,a)`; its true residual is
+//! checked and a large one is an error (`I − γM` may be singular when the Boltzmann mean
+//! expands).
+//!
+//! **Optimisation.** L-BFGS ([`crate::optim::Lbfgs`], monotone: accepted steps never decrease
+//! `L`) from `restarts` starting points — `θ = 0` (or the given start) and seeded uniform draws
+//! from `[−init_scale, init_scale]^k` — because `L` is not concave. The best run is kept and
+//! every run is reported.
+//!
+//! **Cost.** One evaluation of `(L, ∇L)`: finite horizon O(T·(nnz(P) + m·k)); discounted
+//! O(sweeps·nnz(P) + m·k) plus one sparse solve with the `n × n` matrix `M` (nnz ≤ nnz(P)).
+//! L-BFGS needs usually one evaluation per iteration.
+//!
+//! ```
+//! use apprentice::irl::mlirl::{Horizon, Mlirl, Visit};
+//! use apprentice::mdp::{FeatureMap, Mdp, Rewards};
+//! // One state, two self-loop actions with features (1) and (0): with horizon 1 the
+//! // likelihood of 3× action 0 and 1× action 1 is maximised where π(0) = σ(βθ) = 3/4.
+//! let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
+//!     .rewards(Rewards::PerRow(vec![0.0, 0.0])).discount(0.9)
+//!     .features(FeatureMap::rows(2, 1, vec![1.0, 0.0])?).build()?;
+//! let visits = [Visit::new(0, 0, 0, 3.0), Visit::new(0, 0, 1, 1.0)];
+//! let fit = Mlirl::new().with_horizon(Horizon::Finite(1)).with_restarts(1).fit(&mdp, &visits)?;
+//! assert!((fit.theta[0] - 3.0f64.ln()).abs() < 1e-5); // β = 1: θ = ln 3
+//! # Ok::<(), apprentice::Error>(())
+//! ```
+
+use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::demos::Demonstrations;
+use crate::error::{Error, Result};
+use crate::mdp::features::FeatureDomain;
+use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::optim::{Lbfgs, Maximum};
+use crate::plan::linear::{solve_discounted, transpose, LinearSolver};
+
+/// One weighted demonstrated decision: action `action` in state `state` at step `time`
+/// (`time` is ignored by the discounted model).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Visit {
+    /// Step within its trajectory, from 0.
+    pub time: usize,
+    /// State.
+    pub state: usize,
+    /// Action.
+    pub action: usize,
+    /// Weight `w ≥ 0` (1 for an observed pair).
+    pub weight: f64,
+}
+
+impl Visit {
+    /// A visit `(time, state, action, weight)`.
+    pub fn new(time: usize, state: usize, action: usize, weight: f64) -> Visit {
+        Visit {
+            time,
+            state,
+            action,
+            weight,
+        }
+    }
+}
+
+/// The visits of each trajectory of `demos` (weight 1, `time` = position in the trajectory).
+pub fn trajectory_visits(demos: &Demonstrations) -> Vec<Vec<Visit>> {
+    demos
+        .trajectories()
+        .iter()
+        .map(|t| {
+            t.pairs()
+                .enumerate()
+                .map(|(i, (s, a))| Visit::new(i, s as usize, a as usize, 1.0))
+                .collect()
+        })
+        .collect()
+}
+
+/// Which Boltzmann model is fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Horizon {
+    /// Finite horizon: the model's horizon if it has one, otherwise the longest demonstration
+    /// (`1 + max time` of the visits).
+    #[default]
+    Auto,
+    /// Finite horizon `T ≥ 1` (every visit needs `time < T`).
+    Finite(usize),
+    /// The discounted fixed point (module docs; needs a discount below 1).
+    Discounted,
+}
+
+/// The Boltzmann-mean model at one `θ`: `Q`, log-policy and values, per step (finite horizon:
+/// `steps = T`, index `t·m + row`) or stationary (`steps = 1`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoltzmannModel {
+    /// Number of stored steps (`T`, or 1 for the discounted model).
+    pub steps: usize,
+    /// Whether this is the discounted (stationary) model.
+    pub discounted: bool,
+    /// `Q_t(row)`.
+    pub q: Vec<f64>,
+    /// `log π_t(row)`.
+    pub log_policy: Vec<f64>,
+    /// `V_t(s) = ⊗Q_t(s)`, `steps × n`.
+    pub values: Vec<f64>,
+    /// Sweeps of the discounted fixed-point iteration (0 in finite horizon).
+    pub sweeps: usize,
+    /// Final `‖Q_{k+1} − Q_k‖∞` of the discounted iteration (0 in finite horizon).
+    pub residual: f64,
+}
+
+impl BoltzmannModel {
+    /// `π_t(a|s)` for a visit at step `t` (stationary models ignore `t`).
+    pub fn log_prob(&self, mdp: &Mdp, t: usize, s: usize, a: usize) -> f64 {
+        let t = if self.discounted { 0 } else { t };
+        self.log_policy[t * mdp.n_rows() + mdp.row(s, a)]
+    }
+
+    /// The policy as a non-stationary policy (finite horizon) or a repeated stationary one.
+    pub fn policy(&self, mdp: &Mdp) -> Result<NonStationaryPolicy> {
+        let m = mdp.n_rows();
+        let steps = (0..self.steps)
+            .map(|t| {
+                Policy::stochastic(
+                    mdp,
+                    self.log_policy[t * m..(t + 1) * m]
+                        .iter()
+                        .map(|x| x.exp())
+                        .collect(),
+                )
+            })
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        if self.discounted {
+            Ok(NonStationaryPolicy::repeat(steps[0].clone(), 1))
+        } else {
+            let p = NonStationaryPolicy { steps };
+            Ok(p)
+        }
+    }
+
+    /// The first step's (or the stationary) policy.
+    pub fn first_policy(&self, mdp: &Mdp) -> Result<Policy> {
+        let m = mdp.n_rows();
+        Ok(Policy::stochastic(
+            mdp,
+            self.log_policy[..m].iter().map(|x| x.exp()).collect(),
+        )?)
+    }
+}
+
+/// Settings of MLIRL (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mlirl {
+    /// Boltzmann inverse temperature `β > 0`. Default 1.
+    pub beta: f64,
+    /// Finite horizon (default, [`Horizon::Auto`]) or discounted.
+    pub horizon: Horizon,
+    /// Discounted model: relative stopping threshold of the fixed-point iteration. Default 1e-12.
+    pub fixed_point_tolerance: f64,
+    /// Discounted model: sweep limit, beyond which the iteration is reported as not converged.
+    /// Default 100 000.
+    pub max_sweeps: usize,
+    /// Number of starting points (≥ 1). Default 4.
+    pub restarts: usize,
+    /// Half-width of the box the random starting points are drawn from. Default 1.
+    pub init_scale: f64,
+    /// Seed of the random starting points. Default 0.
+    pub seed: u64,
+    /// First starting point (default `θ = 0`).
+    pub initial: Option<Vec<f64>>,
+    /// The optimiser.
+    pub optimiser: Lbfgs,
+}
+
+impl Default for Mlirl {
+    fn default() -> Self {
+        Mlirl {
+            beta: 1.0,
+            horizon: Horizon::Auto,
+            fixed_point_tolerance: 1e-12,
+            max_sweeps: 100_000,
+            restarts: 4,
+            init_scale: 1.0,
+            seed: 0,
+            initial: None,
+            optimiser: Lbfgs::new().gradient_tolerance(1e-8),
+        }
+    }
+}
+
+/// One optimiser run from one starting point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MlirlRun {
+    /// The starting point.
+    pub start: Vec<f64>,
+    /// The optimiser's answer (`x` = θ, `value` = L(θ)).
+    pub maximum: Maximum,
+}
+
+/// The answer of [`Mlirl::fit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MlirlOutcome {
+    /// The best `θ` over all runs.
+    pub theta: Vec<f64>,
+    /// `L(θ)`.
+    pub log_likelihood: f64,
+    /// `‖∇L(θ)‖₂`.
+    pub gradient_norm: f64,
+    /// The learned per-row reward `θ·φ(s,a)`.
+    pub rewards: Vec<f64>,
+    /// Index of the best run in `runs`.
+    pub best_run: usize,
+    /// Every run, in order.
+    pub runs: Vec<MlirlRun>,
+    /// The horizon used (`None`: discounted).
+    pub horizon: Option<usize>,
+}
+
+/// A fitted problem: the model, the lifted features and the resolved horizon.
+#[derive(Debug, Clone)]
+pub struct MlirlProblem<'a> {
+    mdp: &'a Mdp,
+    /// Row features, `m × k` row-major.
+    phi: Vec<f64>,
+    k: usize,
+    beta: f64,
+    /// `None` for the discounted model.
+    horizon: Option<usize>,
+    fixed_point_tolerance: f64,
+    max_sweeps: usize,
+}
+
+/// Row features of the model: its feature map lifted to rows, or one-hot states.
+pub fn row_features(mdp: &Mdp) -> (Vec<f64>, usize) {
+    match mdp.features() {
+        Some(f) => {
+            let k = f.dim();
+            match f.domain() {
+                FeatureDomain::Rows => (f.data().to_vec(), k),
+                FeatureDomain::States => {
+                    let mut out = Vec::with_capacity(mdp.n_rows() * k);
+                    for s in 0..mdp.n_states() {
+                        for _ in mdp.rows_of(s) {
+                            out.extend_from_slice(f.row(s));
+                        }
+                    }
+                    (out, k)
+                }
+            }
+        }
+        None => {
+            let n = mdp.n_states();
+            let mut out = vec![0.0; mdp.n_rows() * n];
+            for row in 0..mdp.n_rows() {
+                out[row * n + mdp.state_of_row(row)] = 1.0;
+            }
+            (out, n)
+        }
+    }
+}
+
+/// Checks visits against the model (and the horizon); returns `1 + max time`.
+fn check_visits(mdp: &Mdp, visits: &[Visit], horizon: Option<usize>) -> Result<usize> {
+    let mut t_max = 0;
+    for (i, v) in visits.iter().enumerate() {
+        if v.state >= mdp.n_states() || v.action >= mdp.n_actions(v.state) {
+            return Err(Error::setting(
+                "visits",
+                format!(
+                    "visit {i}: state {}, action {} does not exist in the model",
+                    v.state, v.action
+                ),
+            ));
+        }
+        if !(v.weight.is_finite() && v.weight >= 0.0) {
+            return Err(Error::setting(
+                "visits",
+                format!(
+                    "visit {i}: weight {} is not a finite non-negative number",
+                    v.weight
+                ),
+            ));
+        }
+        if let Some(h) = horizon {
+            if v.time >= h {
+                return Err(Error::setting(
+                    "visits",
+                    format!("visit {i}: step {} is beyond the horizon {h}", v.time),
+                ));
+            }
+        }
+        t_max = t_max.max(v.time + 1);
+    }
+    Ok(t_max)
+}
+
+fn lse(beta: f64, q: &[f64]) -> f64 {
+    let m = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    m + q.iter().map(|x| (beta * (x - m)).exp()).sum::<f64>().ln() / beta
+}
+
+/// The Boltzmann policy of one state: writes `log π` and returns `⊗Q`.
+fn boltzmann_state(beta: f64, q: &[f64], log_pi: &mut [f64]) -> f64 {
+    let z = lse(beta, q);
+    let mut v = 0.0;
+    for (lp, &x) in log_pi.iter_mut().zip(q) {
+        *lp = beta * (x - z);
+        v += lp.exp() * x;
+    }
+    v
+}
+
+impl<'a> MlirlProblem<'a> {
+    /// The lifted features of this problem (`m × k`, row-major) and `k`.
+    pub fn features(&self) -> (&[f64], usize) {
+        (&self.phi, self.k)
+    }
+
+    /// The horizon (`None`: discounted).
+    pub fn horizon(&self) -> Option<usize> {
+        self.horizon
+    }
+
+    /// `R_θ(row) = θ·φ(row)`.
+    pub fn rewards(&self, theta: &[f64]) -> Vec<f64> {
+        self.phi
+            .chunks_exact(self.k)
+            .map(|f| f.iter().zip(theta).map(|(a, b)| a * b).sum())
+            .collect()
+    }
+
+    /// The Boltzmann-mean model at `θ` (errors if the discounted iteration does not converge).
+    pub fn model(&self, theta: &[f64]) -> Result<BoltzmannModel> {
+        if theta.len() != self.k {
+            return Err(Error::Shape {
+                what: "theta",
+                expected: self.k,
+                found: theta.len(),
+            });
+        }
+        crate::error::ensure_finite(theta, "MLIRL θ")?;
+        let mdp = self.mdp;
+        let (n, m, g, beta) = (mdp.n_states(), mdp.n_rows(), mdp.discount(), self.beta);
+        let r = self.rewards(theta);
+        match self.horizon {
+            Some(t_len) => {
+                let mut q = vec![0.0; t_len * m];
+                let mut lp = vec![0.0; t_len * m];
+                let mut values = vec![0.0; t_len * n];
+                let mut next = vec![0.0; n];
+                for t in (0..t_len).rev() {
+                    let (qt, lpt) = (&mut q[t * m..(t + 1) * m], &mut lp[t * m..(t + 1) * m]);
+                    for row in 0..m {
+                        qt[row] = r[row] + g * mdp.expect(row, &next);
+                    }
+                    for s in 0..n {
+                        let rows = mdp.rows_of(s);
+                        values[t * n + s] =
+                            boltzmann_state(beta, &qt[rows.clone()], &mut lpt[rows]);
+                    }
+                    next.copy_from_slice(&values[t * n..(t + 1) * n]);
+                }
+                if q.iter().chain(&lp).any(|x| !x.is_finite()) {
+                    return Err(Error::NonFinite {
+                        context: "MLIRL finite-horizon Boltzmann backup".into(),
+                    });
+                }
+                Ok(BoltzmannModel {
+                    steps: t_len,
+                    discounted: false,
+                    q,
+                    log_policy: lp,
+                    values,
+                    sweeps: 0,
+                    residual: 0.0,
+                })
+            }
+            None => {
+                let mut q = vec![0.0; m];
+                let mut lp = vec![0.0; m];
+                let mut v = vec![0.0; n];
+                let mut sweeps = 0;
+                loop {
+                    for s in 0..n {
+                        let rows = mdp.rows_of(s);
+                        v[s] = boltzmann_state(beta, &q[rows.clone()], &mut lp[rows]);
+                    }
+                    let mut diff = 0.0f64;
+                    let mut scale = 0.0f64;
+                    for row in 0..m {
+                        let x = r[row] + g * mdp.expect(row, &v);
+                        diff = diff.max((x - q[row]).abs());
+                        scale = scale.max(q[row].abs());
+                        q[row] = x;
+                    }
+                    sweeps += 1;
+                    if !diff.is_finite() {
+                        return Err(Error::NonFinite {
+                            context: format!(
+                                "MLIRL discounted Boltzmann iteration, sweep {sweeps}"
+                            ),
+                        });
+                    }
+                    if diff <= self.fixed_point_tolerance * scale.max(1.0) {
+                        for s in 0..n {
+                            let rows = mdp.rows_of(s);
+                            v[s] = boltzmann_state(beta, &q[rows.clone()], &mut lp[rows]);
+                        }
+                        return Ok(BoltzmannModel {
+                            steps: 1,
+                            discounted: true,
+                            q,
+                            log_policy: lp,
+                            values: v,
+                            sweeps,
+                            residual: diff,
+                        });
+                    }
+                    if sweeps >= self.max_sweeps {
+                        return Err(Error::Solver {
+                            method: "MLIRL",
+                            reason: format!(
+                                "the discounted Boltzmann-mean iteration did not converge in {sweeps} sweeps (last change {diff:e}); the Boltzmann mean is not a non-expansion — lower β or the reward scale, or use a finite horizon"
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// Dense visit weights `W_t(row)` (`steps × m`).
+    fn weights(&self, visits: &[Visit], steps: usize) -> Vec<f64> {
+        let m = self.mdp.n_rows();
+        let mut w = vec![0.0; steps * m];
+        for v in visits {
+            let t = if self.horizon.is_some() { v.time } else { 0 };
+            w[t * m + self.mdp.row(v.state, v.action)] += v.weight;
+        }
+        w
+    }
+
+    /// `L = Σ_v w_v log π(a_v|s_v)` under `model`.
+    pub fn log_likelihood(&self, model: &BoltzmannModel, visits: &[Visit]) -> f64 {
+        visits
+            .iter()
+            .filter(|v| v.weight != 0.0)
+            .map(|v| v.weight * model.log_prob(self.mdp, v.time, v.state, v.action))
+            .sum()
+    }
+
+    /// `(L(θ), ∇L(θ))` (module docs: the adjoint of the linear fixed point).
+    pub fn value_and_gradient(&self, theta: &[f64], visits: &[Visit]) -> Result<(f64, Vec<f64>)> {
+        let model = self.model(theta)?;
+        let ll = self.log_likelihood(&model, visits);
+        let grad = self.gradient(&model, visits)?;
+        if !ll.is_finite() {
+            return Err(Error::NonFinite {
+                context: "MLIRL log-likelihood".into(),
+            });
+        }
+        Ok((ll, grad))
+    }
+
+    /// `∇L` at the model's `θ`.
+    pub fn gradient(&self, model: &BoltzmannModel, visits: &[Visit]) -> Result<Vec<f64>> {
+        let mdp = self.mdp;
+        let (n, m, g, beta) = (mdp.n_states(), mdp.n_rows(), mdp.discount(), self.beta);
+        let w = self.weights(visits, model.steps);
+        // D_t(row) = β(W_t(row) − W_t(s)π_t(row)).
+        let direct = |t: usize, out: &mut [f64]| {
+            for s in 0..n {
+                let rows = mdp.rows_of(s);
+                let ws: f64 = w[t * m + rows.start..t * m + rows.end].iter().sum();
+                for row in rows {
+                    out[row] =
+                        beta * (w[t * m + row] - ws * model.log_policy[t * m + row].exp());
+                }
+            }
+        };
+        // b_t(row) = π_t(row)[1 + β(Q_t(row) − V_t(s))], the derivative of ⊗.
+        let bmean = |t: usize, row: usize, s: usize| {
+            let i = t * m + row;
+            model.log_policy[i].exp() * (1.0 + beta * (model.q[i] - model.values[t * n + s]))
+        };
+        let mut total = vec![0.0; m]; // Σ_t G_t(row)
+        let mut gt = vec![0.0; m];
+        if !model.discounted {
+            let mut u = vec![0.0; n];
+            for t in 0..model.steps {
+                direct(t, &mut gt);
+                if t > 0 {
+                    for s in 0..n {
+                        for row in mdp.rows_of(s) {
+                            gt[row] += u[s] * bmean(t, row, s);
+                        }
+                    }
+                }
+                for (a, b) in total.iter_mut().zip(&gt) {
+                    *a += b;
+                }
+                // u_{t+1}(s') = γ Σ_row G_t(row) P(s'|row).
+                u.iter_mut().for_each(|x| *x = 0.0);
+                for (row, &x) in gt.iter().enumerate() {
+                    if x != 0.0 {
+                        let (idx, p) = mdp.successors(row);
+                        for (&j, &pj) in idx.iter().zip(p) {
+                            u[j as usize] += g * pj * x;
+                        }
+                    }
+                }
+            }
+        } else {
+            direct(0, &mut gt);
+            let mut rhs = vec![0.0; n];
+            for (row, &x) in gt.iter().enumerate() {
+                let (idx, p) = mdp.successors(row);
+                for (&j, &pj) in idx.iter().zip(p) {
+                    rhs[j as usize] += g * pj * x;
+                }
+            }
+            let mmat = boltzmann_transition(mdp, |row, s| bmean(0, row, s))?;
+            let mt = transpose(&mmat);
+            let target = 1e-12 * rhs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
+            let (u, rep) = solve_discounted(&mt, g, &rhs, LinearSolver::Auto, target)?;
+            if !(rep.residual <= 1e-8 * rhs.iter().fold(1.0f64, |a, x| a.max(x.abs()))) {
+                return Err(Error::Solver {
+                    method: "MLIRL",
+                    reason: format!(
+                        "the gradient's linear system (I − γMᵀ)u = γPᵀD left residual {:e}; the Boltzmann-mean Jacobian may be singular here",
+                        rep.residual
+                    ),
+                });
+            }
+            for s in 0..n {
+                for row in mdp.rows_of(s) {
+                    gt[row] += u[s] * bmean(0, row, s);
+                }
+            }
+            total.copy_from_slice(&gt);
+        }
+        let mut grad = vec![0.0; self.k];
+        for (row, &x) in total.iter().enumerate() {
+            if x != 0.0 {
+                for (gi, f) in grad.iter_mut().zip(&self.phi[row * self.k..(row + 1) * self.k]) {
+                    *gi += x * f;
+                }
+            }
+        }
+        crate::error::ensure_finite(&grad, "MLIRL gradient")?;
+        Ok(grad)
+    }
+}
+
+/// `M(s, s') = Σ_{row ∈ rows(s)} b(row, s)·P(s'|row)` as a sparse `n × n` matrix (row sums 1,
+/// entries possibly negative).
+fn boltzmann_transition(
+    mdp: &Mdp,
+    b: impl Fn(usize, usize) -> f64,
+) -> Result<SparseRowMat<u32, f64>> {
+    let n = mdp.n_states();
+    let mut row_ptr = Vec::with_capacity(n + 1);
+    row_ptr.push(0u32);
+    let mut cols: Vec<u32> = Vec::new();
+    let mut vals: Vec<f64> = Vec::new();
+    let mut pairs: Vec<(u32, f64)> = Vec::new();
+    for s in 0..n {
+        pairs.clear();
+        for row in mdp.rows_of(s) {
+            let c = b(row, s);
+            let (idx, p) = mdp.successors(row);
+            pairs.extend(idx.iter().zip(p).map(|(&j, &pj)| (j, c * pj)));
+        }
+        pairs.sort_by_key(|x| x.0);
+        let start = cols.len();
+        for &(j, x) in &pairs {
+            if cols.len() > start && *cols.last().expect("non-empty") == j {
+                *vals.last_mut().expect("non-empty") += x;
+            } else {
+                cols.push(j);
+                vals.push(x);
+            }
+        }
+        row_ptr.push(cols.len() as u32);
+    }
+    let sym = SymbolicSparseRowMat::new_checked(n, n, row_ptr, None, cols);
+    Ok(SparseRowMat::new(sym, vals))
+}
+
+impl Mlirl {
+    /// Default settings (see the field docs).
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Sets `β`.
+    pub fn with_beta(mut self, beta: f64) -> Self {
+        self.beta = beta;
+        self
+    }
+    /// Sets the horizon mode.
+    pub fn with_horizon(mut self, horizon: Horizon) -> Self {
+        self.horizon = horizon;
+        self
+    }
+    /// Sets the number of starting points.
+    pub fn with_restarts(mut self, restarts: usize) -> Self {
+        self.restarts = restarts;
+        self
+    }
+    /// Sets the seed of the random starting points.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Sets the first starting point.
+    pub fn with_initial(mut self, theta: Vec<f64>) -> Self {
+        self.initial = Some(theta);
+        self
+    }
+    /// Sets the optimiser.
+    pub fn with_optimiser(mut self, optimiser: Lbfgs) -> Self {
+        self.optimiser = optimiser;
+        self
+    }
+
+    /// Checks the settings, resolves the horizon against the model and the visits, and lifts
+    /// the features.
+    pub fn problem<'a>(&self, mdp: &'a Mdp, visits: &[Visit]) -> Result<MlirlProblem<'a>> {
+        if !(self.beta.is_finite() && self.beta > 0.0) {
+            return Err(Error::setting(
+                "beta",
+                format!("must be a positive finite number, got {}", self.beta),
+            ));
+        }
+        if !(self.fixed_point_tolerance.is_finite() && self.fixed_point_tolerance > 0.0) {
+            return Err(Error::setting(
+                "fixed_point_tolerance",
+                format!(
+                    "must be a positive finite number, got {}",
+                    self.fixed_point_tolerance
+                ),
+            ));
+        }
+        if self.max_sweeps == 0 {
+            return Err(Error::setting("max_sweeps", "must be at least 1"));
+        }
+        if self.restarts == 0 {
+            return Err(Error::setting("restarts", "must be at least 1"));
+        }
+        if !(self.init_scale.is_finite() && self.init_scale >= 0.0) {
+            return Err(Error::setting(
+                "init_scale",
+                format!("must be finite and non-negative, got {}", self.init_scale),
+            ));
+        }
+        self.optimiser.check()?;
+        let horizon = match self.horizon {
+            Horizon::Finite(0) => {
+                return Err(Error::setting("horizon", "must be at least 1"));
+            }
+            Horizon::Finite(h) => Some(h),
+            Horizon::Discounted => {
+                crate::plan::require_discounted(mdp, "discounted MLIRL")?;
+                None
+            }
+            Horizon::Auto => Some(match mdp.horizon() {
+                Some(h) => h,
+                None => check_visits(mdp, visits, None)?.max(1),
+            }),
+        };
+        check_visits(mdp, visits, horizon)?;
+        let (phi, k) = row_features(mdp);
+        if let Some(init) = &self.initial {
+            if init.len() != k {
+                return Err(Error::Shape {
+                    what: "initial θ",
+                    expected: k,
+                    found: init.len(),
+                });
+            }
+            crate::error::ensure_finite(init, "initial θ")?;
+        }
+        Ok(MlirlProblem {
+            mdp,
+            phi,
+            k,
+            beta: self.beta,
+            horizon,
+            fixed_point_tolerance: self.fixed_point_tolerance,
+            max_sweeps: self.max_sweeps,
+        })
+    }
+
+    /// The starting points: `initial` (or 0) and `restarts − 1` seeded uniform draws.
+    pub fn starts(&self, k: usize) -> Vec<Vec<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut out = vec![self.initial.clone().unwrap_or_else(|| vec![0.0; k])];
+        for _ in 1..self.restarts {
+            out.push(
+                (0..k)
+                    .map(|_| self.init_scale * (2.0 * rng.random::<f64>() - 1.0))
+                    .collect(),
+            );
+        }
+        out
+    }
+
+    /// Maximises `L(θ)` over the visits from every starting point; keeps the best.
+    pub fn fit(&self, mdp: &Mdp, visits: &[Visit]) -> Result<MlirlOutcome> {
+        let problem = self.problem(mdp, visits)?;
+        let mut runs = Vec::new();
+        for start in self.starts(problem.k) {
+            let maximum = self.optimiser.maximise(
+                |x, grad| {
+                    let (v, g) = problem.value_and_gradient(x, visits)?;
+                    grad.copy_from_slice(&g);
+                    Ok(v)
+                },
+                start.clone(),
+            )?;
+            runs.push(MlirlRun { start, maximum });
+        }
+        let best_run = (0..runs.len())
+            .max_by(|&a, &b| {
+                runs[a]
+                    .maximum
+                    .value
+                    .total_cmp(&runs[b].maximum.value)
+                    .then(b.cmp(&a))
+            })
+            .expect("at least one run");
+        let best = &runs[best_run].maximum;
+        Ok(MlirlOutcome {
+            theta: best.x.clone(),
+            log_likelihood: best.value,
+            gradient_norm: best.gradient_norm,
+            rewards: problem.rewards(&best.x),
+            best_run,
+            horizon: problem.horizon,
+            runs,
+        })
+    }
+
+    /// [`fit`](Self::fit) on demonstrations (validated; every pair has weight 1).
+    pub fn fit_demos(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MlirlOutcome> {
+        demos.validate(mdp)?;
+        let visits: Vec<Visit> = trajectory_visits(demos).into_iter().flatten().collect();
+        self.fit(mdp, &visits)
+    }
+}
