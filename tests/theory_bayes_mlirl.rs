@@ -323,3 +323,338 @@ fn b1_tv_over_seeds() {
     println!("TV over seeds: {tvs:.4?}; mean {mean:.4}");
     assert!(mean < 0.02);
 }
+
+// ---------------------------------------------------------------------------------------------
+// MLIRL and EM
+// ---------------------------------------------------------------------------------------------
+
+use apprentice::irl::mlirl::{Horizon, Mlirl, MlirlProblem, Visit};
+use apprentice::irl::mlirl_em::MlirlEm;
+use apprentice::mdp::FeatureMap;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A Garnet model with `k` seeded random state features in [−1, 1].
+fn featured_garnet(n: usize, a: usize, k: usize, discount: f64, seed: u64) -> Mdp {
+    let mdp = Garnet::new(n, a, 3).discount(discount).seed(seed).build().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
+    let data: Vec<f64> = (0..n * k).map(|_| 2.0 * rng.random::<f64>() - 1.0).collect();
+    mdp.with_features(Some(FeatureMap::states(n, k, data).unwrap()))
+        .unwrap()
+}
+
+fn random_visits(mdp: &Mdp, horizon: usize, count: usize, seed: u64) -> Vec<Visit> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let s = rng.random_range(0..mdp.n_states());
+            Visit::new(
+                rng.random_range(0..horizon),
+                s,
+                rng.random_range(0..mdp.n_actions(s)),
+                0.5 + rng.random::<f64>(),
+            )
+        })
+        .collect()
+}
+
+/// Central differences of `L` along each coordinate, step `h`.
+fn fd_gradient(p: &MlirlProblem<'_>, theta: &[f64], visits: &[Visit], h: f64) -> Vec<f64> {
+    (0..theta.len())
+        .map(|i| {
+            let mut a = theta.to_vec();
+            let mut b = theta.to_vec();
+            a[i] += h;
+            b[i] -= h;
+            let la = p.value_and_gradient(&a, visits).unwrap().0;
+            let lb = p.value_and_gradient(&b, visits).unwrap().0;
+            (la - lb) / (2.0 * h)
+        })
+        .collect()
+}
+
+/// THEORY §4.6 check 1 (finite horizon): the adjoint gradient equals central finite
+/// differences (h = 1e-5, truncation O(h²)·L''' ≈ 1e-9) to 1e-6 relative, on Garnet models with
+/// random features, θ and visit weights.
+#[test]
+fn mlirl_gradient_matches_finite_differences_finite_horizon() {
+    for seed in 0..3u64 {
+        let mdp = featured_garnet(6, 3, 3, 0.9, seed);
+        let visits = random_visits(&mdp, 5, 40, seed);
+        let p = Mlirl::new()
+            .with_beta(1.3)
+            .with_horizon(Horizon::Finite(5))
+            .problem(&mdp, &visits)
+            .unwrap();
+        let theta = [0.7, -1.1, 0.4];
+        let g = p.value_and_gradient(&theta, &visits).unwrap().1;
+        let fd = fd_gradient(&p, &theta, &visits, 1e-5);
+        for i in 0..3 {
+            assert!(
+                (g[i] - fd[i]).abs() <= 1e-6 * (1.0 + fd[i].abs()),
+                "seed {seed}, i {i}: {} vs {}",
+                g[i],
+                fd[i]
+            );
+        }
+    }
+}
+
+/// THEORY §4.6 check 1 (discounted, β·scale small so the Boltzmann-mean iteration converges):
+/// the gradient from the linear fixed point equals central finite differences to 1e-6.
+#[test]
+fn mlirl_gradient_matches_finite_differences_discounted() {
+    for seed in 0..3u64 {
+        let mdp = featured_garnet(6, 3, 3, 0.7, seed);
+        let visits = random_visits(&mdp, 1, 40, seed);
+        let p = Mlirl::new()
+            .with_beta(0.5)
+            .with_horizon(Horizon::Discounted)
+            .problem(&mdp, &visits)
+            .unwrap();
+        let theta = [0.5, -0.3, 0.8];
+        let g = p.value_and_gradient(&theta, &visits).unwrap().1;
+        let fd = fd_gradient(&p, &theta, &visits, 1e-5);
+        for i in 0..3 {
+            assert!(
+                (g[i] - fd[i]).abs() <= 1e-6 * (1.0 + fd[i].abs()),
+                "seed {seed}, i {i}: {} vs {}",
+                g[i],
+                fd[i]
+            );
+        }
+    }
+}
+
+/// The exact visitation `d_t(s)π_t(a|s)` of the Boltzmann policy of `θ` from the model's start
+/// distribution, as visits (a forward pass written out here).
+fn exact_visitation(mdp: &Mdp, p: &MlirlProblem<'_>, theta: &[f64], horizon: usize) -> Vec<Visit> {
+    let model = p.model(theta).unwrap();
+    let mut d = mdp.initial().to_vec();
+    let mut out = Vec::new();
+    for t in 0..horizon {
+        let mut next = vec![0.0; mdp.n_states()];
+        for s in 0..mdp.n_states() {
+            for a in 0..mdp.n_actions(s) {
+                let w = d[s] * model.log_prob(mdp, t, s, a).exp();
+                out.push(Visit::new(t, s, a, w));
+                let (idx, pr) = mdp.successors(mdp.row(s, a));
+                for (&j, &q) in idx.iter().zip(pr) {
+                    next[j as usize] += w * q;
+                }
+            }
+        }
+        d = next;
+    }
+    out
+}
+
+/// THEORY §4.6 check 2 (well-specified): with weights equal to the exact visitation of
+/// π_{θ*}, `L(θ) = Σ_{t,s} d_t(s) Σ_a π_{θ*,t}(a|s) log π_{θ,t}(a|s)` is maximised at θ* (Gibbs'
+/// inequality per (t, s)), so `∇L(θ*) = 0` to 1e-8; and θ* beats nearby points. The same
+/// holds for the discounted model with any state weights.
+#[test]
+fn mlirl_gradient_vanishes_at_truth_when_well_specified() {
+    let mdp = featured_garnet(7, 3, 3, 0.9, 4);
+    let theta_star = [1.0, -0.5, 0.3];
+    let p = Mlirl::new()
+        .with_horizon(Horizon::Finite(6))
+        .problem(&mdp, &[])
+        .unwrap();
+    let visits = exact_visitation(&mdp, &p, &theta_star, 6);
+    let (l_star, g) = p.value_and_gradient(&theta_star, &visits).unwrap();
+    let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(norm < 1e-8, "finite horizon: ‖∇L(θ*)‖ = {norm:e}");
+    for dir in [[0.05, 0.0, 0.0], [0.0, -0.05, 0.0], [0.02, 0.02, -0.03]] {
+        let th: Vec<f64> = theta_star.iter().zip(dir).map(|(a, b)| a + b).collect();
+        assert!(p.value_and_gradient(&th, &visits).unwrap().0 < l_star);
+    }
+    // Discounted: stationary policy, weights d(s)π*(a|s) for arbitrary d.
+    let mdp = mdp.with_discount(0.6).unwrap();
+    let p = Mlirl::new()
+        .with_beta(0.7)
+        .with_horizon(Horizon::Discounted)
+        .problem(&mdp, &[])
+        .unwrap();
+    let model = p.model(&theta_star).unwrap();
+    let visits: Vec<Visit> = (0..mdp.n_states())
+        .flat_map(|s| {
+            let model = &model;
+            let mdp = &mdp;
+            (0..mdp.n_actions(s)).map(move |a| {
+                Visit::new(0, s, a, (1.0 + s as f64) * model.log_prob(mdp, 0, s, a).exp())
+            })
+        })
+        .collect();
+    let g = p.value_and_gradient(&theta_star, &visits).unwrap().1;
+    let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(norm < 1e-8, "discounted: ‖∇L(θ*)‖ = {norm:e}");
+}
+
+/// THEORY §4.6 check 3: gradient ascent with a small fixed step (η = 0.01) never decreases L
+/// (first-order Taylor: L(θ + ηg) = L(θ) + η‖g‖² + O(η²)), over 100 steps, and increases it.
+#[test]
+fn mlirl_small_step_ascent_never_decreases() {
+    let mdp = featured_garnet(6, 3, 3, 0.9, 9);
+    let visits = random_visits(&mdp, 5, 60, 9);
+    let p = Mlirl::new()
+        .with_horizon(Horizon::Finite(5))
+        .problem(&mdp, &visits)
+        .unwrap();
+    let mut theta = vec![0.0; 3];
+    let (l0, _) = p.value_and_gradient(&theta, &visits).unwrap();
+    let mut last = l0;
+    for it in 0..100 {
+        let (_, g) = p.value_and_gradient(&theta, &visits).unwrap();
+        for (t, gi) in theta.iter_mut().zip(&g) {
+            *t += 0.01 * gi;
+        }
+        let (l, _) = p.value_and_gradient(&theta, &visits).unwrap();
+        assert!(l >= last - 1e-12, "step {it}: {l} < {last}");
+        last = l;
+    }
+    assert!(last > l0 + 1e-3);
+}
+
+/// L-BFGS with restarts reaches a stationary point and reports every run; on the
+/// well-specified data it recovers the likelihood of θ* (the maximum, by Gibbs).
+#[test]
+fn mlirl_fit_reaches_well_specified_maximum() {
+    let mdp = featured_garnet(7, 3, 3, 0.9, 4);
+    let theta_star = [1.0, -0.5, 0.3];
+    let settings = Mlirl::new().with_horizon(Horizon::Finite(6)).with_restarts(3);
+    let p = settings.problem(&mdp, &[]).unwrap();
+    let visits = exact_visitation(&mdp, &p, &theta_star, 6);
+    let l_star = p.value_and_gradient(&theta_star, &visits).unwrap().0;
+    let fit = settings.fit(&mdp, &visits).unwrap();
+    assert_eq!(fit.runs.len(), 3);
+    assert!(fit.gradient_norm < 1e-6);
+    assert!(fit.log_likelihood <= l_star + 1e-9);
+    assert!(fit.log_likelihood >= l_star - 1e-8, "{} vs {l_star}", fit.log_likelihood);
+}
+
+/// The discounted iteration that has not converged is an error, never a silent answer.
+#[test]
+fn mlirl_discounted_non_convergence_is_an_error() {
+    let mdp = featured_garnet(6, 3, 3, 0.9, 1);
+    let mut settings = Mlirl::new().with_horizon(Horizon::Discounted);
+    settings.max_sweeps = 5;
+    let p = settings.problem(&mdp, &[]).unwrap();
+    let err = p.model(&[1.0, 1.0, 1.0]).unwrap_err();
+    assert!(err.to_string().contains("did not converge"), "{err}");
+}
+
+/// A 5-state chain (actions left/right, deterministic) with one-hot state features.
+fn chain5() -> Mdp {
+    let mut b = Mdp::builder(5, 2);
+    for s in 0..5usize {
+        b = b
+            .transition(s, 0, s.saturating_sub(1), 1.0)
+            .transition(s, 1, (s + 1).min(4), 1.0);
+    }
+    b.rewards(Rewards::PerState(vec![0.0; 5]))
+        .discount(0.9)
+        .features(FeatureMap::one_hot_states(5))
+        .build()
+        .unwrap()
+}
+
+/// Samples `count` trajectories of length `len` from the Boltzmann policy of `θ`, started at
+/// `start`.
+fn sample_trajectories(
+    mdp: &Mdp,
+    p: &MlirlProblem<'_>,
+    theta: &[f64],
+    start: usize,
+    len: usize,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Vec<Visit>> {
+    let model = p.model(theta).unwrap();
+    (0..count)
+        .map(|_| {
+            let mut s = start;
+            (0..len)
+                .map(|t| {
+                    let u: f64 = rng.random();
+                    let mut acc = 0.0;
+                    let mut a = mdp.n_actions(s) - 1;
+                    for b in 0..mdp.n_actions(s) {
+                        acc += model.log_prob(mdp, t, s, b).exp();
+                        if u < acc {
+                            a = b;
+                            break;
+                        }
+                    }
+                    let v = Visit::new(t, s, a, 1.0);
+                    s = mdp.successors(mdp.row(s, a)).0[0] as usize;
+                    v
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// THEORY §4.6 (EM): the mixture log-likelihood recorded per EM iteration never decreases
+/// (1e-9 relative: the M-step is warm-started and monotone, `proofs/mlirl.md`), on a
+/// 2-intention mixture, over several EM seeds.
+#[test]
+fn mlirl_em_log_likelihood_never_decreases() {
+    let mdp = chain5();
+    let settings = Mlirl::new().with_horizon(Horizon::Finite(6)).with_beta(1.0);
+    let p = settings.problem(&mdp, &[]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let mut data = sample_trajectories(&mdp, &p, &[1.0, 0.0, 0.0, 0.0, 0.0], 2, 6, 10, &mut rng);
+    data.extend(sample_trajectories(&mdp, &p, &[0.0, 0.0, 0.0, 0.5, 0.3], 2, 6, 10, &mut rng));
+    for seed in 0..3 {
+        let out = MlirlEm::new(2)
+            .with_mlirl(settings.clone())
+            .with_seed(seed)
+            .with_max_iterations(30)
+            .fit(&mdp, &data)
+            .unwrap();
+        assert!(out.log_likelihood.len() >= 2);
+        for w in out.log_likelihood.windows(2) {
+            assert!(
+                w[1] >= w[0] - 1e-9 * (1.0 + w[0].abs()),
+                "seed {seed}: {:?}",
+                out.log_likelihood
+            );
+        }
+        let total: f64 = out.priors.iter().sum();
+        assert!((total - 1.0).abs() < 1e-12);
+    }
+}
+
+/// EM recovers two well-separated intentions on the chain with features "at the left end" and
+/// "at the right end": one intention has θ = (3, 0), the other θ = (0, 3); 8 trajectories each
+/// from the middle, β = 2; EM with 4 seeded restarts (F is not concave: a single run can stall
+/// in a mixed solution). Every trajectory's responsibility for its true cluster (up to
+/// relabelling) exceeds 0.99 — asserted on responsibilities, not θ (θ is identified only up
+/// to invariances).
+#[test]
+fn mlirl_em_recovers_separated_intentions() {
+    let mut ends = vec![0.0; 10];
+    ends[0] = 1.0;
+    ends[9] = 1.0;
+    let mdp = chain5()
+        .with_features(Some(FeatureMap::states(5, 2, ends).unwrap()))
+        .unwrap();
+    let settings = Mlirl::new().with_horizon(Horizon::Finite(6)).with_beta(2.0);
+    let p = settings.problem(&mdp, &[]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut data = sample_trajectories(&mdp, &p, &[3.0, 0.0], 2, 6, 8, &mut rng);
+    data.extend(sample_trajectories(&mdp, &p, &[0.0, 3.0], 2, 6, 8, &mut rng));
+    let out = MlirlEm::new(2)
+        .with_mlirl(settings)
+        .with_seed(1)
+        .with_restarts(4)
+        .fit(&mdp, &data)
+        .unwrap();
+    let label = if out.responsibilities[0][0] > 0.5 { 0 } else { 1 };
+    for (i, z) in out.responsibilities.iter().enumerate() {
+        let truth = if i < 8 { label } else { 1 - label };
+        assert!(z[truth] > 0.99, "trajectory {i}: {z:?}");
+    }
+    assert!((out.priors[0] - 0.5).abs() < 0.01);
+}

@@ -14,6 +14,7 @@ pub mod abbeel_ng;
 pub mod apprenticeship;
 pub mod birl;
 pub mod mlirl;
+pub mod mlirl_em;
 pub mod mwal;
 pub mod mwal_lp;
 pub mod ng_russell;
