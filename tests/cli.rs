@@ -1844,3 +1844,128 @@ fn imitate_with_online_learners() {
     let o = run(["imitate", "dagger", "--mdp", m, "--learner", "newton"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `irl mlirl` and `irl birl` write `apprentice.reward/1` with their diagnostics (gradient
+/// norm and iterations; acceptance rate, boundary rejections and PI runs) and the EVD against
+/// the model's true reward; bad settings (K = 0, δ ≤ 0, zero samples, non-finite β, a policy
+/// instead of demonstrations) exit with status 1 and one message naming the flag.
+#[test]
+fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
+    let dir = scratch("irl-bayes");
+    let mdp = dir.join("mg.json");
+    let sol = dir.join("sol.json");
+    let demos = dir.join("mg.demos");
+    let p = |x: &Path| x.as_os_str().to_owned();
+    assert_ok(&run([
+        OsStr::new("env"),
+        OsStr::new("macro-gridworld"),
+        OsStr::new("--size"),
+        OsStr::new("4"),
+        OsStr::new("--out"),
+        &p(&mdp),
+    ]));
+    assert_ok(&run([
+        OsStr::new("solve"),
+        &p(&mdp),
+        OsStr::new("--out"),
+        &p(&sol),
+    ]));
+    assert_ok(&run([
+        OsStr::new("sample"),
+        &p(&mdp),
+        OsStr::new("--policy"),
+        &p(&sol),
+        OsStr::new("--episodes"),
+        OsStr::new("10"),
+        OsStr::new("--length"),
+        OsStr::new("8"),
+        OsStr::new("--seed"),
+        OsStr::new("3"),
+        OsStr::new("--out"),
+        &p(&demos),
+    ]));
+    let base = |method: &str| -> Vec<std::ffi::OsString> {
+        vec![
+            "irl".into(),
+            method.into(),
+            "--mdp".into(),
+            p(&mdp),
+            "--demos".into(),
+            p(&demos),
+        ]
+    };
+    let with = |method: &str, extra: &[&str]| -> Output {
+        let mut a = base(method);
+        a.extend(extra.iter().map(|x| std::ffi::OsString::from(*x)));
+        run(a)
+    };
+    let o = with(
+        "birl",
+        &[
+            "--samples",
+            "2000",
+            "--burn-in",
+            "100",
+            "--step",
+            "0.25",
+            "--seed",
+            "1",
+        ],
+    );
+    assert_ok(&o);
+    let r = json(&o);
+    assert_eq!(r["format"], "apprentice.reward/1");
+    assert_eq!(r["method"], "birl");
+    let mean = floats(&r["state_rewards"]);
+    assert_eq!(mean.len(), 16);
+    assert!(mean.iter().all(|x| x.abs() <= 1.0 + 1e-12));
+    let acc = r["acceptance_rate"].as_f64().unwrap();
+    assert!(acc > 0.0 && acc < 1.0);
+    assert!(r["boundary_rejections"].as_u64().is_some());
+    assert!(r["policy_iterations"].as_u64().is_some());
+    assert!(r["evd"].as_f64().unwrap() >= -1e-9);
+    for k in ["1", "2"] {
+        let o = with(
+            "mlirl",
+            &[
+                "--horizon",
+                "8",
+                "--intentions",
+                k,
+                "--restarts",
+                "2",
+                "--iterations",
+                "5",
+            ],
+        );
+        assert_ok(&o);
+        let r = json(&o);
+        assert_eq!(r["method"], "mlirl");
+        assert_eq!(floats(&r["rewards"]).len(), 64);
+        assert!(r["gradient_norm"].as_f64().unwrap().is_finite());
+        assert!(r["iterations"].as_u64().is_some());
+        assert!(r["evd"].as_f64().unwrap() >= -1e-9);
+    }
+    for (method, extra, needle) in [
+        ("mlirl", vec!["--intentions", "0"], "--intentions"),
+        ("birl", vec!["--step", "0"], "--step"),
+        ("birl", vec!["--step", "-0.5"], "--step"),
+        ("birl", vec!["--samples", "0"], "--samples"),
+        ("birl", vec!["--beta", "nan"], "--beta"),
+        ("mlirl", vec!["--beta", "inf"], "--beta"),
+        ("mlirl", vec!["--horizon", "0"], "--horizon"),
+    ] {
+        assert_one_line_error(&with(method, &extra), &[needle]);
+    }
+    assert_one_line_error(
+        &run([
+            OsStr::new("irl"),
+            OsStr::new("birl"),
+            OsStr::new("--mdp"),
+            &p(&mdp),
+            OsStr::new("--policy"),
+            &p(&sol),
+        ]),
+        &["--demos"],
+    );
+}

@@ -270,7 +270,11 @@ fn boundary_rejection_keeps_uniform_stationary_law() {
 #[test]
 fn birl_likelihood_is_shaping_invariant() {
     for seed in 0..4u64 {
-        let mdp = Garnet::new(8, 3, 3).discount(0.9).seed(seed).build().unwrap();
+        let mdp = Garnet::new(8, 3, 3)
+            .discount(0.9)
+            .seed(seed)
+            .build()
+            .unwrap();
         let phi: Vec<f64> = (0..8)
             .map(|s| ((s as f64 + 1.0) * (seed as f64 + 2.0)).sin() * 3.0)
             .collect();
@@ -282,18 +286,26 @@ fn birl_likelihood_is_shaping_invariant() {
             })
             .collect();
         let shaped_mdp = mdp.with_rewards(shaped).unwrap();
-        let pairs: Vec<(usize, usize)> = (0..12).map(|i| (i % 8, (i * 7 + seed as usize) % 3)).collect();
+        let pairs: Vec<(usize, usize)> = (0..12)
+            .map(|i| (i % 8, (i * 7 + seed as usize) % 3))
+            .collect();
         let alpha = 1.5;
         let a = log_likelihood(&mdp, &pairs, alpha).unwrap();
         let b = log_likelihood(&shaped_mdp, &pairs, alpha).unwrap();
-        assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "seed {seed}: {a} vs {b}");
+        assert!(
+            (a - b).abs() < 1e-9 * (1.0 + a.abs()),
+            "seed {seed}: {a} vs {b}"
+        );
         let unnormalised = |m: &Mdp| -> f64 {
             let q = q_star_vi(m);
             pairs.iter().map(|&(s, a)| alpha * q[m.row(s, a)]).sum()
         };
         let shift = unnormalised(&shaped_mdp) - unnormalised(&mdp);
         let expected: f64 = -alpha * pairs.iter().map(|&(s, _)| phi[s]).sum::<f64>();
-        assert!((shift - expected).abs() < 1e-8, "seed {seed}: {shift} vs {expected}");
+        assert!(
+            (shift - expected).abs() < 1e-8,
+            "seed {seed}: {shift} vs {expected}"
+        );
         assert!(expected.abs() > 0.1);
     }
 }
@@ -336,9 +348,15 @@ use rand_chacha::ChaCha8Rng;
 
 /// A Garnet model with `k` seeded random state features in [−1, 1].
 fn featured_garnet(n: usize, a: usize, k: usize, discount: f64, seed: u64) -> Mdp {
-    let mdp = Garnet::new(n, a, 3).discount(discount).seed(seed).build().unwrap();
+    let mdp = Garnet::new(n, a, 3)
+        .discount(discount)
+        .seed(seed)
+        .build()
+        .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
-    let data: Vec<f64> = (0..n * k).map(|_| 2.0 * rng.random::<f64>() - 1.0).collect();
+    let data: Vec<f64> = (0..n * k)
+        .map(|_| 2.0 * rng.random::<f64>() - 1.0)
+        .collect();
     mdp.with_features(Some(FeatureMap::states(n, k, data).unwrap()))
         .unwrap()
 }
@@ -482,7 +500,12 @@ fn mlirl_gradient_vanishes_at_truth_when_well_specified() {
             let model = &model;
             let mdp = &mdp;
             (0..mdp.n_actions(s)).map(move |a| {
-                Visit::new(0, s, a, (1.0 + s as f64) * model.log_prob(mdp, 0, s, a).exp())
+                Visit::new(
+                    0,
+                    s,
+                    a,
+                    (1.0 + s as f64) * model.log_prob(mdp, 0, s, a).exp(),
+                )
             })
         })
         .collect();
@@ -522,7 +545,9 @@ fn mlirl_small_step_ascent_never_decreases() {
 fn mlirl_fit_reaches_well_specified_maximum() {
     let mdp = featured_garnet(7, 3, 3, 0.9, 4);
     let theta_star = [1.0, -0.5, 0.3];
-    let settings = Mlirl::new().with_horizon(Horizon::Finite(6)).with_restarts(3);
+    let settings = Mlirl::new()
+        .with_horizon(Horizon::Finite(6))
+        .with_restarts(3);
     let p = settings.problem(&mdp, &[]).unwrap();
     let visits = exact_visitation(&mdp, &p, &theta_star, 6);
     let l_star = p.value_and_gradient(&theta_star, &visits).unwrap().0;
@@ -530,7 +555,11 @@ fn mlirl_fit_reaches_well_specified_maximum() {
     assert_eq!(fit.runs.len(), 3);
     assert!(fit.gradient_norm < 1e-6);
     assert!(fit.log_likelihood <= l_star + 1e-9);
-    assert!(fit.log_likelihood >= l_star - 1e-8, "{} vs {l_star}", fit.log_likelihood);
+    assert!(
+        fit.log_likelihood >= l_star - 1e-8,
+        "{} vs {l_star}",
+        fit.log_likelihood
+    );
 }
 
 /// The discounted iteration that has not converged is an error, never a silent answer.
@@ -605,7 +634,15 @@ fn mlirl_em_log_likelihood_never_decreases() {
     let p = settings.problem(&mdp, &[]).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut data = sample_trajectories(&mdp, &p, &[1.0, 0.0, 0.0, 0.0, 0.0], 2, 6, 10, &mut rng);
-    data.extend(sample_trajectories(&mdp, &p, &[0.0, 0.0, 0.0, 0.5, 0.3], 2, 6, 10, &mut rng));
+    data.extend(sample_trajectories(
+        &mdp,
+        &p,
+        &[0.0, 0.0, 0.0, 0.5, 0.3],
+        2,
+        6,
+        10,
+        &mut rng,
+    ));
     for seed in 0..3 {
         let out = MlirlEm::new(2)
             .with_mlirl(settings.clone())
@@ -644,14 +681,26 @@ fn mlirl_em_recovers_separated_intentions() {
     let p = settings.problem(&mdp, &[]).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut data = sample_trajectories(&mdp, &p, &[3.0, 0.0], 2, 6, 8, &mut rng);
-    data.extend(sample_trajectories(&mdp, &p, &[0.0, 3.0], 2, 6, 8, &mut rng));
+    data.extend(sample_trajectories(
+        &mdp,
+        &p,
+        &[0.0, 3.0],
+        2,
+        6,
+        8,
+        &mut rng,
+    ));
     let out = MlirlEm::new(2)
         .with_mlirl(settings)
         .with_seed(1)
         .with_restarts(4)
         .fit(&mdp, &data)
         .unwrap();
-    let label = if out.responsibilities[0][0] > 0.5 { 0 } else { 1 };
+    let label = if out.responsibilities[0][0] > 0.5 {
+        0
+    } else {
+        1
+    };
     for (i, z) in out.responsibilities.iter().enumerate() {
         let truth = if i < 8 { label } else { 1 - label };
         assert!(z[truth] > 0.99, "trajectory {i}: {z:?}");

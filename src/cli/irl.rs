@@ -45,6 +45,10 @@ pub enum IrlMethod {
     MaxMargin,
     /// Syed & Schapire's multiplicative-weights apprenticeship learning.
     Mwal,
+    /// Maximum-likelihood IRL (Babeş-Vroman et al. 2011), EM over --intentions K.
+    Mlirl,
+    /// Bayesian IRL by PolicyWalk (Ramachandran & Amir 2007).
+    Birl,
 }
 
 /// Arguments of `apprentice irl`.
@@ -80,6 +84,9 @@ pub struct IrlArgs {
     /// Output file for the reward (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
+    /// Options of mlirl and birl.
+    #[command(flatten)]
+    pub bayes: super::irl_bayes::BayesArgs,
 }
 
 /// The expert as given on the command line.
@@ -198,12 +205,21 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
             file.weights = Some(w);
             out.mixture.stationary.clone()
         }
+        (IrlMethod::Mlirl | IrlMethod::Birl, e) => {
+            let demos = match e {
+                Expert::Demos(d) => Some(d),
+                Expert::Policy(_) => None,
+            };
+            super::irl_bayes::learn(mdp, args, demos, &mut diag, &mut file)?
+        }
     };
     file.method = match args.method {
         IrlMethod::NgRussell => "ng-russell",
         IrlMethod::Projection => "projection",
         IrlMethod::MaxMargin => "max-margin",
         IrlMethod::Mwal => "mwal",
+        IrlMethod::Mlirl => "mlirl",
+        IrlMethod::Birl => "birl",
     }
     .into();
     file.diagnostics = diag;

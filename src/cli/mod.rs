@@ -11,6 +11,7 @@ mod env;
 mod evaluate;
 mod imitate;
 mod irl;
+mod irl_bayes;
 mod output;
 mod sample;
 mod solve;

@@ -575,8 +575,8 @@ impl PolicyWalk {
                             context: format!("PolicyWalk Q* at step {step}"),
                         });
                     }
-                    let lp_new = log_prior(&k_new)
-                        + log_likelihood_from_q(mdp, &q_new, &counts, alpha);
+                    let lp_new =
+                        log_prior(&k_new) + log_likelihood_from_q(mdp, &q_new, &counts, alpha);
                     if lp_new.is_nan() {
                         return Err(Error::NonFinite {
                             context: format!("PolicyWalk log posterior at step {step}"),

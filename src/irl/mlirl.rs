@@ -499,8 +499,7 @@ impl<'a> MlirlProblem<'a> {
                 let rows = mdp.rows_of(s);
                 let ws: f64 = w[t * m + rows.start..t * m + rows.end].iter().sum();
                 for row in rows {
-                    out[row] =
-                        beta * (w[t * m + row] - ws * model.log_policy[t * m + row].exp());
+                    out[row] = beta * (w[t * m + row] - ws * model.log_policy[t * m + row].exp());
                 }
             }
         };
@@ -568,7 +567,10 @@ impl<'a> MlirlProblem<'a> {
         let mut grad = vec![0.0; self.k];
         for (row, &x) in total.iter().enumerate() {
             if x != 0.0 {
-                for (gi, f) in grad.iter_mut().zip(&self.phi[row * self.k..(row + 1) * self.k]) {
+                for (gi, f) in grad
+                    .iter_mut()
+                    .zip(&self.phi[row * self.k..(row + 1) * self.k])
+                {
                     *gi += x * f;
                 }
             }
