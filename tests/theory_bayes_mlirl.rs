@@ -217,8 +217,9 @@ fn b1_mean_reward_theorem() {
 /// part: every in-box proposal has log ratio 0 and is accepted, every out-of-box proposal is
 /// rejected and stays put, so the kernel is symmetric, hence doubly stochastic, hence has the
 /// uniform stationary distribution. Statistical part: visit frequencies within 5 standard
-/// errors of 1/11 (with a generous autocorrelation factor of 30 for the random walk), and the
-/// boundary-rejection rate within 5σ of its stationary value (2/11)·½.
+/// errors of 1/11, and the boundary-rejection rate within 5σ of its stationary value
+/// (2/11)·½; the variance is inflated by 50 ≥ (1+λ₂)/(1−λ₂) = 48.4, the largest integrated
+/// autocorrelation time of any observable of this reversible walk (λ₂ = cos(π/11)).
 #[test]
 fn boundary_rejection_keeps_uniform_stationary_law() {
     let mdp = Mdp::builder(1, 2)
@@ -253,13 +254,13 @@ fn boundary_rejection_keeps_uniform_stationary_law() {
         freq[k] += 1.0 / steps as f64;
     }
     let p = 1.0 / 11.0;
-    let se = (p * (1.0 - p) * 30.0 / steps as f64).sqrt();
+    let se = (p * (1.0 - p) * 50.0 / steps as f64).sqrt();
     for (k, f) in freq.iter().enumerate() {
         assert!((f - p).abs() < 5.0 * se, "grid point {k}: {f} vs {p}");
     }
     let rate = out.boundary_rejections as f64 / steps as f64;
     let q = 1.0 / 11.0;
-    let se = (q * (1.0 - q) * 30.0 / steps as f64).sqrt();
+    let se = (q * (1.0 - q) * 50.0 / steps as f64).sqrt();
     assert!((rate - q).abs() < 5.0 * se, "boundary rate {rate} vs {q}");
 }
 
@@ -706,4 +707,29 @@ fn mlirl_em_recovers_separated_intentions() {
         assert!(z[truth] > 0.99, "trajectory {i}: {z:?}");
     }
     assert!((out.priors[0] - 0.5).abs() < 0.01);
+    // Non-concavity of F (proofs/mlirl.md item 8): F at the midpoint of the two clusters'
+    // θ (which equals the midpoint of the solution and its relabelling) is strictly smaller.
+    let f = |thetas: &[Vec<f64>]| -> f64 {
+        let models: Vec<_> = thetas.iter().map(|t| p.model(t).unwrap()).collect();
+        data.iter()
+            .map(|tr| {
+                let logs: Vec<f64> = models
+                    .iter()
+                    .zip(&out.priors)
+                    .map(|(m, r)| r.ln() + p.log_likelihood(m, tr))
+                    .collect();
+                let mx = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                mx + logs.iter().map(|x| (x - mx).exp()).sum::<f64>().ln()
+            })
+            .sum()
+    };
+    let found = f(&out.thetas);
+    assert!((found - out.log_likelihood.last().unwrap()).abs() < 1e-9 * (1.0 + found.abs()));
+    let mid: Vec<f64> = out.thetas[0]
+        .iter()
+        .zip(&out.thetas[1])
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let at_mid = f(&[mid.clone(), mid]);
+    assert!(at_mid < found - 1.0, "F(mid) = {at_mid}, F = {found}");
 }

@@ -542,11 +542,11 @@ impl PolicyWalk {
                         .values;
                     }
                     let mut still_optimal = true;
-                    for s in 0..n {
+                    for (s, &rs) in r_new.iter().enumerate() {
                         let mut at_policy = 0.0;
                         let mut best = f64::NEG_INFINITY;
                         for (a, row) in mdp.rows_of(s).enumerate() {
-                            let x = r_new[s] + g * mdp.expect(row, &v_new);
+                            let x = rs + g * mdp.expect(row, &v_new);
                             q_new[row] = x;
                             best = best.max(x);
                             if a == cur.policy[s] as usize {
@@ -627,7 +627,7 @@ impl PolicyWalk {
                 for (m, &x) in out.mean.iter_mut().zip(&cur.k) {
                     *m += x as f64 * delta;
                 }
-                if (step - self.burn_in) % self.thin == 0 {
+                if (step - self.burn_in).is_multiple_of(self.thin) {
                     out.samples.push(reward_of(&cur.k));
                 }
             }

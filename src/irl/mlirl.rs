@@ -407,9 +407,9 @@ impl<'a> MlirlProblem<'a> {
                 let mut v = vec![0.0; n];
                 let mut sweeps = 0;
                 loop {
-                    for s in 0..n {
+                    for (s, vs) in v.iter_mut().enumerate() {
                         let rows = mdp.rows_of(s);
-                        v[s] = boltzmann_state(beta, &q[rows.clone()], &mut lp[rows]);
+                        *vs = boltzmann_state(beta, &q[rows.clone()], &mut lp[rows]);
                     }
                     let mut diff = 0.0f64;
                     let mut scale = 0.0f64;
@@ -428,9 +428,9 @@ impl<'a> MlirlProblem<'a> {
                         });
                     }
                     if diff <= self.fixed_point_tolerance * scale.max(1.0) {
-                        for s in 0..n {
+                        for (s, vs) in v.iter_mut().enumerate() {
                             let rows = mdp.rows_of(s);
-                            v[s] = boltzmann_state(beta, &q[rows.clone()], &mut lp[rows]);
+                            *vs = boltzmann_state(beta, &q[rows.clone()], &mut lp[rows]);
                         }
                         return Ok(BoltzmannModel {
                             steps: 1,
@@ -515,9 +515,9 @@ impl<'a> MlirlProblem<'a> {
             for t in 0..model.steps {
                 direct(t, &mut gt);
                 if t > 0 {
-                    for s in 0..n {
+                    for (s, &us) in u.iter().enumerate() {
                         for row in mdp.rows_of(s) {
-                            gt[row] += u[s] * bmean(t, row, s);
+                            gt[row] += us * bmean(t, row, s);
                         }
                     }
                 }
@@ -548,7 +548,8 @@ impl<'a> MlirlProblem<'a> {
             let mt = transpose(&mmat);
             let target = 1e-12 * rhs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
             let (u, rep) = solve_discounted(&mt, g, &rhs, LinearSolver::Auto, target)?;
-            if !(rep.residual <= 1e-8 * rhs.iter().fold(1.0f64, |a, x| a.max(x.abs()))) {
+            let allowed = 1e-8 * rhs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
+            if rep.residual.is_nan() || rep.residual > allowed {
                 return Err(Error::Solver {
                     method: "MLIRL",
                     reason: format!(
@@ -557,9 +558,9 @@ impl<'a> MlirlProblem<'a> {
                     ),
                 });
             }
-            for s in 0..n {
+            for (s, &us) in u.iter().enumerate() {
                 for row in mdp.rows_of(s) {
-                    gt[row] += u[s] * bmean(0, row, s);
+                    gt[row] += us * bmean(0, row, s);
                 }
             }
             total.copy_from_slice(&gt);
