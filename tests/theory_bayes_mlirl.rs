@@ -63,8 +63,11 @@ fn b1_index(r: &[f64]) -> usize {
         .sum()
 }
 
+/// The B1 model, its pairs, the grid, the exact log posteriors and the normalised posterior.
+type B1Exact = (Mdp, Vec<(usize, usize)>, Vec<[f64; 3]>, Vec<f64>, Vec<f64>);
+
 /// The exact B1 posterior (uniform prior, α = 2): log posteriors and normalised probabilities.
-fn b1_exact() -> (Mdp, Vec<(usize, usize)>, Vec<[f64; 3]>, Vec<f64>, Vec<f64>) {
+fn b1_exact() -> B1Exact {
     let (mdp, pairs) = bayes_b1().unwrap();
     let grid = b1_grid();
     let lp: Vec<f64> = grid
@@ -453,9 +456,9 @@ fn exact_visitation(mdp: &Mdp, p: &MlirlProblem<'_>, theta: &[f64], horizon: usi
     let mut out = Vec::new();
     for t in 0..horizon {
         let mut next = vec![0.0; mdp.n_states()];
-        for s in 0..mdp.n_states() {
+        for (s, &ds) in d.iter().enumerate() {
             for a in 0..mdp.n_actions(s) {
-                let w = d[s] * model.log_prob(mdp, t, s, a).exp();
+                let w = ds * model.log_prob(mdp, t, s, a).exp();
                 out.push(Visit::new(t, s, a, w));
                 let (idx, pr) = mdp.successors(mdp.row(s, a));
                 for (&j, &q) in idx.iter().zip(pr) {
