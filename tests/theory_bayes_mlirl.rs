@@ -422,6 +422,40 @@ fn mlirl_gradient_matches_finite_differences_finite_horizon() {
     }
 }
 
+/// THEORY §4.6 check 1 with state-action features (given in the settings, since a model's own
+/// feature map is over states): the adjoint gradient equals central differences to 1e-6,
+/// finite horizon and discounted.
+#[test]
+fn mlirl_gradient_matches_finite_differences_with_row_features() {
+    let mdp = featured_garnet(5, 3, 2, 0.7, 21);
+    let mut rng = ChaCha8Rng::seed_from_u64(22);
+    let rows: Vec<f64> = (0..mdp.n_rows() * 4)
+        .map(|_| 2.0 * rng.random::<f64>() - 1.0)
+        .collect();
+    let phi = FeatureMap::rows(mdp.n_rows(), 4, rows).unwrap();
+    for horizon in [Horizon::Finite(4), Horizon::Discounted] {
+        let visits = random_visits(&mdp, 4, 30, 23);
+        let p = Mlirl::new()
+            .with_beta(0.6)
+            .with_horizon(horizon)
+            .with_features(phi.clone())
+            .problem(&mdp, &visits)
+            .unwrap();
+        assert_eq!(p.features().1, 4);
+        let theta = [0.4, -0.6, 0.2, 0.5];
+        let g = p.value_and_gradient(&theta, &visits).unwrap().1;
+        let fd = fd_gradient(&p, &theta, &visits, 1e-5);
+        for i in 0..4 {
+            assert!(
+                (g[i] - fd[i]).abs() <= 1e-6 * (1.0 + fd[i].abs()),
+                "{horizon:?}, i {i}: {} vs {}",
+                g[i],
+                fd[i]
+            );
+        }
+    }
+}
+
 /// THEORY §4.6 check 1 (discounted, β·scale small so the Boltzmann-mean iteration converges):
 /// the gradient from the linear fixed point equals central finite differences to 1e-6.
 #[test]

@@ -1,5 +1,6 @@
-//! The small planning families of THEORY.md §1, as named constructors with their exact
-//! parameters. They make bounds tight or scaling visible, and the theory tests use them.
+//! The small planning families of THEORY.md §1 (and the Bayesian-IRL family B1 of §4.7), as
+//! named constructors with their exact parameters. They make bounds tight or scaling visible,
+//! and the theory tests use them.
 
 use crate::error::Result;
 use crate::mdp::{Mdp, Rewards};

@@ -1,8 +1,9 @@
 //! Maximum-likelihood IRL (MLIRL; Babeş-Vroman, Marivate, Subramanian & Littman, ICML 2011),
 //! THEORY §4.6, `proofs/mlirl.md`.
 //!
-//! **Model.** A linear reward `R_θ(s,a) = θ·φ(s,a)` (state features are lifted to every action
-//! of the state; a model without features gets one-hot state features), and the Boltzmann
+//! **Model.** A linear reward `R_θ(s,a) = θ·φ(s,a)`: state-action features given in
+//! [`Mlirl::features`], or else the model's state features lifted to every action of the state,
+//! or else one-hot state features. The Boltzmann
 //! policy `π_θ(a|s) = e^{βQ_θ(s,a)}/Σ_b e^{βQ_θ(s,b)}` where `Q_θ` uses the Boltzmann-mean
 //! backup `⊗_a Q(s,a) = Σ_a π(a|s)Q(s,a)`:
 //! - **finite horizon** (the default, [`Horizon::Auto`] / [`Horizon::Finite`]): `V_T = 0`,
@@ -43,10 +44,11 @@
 //! // One state, two self-loop actions with features (1) and (0): with horizon 1 the
 //! // likelihood of 3× action 0 and 1× action 1 is maximised where π(0) = σ(βθ) = 3/4.
 //! let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
-//!     .rewards(Rewards::PerRow(vec![0.0, 0.0])).discount(0.9)
-//!     .features(FeatureMap::rows(2, 1, vec![1.0, 0.0])?).build()?;
+//!     .rewards(Rewards::PerRow(vec![0.0, 0.0])).discount(0.9).build()?;
 //! let visits = [Visit::new(0, 0, 0, 3.0), Visit::new(0, 0, 1, 1.0)];
-//! let fit = Mlirl::new().with_horizon(Horizon::Finite(1)).with_restarts(1).fit(&mdp, &visits)?;
+//! let fit = Mlirl::new().with_horizon(Horizon::Finite(1)).with_restarts(1)
+//!     .with_features(FeatureMap::rows(2, 1, vec![1.0, 0.0])?)
+//!     .fit(&mdp, &visits)?;
 //! assert!((fit.theta[0] - 3.0f64.ln()).abs() < 1e-5); // β = 1: θ = ln 3
 //! # Ok::<(), apprentice::Error>(())
 //! ```
@@ -58,7 +60,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::demos::Demonstrations;
 use crate::error::{Error, Result};
 use crate::mdp::features::FeatureDomain;
-use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy};
 use crate::optim::{Lbfgs, Maximum};
 use crate::plan::linear::{solve_discounted, transpose, LinearSolver};
 
@@ -196,6 +198,8 @@ pub struct Mlirl {
     pub initial: Option<Vec<f64>>,
     /// The optimiser.
     pub optimiser: Lbfgs,
+    /// Features to use instead of the model's (over rows or states). Default `None`.
+    pub features: Option<FeatureMap>,
 }
 
 impl Default for Mlirl {
@@ -210,6 +214,7 @@ impl Default for Mlirl {
             seed: 0,
             initial: None,
             optimiser: Lbfgs::new().gradient_tolerance(1e-8),
+            features: None,
         }
     }
 }
@@ -256,9 +261,24 @@ pub struct MlirlProblem<'a> {
     max_sweeps: usize,
 }
 
-/// Row features of the model: its feature map lifted to rows, or one-hot states.
-pub fn row_features(mdp: &Mdp) -> (Vec<f64>, usize) {
-    match mdp.features() {
+/// Row features: `features` (or else the model's feature map) lifted to rows, or one-hot
+/// states. Errors if the map's length does not fit the model.
+pub fn row_features(mdp: &Mdp, features: Option<&FeatureMap>) -> Result<(Vec<f64>, usize)> {
+    let f = features.or(mdp.features());
+    if let Some(f) = f {
+        let expected = match f.domain() {
+            FeatureDomain::Rows => mdp.n_rows(),
+            FeatureDomain::States => mdp.n_states(),
+        };
+        if f.len() != expected {
+            return Err(Error::Shape {
+                what: "features",
+                expected,
+                found: f.len(),
+            });
+        }
+    }
+    Ok(match f {
         Some(f) => {
             let k = f.dim();
             match f.domain() {
@@ -282,7 +302,7 @@ pub fn row_features(mdp: &Mdp) -> (Vec<f64>, usize) {
             }
             (out, n)
         }
-    }
+    })
 }
 
 /// Checks visits against the model (and the horizon); returns `1 + max time`.
@@ -646,6 +666,11 @@ impl Mlirl {
         self.initial = Some(theta);
         self
     }
+    /// Uses these features instead of the model's.
+    pub fn with_features(mut self, features: FeatureMap) -> Self {
+        self.features = Some(features);
+        self
+    }
     /// Sets the optimiser.
     pub fn with_optimiser(mut self, optimiser: Lbfgs) -> Self {
         self.optimiser = optimiser;
@@ -698,7 +723,7 @@ impl Mlirl {
             }),
         };
         check_visits(mdp, visits, horizon)?;
-        let (phi, k) = row_features(mdp);
+        let (phi, k) = row_features(mdp, self.features.as_ref())?;
         if let Some(init) = &self.initial {
             if init.len() != k {
                 return Err(Error::Shape {

@@ -32,11 +32,12 @@
 //! // One state, two actions with one-hot row features; half the trajectories always take
 //! // action 0, half action 1: two intentions explain them perfectly.
 //! let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
-//!     .rewards(Rewards::PerRow(vec![0.0, 0.0])).discount(0.9)
-//!     .features(FeatureMap::rows(2, 2, vec![1.0, 0.0, 0.0, 1.0])?).build()?;
+//!     .rewards(Rewards::PerRow(vec![0.0, 0.0])).discount(0.9).build()?;
+//! let phi = FeatureMap::rows(2, 2, vec![1.0, 0.0, 0.0, 1.0])?;
 //! let traj = |a: usize| (0..5).map(|t| Visit::new(t, 0, a, 1.0)).collect::<Vec<_>>();
 //! let data = vec![traj(0), traj(1), traj(0), traj(1)];
-//! let em = MlirlEm::new(2).with_mlirl(Mlirl::new().with_horizon(Horizon::Finite(5))).with_seed(3);
+//! let mlirl = Mlirl::new().with_horizon(Horizon::Finite(5)).with_features(phi);
+//! let em = MlirlEm::new(2).with_mlirl(mlirl).with_seed(3).with_restarts(3);
 //! let out = em.fit(&mdp, &data)?;
 //! let k0 = if out.responsibilities[0][0] > 0.5 { 0 } else { 1 };
 //! assert!(out.responsibilities[2][k0] > 0.99 && out.responsibilities[1][k0] < 0.01);
