@@ -47,7 +47,7 @@ pub struct BayesArgs {
     /// mlirl: fit the discounted Boltzmann fixed point instead of a finite horizon.
     #[arg(long)]
     pub discounted: bool,
-    /// mlirl: number of intentions K (EM when K > 1).
+    /// mlirl: number of intentions K (EM when K > 1, at most --iterations EM iterations).
     #[arg(long, default_value_t = 1)]
     pub intentions: usize,
     /// mlirl: Boltzmann β; birl: confidence α.
