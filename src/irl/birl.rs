@@ -44,7 +44,8 @@
 //! at `−R_max` (or `+R_max`) have prior zero and are never visited.
 //!
 //! **Cost.** Per step O(nnz(P) + m) (one gather per row for `Q̃`, one log-sum-exp per state),
-//! plus one linear solve the first time a coordinate is proposed under a policy, plus a
+//! plus, the first time a coordinate is proposed under a policy, one sparse solve (or, up to
+//! [`DENSE_INVERSE_MAX_STATES`] states, one dense O(n³) LU giving every column), plus a
 //! warm-started policy-iteration run when the proposal changes the optimal policy (typically
 //! one or two improvement steps). Memory: the column cache holds up to `n` vectors of length `n`
 //! for models up to [`COLUMN_CACHE_MAX_STATES`] states; larger models evaluate `π` under `R̃`
@@ -72,6 +73,8 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use faer::linalg::solvers::Solve;
+use faer::Mat;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -83,6 +86,9 @@ use crate::plan::{q_from_v, PolicyIteration};
 
 /// Models up to this many states cache the columns `(I − γP_π)⁻¹e_j`.
 pub const COLUMN_CACHE_MAX_STATES: usize = 2048;
+/// Models up to this many states compute all columns at once by one dense LU per policy
+/// (O(n³), cheaper than a sparse factorisation per column at this size).
+pub const DENSE_INVERSE_MAX_STATES: usize = 256;
 /// `V^π(R)` is recomputed by an exact solve after this many incremental updates.
 pub const REFRESH_INTERVAL: usize = 1000;
 
@@ -527,7 +533,15 @@ impl PolicyWalk {
                     let sign = if up { delta } else { -delta };
                     if cache_columns {
                         if columns[j].is_none() {
-                            columns[j] = Some(policy_column(mdp, &cur.policy, j)?);
+                            if n <= DENSE_INVERSE_MAX_STATES {
+                                for (c, col) in
+                                    columns.iter_mut().zip(dense_columns(mdp, &cur.policy)?)
+                                {
+                                    *c = Some(col);
+                                }
+                            } else {
+                                columns[j] = Some(policy_column(mdp, &cur.policy, j)?);
+                            }
                         }
                         let c = columns[j].as_ref().expect("filled above");
                         for s in 0..n {
@@ -646,6 +660,41 @@ impl PolicyWalk {
         demos.validate(mdp)?;
         self.run(mdp, &demonstration_pairs(demos))
     }
+}
+
+/// Every column of `(I − γP_π)⁻¹` by one dense LU, each checked by its true residual.
+fn dense_columns(mdp: &Mdp, policy: &[u32]) -> Result<Vec<Vec<f64>>> {
+    let p = Policy::Deterministic(policy.to_vec()).transition_matrix(mdp);
+    let (n, g) = (mdp.n_states(), mdp.discount());
+    let (rp, ci, pv) = (p.symbolic().row_ptr(), p.symbolic().col_idx(), p.val());
+    let mut a = Mat::<f64>::identity(n, n);
+    for i in 0..n {
+        for k in rp[i] as usize..rp[i + 1] as usize {
+            a[(i, ci[k] as usize)] -= g * pv[k];
+        }
+    }
+    let x = a.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
+    let mut cols = Vec::with_capacity(n);
+    for j in 0..n {
+        let c: Vec<f64> = (0..n).map(|i| x[(i, j)]).collect();
+        let scale = c.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for i in 0..n {
+            let mut r = c[i] - if i == j { 1.0 } else { 0.0 };
+            for k in rp[i] as usize..rp[i + 1] as usize {
+                r -= g * pv[k] * c[ci[k] as usize];
+            }
+            if !(r.abs() <= 1e-10 * scale) {
+                return Err(Error::Solver {
+                    method: "PolicyWalk",
+                    reason: format!(
+                        "the dense solve for (I − γP_π)⁻¹e_{j} left residual {r:e} in state {i}"
+                    ),
+                });
+            }
+        }
+        cols.push(c);
+    }
+    Ok(cols)
 }
 
 /// `c = (I − γP_π)⁻¹ e_j`, the change of `V^π` per unit of `R(j)`.
