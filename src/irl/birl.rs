@@ -683,7 +683,7 @@ fn dense_columns(mdp: &Mdp, policy: &[u32]) -> Result<Vec<Vec<f64>>> {
             for k in rp[i] as usize..rp[i + 1] as usize {
                 r -= g * pv[k] * c[ci[k] as usize];
             }
-            if !(r.abs() <= 1e-10 * scale) {
+            if r.is_nan() || r.abs() > 1e-10 * scale {
                 return Err(Error::Solver {
                     method: "PolicyWalk",
                     reason: format!(
