@@ -46,8 +46,10 @@
 //! **Cost.** Per step O(nnz(P) + m) (one gather per row for `Q̃`, one log-sum-exp per state),
 //! plus, the first time a coordinate is proposed under a policy, one sparse solve (or, up to
 //! [`DENSE_INVERSE_MAX_STATES`] states, one dense O(n³) LU giving every column), plus a
-//! warm-started policy-iteration run when the proposal changes the optimal policy (typically
-//! one or two improvement steps). Memory: the column cache holds up to `n` vectors of length `n`
+//! warm-started policy-iteration run when the proposal changes the optimal policy (it starts
+//! from a policy optimal for a neighbouring reward). Measured (noisy, shared machine): on the
+//! 8×8 macro-cell gridworld (64 states, 4 actions, 32 demonstrations of 20 steps), 21 000 steps
+//! take 2–4 s, dominated by about 4000 policy-iteration runs. Memory: the column cache holds up to `n` vectors of length `n`
 //! for models up to [`COLUMN_CACHE_MAX_STATES`] states; larger models evaluate `π` under `R̃`
 //! directly each step. Exactly recomputed `V^π` every [`REFRESH_INTERVAL`] accepted moves, so the
 //! incremental updates cannot drift.
