@@ -770,3 +770,84 @@ fn mlirl_em_recovers_separated_intentions() {
     let at_mid = f(&[mid.clone(), mid]);
     assert!(at_mid < found - 1.0, "F(mid) = {at_mid}, F = {found}");
 }
+
+/// Priors (THEORY §4.7; `proofs/bayesian_irl.md` item 3): on the one-state toy the likelihood
+/// is constant, so the posterior is the prior restricted to the 11-point grid. Exact part: every
+/// in-box step's log ratio equals the change of the prior's log density, written out here
+/// (Gaussian σ = 0.5, Laplace b = 0.3, Beta(2, 3) rescaled to [−1, 1]), to 1e-12, and Beta's
+/// zero-density end points are never visited. Statistical part: TV(empirical, discrete prior)
+/// < 0.05 after 2×10⁵ steps (measured for seed 3: 0.0026, 0.0029, 0.0018; the bound only
+/// guards against a wrong target, e.g. a prior ignored or applied twice).
+#[test]
+fn policywalk_samples_each_prior_on_the_grid() {
+    let mdp = Mdp::builder(1, 2)
+        .transition(0, 0, 0, 1.0)
+        .transition(0, 1, 0, 1.0)
+        .rewards(Rewards::PerState(vec![0.0]))
+        .discount(0.5)
+        .build()
+        .unwrap();
+    let grid: Vec<f64> = (0..11).map(|k| -1.0 + 0.2 * k as f64).collect();
+    let cases: [(Prior, Box<dyn Fn(f64) -> f64>); 3] = [
+        (
+            Prior::Gaussian { std_dev: 0.5 },
+            Box::new(|r: f64| -r * r / 0.5),
+        ),
+        (
+            Prior::Laplace { scale: 0.3 },
+            Box::new(|r: f64| -r.abs() / 0.3),
+        ),
+        (
+            Prior::Beta { a: 2.0, b: 3.0 },
+            Box::new(|r: f64| {
+                let x = (r + 1.0) / 2.0;
+                x.ln() + 2.0 * (1.0 - x).ln()
+            }),
+        ),
+    ];
+    for (prior, log_f) in cases {
+        let out = PolicyWalk::new()
+            .with_step(0.2)
+            .with_prior(prior)
+            .with_samples(200_000)
+            .with_burn_in(1000)
+            .with_seed(3)
+            .with_record_steps(20_000)
+            .run(&mdp, &[(0, 1), (0, 0)])
+            .unwrap();
+        for (i, st) in out.trace.iter().enumerate() {
+            if st.boundary {
+                continue;
+            }
+            let expected = log_f(st.proposal[0]) - log_f(st.from[0]);
+            if expected.is_finite() {
+                assert!(
+                    (st.log_ratio - expected).abs() < 1e-12,
+                    "{prior:?} step {i}"
+                );
+            } else {
+                assert!(
+                    !st.accepted,
+                    "{prior:?} step {i}: zero-density point accepted"
+                );
+            }
+        }
+        let w: Vec<f64> = grid.iter().map(|&r| log_f(r).exp()).collect();
+        let z: f64 = w.iter().sum();
+        let mut freq = [0.0f64; 11];
+        for r in &out.samples {
+            freq[((r[0] + 1.0) / 0.2).round() as usize] += 1.0 / out.samples.len() as f64;
+        }
+        let tv = 0.5
+            * freq
+                .iter()
+                .zip(&w)
+                .map(|(f, x)| (f - x / z).abs())
+                .sum::<f64>();
+        println!("{prior:?}: TV {tv:.4}");
+        assert!(tv < 0.05, "{prior:?}: TV {tv}");
+        if matches!(prior, Prior::Beta { .. }) {
+            assert!(freq[0] == 0.0 && freq[10] == 0.0);
+        }
+    }
+}
