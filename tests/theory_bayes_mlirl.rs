@@ -788,7 +788,8 @@ fn policywalk_samples_each_prior_on_the_grid() {
         .build()
         .unwrap();
     let grid: Vec<f64> = (0..11).map(|k| -1.0 + 0.2 * k as f64).collect();
-    let cases: [(Prior, Box<dyn Fn(f64) -> f64>); 3] = [
+    type LogDensity = Box<dyn Fn(f64) -> f64>;
+    let cases: [(Prior, LogDensity); 3] = [
         (
             Prior::Gaussian { std_dev: 0.5 },
             Box::new(|r: f64| -r * r / 0.5),
