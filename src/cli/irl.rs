@@ -49,6 +49,10 @@ pub enum IrlMethod {
     Maxent,
     /// Ziebart et al. (2010) maximum-causal-entropy IRL (src/cli/irl_entropy.rs).
     Mce,
+    /// Maximum-likelihood IRL (Babeş-Vroman et al. 2011), EM over --intentions K.
+    Mlirl,
+    /// Bayesian IRL by PolicyWalk (Ramachandran & Amir 2007).
+    Birl,
 }
 
 /// Arguments of `apprentice irl`.
@@ -85,9 +89,16 @@ pub struct IrlArgs {
     /// Output file for the reward (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
+    /// Finite horizon T of maxent, mce and mlirl (maxent/mce default: the model's, and mce
+    /// without one is discounted; mlirl default: the model's, else the longest demonstration).
+    #[arg(long)]
+    pub horizon: Option<usize>,
     /// Options of maxent and mce.
     #[command(flatten)]
     pub entropy: super::irl_entropy::EntropyArgs,
+    /// Options of mlirl and birl.
+    #[command(flatten)]
+    pub bayes: super::irl_bayes::BayesArgs,
 }
 
 /// The expert as given on the command line.
@@ -211,6 +222,13 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
             file.weights = Some(w);
             out.mixture.stationary.clone()
         }
+        (IrlMethod::Mlirl | IrlMethod::Birl, e) => {
+            let demos = match e {
+                Expert::Demos(d) => Some(d),
+                Expert::Policy(_) => None,
+            };
+            super::irl_bayes::learn(mdp, args, demos, &mut diag, &mut file)?
+        }
     };
     file.method = match args.method {
         IrlMethod::NgRussell => "ng-russell",
@@ -219,6 +237,8 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
         IrlMethod::Mwal => "mwal",
         IrlMethod::Maxent => "maxent",
         IrlMethod::Mce => "mce",
+        IrlMethod::Mlirl => "mlirl",
+        IrlMethod::Birl => "birl",
     }
     .into();
     file.diagnostics = diag;

@@ -51,9 +51,6 @@ pub enum RewardArg {
 /// Options of `irl maxent` and `irl mce`.
 #[derive(Debug, Args)]
 pub struct EntropyArgs {
-    /// Horizon T (maxent, mce; default: the model's; mce without one is discounted).
-    #[arg(long)]
-    pub horizon: Option<usize>,
     /// Reward parameterisation (maxent, mce).
     #[arg(long, value_enum, default_value = "state")]
     pub reward: RewardArg,
@@ -106,7 +103,7 @@ fn fit(
                 .with_l2(e.l2)
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
-            s.horizon = e.horizon;
+            s.horizon = args.horizon;
             let out = s.fit(mdp, demos)?;
             diag.insert("horizon".into(), json!(out.model.horizon));
             diag.insert("iterations".into(), json!(out.iterations));
@@ -140,7 +137,7 @@ fn fit(
                 .with_l2(e.l2)
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
-            s.horizon = e.horizon;
+            s.horizon = args.horizon;
             let out = s.fit(mdp, demos)?;
             diag.insert("horizon".into(), json!(out.model.horizon));
             diag.insert("path_model".into(), json!(PathModel::of(mdp).name()));
@@ -168,7 +165,7 @@ fn fit(
 /// Runs `apprentice irl maxent|mce` (the common arguments were parsed by `irl`).
 pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(), Failure> {
     let e = &args.entropy;
-    if e.horizon == Some(0) {
+    if args.horizon == Some(0) {
         return Err(Failure::msg("--horizon must be at least 1"));
     }
     if !(e.tolerance.is_finite() && e.tolerance > 0.0) {

@@ -10,11 +10,17 @@
 //! - [`mce`]: maximum-causal-entropy IRL (Ziebart et al. 2010), the soft Bellman dual.
 //! - [`reward_model`]: their reward parameterisations (`soft_passes`: their shared log-space
 //!   passes, crate-internal).
+//! - [`birl`]: Bayesian IRL (Ramachandran & Amir 2007) with PolicyWalk.
+//! - [`mlirl`], [`mlirl_em`]: maximum-likelihood IRL (Babeş-Vroman et al. 2011) and its EM
+//!   over several intentions.
 
 pub mod abbeel_ng;
 pub mod apprenticeship;
+pub mod birl;
 pub mod maxent;
 pub mod mce;
+pub mod mlirl;
+pub mod mlirl_em;
 pub mod mwal;
 pub mod mwal_lp;
 pub mod ng_russell;
