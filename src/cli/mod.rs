@@ -110,3 +110,15 @@ pub fn run() -> i32 {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// clap's own consistency checks over every subcommand: duplicate flag names (e.g. two
+    /// flattened option groups both defining `--horizon`), conflicting short options and
+    /// dangling `conflicts_with` references fail here instead of misbehaving at run time.
+    #[test]
+    fn command_line_definition_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+}
