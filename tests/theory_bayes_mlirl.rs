@@ -600,6 +600,35 @@ fn mlirl_fit_reaches_well_specified_maximum() {
     );
 }
 
+/// With deterministic demonstrations (always "right" on a chain) the likelihood has no finite
+/// maximiser; the L2-penalised fit must stop at a finite θ̂ satisfying the first-order
+/// condition of `L(θ) − (λ/2)‖θ‖²`, i.e. `∇L(θ̂) = λθ̂`, with `∇L` recomputed here from the
+/// unpenalised problem (independent of the optimiser's own gradient). Its reported
+/// log-likelihood is `L(θ̂)` itself, and a negative λ is a setting error.
+#[test]
+fn mlirl_l2_penalised_fit_is_finite_and_stationary() {
+    let mdp = chain5();
+    let visits: Vec<Visit> = (0..4).map(|t| Visit::new(t, t, 1, 1.0)).collect();
+    let lambda = 0.05;
+    let settings = Mlirl::new()
+        .with_horizon(Horizon::Finite(4))
+        .with_restarts(2)
+        .with_l2(lambda);
+    let fit = settings.fit(&mdp, &visits).unwrap();
+    assert!(fit.theta.iter().all(|x| x.is_finite() && x.abs() < 1e3));
+    let p = settings.problem(&mdp, &visits).unwrap();
+    let (l, g) = p.value_and_gradient(&fit.theta, &visits).unwrap();
+    assert!((fit.log_likelihood - l).abs() <= 1e-12 * l.abs().max(1.0));
+    let residual: f64 = g
+        .iter()
+        .zip(&fit.theta)
+        .map(|(gi, ti)| (gi - lambda * ti).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(residual <= 1e-6, "{residual}");
+    assert!(Mlirl::new().with_l2(-1.0).fit(&mdp, &visits).is_err());
+}
+
 /// The discounted iteration that has not converged is an error, never a silent answer.
 #[test]
 fn mlirl_discounted_non_convergence_is_an_error() {

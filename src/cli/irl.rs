@@ -93,6 +93,9 @@ pub struct IrlArgs {
     /// without one is discounted; mlirl default: the model's, else the longest demonstration).
     #[arg(long)]
     pub horizon: Option<usize>,
+    /// L2 regularisation λ ≥ 0 of maxent, mce and mlirl (maximise objective − (λ/2)‖θ‖²).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub l2: f64,
     /// Options of maxent and mce.
     #[command(flatten)]
     pub entropy: super::irl_entropy::EntropyArgs,

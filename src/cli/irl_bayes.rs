@@ -190,13 +190,20 @@ pub fn learn(
         .with_beta(b.beta)
         .with_horizon(horizon)
         .with_restarts(b.restarts)
-        .with_seed(b.seed);
+        .with_seed(b.seed)
+        .with_l2(args.l2);
     demos.validate(mdp)?;
     let trajectories = trajectory_visits(demos);
     let all: Vec<_> = trajectories.iter().flatten().copied().collect();
     let problem = settings.problem(mdp, &all)?;
     diag.insert("horizon".into(), json!(problem.horizon()));
     diag.insert("beta".into(), json!(b.beta));
+    if b.intentions > 1 && args.l2 != 0.0 {
+        return Err(Error::setting(
+            "--l2",
+            "applies to --intentions 1 only (the EM M-step is unpenalised)",
+        ));
+    }
     let (theta, rewards, fallback) = if b.intentions == 1 {
         let fit = settings.fit(mdp, &all)?;
         let best = &fit.runs[fit.best_run].maximum;

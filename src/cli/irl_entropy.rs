@@ -57,9 +57,6 @@ pub struct EntropyArgs {
     /// Stop when the gradient norm is at most this (maxent, mce).
     #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     pub tolerance: f64,
-    /// L2 regularisation λ ≥ 0 (maxent, mce).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub l2: f64,
 }
 
 /// What a fit returns to the command.
@@ -100,7 +97,7 @@ fn fit(
         EntropyMethod::Mce => {
             let mut s = MaxCausalEntropy::new()
                 .with_reward(reward)
-                .with_l2(e.l2)
+                .with_l2(args.l2)
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
             s.horizon = args.horizon;
@@ -134,7 +131,7 @@ fn fit(
         EntropyMethod::MaxEnt => {
             let mut s = MaxEnt::new()
                 .with_reward(reward)
-                .with_l2(e.l2)
+                .with_l2(args.l2)
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
             s.horizon = args.horizon;
@@ -174,10 +171,10 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(),
             e.tolerance
         )));
     }
-    if !(e.l2.is_finite() && e.l2 >= 0.0) {
+    if !(args.l2.is_finite() && args.l2 >= 0.0) {
         return Err(Failure::msg(format!(
             "--l2 must be a finite number ≥ 0, got {}",
-            e.l2
+            args.l2
         )));
     }
     if args.iterations == 0 {

@@ -200,6 +200,10 @@ pub struct Mlirl {
     pub optimiser: Lbfgs,
     /// Features to use instead of the model's (over rows or states). Default `None`.
     pub features: Option<FeatureMap>,
+    /// L2 penalty `λ ≥ 0` of [`fit`](Mlirl::fit): it maximises `L(θ) − (λ/2)‖θ‖²`. Default 0.
+    /// With deterministic demonstrations `L` has no finite maximiser (θ grows until the
+    /// gradient tolerance stops it); a small `λ` makes the maximiser unique and finite.
+    pub l2: f64,
 }
 
 impl Default for Mlirl {
@@ -215,6 +219,7 @@ impl Default for Mlirl {
             initial: None,
             optimiser: Lbfgs::new().gradient_tolerance(1e-8),
             features: None,
+            l2: 0.0,
         }
     }
 }
@@ -235,7 +240,7 @@ pub struct MlirlOutcome {
     pub theta: Vec<f64>,
     /// `L(θ)`.
     pub log_likelihood: f64,
-    /// `‖∇L(θ)‖₂`.
+    /// `‖∇(L − (λ/2)‖θ‖²)‖₂`, the norm the optimiser stopped on (`‖∇L‖₂` when `λ = 0`).
     pub gradient_norm: f64,
     /// The learned per-row reward `θ·φ(s,a)`.
     pub rewards: Vec<f64>,
@@ -677,6 +682,12 @@ impl Mlirl {
         self
     }
 
+    /// Sets the L2 penalty `λ` of [`fit`](Self::fit).
+    pub fn with_l2(mut self, l2: f64) -> Self {
+        self.l2 = l2;
+        self
+    }
+
     /// Checks the settings, resolves the horizon against the model and the visits, and lifts
     /// the features.
     pub fn problem<'a>(&self, mdp: &'a Mdp, visits: &[Visit]) -> Result<MlirlProblem<'a>> {
@@ -693,6 +704,12 @@ impl Mlirl {
                     "must be a positive finite number, got {}",
                     self.fixed_point_tolerance
                 ),
+            ));
+        }
+        if !(self.l2.is_finite() && self.l2 >= 0.0) {
+            return Err(Error::setting(
+                "l2",
+                format!("must be finite and non-negative, got {}", self.l2),
             ));
         }
         if self.max_sweeps == 0 {
@@ -759,16 +776,21 @@ impl Mlirl {
         out
     }
 
-    /// Maximises `L(θ)` over the visits from every starting point; keeps the best.
+    /// Maximises `L(θ) − (λ/2)‖θ‖²` over the visits from every starting point; keeps the best.
+    /// The runs' `maximum.value` is that penalised objective; the outcome's `log_likelihood` is
+    /// `L` itself at the returned θ.
     pub fn fit(&self, mdp: &Mdp, visits: &[Visit]) -> Result<MlirlOutcome> {
         let problem = self.problem(mdp, visits)?;
+        let half_sq = |x: &[f64]| 0.5 * x.iter().map(|v| v * v).sum::<f64>();
         let mut runs = Vec::new();
         for start in self.starts(problem.k) {
             let maximum = self.optimiser.maximise(
                 |x, grad| {
                     let (v, g) = problem.value_and_gradient(x, visits)?;
-                    grad.copy_from_slice(&g);
-                    Ok(v)
+                    for ((gi, g0), xi) in grad.iter_mut().zip(&g).zip(x) {
+                        *gi = g0 - self.l2 * xi;
+                    }
+                    Ok(v - self.l2 * half_sq(x))
                 },
                 start.clone(),
             )?;
@@ -786,7 +808,7 @@ impl Mlirl {
         let best = &runs[best_run].maximum;
         Ok(MlirlOutcome {
             theta: best.x.clone(),
-            log_likelihood: best.value,
+            log_likelihood: best.value + self.l2 * half_sq(&best.x),
             gradient_norm: best.gradient_norm,
             rewards: problem.rewards(&best.x),
             best_run,
