@@ -34,6 +34,7 @@ pub mod mdp;
 pub mod measure;
 pub mod online;
 pub mod plan;
+pub mod report;
 pub mod rl;
 
 pub use error::{Error, ModelError, PolicyError, Result};

@@ -12,6 +12,7 @@ mod evaluate;
 mod imitate;
 mod irl;
 mod output;
+mod report;
 mod sample;
 mod solve;
 
@@ -48,6 +49,8 @@ pub enum Command {
     Imitate(imitate::ImitateArgs),
     /// Sample seeded demonstrations from a stored policy (apprentice.demos/1, JSON Lines).
     Sample(sample::SampleArgs),
+    /// Reproduce the seed experiments: DIR/index.md, DIR/results.json and SVG plots.
+    Report(report::ReportArgs),
 }
 
 /// Shared switches passed to every subcommand.
@@ -99,6 +102,7 @@ pub fn run() -> i32 {
         Command::Sample(a) => sample::run(a, global),
         Command::Irl(a) => irl::run(a, global),
         Command::Imitate(a) => imitate::run(a, global),
+        Command::Report(a) => report::run(a, global),
     };
     match result {
         Ok(()) => 0,

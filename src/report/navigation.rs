@@ -1,0 +1,233 @@
+//! Target-driven navigation (ENVIRONMENTS.md §5): the shortest-path expert, behaviour cloning
+//! and DAgger at equal label budgets: average trajectory length (the exact `J`, an episode cut
+//! at the horizon counting as the horizon) and success rate (the exact probability of reaching
+//! the goal within half the horizon). Only the training data are sampled; results are averaged
+//! over data seeds. The protocol is `docs/navigation.md`'s; it calls the public
+//! [`crate::imitate`] API only.
+
+use serde_json::json;
+
+use super::plot::{line_chart, Axes, Series};
+use super::stats::{fixed, mean_se, pm};
+use super::{nums, table, Event, Figure, Observer, Section, Settings};
+use crate::envs::navigation::{Navigation, NavigationTask};
+use crate::imitate::{
+    BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
+    TabularClassifier,
+};
+use crate::{Policy, Result};
+
+/// Settings of the navigation experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// Maze side (default 8).
+    pub size: usize,
+    /// Maze seed (default 3).
+    pub maze_seed: u64,
+    /// Horizon (default 1000).
+    pub horizon: usize,
+    /// Expert trajectories M given to BC; DAgger gets `rounds` rounds of `M/rounds` (default
+    /// 4, 8, 16, 32).
+    pub budgets: Vec<usize>,
+    /// DAgger rounds (default 4).
+    pub rounds: usize,
+    /// Data seeds `1..=seeds` (default 5).
+    pub seeds: u64,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Experiment {
+            size: 8,
+            maze_seed: 3,
+            horizon: 1000,
+            budgets: vec![4, 8, 16, 32],
+            rounds: 4,
+            seeds: 5,
+        }
+    }
+}
+
+/// Results per budget: per-seed lengths and success rates of BC and DAgger, labels used.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Outcome {
+    /// Exact length of the shortest-path expert.
+    pub shortest: f64,
+    /// Its success rate.
+    pub shortest_success: f64,
+    /// Labels (expert queries) per budget, BC then DAgger (seed 1).
+    pub labels: Vec<(usize, usize)>,
+    /// `bc_length[budget][seed]`.
+    pub bc_length: Vec<Vec<f64>>,
+    /// `bc_success[budget][seed]`.
+    pub bc_success: Vec<Vec<f64>>,
+    /// DAgger's best iterate: `dagger_length[budget][seed]`.
+    pub dagger_length: Vec<Vec<f64>>,
+    /// `dagger_success[budget][seed]`.
+    pub dagger_success: Vec<Vec<f64>>,
+}
+
+fn success(
+    task: &NavigationTask,
+    problem: &ImitationProblem,
+    horizon: usize,
+    p: &Policy,
+) -> Result<f64> {
+    let d = problem.stationary_distributions(p)?;
+    let step = (horizon / 2).saturating_sub(1);
+    Ok((0..4)
+        .map(|h| d.states[step][task.state(task.goal, h)])
+        .sum())
+}
+
+/// Runs the experiment; `step` is told each finished budget.
+pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
+    let task = Navigation::new()
+        .size(exp.size)
+        .seed(exp.maze_seed)
+        .horizon(exp.horizon)
+        .build()?;
+    let problem = ImitationProblem::new(&task.mdp, None)?;
+    let expert = DeterministicExpert(task.expert.clone());
+    let shortest_policy = Policy::Deterministic(task.expert.clone());
+    let mut out = Outcome {
+        shortest: problem.stationary_cost(&shortest_policy)?,
+        shortest_success: success(&task, &problem, exp.horizon, &shortest_policy)?,
+        ..Default::default()
+    };
+    for &m in &exp.budgets {
+        let (mut bl, mut bs, mut dl, mut ds) = (vec![], vec![], vec![], vec![]);
+        let mut labels = (0, 0);
+        for seed in 1..=exp.seeds {
+            let bc = BehaviourCloning::new(TabularClassifier::majority())
+                .with_data(Data::Sampled { episodes: m, seed })
+                .fit(&problem, &expert)?;
+            let dg = Dagger {
+                iterations: exp.rounds,
+                data: Data::Sampled {
+                    episodes: (m / exp.rounds).max(1),
+                    seed,
+                },
+                ..Default::default()
+            }
+            .run(&problem, &expert, &mut FollowTheLeader::new())?;
+            let best = dg.best_policy().lift();
+            bl.push(bc.cost);
+            bs.push(success(&task, &problem, exp.horizon, &bc.policy.lift())?);
+            dl.push(problem.stationary_cost(&best)?);
+            ds.push(success(&task, &problem, exp.horizon, &best)?);
+            if seed == 1 {
+                labels = (bc.labels, dg.labels);
+            }
+        }
+        out.labels.push(labels);
+        out.bc_length.push(bl);
+        out.bc_success.push(bs);
+        out.dagger_length.push(dl);
+        out.dagger_success.push(ds);
+        step(&format!("navigation: budget M = {m}"));
+    }
+    Ok(out)
+}
+
+/// The report section.
+pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+    let exp = if settings.quick {
+        Experiment {
+            budgets: vec![4, 8, 16],
+            seeds: 2,
+            ..Default::default()
+        }
+    } else {
+        Experiment::default()
+    };
+    let out = run(&exp, &mut |s| observer(Event::Step(s)))?;
+    let ms = |x: &[Vec<f64>]| -> (Vec<f64>, Vec<f64>) { x.iter().map(|v| mean_se(v)).unzip() };
+    let (bl, bl_se) = ms(&out.bc_length);
+    let (bs, bs_se) = ms(&out.bc_success);
+    let (dl, dl_se) = ms(&out.dagger_length);
+    let (ds, ds_se) = ms(&out.dagger_success);
+    let rows: Vec<Vec<String>> = exp
+        .budgets
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            vec![
+                m.to_string(),
+                format!("{} / {}", out.labels[i].0, out.labels[i].1),
+                fixed(out.shortest, 2),
+                pm(bl[i], bl_se[i], 2),
+                pm(100.0 * bs[i], 100.0 * bs_se[i], 1),
+                pm(dl[i], dl_se[i], 2),
+                pm(100.0 * ds[i], 100.0 * ds_se[i], 1),
+            ]
+        })
+        .collect();
+    let x: Vec<f64> = exp.budgets.iter().map(|&m| m as f64).collect();
+    let pts = |y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
+    let svg = line_chart(
+        &Axes {
+            title: format!("Navigation {0}×{0}: average trajectory length", exp.size),
+            x_label: "expert trajectories M (label budget)".into(),
+            y_label: "average length (exact J)".into(),
+            log_x: true,
+            log_y: true,
+        },
+        &[
+            Series::new("shortest path", pts(&vec![out.shortest; x.len()])),
+            Series::new("BC", pts(&bl)).with_errors(bl_se.clone()),
+            Series::new("DAgger (best iterate)", pts(&dl)).with_errors(dl_se.clone()),
+        ],
+    )?;
+    let better = dl.iter().zip(&bl).filter(|(d, b)| d <= b).count();
+    let markdown = format!(
+        "**Setup.** ENVIRONMENTS.md §5: {n}×{n} maze (seed {ms}), state = (cell, heading), cost 1 \
+         per step until the goal, horizon {h} (an episode cut at {h} counts as {h}). Expert: BFS \
+         shortest path. BC (majority vote per state) learns from M seeded expert trajectories; \
+         DAgger (β₁ = 1 then 0, Follow-the-Leader) from {r} rounds of M/{r} trajectories, best \
+         iterate on validation. Length = exact J; success = exact probability of reaching the goal \
+         within {half} steps. Mean ± s.e. over {seeds} data seeds; labels = expert queries of \
+         seed 1 (BC / DAgger).\n\n{t}\n![navigation](navigation.svg)\n\n\
+         DAgger's average length is at or below BC's at {better} of {k} budgets. Where it is not, \
+         that is the measured result of the current DAgger protocol (few trajectories per round, \
+         best iterate chosen on a sampled validation; see `docs/navigation.md`), not hidden.\n",
+        n = exp.size,
+        ms = exp.maze_seed,
+        h = exp.horizon,
+        r = exp.rounds,
+        half = exp.horizon / 2,
+        seeds = exp.seeds,
+        k = exp.budgets.len(),
+        t = table(
+            &[
+                "M",
+                "labels (BC / DAgger)",
+                "shortest path: length",
+                "BC: length",
+                "BC: success %",
+                "DAgger: length",
+                "DAgger: success %"
+            ],
+            &rows
+        ),
+    );
+    Ok(Section {
+        key: "navigation",
+        title: "Target-driven navigation: shortest path, BC and DAgger".into(),
+        markdown,
+        json: json!({
+            "setup": {"size": exp.size, "maze_seed": exp.maze_seed, "horizon": exp.horizon,
+                      "rounds": exp.rounds, "seeds": exp.seeds, "budgets": exp.budgets},
+            "shortest_length": out.shortest, "shortest_success": out.shortest_success,
+            "labels": out.labels.iter().map(|l| [l.0, l.1]).collect::<Vec<_>>(),
+            "bc_length": {"mean": nums(&bl), "se": nums(&bl_se)},
+            "bc_success": {"mean": nums(&bs), "se": nums(&bs_se)},
+            "dagger_length": {"mean": nums(&dl), "se": nums(&dl_se)},
+            "dagger_success": {"mean": nums(&ds), "se": nums(&ds_se)},
+        }),
+        figures: vec![Figure {
+            file: "navigation.svg".into(),
+            svg,
+        }],
+    })
+}

@@ -1,0 +1,285 @@
+//! Levine et al.'s objectworld (ENVIRONMENTS.md §2): expected value difference against the
+//! number of demonstrations for every IRL method of [`METHODS`], mean ± standard error over
+//! seeds. EVD is the mean over a uniform start of `V*_true(s) − V^π̂_true(s)`, `π̂` optimal for
+//! the learned reward (hard learner); for behaviour cloning `π̂` is the empirical policy itself.
+//!
+//! Protocol: per seed an objectworld, its exactly optimal expert, `N` demonstrations of 8 steps
+//! from uniform starts; the expert's 8-step feature expectations (γ = 0.9) are estimated from
+//! them and the IRL methods learn on the 8-step model started from the demonstrations' start
+//! states. A method that fails on an instance is recorded as missing with its error.
+
+use serde_json::json;
+
+use super::plot::{line_chart, Axes, Series};
+use super::stats::{mean_se, pm};
+use super::{nums, table, Event, Figure, Observer, Section, Settings};
+use crate::demos::{empirical_initial, empirical_policy, FeatureEstimator, Sampling, Unvisited};
+use crate::envs::levine::Objectworld;
+use crate::irl::abbeel_ng::AbbeelNg;
+use crate::irl::mwal::Mwal;
+use crate::irl::ng_russell_trajectories::NgRussellTrajectories;
+use crate::mdp::{Mdp, Policy};
+use crate::measure::metrics::{evd_of_policy, linear_rewards, ExpectedValueDifference};
+use crate::plan::PolicyIteration;
+use crate::Result;
+
+/// An IRL method of the section (MCE IRL, MLIRL and BIRL join as more variants and
+/// [`METHODS`] entries).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Ng–Russell from trajectories (LP over policies found so far).
+    NgRussell,
+    /// Abbeel–Ng projection.
+    Projection,
+    /// Abbeel–Ng max-margin.
+    MaxMargin,
+    /// MWAL.
+    Mwal,
+    /// Behaviour cloning (empirical policy; no reward): the reference.
+    BehaviourCloning,
+}
+
+/// The methods, in legend order.
+pub const METHODS: &[Method] = &[
+    Method::NgRussell,
+    Method::Projection,
+    Method::MaxMargin,
+    Method::Mwal,
+    Method::BehaviourCloning,
+];
+
+impl Method {
+    /// Name in tables and legends.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::NgRussell => "Ng–Russell (trajectories)",
+            Method::Projection => "projection",
+            Method::MaxMargin => "max-margin",
+            Method::Mwal => "MWAL",
+            Method::BehaviourCloning => "behaviour cloning",
+        }
+    }
+
+    /// The EVD of the method on one instance: `mdp` the true (discounted) world, `learn` the
+    /// 8-step model from the demonstrations' starts, `mu` the estimated feature expectations.
+    pub fn evd(
+        self,
+        mdp: &Mdp,
+        learn: &Mdp,
+        mu: &[f64],
+        demos: &crate::demos::Demonstrations,
+        rounds: usize,
+    ) -> Result<f64> {
+        let weights = match self {
+            Method::NgRussell => {
+                NgRussellTrajectories {
+                    iterations: rounds.min(30),
+                    ..Default::default()
+                }
+                .solve(learn, mu)?
+                .weights
+            }
+            Method::Projection => AbbeelNg::projection()
+                .with_max_rounds(rounds)
+                .run(learn, mu)?
+                .reward_weights()
+                .to_vec(),
+            Method::MaxMargin => AbbeelNg::max_margin()
+                .with_max_rounds(rounds)
+                .run(learn, mu)?
+                .reward_weights()
+                .to_vec(),
+            Method::Mwal => Mwal::new(rounds).run(learn, mu)?.reward_weights(),
+            Method::BehaviourCloning => {
+                let p = empirical_policy(mdp, demos, &Unvisited::Uniform)?;
+                return Ok(evd_of_policy(mdp, &p)?.uniform_start_value());
+            }
+        };
+        Ok(ExpectedValueDifference::hard()
+            .compute(mdp, &linear_rewards(mdp, &weights)?)?
+            .uniform_start_value())
+    }
+}
+
+/// Settings of the experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// Grid side (default 32).
+    pub size: usize,
+    /// Seeds `0..seeds` (default 8).
+    pub seeds: u64,
+    /// Numbers of demonstrations (default 4, 8, …, 128).
+    pub sizes: Vec<usize>,
+    /// Demonstration length (default 8).
+    pub length: usize,
+    /// IRL rounds (default 50).
+    pub rounds: usize,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Experiment {
+            size: 32,
+            seeds: 8,
+            sizes: vec![4, 8, 16, 32, 64, 128],
+            length: 8,
+            rounds: 50,
+        }
+    }
+}
+
+/// `evd[method][size][seed]` (NaN where the method failed) and the failures' messages.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Outcome {
+    /// EVD per method, size and seed.
+    pub evd: Vec<Vec<Vec<f64>>>,
+    /// `(method, N, seed, error)` of failed runs.
+    pub failures: Vec<(String, usize, u64, String)>,
+}
+
+/// Runs the experiment; `step` is told each finished seed.
+pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
+    let mut out = Outcome {
+        evd: vec![vec![Vec::new(); exp.sizes.len()]; METHODS.len()],
+        failures: Vec::new(),
+    };
+    for seed in 0..exp.seeds {
+        let world = Objectworld::new().size(exp.size).seed(seed).build()?;
+        let mdp = world.mdp;
+        let features = mdp
+            .features()
+            .ok_or_else(|| crate::Error::Unsupported("the objectworld has no features".into()))?
+            .clone();
+        let expert = Policy::Deterministic(PolicyIteration::default().solve(&mdp)?.policy);
+        for (j, &n) in exp.sizes.iter().enumerate() {
+            let demos = Sampling::new(n, exp.length)
+                .seed(7919 * seed + n as u64)
+                .sample(&mdp, &expert)?;
+            let mu = FeatureEstimator::new(mdp.discount())
+                .with_horizon(exp.length)
+                .estimate(&mdp, &demos, &features)?
+                .mean;
+            let learn = mdp
+                .with_horizon(Some(exp.length))?
+                .with_initial(empirical_initial(&mdp, &demos)?)?;
+            for (i, m) in METHODS.iter().enumerate() {
+                match m.evd(&mdp, &learn, &mu, &demos, exp.rounds) {
+                    Ok(v) => out.evd[i][j].push(v),
+                    Err(e) => {
+                        out.evd[i][j].push(f64::NAN);
+                        out.failures.push((m.name().into(), n, seed, e.to_string()));
+                    }
+                }
+            }
+        }
+        step(&format!("objectworld: seed {} of {}", seed + 1, exp.seeds));
+    }
+    Ok(out)
+}
+
+/// The report section.
+pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+    let exp = if settings.quick {
+        Experiment {
+            size: 16,
+            seeds: 2,
+            sizes: vec![8, 32, 128],
+            rounds: 20,
+            ..Default::default()
+        }
+    } else {
+        Experiment::default()
+    };
+    let out = run(&exp, &mut |s| observer(Event::Step(s)))?;
+    let mut header = vec!["N demonstrations"];
+    header.extend(METHODS.iter().map(|m| m.name()));
+    let rows: Vec<Vec<String>> = exp
+        .sizes
+        .iter()
+        .enumerate()
+        .map(|(j, n)| {
+            let mut r = vec![n.to_string()];
+            r.extend(out.evd.iter().map(|e| {
+                let (m, se) = mean_se(&e[j]);
+                pm(m, se, 3)
+            }));
+            r
+        })
+        .collect();
+    let series: Vec<Series> = METHODS
+        .iter()
+        .zip(&out.evd)
+        .map(|(m, e)| {
+            let (pts, se): (Vec<(f64, f64)>, Vec<f64>) = exp
+                .sizes
+                .iter()
+                .zip(e)
+                .map(|(&n, x)| {
+                    let (mu, se) = mean_se(x);
+                    ((n as f64, mu), se)
+                })
+                .unzip();
+            Series::new(m.name(), pts).with_errors(se)
+        })
+        .collect();
+    let svg = line_chart(
+        &Axes {
+            title: format!("Objectworld {0}×{0}: expected value difference", exp.size),
+            x_label: "demonstrations N (8 steps each)".into(),
+            y_label: "EVD (uniform start)".into(),
+            log_x: true,
+            log_y: false,
+        },
+        &series,
+    )?;
+    let failures = if out.failures.is_empty() {
+        "Every method ran on every instance.".to_string()
+    } else {
+        let mut s = format!(
+            "{} runs failed and are left out of the means:\n\n",
+            out.failures.len()
+        );
+        for (m, n, seed, e) in out.failures.iter().take(10) {
+            s.push_str(&format!("- {m}, N = {n}, seed {seed}: {e}\n"));
+        }
+        s
+    };
+    let markdown = format!(
+        "**Setup.** ENVIRONMENTS.md §2: {n}×{n} objectworld (q = 0.05, 2 outer and 2 inner \
+         colours, determinism 0.7, γ = 0.9, discrete distance features), optimal expert, N \
+         demonstrations of {len} steps from uniform starts, {seeds} seeds, at most {rounds} IRL \
+         rounds. EVD = mean over a uniform start of V*(s) − V^π̂(s) under the true reward, π̂ optimal \
+         for the learned linear reward; behaviour cloning's π̂ is its empirical policy (uniform where \
+         no data). Methods: {methods}; MCE IRL, MLIRL and BIRL are added to this list as they \
+         land.\n\n{t}\n![objectworld EVD](objectworld.svg)\n\n{failures}\n",
+        n = exp.size,
+        len = exp.length,
+        seeds = exp.seeds,
+        rounds = exp.rounds,
+        methods = METHODS.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
+        t = table(&header, &rows),
+    );
+    let methods: Vec<serde_json::Value> = METHODS
+        .iter()
+        .zip(&out.evd)
+        .map(|(m, e)| {
+            let (mean, se): (Vec<f64>, Vec<f64>) = e.iter().map(|x| mean_se(x)).unzip();
+            json!({"method": m.name(), "mean": nums(&mean), "se": nums(&se)})
+        })
+        .collect();
+    Ok(Section {
+        key: "objectworld",
+        title: "Levine objectworld: EVD against the number of demonstrations".into(),
+        markdown,
+        json: json!({
+            "setup": {"size": exp.size, "seeds": exp.seeds, "sizes": exp.sizes,
+                      "length": exp.length, "rounds": exp.rounds},
+            "evd": methods,
+            "failures": out.failures.iter().map(|f| json!({"method": f.0, "n": f.1, "seed": f.2, "error": f.3})).collect::<Vec<_>>(),
+        }),
+        figures: vec![Figure {
+            file: "objectworld.svg".into(),
+            svg,
+        }],
+    })
+}
