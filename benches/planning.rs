@@ -7,70 +7,12 @@
 //! value vectors, plus — for random successors — one 64-byte cache line per read of V (those
 //! gathers miss cache once V outgrows it); the local variant counts streamed bytes only.
 
-use std::hint::black_box;
 use std::time::Instant;
 
 use apprentice::envs::Garnet;
 use apprentice::mdp::Mdp;
-use apprentice::plan::bellman::sweep;
 use apprentice::plan::{ModifiedPolicyIteration, PolicyIteration, Solution, ValueIteration};
-use rayon::prelude::*;
-
-fn best_of<F: FnMut()>(reps: usize, mut f: F) -> f64 {
-    let mut best = f64::INFINITY;
-    for _ in 0..reps {
-        let t = Instant::now();
-        f();
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    best
-}
-
-/// STREAM triad `a = b + s·c` over `n` doubles: 3·8·n bytes per pass (24 bytes/element,
-/// counting the write once as STREAM does).
-fn triad(n: usize, threads: usize) -> f64 {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    let mut a = vec![0.0f64; n];
-    let b = vec![1.0f64; n];
-    let c = vec![2.0f64; n];
-    let secs = pool.install(|| {
-        best_of(8, || {
-            a.par_chunks_mut(1 << 16)
-                .zip(b.par_chunks(1 << 16).zip(c.par_chunks(1 << 16)))
-                .for_each(|(a, (b, c))| {
-                    for i in 0..a.len() {
-                        a[i] = b[i] + 3.0 * c[i];
-                    }
-                });
-            black_box(&a);
-        })
-    });
-    24.0 * n as f64 / secs / 1e9
-}
-
-fn peak_rss_mb() -> f64 {
-    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    s.lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|k| k.parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-fn csr_bytes(mdp: &Mdp) -> f64 {
-    (4 * (mdp.n_rows() + 1) + 12 * mdp.nnz()) as f64
-}
-
-fn sweep_bytes(mdp: &Mdp, random: bool) -> (f64, f64) {
-    let n = mdp.n_states() as f64;
-    let rows = mdp.n_rows() as f64;
-    let streamed = csr_bytes(mdp) + 8.0 * rows + 8.0 * n * 2.0 + 4.0 * n;
-    let gathers = if random { 64.0 * mdp.nnz() as f64 } else { 0.0 };
-    (streamed, gathers)
-}
+use apprentice::report::bandwidth::{csr_bytes, peak_rss_mb, sweep_bytes, sweep_seconds, triad};
 
 fn row(sol: &Solution, secs: f64) -> String {
     format!(
@@ -108,8 +50,8 @@ fn memory_check() {
 /// fastest certified solves at S = 10⁶ and exact PI at S = 10⁴.
 fn headline() {
     let threads = rayon::current_num_threads();
-    let bw1 = triad(20_000_000, 1);
-    let bw2 = triad(20_000_000, threads);
+    let bw1 = triad(20_000_000, 1, 8);
+    let bw2 = triad(20_000_000, threads, 8);
     println!("triad: {bw1:.1} GB/s (1 thread), {bw2:.1} GB/s ({threads} threads)");
     for local in [false, true] {
         let mut g = Garnet::new(1_000_000, 4, 5).discount(0.99).seed(42);
@@ -117,12 +59,7 @@ fn headline() {
             g = g.local(32);
         }
         let mdp = g.build().unwrap();
-        let n = mdp.n_states();
-        let v: Vec<f64> = (0..n).map(|i| (i % 97) as f64).collect();
-        let (mut out, mut pol) = (vec![0.0; n], vec![0u32; n]);
-        let secs = best_of(20, || {
-            black_box(sweep(&mdp, &v, &mut out, &mut pol));
-        });
+        let secs = sweep_seconds(&mdp, 20);
         let (streamed, gathers) = sweep_bytes(&mdp, !local);
         let counted = streamed + gathers;
         println!(
@@ -183,8 +120,8 @@ fn main() {
         .unwrap_or(if quick { 100_000 } else { 1_000_000 });
     let threads = rayon::current_num_threads();
     let n_triad = 20_000_000;
-    let bw1 = triad(n_triad, 1);
-    let bw2 = triad(n_triad, threads);
+    let bw1 = triad(n_triad, 1, 8);
+    let bw2 = triad(n_triad, threads, 8);
     println!("# Planning benchmark\n");
     println!("STREAM-like triad ({} M doubles): {bw1:.1} GB/s on 1 thread, {bw2:.1} GB/s on {threads} threads\n", n_triad / 1_000_000);
     println!("## One VI sweep (γ = 0.99)\n");
@@ -201,13 +138,8 @@ fn main() {
             }
             let mdp = g.build().unwrap();
             let gen = t.elapsed().as_secs_f64();
-            let n = mdp.n_states();
-            let v: Vec<f64> = (0..n).map(|i| (i % 97) as f64).collect();
-            let (mut out, mut pol) = (vec![0.0; n], vec![0u32; n]);
             let reps = (2e8 / mdp.nnz() as f64).clamp(5.0, 200.0) as usize;
-            let secs = best_of(reps, || {
-                black_box(sweep(&mdp, &v, &mut out, &mut pol));
-            });
+            let secs = sweep_seconds(&mdp, reps);
             let (streamed, gathers) = sweep_bytes(&mdp, !local);
             let eff = (streamed + gathers) / secs / 1e9;
             println!(

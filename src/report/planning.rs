@@ -8,7 +8,8 @@ use std::time::Instant;
 use serde_json::json;
 
 use super::bandwidth::{sweep_bytes, sweep_seconds, triad};
-use super::{num, table, Event, Observer, Section, Settings};
+use super::plot::{line_chart, Axes, Series};
+use super::{num, table, Event, Figure, Observer, Section, Settings};
 use crate::envs::Garnet;
 use crate::mdp::Mdp;
 use crate::plan::{
@@ -112,16 +113,18 @@ pub struct Bandwidth {
     pub local: bool,
     /// Best sweep time.
     pub seconds: f64,
+    /// Streamed bytes per second, GB/s.
+    pub streamed: f64,
     /// Counted bytes (streamed + gathers) per second, GB/s.
     pub effective: f64,
-    /// Fraction of the all-thread triad.
+    /// `effective` as a fraction of the all-thread triad.
     pub fraction: f64,
 }
 
 /// The report section.
 pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
     let sizes: &[usize] = if settings.quick {
-        &[1000, 10_000]
+        &[500, 10_000]
     } else {
         &[1000, 10_000, 100_000]
     };
@@ -139,7 +142,8 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
     };
     let bw1 = triad(n_triad, 1, 5);
     let bw = triad(n_triad, threads, 5);
-    let sweep_states = if settings.quick { 100_000 } else { 1_000_000 };
+    // V must outgrow the caches for the gather count to mean misses: S = 10⁶ (8 MB of V).
+    let sweep_states = 1_000_000;
     let mut bands = Vec::new();
     for local in [false, true] {
         let mut g = Garnet::new(sweep_states, 4, 5).discount(0.99).seed(42);
@@ -154,6 +158,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             states: sweep_states,
             local,
             seconds: secs,
+            streamed: streamed / secs / 1e9,
             effective,
             fraction: effective / bw,
         });
@@ -179,13 +184,13 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
                 b.states.to_string(),
                 if b.local { "local ±32" } else { "random" }.to_string(),
                 format!("{:.2}", b.seconds * 1e3),
+                format!("{:.1}", b.streamed),
                 format!("{:.1}", b.effective),
                 format!("{:.0} %", 100.0 * b.fraction),
             ]
         })
         .collect();
-    let markdown =
-        format!(
+    let markdown = format!(
         "**Setup.** Garnet(S, 4, 5), γ = 0.99, seed 42, random successors; iterative methods to a \
          certified ‖V − V*‖∞ ≤ 1e-8; the LP (clarabel) only for S ≤ {lp}. Solve time excludes \
          generation; wall-clock times on this machine, noisy when other work runs (reported, \
@@ -193,16 +198,40 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          **Bandwidth.** STREAM-like triad ({m} M doubles): {bw1:.1} GB/s on 1 thread, {bw:.1} \
          GB/s on {threads} threads. One Jacobi sweep on Garnet({s}, 4, 5) counts the streamed CSR \
          arrays, rewards and value vectors plus, for random successors, one 64-byte cache line per \
-         read of V:\n\n{b}\n",
+         read of V:\n\n{b}\n\
+         ![solve time](planning.svg)\n\n\
+         **Reading.** The bound column is proven (`‖V − V*‖∞ ≤ bound`); the disagreement with \
+         policy iteration must stay below the sum of the two bounds. Jacobi VI stops on the span \
+         (MacQueen) rule, which on these fast-mixing random models collapses within a few dozen \
+         sweeps; Gauss–Seidel is certified through MacQueen bounds of a Jacobi sweep checked \
+         every few sweeps plus its own contraction bound, and on these models it needs far more \
+         sweeps than Jacobi to certify the same tolerance (measured, not tuned). A fraction of \
+         the triad above 100 % means the counted gathers hit cache more often than assumed; \
+         the triad itself varies with other load on the machine.\n",
         lp = LP_MAX_STATES,
         t = table(
-            &["S", "method", "iterations", "solve s", "bound", "policy-loss bound", "disagreement"],
+            &[
+                "S",
+                "method",
+                "iterations",
+                "solve s",
+                "bound",
+                "policy-loss bound",
+                "disagreement"
+            ],
             &solver_rows
         ),
         m = n_triad / 1_000_000,
         s = sweep_states,
         b = table(
-            &["S", "successors", "sweep ms", "effective GB/s", "fraction of triad"],
+            &[
+                "S",
+                "successors",
+                "sweep ms",
+                "streamed GB/s",
+                "effective GB/s (incl. gathers)",
+                "fraction of triad"
+            ],
             &band_rows
         ),
     );
@@ -216,8 +245,31 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
                 "policy_loss_bound": num(r.policy_loss_bound), "disagreement": num(r.disagreement)})).collect::<Vec<_>>(),
             "triad_gbs": {"one_thread": num(bw1), "all_threads": num(bw), "threads": threads},
             "sweep": bands.iter().map(|b| json!({"states": b.states, "local": b.local,
-                "seconds": num(b.seconds), "effective_gbs": num(b.effective), "fraction_of_triad": num(b.fraction)})).collect::<Vec<_>>(),
+                "seconds": num(b.seconds), "streamed_gbs": num(b.streamed), "effective_gbs": num(b.effective), "fraction_of_triad": num(b.fraction)})).collect::<Vec<_>>(),
         }),
-        figures: Vec::new(),
+        figures: vec![Figure {
+            file: "planning.svg".into(),
+            svg: line_chart(
+                &Axes {
+                    title: "Garnet(S, 4, 5), γ = 0.99: solve time to a certified 1e-8".into(),
+                    x_label: "states S".into(),
+                    y_label: "solve seconds".into(),
+                    log_x: true,
+                    log_y: true,
+                },
+                &SOLVERS
+                    .iter()
+                    .map(|(name, _)| {
+                        Series::new(
+                            *name,
+                            rows.iter()
+                                .filter(|r| r.method == *name)
+                                .map(|r| (r.states as f64, r.seconds.max(1e-6)))
+                                .collect(),
+                        )
+                    })
+                    .collect::<Vec<_>>(),
+            )?,
+        }],
     })
 }

@@ -25,14 +25,17 @@ pub struct ProofEntry {
     pub notes: Vec<String>,
 }
 
-/// The repository root: `settings.repository`, else the current directory if it holds
-/// `proofs/`, else the source tree the crate was built from if it still exists.
+/// The repository root: `settings.repository` if given (and only it), else the current
+/// directory if it holds `proofs/`, else the source tree the crate was built from if it still
+/// exists there.
 pub fn repository_root(settings: &Settings) -> Option<PathBuf> {
-    let candidates = [
-        settings.repository.clone(),
-        std::env::current_dir().ok(),
-        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR"))),
-    ];
+    let candidates = match &settings.repository {
+        Some(p) => vec![Some(p.clone())],
+        None => vec![
+            std::env::current_dir().ok(),
+            Some(PathBuf::from(env!("CARGO_MANIFEST_DIR"))),
+        ],
+    };
     candidates
         .into_iter()
         .flatten()
@@ -228,5 +231,20 @@ mod tests {
         let (names, notes) = parse_tests(md);
         assert_eq!(names, vec!["a_test", "b_test"]);
         assert_eq!(notes, vec!["doc example of `Mdp`"]);
+    }
+
+    /// A repository without `proofs/` gives a section that says so (no error, no panic).
+    #[test]
+    fn missing_proofs_directory_is_reported() {
+        let dir = std::env::temp_dir().join(format!("apprentice-no-proofs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let settings = Settings {
+            repository: Some(dir.clone()),
+            ..Settings::quick()
+        };
+        let s = section(&settings, &mut |_| {}).unwrap();
+        assert!(s.markdown.contains("proofs/ not found"), "{}", s.markdown);
+        assert_eq!(s.json["found"], false);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
