@@ -42,6 +42,12 @@ pub use mdp::{FeatureMap, Mdp, MdpBuilder, NonStationaryPolicy, Policy, Rewards}
 
 /// Worked examples (their code is compiled and run by `cargo test --release`).
 pub mod guide {
+    #[doc = include_str!("../docs/getting-started.md")]
+    pub mod getting_started {}
+    #[doc = include_str!("../docs/defining-an-mdp.md")]
+    pub mod defining_an_mdp {}
+    #[doc = include_str!("../docs/reading-the-report.md")]
+    pub mod reading_the_report {}
     #[doc = include_str!("../docs/planning.md")]
     pub mod planning {}
     #[doc = include_str!("../docs/irl-gridworld.md")]
