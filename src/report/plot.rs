@@ -50,6 +50,11 @@ pub struct Axes {
     pub log_y: bool,
 }
 
+/// A point in plot coordinates.
+type Point = (f64, f64);
+/// An error bar in plot coordinates: `(x, low, high)`.
+type Bar = (f64, f64, f64);
+
 fn plot_error<E: std::fmt::Display>(e: E) -> Error {
     Error::Format(format!("cannot draw a chart: {e}"))
 }
@@ -112,7 +117,7 @@ pub fn line_chart(axes: &Axes, series: &[Series]) -> Result<String> {
         x.is_finite() && y.is_finite() && (!axes.log_x || x > 0.0) && (!axes.log_y || y > 0.0)
     };
     // Transformed points and error bars (bars clipped at the smallest positive y on a log axis).
-    let mut lines: Vec<(Vec<(f64, f64)>, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut lines: Vec<(Vec<Point>, Vec<Bar>)> = Vec::new();
     for s in series {
         let mut pts = Vec::new();
         let mut bars = Vec::new();

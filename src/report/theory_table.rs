@@ -56,8 +56,8 @@ pub fn parse_tests(markdown: &str) -> (Vec<String>, Vec<String>) {
     let mut notes = Vec::new();
     for line in markdown.lines() {
         let l = line.trim();
-        if l.starts_with("## ") {
-            inside = l[3..].trim().to_ascii_lowercase().starts_with("test");
+        if let Some(heading) = l.strip_prefix("## ") {
+            inside = heading.trim().to_ascii_lowercase().starts_with("test");
             continue;
         }
         if !inside || l.is_empty() {
@@ -118,8 +118,8 @@ pub fn read_proofs(root: &Path) -> Result<Vec<ProofEntry>> {
         let text = fs::read_to_string(&f).unwrap_or_default();
         let title = text
             .lines()
-            .find(|l| l.starts_with("# "))
-            .map(|l| l[2..].trim().to_string())
+            .find_map(|l| l.strip_prefix("# "))
+            .map(|l| l.trim().to_string())
             .unwrap_or_default();
         let (names, notes) = parse_tests(&text);
         let tests = names
