@@ -12,9 +12,8 @@
 
 use serde_json::json;
 
-use super::plot::{heat_maps, line_chart, Axes, HeatPanel, Series};
-use super::stats::{mean_se, pm};
-use super::{nums, table, Event, Figure, Observer, Section, Settings};
+use super::plot::{heat_maps, line_chart, Axes, HeatPanel};
+use super::{mean_json, mean_series, mean_table, nums, Event, Figure, Observer, Section, Settings};
 use crate::demos::{
     empirical_initial, empirical_policy, Demonstrations, FeatureEstimator, Sampling, Unvisited,
 };
@@ -243,22 +242,8 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Curves> {
 
 /// The curve as a Markdown table (`mean ± s.e.` per method and size).
 pub fn markdown_table(exp: &Experiment, perf: &[Vec<Vec<f64>>]) -> String {
-    let mut header = vec!["N trajectories"];
-    header.extend(exp.methods.iter().map(|m| m.name()));
-    let rows: Vec<Vec<String>> = exp
-        .sizes
-        .iter()
-        .enumerate()
-        .map(|(j, n)| {
-            let mut r = vec![n.to_string()];
-            r.extend(perf.iter().map(|p| {
-                let (mu, se) = mean_se(&p[j]);
-                pm(mu, se, 3)
-            }));
-            r
-        })
-        .collect();
-    table(&header, &rows)
+    let names: Vec<&str> = exp.methods.iter().map(|m| m.name()).collect();
+    mean_table("N trajectories", &names, &exp.sizes, perf)
 }
 
 /// The report section.
@@ -274,35 +259,9 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         Experiment::default()
     };
     let curves = run(&exp, &mut |s| observer(Event::Step(s)))?;
-    let summary = |perf: &[Vec<Vec<f64>>]| -> Vec<serde_json::Value> {
-        exp.methods
-            .iter()
-            .zip(perf)
-            .map(|(m, p)| {
-                let (mean, se): (Vec<f64>, Vec<f64>) = p.iter().map(|x| mean_se(x)).unzip();
-                json!({"method": m.name(), "mean": nums(&mean), "se": nums(&se),
-                       "per_seed": p.iter().map(|x| nums(x)).collect::<Vec<_>>()})
-            })
-            .collect()
-    };
-    let series = |perf: &[Vec<Vec<f64>>]| -> Vec<Series> {
-        exp.methods
-            .iter()
-            .zip(perf)
-            .map(|(m, p)| {
-                let (pts, se): (Vec<(f64, f64)>, Vec<f64>) = exp
-                    .sizes
-                    .iter()
-                    .zip(p)
-                    .map(|(&n, x)| {
-                        let (mu, se) = mean_se(x);
-                        ((n as f64, mu), se)
-                    })
-                    .unzip();
-                Series::new(m.name(), pts).with_errors(se)
-            })
-            .collect()
-    };
+    let names: Vec<&str> = exp.methods.iter().map(|m| m.name()).collect();
+    let summary = |perf: &[Vec<Vec<f64>>]| mean_json(&names, perf);
+    let series = |perf: &[Vec<Vec<f64>>]| mean_series(&names, &exp.sizes, perf);
     let axes = Axes {
         title: "Macro gridworld 16×16: normalised performance (discounted return)".into(),
         x_label: "expert trajectories N (20 steps each)".into(),
@@ -352,7 +311,6 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             )?,
         });
     }
-    let names: Vec<&str> = exp.methods.iter().map(|m| m.name()).collect();
     let markdown = format!(
         "**Setup.** ENVIRONMENTS.md §1: 16×16 grid, 64 macro-cells of 2×2, one-hot macro-cell \
          features, sparse true reward `w_i = u_i^8` (‖w*‖₁ = 1), moves fail with probability 0.3, \

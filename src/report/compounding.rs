@@ -12,7 +12,7 @@ use serde_json::json;
 use super::plot::{line_chart, Axes, Series};
 use super::stats::loglog_slope;
 use super::{num, nums, table, Event, Figure, Observer, Section, Settings};
-use crate::envs::imitation::{absorbing_cliff, recovery_chain, uniform_cliff};
+use crate::envs::imitation::{absorbing_cliff, recovery_chain, uniform_cliff, ImitationFamily};
 use crate::imitate::{
     Aggrevate, BehaviourCloning, Dagger, DeterministicExpert, FollowTheLeader, ForwardTraining,
     ImitationProblem, TabularClassifier, Unvisited,
@@ -64,41 +64,34 @@ fn forward_il3b(t: usize, eps: f64) -> Result<f64> {
     Ok(out.cost - out.expert_cost)
 }
 
-/// DAgger (N = 10, β₁ = 1 then 0, Follow-the-Leader, exact) on IL2: the uniform per-episode
-/// mixture of its iterates.
+/// The uniform per-episode mixture's `J − J*` of an interactive learner on a family: DAgger
+/// (β₁ = 1 then 0) or AggreVaTe (β ≡ 0), both N = 10 exact rounds with Follow-the-Leader.
+fn interactive_gap(f: &ImitationFamily, aggrevate: bool) -> Result<f64> {
+    let p = ImitationProblem::new(&f.mdp, None)?;
+    let e = DeterministicExpert(f.expert.clone());
+    let mut ftl = FollowTheLeader::new();
+    Ok(if aggrevate {
+        let out = Aggrevate::default().run(&p, &e, &mut ftl)?;
+        out.mixture_cost - out.expert_cost
+    } else {
+        let out = Dagger::default().run(&p, &e, &mut ftl)?;
+        out.mixture_cost - out.expert_cost
+    })
+}
+
+/// DAgger's mixture on IL2.
 fn dagger_il2(t: usize, eps: f64) -> Result<f64> {
-    let f = uniform_cliff(t, eps)?;
-    let p = ImitationProblem::new(&f.family.mdp, None)?;
-    let out = Dagger::default().run(
-        &p,
-        &DeterministicExpert(f.family.expert.clone()),
-        &mut FollowTheLeader::new(),
-    )?;
-    Ok(out.mixture_cost - out.expert_cost)
+    interactive_gap(&uniform_cliff(t, eps)?.family, false)
 }
 
-/// AggreVaTe (N = 10, β ≡ 0, Follow-the-Leader, exact) on IL3′: the uniform per-episode mixture.
-fn aggrevate_il3b(t: usize, eps: f64) -> Result<f64> {
-    let f = absorbing_cliff(t, eps)?;
-    let p = ImitationProblem::new(&f.family.mdp, None)?;
-    let out = Aggrevate::default().run(
-        &p,
-        &DeterministicExpert(f.family.expert.clone()),
-        &mut FollowTheLeader::new(),
-    )?;
-    Ok(out.mixture_cost - out.expert_cost)
-}
-
-/// AggreVaTe (N = 10, β ≡ 0, Follow-the-Leader, exact) on IL2: the uniform per-episode mixture.
+/// AggreVaTe's mixture on IL2.
 fn aggrevate_il2(t: usize, eps: f64) -> Result<f64> {
-    let f = uniform_cliff(t, eps)?;
-    let p = ImitationProblem::new(&f.family.mdp, None)?;
-    let out = Aggrevate::default().run(
-        &p,
-        &DeterministicExpert(f.family.expert.clone()),
-        &mut FollowTheLeader::new(),
-    )?;
-    Ok(out.mixture_cost - out.expert_cost)
+    interactive_gap(&uniform_cliff(t, eps)?.family, true)
+}
+
+/// AggreVaTe's mixture on IL3′.
+fn aggrevate_il3b(t: usize, eps: f64) -> Result<f64> {
+    interactive_gap(&absorbing_cliff(t, eps)?.family, true)
 }
 
 /// The curves of the section, in legend order.

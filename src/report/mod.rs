@@ -263,3 +263,64 @@ pub(crate) fn num(x: f64) -> Value {
 pub(crate) fn nums(x: &[f64]) -> Value {
     Value::Array(x.iter().map(|&v| num(v)).collect())
 }
+
+/// Curves over sizes, `perf[method][size][seed]`, as a Markdown table of `mean ± s.e.` (one row
+/// per size, one column per method).
+pub(crate) fn mean_table(
+    first: &str,
+    names: &[&str],
+    sizes: &[usize],
+    perf: &[Vec<Vec<f64>>],
+) -> String {
+    let mut header = vec![first];
+    header.extend(names);
+    let rows: Vec<Vec<String>> = sizes
+        .iter()
+        .enumerate()
+        .map(|(j, n)| {
+            let mut r = vec![n.to_string()];
+            r.extend(perf.iter().map(|p| {
+                let (mu, se) = stats::mean_se(&p[j]);
+                stats::pm(mu, se, 3)
+            }));
+            r
+        })
+        .collect();
+    table(&header, &rows)
+}
+
+/// The same curves as plot series with standard-error bars.
+pub(crate) fn mean_series(
+    names: &[&str],
+    sizes: &[usize],
+    perf: &[Vec<Vec<f64>>],
+) -> Vec<plot::Series> {
+    names
+        .iter()
+        .zip(perf)
+        .map(|(name, p)| {
+            let (pts, se): (Vec<(f64, f64)>, Vec<f64>) = sizes
+                .iter()
+                .zip(p)
+                .map(|(&n, x)| {
+                    let (mu, se) = stats::mean_se(x);
+                    ((n as f64, mu), se)
+                })
+                .unzip();
+            plot::Series::new(*name, pts).with_errors(se)
+        })
+        .collect()
+}
+
+/// The same curves as JSON: per method its `mean`, `se` and per-seed values.
+pub(crate) fn mean_json(names: &[&str], perf: &[Vec<Vec<f64>>]) -> Vec<Value> {
+    names
+        .iter()
+        .zip(perf)
+        .map(|(name, p)| {
+            let (mean, se): (Vec<f64>, Vec<f64>) = p.iter().map(|x| stats::mean_se(x)).unzip();
+            json!({"method": name, "mean": nums(&mean), "se": nums(&se),
+                   "per_seed": p.iter().map(|x| nums(x)).collect::<Vec<_>>()})
+        })
+        .collect()
+}

@@ -10,9 +10,8 @@
 
 use serde_json::json;
 
-use super::plot::{line_chart, Axes, Series};
-use super::stats::{mean_se, pm};
-use super::{nums, table, Event, Figure, Observer, Section, Settings};
+use super::plot::{line_chart, Axes};
+use super::{mean_json, mean_series, mean_table, Event, Figure, Observer, Section, Settings};
 use crate::demos::{empirical_initial, empirical_policy, FeatureEstimator, Sampling, Unvisited};
 use crate::envs::levine::Objectworld;
 use crate::irl::abbeel_ng::AbbeelNg;
@@ -191,37 +190,8 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         Experiment::default()
     };
     let out = run(&exp, &mut |s| observer(Event::Step(s)))?;
-    let mut header = vec!["N demonstrations"];
-    header.extend(METHODS.iter().map(|m| m.name()));
-    let rows: Vec<Vec<String>> = exp
-        .sizes
-        .iter()
-        .enumerate()
-        .map(|(j, n)| {
-            let mut r = vec![n.to_string()];
-            r.extend(out.evd.iter().map(|e| {
-                let (m, se) = mean_se(&e[j]);
-                pm(m, se, 3)
-            }));
-            r
-        })
-        .collect();
-    let series: Vec<Series> = METHODS
-        .iter()
-        .zip(&out.evd)
-        .map(|(m, e)| {
-            let (pts, se): (Vec<(f64, f64)>, Vec<f64>) = exp
-                .sizes
-                .iter()
-                .zip(e)
-                .map(|(&n, x)| {
-                    let (mu, se) = mean_se(x);
-                    ((n as f64, mu), se)
-                })
-                .unzip();
-            Series::new(m.name(), pts).with_errors(se)
-        })
-        .collect();
+    let names: Vec<&str> = METHODS.iter().map(|m| m.name()).collect();
+    let series = mean_series(&names, &exp.sizes, &out.evd);
     let svg = line_chart(
         &Axes {
             title: format!("Objectworld {0}×{0}: expected value difference", exp.size),
@@ -256,17 +226,10 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         len = exp.length,
         seeds = exp.seeds,
         rounds = exp.rounds,
-        methods = METHODS.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
-        t = table(&header, &rows),
+        methods = names.join(", "),
+        t = mean_table("N demonstrations", &names, &exp.sizes, &out.evd),
     );
-    let methods: Vec<serde_json::Value> = METHODS
-        .iter()
-        .zip(&out.evd)
-        .map(|(m, e)| {
-            let (mean, se): (Vec<f64>, Vec<f64>) = e.iter().map(|x| mean_se(x)).unzip();
-            json!({"method": m.name(), "mean": nums(&mean), "se": nums(&se)})
-        })
-        .collect();
+    let methods = mean_json(&names, &out.evd);
     Ok(Section {
         key: "objectworld",
         title: "Levine objectworld: EVD against the number of demonstrations".into(),
