@@ -268,6 +268,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         y_label: "normalised performance (expert 1, random 0)".into(),
         log_x: true,
         log_y: false,
+        legend_top: false,
     };
     let mut figures = vec![Figure {
         file: "apprenticeship.svg".into(),
@@ -326,8 +327,10 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          **Rewards.** The true reward beside the rewards `w·φ` learned by the reward-learning \
          methods (seed 0, largest N; each panel on its own colour scale, range in its caption). \
          Feature matching recovers *a* reward whose optimal policies match the expert's feature \
-         expectations, not R* itself. MLIRL and MCE IRL panels appear here once they are in \
-         [`METHODS`].\n\n![rewards](apprenticeship-rewards.svg)\n\n\
+         expectations, not R* itself. MWAL's weights live on the simplex and stay close to \
+         uniform over its rounds (see the range in its caption): its panel shows small relative \
+         differences. MLIRL and MCE IRL panels appear here once they are in the section's method \
+         list.\n\n![rewards](apprenticeship-rewards.svg)\n\n\
          **Reading.** The seed's claim is that IRL methods reach expert level from far fewer \
          trajectories than behaviour cloning: compare the columns at small N. Curves are not \
          smoothed; non-monotone steps at small N are seeds whose demonstrations miss the best \

@@ -202,6 +202,7 @@ pub fn section(_settings: &Settings, observer: &mut Observer<'_>) -> Result<Sect
             y_label: "J(π) − J(π*)".into(),
             log_x: true,
             log_y: true,
+            legend_top: false,
         },
         &series,
     )?;

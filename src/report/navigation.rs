@@ -172,6 +172,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             y_label: "average length (exact J)".into(),
             log_x: true,
             log_y: true,
+            legend_top: true,
         },
         &[
             Series::new("shortest path", pts(&vec![out.shortest; x.len()])),

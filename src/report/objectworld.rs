@@ -72,7 +72,7 @@ impl Method {
         let weights = match self {
             Method::NgRussell => {
                 NgRussellTrajectories {
-                    iterations: rounds.min(30),
+                    iterations: rounds.min(20),
                     ..Default::default()
                 }
                 .solve(learn, mu)?
@@ -111,7 +111,7 @@ pub struct Experiment {
     pub sizes: Vec<usize>,
     /// Demonstration length (default 8).
     pub length: usize,
-    /// IRL rounds (default 50).
+    /// IRL rounds (default 30).
     pub rounds: usize,
 }
 
@@ -122,7 +122,7 @@ impl Default for Experiment {
             seeds: 8,
             sizes: vec![4, 8, 16, 32, 64, 128],
             length: 8,
-            rounds: 50,
+            rounds: 30,
         }
     }
 }
@@ -199,6 +199,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             y_label: "EVD (uniform start)".into(),
             log_x: true,
             log_y: false,
+            legend_top: false,
         },
         &series,
     )?;
@@ -221,8 +222,15 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          rounds. EVD = mean over a uniform start of V*(s) − V^π̂(s) under the true reward, π̂ optimal \
          for the learned linear reward; behaviour cloning's π̂ is its empirical policy (uniform where \
          no data). Methods: {methods}; MCE IRL, MLIRL and BIRL are added to this list as they \
-         land.\n\n{t}\n![objectworld EVD](objectworld.svg)\n\n{failures}\n",
+         land.\n\n{t}\n![objectworld EVD](objectworld.svg)\n\n{failures}\n\n\
+         **Reading.** These methods learn a linear reward that makes the expert's (estimated, \
+         8-step) feature expectations attainable; nothing forces it to be the true reward, so \
+         the EVD of its optimal policy need not fall with N, and curves are not smoothed. MWAL \
+         keeps its weights on the simplex (w ≥ 0): a non-negative combination of the distance \
+         indicators cannot express the objectworld's −10 region, which is why its EVD stays \
+         flat. Behaviour cloning improves steadily with coverage of the {states} states.\n",
         n = exp.size,
+        states = exp.size * exp.size,
         len = exp.length,
         seeds = exp.seeds,
         rounds = exp.rounds,

@@ -256,6 +256,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
                     y_label: "solve seconds".into(),
                     log_x: true,
                     log_y: true,
+                    legend_top: false,
                 },
                 &SOLVERS
                     .iter()

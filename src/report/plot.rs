@@ -48,6 +48,8 @@ pub struct Axes {
     pub log_x: bool,
     /// Logarithmic vertical axis.
     pub log_y: bool,
+    /// Legend in the upper right corner (default: lower right).
+    pub legend_top: bool,
 }
 
 /// A point in plot coordinates.
@@ -59,19 +61,22 @@ fn plot_error<E: std::fmt::Display>(e: E) -> Error {
     Error::Format(format!("cannot draw a chart: {e}"))
 }
 
+/// A tick label: on a log axis the data value `10^v` to two significant figures.
 fn tick(v: f64, log: bool) -> String {
-    if log {
-        let p = 10f64.powf(v);
-        if (1e-2..1e4).contains(&p) {
-            format!("{}", (p * 1000.0).round() / 1000.0)
-        } else {
-            format!("{p:.0e}")
-        }
-    } else if v.abs() >= 1e4 || (v != 0.0 && v.abs() < 1e-2) {
-        format!("{v:.1e}")
-    } else {
-        format!("{}", (v * 1000.0).round() / 1000.0)
+    let x = if log { 10f64.powf(v) } else { v };
+    if x == 0.0 || !x.is_finite() {
+        return "0".into();
     }
+    if x.abs() >= 1e4 || x.abs() < 1e-2 {
+        return format!("{x:.1e}");
+    }
+    if log {
+        // Two significant figures.
+        let mag = 10f64.powf(x.abs().log10().floor() - 1.0);
+        let r = (x / mag).round() * mag;
+        return format!("{}", (r * 1e6).round() / 1e6);
+    }
+    format!("{}", (x * 1000.0).round() / 1000.0)
 }
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -190,7 +195,11 @@ pub fn line_chart(axes: &Axes, series: &[Series]) -> Result<String> {
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(if axes.legend_top {
+                SeriesLabelPosition::UpperRight
+            } else {
+                SeriesLabelPosition::LowerRight
+            })
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
@@ -211,7 +220,8 @@ pub struct HeatPanel {
     pub values: Vec<f64>,
 }
 
-/// White → blue for non-negative panels; blue (negative) ← white → red (positive) otherwise.
+/// White → red from the minimum to the maximum for non-negative panels; blue (negative) ←
+/// white (0) → red (positive) otherwise, so that red is "high reward" in every panel.
 fn heat_colour(v: f64, lo: f64, hi: f64) -> RGBColor {
     let mix = |t: f64, c: (f64, f64, f64)| {
         let t = t.clamp(0.0, 1.0);
@@ -225,7 +235,11 @@ fn heat_colour(v: f64, lo: f64, hi: f64) -> RGBColor {
         return RGBColor(200, 200, 200);
     }
     if lo >= 0.0 {
-        mix(if hi > 0.0 { v / hi } else { 0.0 }, (8.0, 48.0, 107.0))
+        // Min–max scaled, so that a nearly constant panel still shows its structure.
+        mix(
+            if hi > lo { (v - lo) / (hi - lo) } else { 0.0 },
+            (165.0, 15.0, 21.0),
+        )
     } else {
         let m = lo.abs().max(hi.abs());
         if v >= 0.0 {
