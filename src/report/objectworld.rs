@@ -199,7 +199,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             y_label: "EVD (uniform start)".into(),
             log_x: true,
             log_y: false,
-            legend_top: false,
+            legend_top: true,
         },
         &series,
     )?;
