@@ -18,10 +18,11 @@
 //! `(2T A_max/N) Σ_i min(1, Tβ_i)`, `A_max = max |A^E|`. The middle term can be negative when the
 //! expert is suboptimal: AggreVaTe can beat the expert.
 //!
-//! **Returns** every iterate, the best on validation and the uniform per-episode mixture.
+//! **Returns** every iterate, the best on validation, the uniform per-episode mixture and
+//! `π̂_{N+1}` (trained on every round; [`AggrevateOutcome::output`] picks among all `N + 1`).
 //!
-//! **Cost.** Per round: one forward DP and one evaluation O(T·(nnz + S·A)), plus `Q^E` once
-//! (O(T·rows) memory). Sampled: O(m·A·T) draws per round.
+//! **Cost.** Per round: one streamed forward pass (two when `β_i > 0`, which also give `J(π̂_i)`),
+//! O(T·(nnz + S·A)), plus `Q^E` once (O(T·rows) memory). Sampled: O(m·A·T) draws per round.
 //!
 //! ```
 //! use apprentice::envs::imitation::aliased_cliff_edge;
@@ -43,11 +44,14 @@ use rand::Rng;
 use crate::error::Result;
 
 use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{check_interactive, mix_with_expert, roll_in, roll_out, sampled_cost, Data};
-use super::dagger::BetaSchedule;
+use super::common::{check_interactive, roll_in, roll_out, Data};
+use super::dagger::{BetaSchedule, FinalPolicy};
 use super::expert::{Expert, ExpertTable};
+use super::interactive::{
+    best_on_validation, mean, output, play_rounds, uniform_mixture, Settings,
+};
 use super::learner::ObservationPolicy;
-use super::problem::{average_l1_distance, ImitationProblem};
+use super::problem::ImitationProblem;
 
 /// The exploration action of the sampled variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -117,6 +121,8 @@ pub struct AggrevateOutcome {
     pub iterates: Vec<AggrevateIterate>,
     /// Index of the best iterate on validation.
     pub best: usize,
+    /// `π̂_{N+1}`, trained on every round's data.
+    pub last: FinalPolicy,
     /// `(1/N) Σ_i J(π̂_i)`, the uniform per-episode mixture.
     pub mixture_cost: f64,
     /// `J(π*)`.
@@ -144,11 +150,15 @@ impl AggrevateOutcome {
     pub fn best_policy(&self) -> &ObservationPolicy {
         &self.iterates[self.best].policy
     }
+    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`.
+    pub fn output(&self) -> (&ObservationPolicy, f64) {
+        let b = &self.iterates[self.best];
+        output((&b.policy, b.validation_cost, b.cost), &self.last)
+    }
     /// The uniform per-episode mixture: each iterate with weight `1/N` (not a Markov policy;
     /// its `J` is [`AggrevateOutcome::mixture_cost`]).
     pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        let w = 1.0 / self.iterates.len() as f64;
-        self.iterates.iter().map(|it| (&it.policy, w)).collect()
+        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
     }
 }
 
@@ -174,94 +184,83 @@ impl Aggrevate {
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let values = expert.values(problem)?;
-        let expert_policy = expert.policy();
-        learner.reset(map)?;
-        let mut rng = self.data.rng();
-        let mut iterates = Vec::with_capacity(self.iterations);
-        let mut total = LinearLoss::zero(map);
         let mut rollouts = 0;
         let scale = 1.0 / horizon as f64;
-        for i in 1..=self.iterations {
-            let policy = learner.current()?;
-            let beta = self.beta.beta(i);
-            let lifted = policy.lift();
-            let own_policy = problem.repeat(&lifted)?;
-            // With β = 0 the mixture is the learner itself: no second copy, no second DP.
-            let mixed = (beta > 0.0).then(|| mix_with_expert(problem, &expert, beta, &lifted));
-            let mixture = mixed.as_ref().unwrap_or(&own_policy);
-            let mixture_d = problem.distributions(mixture)?;
-            let mut loss = LinearLoss::zero(map);
+        let exact = self.data == Data::Exact;
+        let settings = Settings {
+            iterations: self.iterations,
+            beta: &self.beta,
+            data: &self.data,
+            validation_episodes: self.validation_episodes,
+        };
+        let rounds = play_rounds(problem, &expert, learner, settings, |round, loss, rng| {
             let (mut min_q, mut expert_value) = (0.0, 0.0);
-            for t in 0..horizon {
-                for (s, &ds) in mixture_d.states[t].iter().enumerate() {
-                    if ds == 0.0 {
-                        continue;
-                    }
-                    let w = scale * ds;
-                    let qs = &values.q[t][mdp.rows_of(s)];
-                    min_q += w * qs.iter().copied().fold(f64::INFINITY, f64::min);
-                    expert_value += w * values.v[t][s];
-                    if self.data == Data::Exact {
-                        let o = map.observation(s);
-                        loss.weights[o] += w;
-                        for (a, &q) in qs.iter().enumerate() {
-                            loss.costs[map.row(s, a)] += w * q;
+            let (shift, cost) = round.distributions(
+                problem,
+                |t, d| {
+                    for (s, &ds) in d.iter().enumerate() {
+                        if ds == 0.0 {
+                            continue;
+                        }
+                        let w = scale * ds;
+                        let qs = &values.q[t][mdp.rows_of(s)];
+                        min_q += w * qs.iter().copied().fold(f64::INFINITY, f64::min);
+                        expert_value += w * values.v[t][s];
+                        if exact {
+                            let o = map.observation(s);
+                            loss.weights[o] += w;
+                            for (a, &q) in qs.iter().enumerate() {
+                                loss.costs[map.row(s, a)] += w * q;
+                            }
                         }
                     }
-                }
-            }
+                },
+                |_, _| {},
+            )?;
             if let Data::Sampled { episodes, .. } = self.data {
                 let m = episodes as f64;
+                let mixture = round.mixture();
                 for _ in 0..episodes {
                     let t = rng.random_range(0..horizon);
-                    let s = roll_in(mdp, mixture, t, &mut rng);
+                    let s = roll_in(mdp, mixture, t, rng);
                     let k = mdp.n_actions(s);
                     let o = map.observation(s);
                     loss.weights[o] += 1.0 / m;
                     match self.exploration {
                         Exploration::AllActions => {
                             for a in 0..k {
-                                let q = roll_out(problem, &expert_policy, t, s, a, &mut rng);
+                                let q = roll_out(problem, &expert, t, s, a, rng);
                                 loss.costs[map.row(s, a)] += q / m;
                                 rollouts += 1;
                             }
                         }
                         Exploration::Uniform => {
                             let a = rng.random_range(0..k);
-                            let q = roll_out(problem, &expert_policy, t, s, a, &mut rng);
+                            let q = roll_out(problem, &expert, t, s, a, rng);
                             loss.costs[map.row(s, a)] += k as f64 * q / m;
                             rollouts += 1;
                         }
                     }
                 }
             }
-            let online_loss = loss.value(&policy);
-            learner.update(&loss)?;
-            total.add(&loss);
-            let own_computed = match mixed {
-                Some(_) => Some(problem.distributions(&own_policy)?),
-                None => None,
-            };
-            let own_d = own_computed.as_ref().unwrap_or(&mixture_d);
-            let cost = problem.cost(&own_policy)?;
-            let validation_cost = match self.data {
-                Data::Exact => cost,
-                Data::Sampled { .. } => {
-                    sampled_cost(problem, &own_policy, self.validation_episodes, &mut rng)
-                }
-            };
-            iterates.push(AggrevateIterate {
-                shift: average_l1_distance(&mixture_d, own_d),
-                policy,
-                beta,
-                cost,
-                validation_cost,
-                loss,
-                online_loss,
-                min_q,
-                expert_value,
-            });
-        }
+            Ok((shift, cost, (min_q, expert_value)))
+        })?;
+        let iterates: Vec<AggrevateIterate> = rounds
+            .played
+            .into_iter()
+            .map(|p| AggrevateIterate {
+                policy: p.policy,
+                beta: p.beta,
+                cost: p.cost,
+                validation_cost: p.validation_cost,
+                loss: p.loss,
+                online_loss: p.online_loss,
+                min_q: p.extra.0,
+                expert_value: p.extra.1,
+                shift: p.shift,
+            })
+            .collect();
+        let (total, last) = (rounds.total, rounds.last);
         let n = self.iterations as f64;
         let t = horizon as f64;
         let best_fixed = total.minimum(map);
@@ -282,16 +281,12 @@ impl Aggrevate {
                 .iter()
                 .map(|it| (t * it.beta).min(1.0))
                 .sum::<f64>();
-        let best = (0..iterates.len())
-            .min_by(|&a, &b| {
-                iterates[a]
-                    .validation_cost
-                    .total_cmp(&iterates[b].validation_cost)
-            })
-            .unwrap_or(0);
-        let mixture_cost = iterates.iter().map(|it| it.cost).sum::<f64>() / n;
+        let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
+        let best = best_on_validation(&validation);
+        let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.iterations);
         Ok(AggrevateOutcome {
             best,
+            last,
             mixture_cost,
             expert_cost: values.cost,
             epsilon_regret,
