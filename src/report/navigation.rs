@@ -31,7 +31,7 @@ pub struct Experiment {
     pub budgets: Vec<usize>,
     /// DAgger rounds (default 4).
     pub rounds: usize,
-    /// Data seeds `1..=seeds` (default 5).
+    /// Data seeds `0..seeds` (default 10).
     pub seeds: u64,
 }
 
@@ -43,7 +43,7 @@ impl Default for Experiment {
             horizon: 1000,
             budgets: vec![4, 8, 16, 32],
             rounds: 4,
-            seeds: 5,
+            seeds: 10,
         }
     }
 }
@@ -55,13 +55,14 @@ pub struct Outcome {
     pub shortest: f64,
     /// Its success rate.
     pub shortest_success: f64,
-    /// Labels (expert queries) per budget, BC then DAgger (seed 1).
+    /// Labels (expert queries) per budget, BC then DAgger (seed 0).
     pub labels: Vec<(usize, usize)>,
     /// `bc_length[budget][seed]`.
     pub bc_length: Vec<Vec<f64>>,
     /// `bc_success[budget][seed]`.
     pub bc_success: Vec<Vec<f64>>,
-    /// DAgger's best iterate: `dagger_length[budget][seed]`.
+    /// DAgger's returned policy ([`crate::imitate::DaggerOutcome::output`]):
+    /// `dagger_length[budget][seed]`.
     pub dagger_length: Vec<Vec<f64>>,
     /// `dagger_success[budget][seed]`.
     pub dagger_success: Vec<Vec<f64>>,
@@ -98,7 +99,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
     for &m in &exp.budgets {
         let (mut bl, mut bs, mut dl, mut ds) = (vec![], vec![], vec![], vec![]);
         let mut labels = (0, 0);
-        for seed in 1..=exp.seeds {
+        for seed in 0..exp.seeds {
             let bc = BehaviourCloning::new(TabularClassifier::majority())
                 .with_data(Data::Sampled { episodes: m, seed })
                 .fit(&problem, &expert)?;
@@ -111,12 +112,12 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
                 ..Default::default()
             }
             .run(&problem, &expert, &mut FollowTheLeader::new())?;
-            let best = dg.best_policy().lift();
+            let (policy, cost) = dg.output();
             bl.push(bc.cost);
             bs.push(success(&task, &problem, exp.horizon, &bc.policy.lift())?);
-            dl.push(problem.stationary_cost(&best)?);
-            ds.push(success(&task, &problem, exp.horizon, &best)?);
-            if seed == 1 {
+            dl.push(cost);
+            ds.push(success(&task, &problem, exp.horizon, &policy.lift())?);
+            if seed == 0 {
                 labels = (bc.labels, dg.labels);
             }
         }
@@ -177,7 +178,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         &[
             Series::new("shortest path", pts(&vec![out.shortest; x.len()])),
             Series::new("BC", pts(&bl)).with_errors(bl_se.clone()),
-            Series::new("DAgger (best iterate)", pts(&dl)).with_errors(dl_se.clone()),
+            Series::new("DAgger", pts(&dl)).with_errors(dl_se.clone()),
         ],
     )?;
     let better = dl.iter().zip(&bl).filter(|(d, b)| d <= b).count();
@@ -185,13 +186,14 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         "**Setup.** ENVIRONMENTS.md §5: {n}×{n} maze (seed {ms}), state = (cell, heading), cost 1 \
          per step until the goal, horizon {h} (an episode cut at {h} counts as {h}). Expert: BFS \
          shortest path. BC (majority vote per state) learns from M seeded expert trajectories; \
-         DAgger (β₁ = 1 then 0, Follow-the-Leader) from {r} rounds of M/{r} trajectories, best \
-         iterate on validation. Length = exact J; success = exact probability of reaching the goal \
-         within {half} steps. Mean ± s.e. over {seeds} data seeds; labels = expert queries of \
-         seed 1 (BC / DAgger).\n\n{t}\n![navigation](navigation.svg)\n\n\
+         DAgger (β₁ = 1 then 0, Follow-the-Leader) from {r} rounds of M/{r} trajectories, returning \
+         the best on validation among π̂_1..π̂_{{N+1}}. Length = exact J; success = exact probability \
+         of reaching the goal in fewer than {half} steps. Mean ± s.e. over {seeds} data seeds; labels \
+         = expert queries of seed 0 (BC / DAgger).\n\n{t}\n![navigation](navigation.svg)\n\n\
          DAgger's average length is at or below BC's at {better} of {k} budgets. Where it is not, \
-         that is the measured result of the current DAgger protocol (few trajectories per round, \
-         best iterate chosen on a sampled validation; see `docs/navigation.md`), not hidden.\n",
+         that is the measured result, not hidden: with M/{r} trajectories per round the rounds are \
+         noisy and the output is chosen on a sampled validation, and at large M BC's data already \
+         cover the maze (see `docs/navigation.md` for the per-round analysis).\n",
         n = exp.size,
         ms = exp.maze_seed,
         h = exp.horizon,
