@@ -19,7 +19,10 @@ use crate::demos::{
 };
 use crate::envs::macro_gridworld::{MacroGridworld, MacroWorld};
 use crate::irl::abbeel_ng::AbbeelNg;
+use crate::irl::mce::MaxCausalEntropy;
+use crate::irl::mlirl::Mlirl;
 use crate::irl::mwal::Mwal;
+use crate::irl::reward_model::RewardModel;
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::metrics::policy_values;
 use crate::plan::PolicyIteration;
@@ -35,16 +38,29 @@ pub enum Method {
     MaxMargin,
     /// Syed & Schapire's MWAL.
     Mwal,
+    /// Maximum-likelihood IRL (Babeş-Vroman et al. 2011): Boltzmann likelihood (β = 1) of the
+    /// 20-step demonstrations, reward `θ·φ`, L2 penalty [`LIKELIHOOD_L2`], one L-BFGS run.
+    Mlirl,
+    /// Maximum-causal-entropy IRL (Ziebart et al. 2010), finite horizon 20, reward `θ·φ`, L2
+    /// penalty [`LIKELIHOOD_L2`].
+    Mce,
     /// Behaviour cloning: the count-based empirical policy of the demonstrations (uniform in
     /// unvisited states).
     BehaviourCloning,
 }
+
+/// L2 penalty of MLIRL and MCE IRL in the report. With a deterministic expert and sampled
+/// counts neither likelihood has a finite maximiser (θ grows until the optimiser's limits);
+/// a small penalty makes the fit well posed without visibly biasing it.
+pub const LIKELIHOOD_L2: f64 = 1e-3;
 
 /// The methods of the curve, in legend order.
 pub const METHODS: &[Method] = &[
     Method::Projection,
     Method::MaxMargin,
     Method::Mwal,
+    Method::Mlirl,
+    Method::Mce,
     Method::BehaviourCloning,
 ];
 
@@ -80,6 +96,8 @@ impl Method {
             Method::Projection => "projection",
             Method::MaxMargin => "max-margin",
             Method::Mwal => "MWAL",
+            Method::Mlirl => "MLIRL",
+            Method::Mce => "MCE IRL",
             Method::BehaviourCloning => "behaviour cloning",
         }
     }
@@ -113,6 +131,30 @@ impl Method {
                 Learned {
                     components: mixture(&out.mixture),
                     state_reward: Some(task.features.linear(&out.reward_weights())),
+                }
+            }
+            Method::Mlirl | Method::Mce => {
+                let theta = if self == Method::Mce {
+                    MaxCausalEntropy::new()
+                        .with_reward(RewardModel::Features)
+                        .with_l2(LIKELIHOOD_L2)
+                        .fit(&task.mdp, &task.demos)?
+                        .theta
+                } else {
+                    Mlirl::new()
+                        .with_restarts(1)
+                        .with_l2(LIKELIHOOD_L2)
+                        .fit_demos(&task.learn, &task.demos)?
+                        .theta
+                };
+                // The learned reward's optimal stationary policy on the discounted world (the
+                // EVD convention of THEORY §4.8).
+                let reward = task.features.linear(&theta);
+                let planning = task.mdp.with_horizon(None)?.with_state_rewards(&reward)?;
+                let policy = PolicyIteration::default().solve(&planning)?.policy;
+                Learned {
+                    components: vec![(1.0, Policy::Deterministic(policy))],
+                    state_reward: Some(reward),
                 }
             }
             Method::BehaviourCloning => Learned {
@@ -329,13 +371,14 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          Feature matching recovers *a* reward whose optimal policies match the expert's feature \
          expectations, not R* itself. MWAL's weights live on the simplex and stay close to \
          uniform over its rounds (see the range in its caption): its panel shows small relative \
-         differences. MLIRL and MCE IRL panels appear here once they are in the section's method \
-         list.\n\n![rewards](apprenticeship-rewards.svg)\n\n\
+         differences. MLIRL and MCE IRL fit `θ` with a small L2 penalty ({l2}); their panels \
+         are the rewards whose optimal policies were evaluated.\n\n![rewards](apprenticeship-rewards.svg)\n\n\
          **Reading.** The seed's claim is that IRL methods reach expert level from far fewer \
          trajectories than behaviour cloning: compare the columns at small N. Curves are not \
          smoothed; non-monotone steps at small N are seeds whose demonstrations miss the best \
          macro-cell.\n",
         rounds = exp.rounds,
+        l2 = LIKELIHOOD_L2,
         methods = names.join(", "),
         seeds = exp.seeds,
         t1 = markdown_table(&exp, &curves.discounted),

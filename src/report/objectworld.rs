@@ -10,20 +10,24 @@
 
 use serde_json::json;
 
+use super::apprenticeship::LIKELIHOOD_L2;
 use super::plot::{line_chart, Axes};
 use super::{mean_json, mean_series, mean_table, Event, Figure, Observer, Section, Settings};
 use crate::demos::{empirical_initial, empirical_policy, FeatureEstimator, Sampling, Unvisited};
 use crate::envs::levine::Objectworld;
 use crate::irl::abbeel_ng::AbbeelNg;
+use crate::irl::mce::MaxCausalEntropy;
+use crate::irl::mlirl::Mlirl;
 use crate::irl::mwal::Mwal;
 use crate::irl::ng_russell_trajectories::NgRussellTrajectories;
+use crate::irl::reward_model::RewardModel;
 use crate::mdp::{Mdp, Policy};
 use crate::measure::metrics::{evd_of_policy, linear_rewards, ExpectedValueDifference};
 use crate::plan::PolicyIteration;
 use crate::Result;
 
-/// An IRL method of the section (MCE IRL, MLIRL and BIRL join as more variants and
-/// [`METHODS`] entries).
+/// An IRL method of the section (Bayesian IRL is not run here: PolicyWalk on 1024 per-state
+/// rewards needs a policy-iteration run per accepted policy change, minutes per instance).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
     /// Ng–Russell from trajectories (LP over policies found so far).
@@ -34,6 +38,10 @@ pub enum Method {
     MaxMargin,
     /// MWAL.
     Mwal,
+    /// MLIRL (β = 1, 8-step horizon, reward `θ·φ`, L2 penalty as in the apprenticeship section).
+    Mlirl,
+    /// MCE IRL (8-step horizon, reward `θ·φ`, same L2 penalty).
+    Mce,
     /// Behaviour cloning (empirical policy; no reward): the reference.
     BehaviourCloning,
 }
@@ -44,6 +52,8 @@ pub const METHODS: &[Method] = &[
     Method::Projection,
     Method::MaxMargin,
     Method::Mwal,
+    Method::Mlirl,
+    Method::Mce,
     Method::BehaviourCloning,
 ];
 
@@ -55,6 +65,8 @@ impl Method {
             Method::Projection => "projection",
             Method::MaxMargin => "max-margin",
             Method::Mwal => "MWAL",
+            Method::Mlirl => "MLIRL",
+            Method::Mce => "MCE IRL",
             Method::BehaviourCloning => "behaviour cloning",
         }
     }
@@ -89,6 +101,20 @@ impl Method {
                 .reward_weights()
                 .to_vec(),
             Method::Mwal => Mwal::new(rounds).run(learn, mu)?.reward_weights(),
+            Method::Mlirl => {
+                Mlirl::new()
+                    .with_restarts(1)
+                    .with_l2(LIKELIHOOD_L2)
+                    .fit_demos(learn, demos)?
+                    .theta
+            }
+            Method::Mce => {
+                MaxCausalEntropy::new()
+                    .with_reward(RewardModel::Features)
+                    .with_l2(LIKELIHOOD_L2)
+                    .fit(learn, demos)?
+                    .theta
+            }
             Method::BehaviourCloning => {
                 let p = empirical_policy(mdp, demos, &Unvisited::Uniform)?;
                 return Ok(evd_of_policy(mdp, &p)?.uniform_start_value());
@@ -221,8 +247,10 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          demonstrations of {len} steps from uniform starts, {seeds} seeds, at most {rounds} IRL \
          rounds. EVD = mean over a uniform start of V*(s) − V^π̂(s) under the true reward, π̂ optimal \
          for the learned linear reward; behaviour cloning's π̂ is its empirical policy (uniform where \
-         no data). Methods: {methods}; MCE IRL, MLIRL and BIRL are added to this list as they \
-         land.\n\n{t}\n![objectworld EVD](objectworld.svg)\n\n{failures}\n\n\
+         no data). Methods: {methods}. MLIRL and MCE IRL use a small L2 penalty (as in the \
+         apprenticeship section); Bayesian IRL is not run here (PolicyWalk over one reward per \
+         state needs a policy-iteration run per accepted policy change: minutes per \
+         instance).\n\n{t}\n![objectworld EVD](objectworld.svg)\n\n{failures}\n\n\
          **Reading.** These methods learn a linear reward that makes the expert's (estimated, \
          8-step) feature expectations attainable; nothing forces it to be the true reward, so \
          the EVD of its optimal policy need not fall with N, and curves are not smoothed. MWAL \
