@@ -5,7 +5,7 @@
 
 Every run is a child process (`plan-one`, `mce-one`) with a wall-clock timeout and an 8 GB
 address-space limit, so a peer that would need more is stopped and reported as skipped; once a
-peer/method is skipped at a size it is not tried at larger sizes. Runs known to need more than
+peer/method is skipped at a size it is not tried again at that or larger sizes. Runs known to need more than
 8 GB from the peer's data layout are skipped before starting (reason in the record).
 """
 
@@ -94,7 +94,7 @@ def plan(args):
             for method in ("vi", "pi", "mpi"):
                 base = {"impl": peer, "problem": "garnet", "states": S, "discount": gamma,
                         "method": method}
-                why = planning_skip(peer, method, S) or skipped.get((peer, method, gamma))
+                why = planning_skip(peer, method, S) or skipped.get((peer, method))
                 if why:
                     emit({**base, "skipped": why})
                     continue
@@ -102,7 +102,7 @@ def plan(args):
                 for r in recs:
                     emit(r)
                 if err:
-                    skipped[(peer, method, gamma)] = f"{err} at S = {S}"
+                    skipped[(peer, method)] = f"{err} at S = {S}, γ = {gamma}"
                     emit({**base, "skipped": err})
 
 
