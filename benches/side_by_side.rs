@@ -32,6 +32,14 @@ fn solve(method: &str, mdp: &Mdp) -> Solution {
     result.unwrap_or_else(|e| panic!("{method} failed: {e}"))
 }
 
+/// The 1-minute load average (the machine is shared; reported beside each timing).
+fn load() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(f64::NAN)
+}
+
 fn write_raw(path: &Path, bytes: impl Iterator<Item = [u8; 8]>) {
     let buf: Vec<u8> = bytes.flatten().collect();
     std::fs::write(path, buf).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
@@ -41,9 +49,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = PathBuf::from(arg(&args, "--instances").expect("usage: --instances DIR"));
     let repeats: usize = arg(&args, "--repeats").map_or(3, |v| v.parse().expect("--repeats"));
-    let max_pi: usize = arg(&args, "--max-pi-states").map_or(usize::MAX, |v| {
-        v.parse().expect("--max-pi-states")
-    });
+    let max_pi: usize =
+        arg(&args, "--max-pi-states").map_or(usize::MAX, |v| v.parse().expect("--max-pi-states"));
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("cannot list the instance directory")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -52,7 +59,12 @@ fn main() {
             name.starts_with("garnet-") && name.ends_with(".npz")
         })
         .collect();
-    files.sort_by_key(|p| (std::fs::metadata(p).map(|m| m.len()).unwrap_or(0), p.clone()));
+    files.sort_by_key(|p| {
+        (
+            std::fs::metadata(p).map(|m| m.len()).unwrap_or(0),
+            p.clone(),
+        )
+    });
     for path in files {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         let mdp = read_mdp(&path).expect("cannot read the instance").mdp;
@@ -71,12 +83,13 @@ fn main() {
             }
             let sol = sol.expect("at least one repeat");
             println!(
-                "{{\"impl\":\"apprentice\",\"problem\":\"garnet\",\"instance\":\"{stem}\",\"states\":{},\"discount\":{},\"method\":\"{method}\",\"seconds\":{secs:.6},\"iterations\":{},\"bound\":{:e},\"policy_loss_bound\":{:e},\"repeats\":{repeats}}}",
+                "{{\"impl\":\"apprentice\",\"problem\":\"garnet\",\"instance\":\"{stem}\",\"states\":{},\"discount\":{},\"method\":\"{method}\",\"seconds\":{secs:.6},\"iterations\":{},\"bound\":{:e},\"policy_loss_bound\":{:e},\"repeats\":{repeats},\"load\":{:.1}}}",
                 mdp.n_states(),
                 mdp.discount(),
                 sol.iterations,
                 sol.bound,
-                sol.policy_loss_bound
+                sol.policy_loss_bound,
+                load()
             );
             if best.as_ref().is_none_or(|b| sol.bound < b.bound) {
                 best = Some(sol);

@@ -5,6 +5,7 @@ P(. | s, a), the per-row rewards r(s, a), the discount and optionally horizon/in
 """
 
 import json
+import os
 import sys
 import time
 
@@ -70,6 +71,8 @@ def best_time(fn, budget=20.0, max_repeats=3):
 
 
 def emit(record):
-    """Prints one JSON line (the schema shared with the Rust benches)."""
+    """Prints one JSON line (the schema shared with the Rust benches), with the 1-minute load
+    average of the shared machine when it was written."""
+    record.setdefault("load", round(os.getloadavg()[0], 1))
     print(json.dumps(record), flush=True)
     sys.stdout.flush()

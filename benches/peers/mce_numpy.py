@@ -78,6 +78,21 @@ class MceGradient:
         return res.x, res.nit, calls[0], float(np.linalg.norm(grad)), bool(res.success)
 
 
+def finite_difference_check(g, samples=5, h=1e-5, seed=0):
+    """Largest relative error of `gradient` against central differences of the dual L at a
+    random theta, over a few random coordinates (a check that runs before every timing)."""
+    rng = np.random.default_rng(seed)
+    theta = rng.normal(scale=0.5, size=g.mdp.S)
+    grad = g.gradient(theta)[1]
+    worst = 0.0
+    for i in rng.choice(g.mdp.S, size=samples, replace=False):
+        e = np.zeros(g.mdp.S)
+        e[i] = h
+        fd = (g.gradient(theta + e)[0] - g.gradient(theta - e)[0]) / (2 * h)
+        worst = max(worst, abs(fd - grad[i]) / max(1e-3, abs(grad[i])))
+    return worst
+
+
 def backward_optimal(mdp, row_rewards, T):
     """Finite-horizon (undiscounted) optimal values V_0 and greedy policies pi_t (ties -> lowest)."""
     S, A = mdp.S, mdp.A

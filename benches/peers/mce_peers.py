@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from common import best_time
-from mce_numpy import MceGradient, evd
+from mce_numpy import MceGradient, evd, finite_difference_check
 
 # Wall-clock budget for one fit (seconds); a fit still running then is reported unconverged.
 FIT_BUDGET = float(os.environ.get("PEERS_FIT_BUDGET", "240"))
@@ -19,13 +19,17 @@ FIT_BUDGET = float(os.environ.get("PEERS_FIT_BUDGET", "240"))
 
 def numpy_sparse(mdp, demos, T):
     g = MceGradient(mdp, T, demos)
+    fd_error = finite_difference_check(g)
+    # Central differences with h = 1e-5: rounding of L (|L| <= T) contributes ~1e-16 T / h.
+    if not fd_error < 1e-4:
+        raise AssertionError(f"NumPy MCE gradient disagrees with finite differences: {fd_error}")
     theta0 = np.zeros(mdp.S)
     secs, _, reps = best_time(lambda: (g.gradient(theta0), None), budget=10, max_repeats=5)
     t = time.perf_counter()
     theta, nit, nfev, gnorm, ok = g.fit(budget=FIT_BUDGET)
     fit = time.perf_counter() - t
-    yield {"gradient_seconds": secs, "gradient_repeats": reps, "fit_seconds": fit,
-           "iterations": nit, "gradient_evaluations": nfev, "gradient_norm": gnorm,
+    yield {"gradient_seconds": secs, "gradient_repeats": reps, "fd_relative_error": fd_error,
+           "fit_seconds": fit, "iterations": nit, "gradient_evaluations": nfev, "gradient_norm": gnorm,
            "converged": ok, "evd": evd(mdp, theta, T), "optimizer": "scipy L-BFGS-B, |theta| <= 30, gtol 1e-4"}
 
 

@@ -2,7 +2,8 @@
 
     python report.py RAW.jsonl [--meta META.json] > LATEST.md
 
-Ratios are peer time / apprentice time from the same run (> 1: apprentice is faster).
+Ratios are peer time / apprentice time from the same run (> 1: apprentice is faster). "load"
+is the machine's 1-minute load average when the row was written (2 cores, shared).
 """
 
 import argparse
@@ -23,6 +24,10 @@ def fmt(x, digits=3):
     return f"{x:.{digits}g}"
 
 
+def pct(x):
+    return "—" if x is None else f"{100 * x:.2f} %"
+
+
 def ratio(peer, ref):
     return f"{peer / ref:.3g}×" if peer and ref else "—"
 
@@ -31,7 +36,7 @@ def planning(recs):
     rows = [r for r in recs if r.get("problem") == "garnet"]
     ref = {(r["states"], r["discount"], r["method"]): r for r in rows if r["impl"] == "apprentice"}
     out = ["| S | γ | method | implementation | solve s | iterations | peer / apprentice | "
-           "‖V − V_apprentice‖∞ | policy agreement | note |", "|" + "---|" * 10]
+           "‖V − V_apprentice‖∞ | policy agreement | load | note |", "|" + "---|" * 11]
     order = {"apprentice": 0, "mdpsolver": 1, "quantecon": 2, "pymdptoolbox": 3}
     rows.sort(key=lambda r: (r["states"], r["discount"], "vi pi mpi".index(r["method"]),
                              order.get(r["impl"], 9)))
@@ -45,7 +50,7 @@ def planning(recs):
             f"{r['states']:,}".replace(",", " "), fmt(r["discount"]), r["method"], r["impl"],
             fmt(r.get("seconds")), fmt(r.get("iterations")),
             "" if r["impl"] == "apprentice" else ratio(r.get("seconds"), a and a["seconds"]),
-            fmt(r.get("value_diff")), fmt(r.get("policy_agreement")), note]) + " |")
+            fmt(r.get("value_diff")), pct(r.get("policy_agreement")), fmt(r.get("load")), note]) + " |")
     return "\n".join(out)
 
 
@@ -53,7 +58,7 @@ def mce(recs):
     rows = [r for r in recs if "n" in r and "horizon" in r]
     ref = {r["n"]: r for r in rows if r["impl"] == "apprentice"}
     out = ["| n | S | T | implementation | s per gradient | peer / apprentice | fit s | "
-           "iterations | converged | ‖f − μ‖₂ | EVD | note |", "|" + "---|" * 12]
+           "iterations | converged | ‖f − μ‖₂ | EVD | load | note |", "|" + "---|" * 13]
     order = {"apprentice": 0, "numpy": 1, "imitation": 2, "irl-maxent": 3}
     rows.sort(key=lambda r: (r["n"], order.get(r["impl"], 9)))
     for r in rows:
@@ -64,7 +69,7 @@ def mce(recs):
             fmt(r.get("gradient_seconds")),
             "" if r["impl"] == "apprentice" else ratio(r.get("gradient_seconds"), a and a.get("gradient_seconds")),
             fmt(r.get("fit_seconds")), fmt(r.get("iterations")), fmt(r.get("converged")),
-            fmt(r.get("gradient_norm")), fmt(r.get("evd")), note]) + " |")
+            fmt(r.get("gradient_norm")), fmt(r.get("evd")), fmt(r.get("load")), note]) + " |")
     if not ref:
         out.append("\napprentice's MCE bench (`benches/mce_gradient.rs`) did not run: "
                    "ratios to apprentice are pending.")
