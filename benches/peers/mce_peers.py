@@ -57,14 +57,16 @@ def imitation(mdp, demos, T):
         return MCEIRL(trajs, env, net, rng=np.random.default_rng(0), log_interval=None, **kw), net
 
     # Per iteration: train() with the stopping tests disabled, divided by its iterations.
-    k = 10 if S <= 1024 else 3
+    k = 10 if S <= 256 else 3
     mce, _ = learner(linf_eps=0.0, grad_l2_eps=0.0)
     secs, _, reps = best_time(lambda: (mce.train(max_iter=k), None), budget=30)
+    # Chunks of about 10 s, so that the budget is kept.
+    chunk = max(1, min(50, int(10 * k / secs)))
     # To convergence with imitation's defaults (Adam, lr 1e-2, linf_eps 1e-3, grad_l2_eps 1e-4),
     # in chunks of iterations until converged or out of budget.
     mce, net = learner()
     obs = th.as_tensor(env.observation_matrix)
-    chunk, iters, converged = 50, 0, False
+    iters, converged = 0, False
     t = time.perf_counter()
     while not converged and time.perf_counter() - t < FIT_BUDGET:
         visits = mce.train(max_iter=chunk)

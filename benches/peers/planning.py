@@ -19,10 +19,14 @@ def pymdptoolbox(mdp, method):
     P = np.empty(mdp.A, dtype=object)
     P[:] = mdp.per_action()
     R = mdp.r.reshape(mdp.S, mdp.A)
-    # The toolbox's value-iteration constructor estimates an iteration bound by extracting
-    # every column of every P[a] (quadratic in S: hours at S = 1e5); we replace that
-    # pre-computation with a fixed cap. The sweeps and the span stopping rule are the toolbox's.
+    # Two workarounds, both in setup. The value-iteration constructor estimates an iteration
+    # bound by extracting every column of every P[a] (quadratic in S: hours at S = 1e5); we
+    # replace that with a fixed cap. The sweeps and the span stopping rule are the toolbox's.
     mdptoolbox.mdp.ValueIteration._boundIter = lambda self, eps: None
+    # Its input check subtracts a length-S vector from the (S, 1) np.matrix of row sums, which
+    # broadcasts to a dense S x S array (80 GB at S = 1e5); the files are checked by apprentice's
+    # reader already, so the check is skipped. It is setup, outside the timing either way.
+    mdptoolbox.mdp._util.check = lambda P, R: None
 
     def make():
         if method == "vi":
