@@ -63,7 +63,7 @@ def mce(recs):
     rows.sort(key=lambda r: (r["n"], order.get(r["impl"], 9)))
     for r in rows:
         a = ref.get(r["n"])
-        note = r.get("skipped") or r.get("fit_skipped") or r.get("optimizer", "")
+        note = (r.get("skipped") or r.get("fit_skipped") or r.get("optimizer", "")).replace("|", "\\|")
         out.append("| " + " | ".join([
             str(r["n"]), str(r["states"]), str(r["horizon"]), r["impl"],
             fmt(r.get("gradient_seconds")),
