@@ -8,8 +8,11 @@
 //! `policy_probs`). Data are exact unless `--episodes M` asks for `M` seeded trajectories per
 //! iteration. J(π̂), J(π*) and the terms of the algorithm's bound go to stderr (unless
 //! `--quiet`); the learned policy is written as a solution document — non-stationary
-//! `policy_probs` for Forward Training, stationary `policy_probs` otherwise (DAgger and
-//! AggreVaTe: the iterate that is best on validation).
+//! `policy_probs` for Forward Training, stationary `policy_probs` otherwise. DAgger and
+//! AggreVaTe write their `output()`: the best on validation among the played iterates
+//! `π̂_1..π̂_N` and the final decision `π̂_{N+1}` (trained on all `N` rounds; validation is the
+//! exact `J` for exact data, `100` sampled episodes per candidate otherwise); the printed
+//! `J(pi_hat)` is that policy's exact `J`.
 //!
 //! `--beta`: DAgger / AggreVaTe schedule `first` (β₁ = 1 then 0), `exp:P` (β_i = P^{i−1}),
 //! `linear:K`, a constant `B`, or a comma-separated list (one per round); SMILe's α and SEARN's
@@ -42,9 +45,11 @@ pub enum ImitateMethod {
     Smile,
     /// SEARN (cost-sensitive roll-outs, β = --beta).
     Searn,
-    /// DAgger (dataset aggregation, Follow-the-Leader).
+    /// DAgger (dataset aggregation, Follow-the-Leader); writes the best on validation among
+    /// π̂_1..π̂_{N+1} (the N played iterates and the final decision trained on all N rounds).
     Dagger,
-    /// AggreVaTe (cost-to-go aggregation, Follow-the-Leader).
+    /// AggreVaTe (cost-to-go aggregation, Follow-the-Leader); writes the best on validation
+    /// among π̂_1..π̂_{N+1}, as DAgger.
     Aggrevate,
 }
 
@@ -347,10 +352,11 @@ fn learn(
                 ..Default::default()
             }
             .run(problem, expert, learner.as_mut())?;
+            let (policy, cost) = out.output();
             stationary_report(
                 mdp,
-                out.best_policy(),
-                out.iterates[out.best].cost,
+                policy,
+                cost,
                 out.expert_cost,
                 vec![
                     ("mixture_cost", out.mixture_cost),
@@ -372,10 +378,11 @@ fn learn(
                 ..Default::default()
             }
             .run(problem, expert, learner.as_mut())?;
+            let (policy, cost) = out.output();
             stationary_report(
                 mdp,
-                out.best_policy(),
-                out.iterates[out.best].cost,
+                policy,
+                cost,
                 out.expert_cost,
                 vec![
                     ("mixture_cost", out.mixture_cost),
