@@ -14,8 +14,8 @@ use std::time::Instant;
 
 use apprentice::envs::navigation::Navigation;
 use apprentice::imitate::{
-    BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
-    TabularClassifier,
+    BehaviourCloning, BetaSchedule, Dagger, Data, DeterministicExpert, FollowTheLeader,
+    ImitationProblem, TabularClassifier,
 };
 use apprentice::{Mdp, Policy};
 
@@ -28,8 +28,13 @@ fn cpu_seconds() -> Option<f64> {
 
 fn main() {
     if std::env::args().any(|a| a == "navigation") {
-        navigation_table(8, &[4, 8, 16, 32], 10);
-        navigation_table(32, &[16, 64, 256], 5);
+        let main = [Protocol {
+            rounds: 4,
+            beta: BetaSchedule::FirstOnly,
+            name: "N = 4, β₁ = 1 then 0",
+        }];
+        navigation_table(8, &[100, 200, 400, 800, 1600, 3200], 10, &main);
+        navigation_table(32, &[1000, 4000, 16000, 64000], 5, &main);
         return;
     }
     let task = Navigation::new().size(32).horizon(200).build().unwrap();
@@ -112,10 +117,19 @@ fn mean_se(x: &[f64]) -> String {
     format!("{m:.1} ± {:.1}", (var / n).sqrt())
 }
 
-/// One table: maze `size` × `size` (seed 3, horizon 1000); for each number of expert
-/// trajectories `M`, BC on `M` expert trajectories and DAgger (β₁ = 1 then 0, FTL) with 4 rounds
-/// of `M/4` trajectories, over data seeds `0..seeds`.
-fn navigation_table(size: usize, budgets: &[usize], seeds: u64) {
+/// The DAgger protocol of the tables, the same rule for every budget: `N = 4` rounds of
+/// `B/4` expert queries, `β₁ = 1` then 0 (`schedule`, `rounds` overridable for the
+/// sensitivity lines), Follow-the-Leader.
+struct Protocol {
+    rounds: usize,
+    beta: BetaSchedule,
+    name: &'static str,
+}
+
+/// One table: maze `size` × `size` (seed 3, horizon 1000); for each label budget `B` (expert
+/// queries), BC and DAgger with `label_budget = B` (episodes end at the goal, at a provable
+/// cycle or at 1000 steps; the last one truncated), over data seeds `0..seeds`.
+fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[Protocol]) {
     let start = Instant::now();
     let task = Navigation::new()
         .size(size)
@@ -134,64 +148,61 @@ fn navigation_table(size: usize, budgets: &[usize], seeds: u64) {
         100.0 * success(&task.mdp, &shortest, &goal)
     );
     println!(
-        "| M | labels | BC: length | BC: success % | DAgger: length | DAgger: success % | \
-         DAgger, best of π̂_1..π̂_N: length | π̂_N+1: length | output is π̂_N+1 | \
-         labelled states: BC | labelled states: DAgger |"
+        "| DAgger protocol | labels B | BC: length | BC: success % | DAgger: length | \
+         DAgger: success % | output is π̂_N+1 | labelled states: BC | labelled states: DAgger |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for &m in budgets {
-        let (mut bc_len, mut bc_ok, mut dg_len, mut dg_ok) = (vec![], vec![], vec![], vec![]);
-        let (mut old_len, mut last_len) = (vec![], vec![]);
-        let (mut bc_states, mut dg_states) = (vec![], vec![]);
-        let (mut labels, mut picks_last) = (0, 0);
-        for seed in 0..seeds {
-            let bc = BehaviourCloning::new(TabularClassifier::majority())
-                .with_data(Data::Sampled { episodes: m, seed })
-                .fit(&problem, &expert)
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for protocol in protocols {
+        for &b in budgets {
+            let (mut bc_len, mut bc_ok, mut dg_len, mut dg_ok) = (vec![], vec![], vec![], vec![]);
+            let (mut bc_states, mut dg_states) = (vec![], vec![]);
+            let mut picks_last = 0;
+            for seed in 0..seeds {
+                let data = Data::Sampled { episodes: 1, seed };
+                let bc = BehaviourCloning::new(TabularClassifier::majority())
+                    .with_data(data)
+                    .with_label_budget(b)
+                    .fit(&problem, &expert)
+                    .unwrap();
+                let dg = Dagger {
+                    iterations: protocol.rounds,
+                    beta: protocol.beta.clone(),
+                    data,
+                    label_budget: Some(b),
+                    ..Default::default()
+                }
+                .run(&problem, &expert, &mut FollowTheLeader::new())
                 .unwrap();
-            let dg = Dagger {
-                iterations: 4,
-                data: Data::Sampled {
-                    episodes: m / 4,
-                    seed,
-                },
-                ..Default::default()
+                assert_eq!((bc.labels, dg.labels), (b, b), "equal label budgets");
+                let (policy, cost) = dg.output();
+                picks_last += usize::from(std::ptr::eq(policy, &dg.last.policy));
+                bc_len.push(bc.cost);
+                bc_ok.push(100.0 * success(&task.mdp, &bc.policy.lift(), &goal));
+                dg_len.push(cost);
+                dg_ok.push(100.0 * success(&task.mdp, &policy.lift(), &goal));
+                // Distinct states that received a label: BC's majority classifier is one-hot
+                // exactly where it has data (uniform elsewhere); DAgger's rounds put weight there.
+                let map = problem.observations();
+                let one_hot = (0..map.n_observations())
+                    .filter(|&o| bc.policy.action_probs(o).contains(&1.0))
+                    .count();
+                let visited = (0..map.n_observations())
+                    .filter(|&o| dg.iterates.iter().any(|it| it.loss.weights[o] > 0.0))
+                    .count();
+                bc_states.push(one_hot as f64);
+                dg_states.push(visited as f64);
             }
-            .run(&problem, &expert, &mut FollowTheLeader::new())
-            .unwrap();
-            assert_eq!(bc.labels, dg.labels, "equal label budgets");
-            labels = bc.labels;
-            let (policy, cost) = dg.output();
-            picks_last += usize::from(std::ptr::eq(policy, &dg.last.policy));
-            bc_len.push(bc.cost);
-            bc_ok.push(100.0 * success(&task.mdp, &bc.policy.lift(), &goal));
-            dg_len.push(cost);
-            dg_ok.push(100.0 * success(&task.mdp, &policy.lift(), &goal));
-            old_len.push(dg.iterates[dg.best].cost);
-            last_len.push(dg.last.cost);
-            // Distinct states that received a label: BC's majority classifier is one-hot
-            // exactly where it has data (uniform elsewhere); DAgger's rounds put weight there.
-            let map = problem.observations();
-            let one_hot = (0..map.n_observations())
-                .filter(|&o| bc.policy.action_probs(o).contains(&1.0))
-                .count();
-            let visited = (0..map.n_observations())
-                .filter(|&o| dg.iterates.iter().any(|it| it.loss.weights[o] > 0.0))
-                .count();
-            bc_states.push(one_hot as f64);
-            dg_states.push(visited as f64);
+            println!(
+                "| {} | {b} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} |",
+                protocol.name,
+                mean_se(&bc_len),
+                mean_se(&bc_ok),
+                mean_se(&dg_len),
+                mean_se(&dg_ok),
+                mean_se(&bc_states),
+                mean_se(&dg_states)
+            );
         }
-        println!(
-            "| {m} | {labels} | {} | {} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} |",
-            mean_se(&bc_len),
-            mean_se(&bc_ok),
-            mean_se(&dg_len),
-            mean_se(&dg_ok),
-            mean_se(&old_len),
-            mean_se(&last_len),
-            mean_se(&bc_states),
-            mean_se(&dg_states)
-        );
     }
     println!(
         "({seeds} data seeds, {:.1} s)",

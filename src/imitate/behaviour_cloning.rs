@@ -5,6 +5,14 @@
 //! DP, every state weighted by its probability) or from `m` sampled expert trajectories
 //! (`T·m` labels, each weighted `1/(mT)`, the label drawn from `E_t(·|s_t)`).
 //!
+//! **Label budget** ([`BehaviourCloning::with_label_budget`], sampled data only): instead of
+//! `m` full-length episodes, expert episodes are drawn until exactly `B` expert queries have
+//! been made, one per visited state, an episode ending at a terminal state (every action costs
+//! 0 and stays, e.g. the navigation goal), at a provable cycle, or at `T`; the last episode is
+//! truncated to fit (accounting: [`crate::imitate::common`]'s label-budget episodes). An expert
+//! trajectory of length `L` thus costs `L` labels; each label is weighted `1/(mT)` with `m` the
+//! number of episodes drawn, and the `episodes` of [`Data::Sampled`] is not used.
+//!
 //! **Bound** (refined form, (D)): with `ε_t := E_{s∼d^t_{π*}}[e_π̂(s)]` (steps `t = 1..T`) and
 //! `ε = (1/T) Σ_t ε_t`, for any cost `C ∈ [0, 1]` and a deterministic expert,
 //! `J(π̂) ≤ J(π*) + Σ_{t=1}^T (T − t + 1) ε_t ≤ J(π*) + T²ε`.
@@ -29,7 +37,7 @@
 
 use crate::error::Result;
 
-use super::common::{sample_trajectory, Data};
+use super::common::{check_label_budget, sample_episode, sample_trajectory, Data};
 use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
@@ -41,6 +49,8 @@ pub struct BehaviourCloning {
     pub classifier: TabularClassifier,
     /// Exact distributions or sampled expert trajectories.
     pub data: Data,
+    /// Expert queries in all (sampled data only; `None`: `episodes` full-length episodes).
+    pub label_budget: Option<usize>,
 }
 
 /// What behaviour cloning returns, with the terms of its bound.
@@ -72,7 +82,14 @@ impl BehaviourCloning {
         BehaviourCloning {
             classifier,
             data: Data::Exact,
+            label_budget: None,
         }
+    }
+    /// Spends exactly `labels` expert queries on sampled expert episodes that end at a
+    /// terminal state, a provable cycle or `T` (module docs); needs sampled data.
+    pub fn with_label_budget(mut self, labels: usize) -> Self {
+        self.label_budget = Some(labels);
+        self
     }
     /// Uses `data`.
     pub fn with_data(mut self, data: Data) -> Self {
@@ -83,6 +100,9 @@ impl BehaviourCloning {
     /// Checks the settings against the problem.
     pub fn check(&self, problem: &ImitationProblem) -> Result<()> {
         self.data.check()?;
+        if let Some(b) = self.label_budget {
+            check_label_budget(problem, &self.data, b, 1)?;
+        }
         self.classifier.check(problem.observations())
     }
 
@@ -107,6 +127,36 @@ impl BehaviourCloning {
                         &expert_d.states[t],
                         1.0 / horizon as f64,
                     );
+                }
+            }
+            Data::Sampled { .. } if self.label_budget.is_some() => {
+                let budget = self.label_budget.unwrap_or(0);
+                let terminal = check_label_budget(problem, &self.data, budget, 1)?;
+                let mut rng = self.data.rng();
+                let mut seen = vec![(0u64, 0usize); mdp.n_states()];
+                let mut examples = Vec::with_capacity(budget);
+                let mut m = 0u64;
+                while labels < budget {
+                    m += 1;
+                    labels += sample_episode(
+                        mdp,
+                        &expert_policy,
+                        expert.is_stationary(),
+                        &terminal,
+                        budget - labels,
+                        horizon,
+                        &mut seen,
+                        m,
+                        &mut rng,
+                        |t, s, rng| {
+                            let a = expert.sample(mdp, t, s, rand::Rng::random::<f64>(rng));
+                            examples.push((s, a));
+                        },
+                    );
+                }
+                let w = 1.0 / (m as f64 * horizon as f64);
+                for (s, a) in examples {
+                    data.add_example(map, s, a, w);
                 }
             }
             Data::Sampled { episodes, .. } => {

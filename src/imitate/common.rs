@@ -340,3 +340,114 @@ pub(crate) fn sampled_cost(
     }
     total / episodes as f64
 }
+
+/// Label-budget episodes (the `label_budget` variants of behaviour cloning and DAgger): one
+/// expert query per visited state, episodes ending as soon as further queries provably carry no
+/// information.
+///
+/// **Accounting.** An episode starts at `s_0 ∼ ρ` and, at each step `t < T`, queries the expert
+/// at `s_t` (one label) and then acts. It ends, before querying, at the first of:
+/// - a *terminal* state: every action costs 0 and returns to the state with probability 1 (the
+///   navigation goal). Every policy has cost-to-go 0 there, so its label cannot change any `J`;
+/// - a *provable cycle*: the executed policy is stationary and `s_t` was already visited in
+///   this episode at some `t' < t` with every step `t'..t` deterministic (a probability-1 action
+///   and a probability-1 successor). Then `s_t, s_{t+1}, …` repeats `s_{t'}..s_{t−1}` forever:
+///   every further query would be at a state already queried in this episode, and a
+///   deterministic expert would return the same label (a stochastic one a fresh draw, so the
+///   check is only an economy of queries, exact for a deterministic expert);
+/// - the step cut `T`, or the caller's remaining budget `max_labels` (the last episode of a
+///   budget is truncated to fit it).
+///
+/// Returns the number of queries (`visit` calls). `seen` (length `S`, reused across episodes)
+/// holds `(episode stamp, last visit step)` per state.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn sample_episode(
+    mdp: &Mdp,
+    policy: &(impl Steps + ?Sized),
+    stationary: bool,
+    terminal: &[bool],
+    max_labels: usize,
+    until: usize,
+    seen: &mut [(u64, usize)],
+    stamp: u64,
+    rng: &mut ChaCha8Rng,
+    mut visit: impl FnMut(usize, usize, &mut ChaCha8Rng),
+) -> usize {
+    let mut s = sampling::initial_state(mdp, rng);
+    // The last step whose action or successor was random (`None`: none so far).
+    let mut last_random: Option<usize> = None;
+    let mut labels = 0;
+    for t in 0..until {
+        if labels == max_labels || terminal[s] {
+            break;
+        }
+        let (seen_stamp, seen_at) = seen[s];
+        if stationary && seen_stamp == stamp && last_random.is_none_or(|r| r < seen_at) {
+            break;
+        }
+        seen[s] = (stamp, t);
+        visit(t, s, rng);
+        labels += 1;
+        let step = policy.at(t);
+        let a = sampling::action(mdp, step, s, rng);
+        let sure_action = match step {
+            Policy::Deterministic(_) => true,
+            Policy::Stochastic(p) => p[mdp.row(s, a)] == 1.0,
+        };
+        let (_, ps) = mdp.successors(mdp.row(s, a));
+        let sure_next = ps.iter().filter(|&&p| p > 0.0).count() == 1;
+        if !(sure_action && sure_next) {
+            last_random = Some(t);
+        }
+        s = sampling::next_state(mdp, s, a, rng);
+    }
+    labels
+}
+
+/// The terminal states of [`sample_episode`]: every action costs 0 and stays with probability 1.
+pub(crate) fn terminal_states(problem: &ImitationProblem) -> Vec<bool> {
+    let (mdp, costs) = (problem.mdp(), problem.costs());
+    (0..mdp.n_states())
+        .map(|s| {
+            mdp.rows_of(s).all(|row| {
+                let (ns, ps) = mdp.successors(row);
+                costs[row] == 0.0
+                    && ns
+                        .iter()
+                        .zip(ps)
+                        .all(|(&j, &p)| p == 0.0 || (j as usize == s && p == 1.0))
+            })
+        })
+        .collect()
+}
+
+/// Checks a label budget: sampled data, at least `min` labels, and a start distribution that
+/// is not entirely on terminal states (else no query is possible). Errors name `label_budget`.
+pub(crate) fn check_label_budget(
+    problem: &ImitationProblem,
+    data: &Data,
+    budget: usize,
+    min: usize,
+) -> Result<Vec<bool>> {
+    if !matches!(data, Data::Sampled { .. }) {
+        return Err(Error::setting(
+            "label_budget",
+            "needs sampled data (Data::Sampled)",
+        ));
+    }
+    if budget < min.max(1) {
+        return Err(Error::setting(
+            "label_budget",
+            format!("must be at least {}, got {budget}", min.max(1)),
+        ));
+    }
+    let terminal = terminal_states(problem);
+    let rho = problem.mdp().initial();
+    if !rho.iter().zip(&terminal).any(|(&p, &t)| p > 0.0 && !t) {
+        return Err(Error::setting(
+            "label_budget",
+            "every start state is terminal: no expert query is possible",
+        ));
+    }
+    Ok(terminal)
+}

@@ -11,6 +11,18 @@
 //! Follow-the-Leader ([`FollowTheLeader`](super::FollowTheLeader)); any [`OnlineLearner`] can
 //! be plugged in. β schedules: [`BetaSchedule`].
 //!
+//! **Label budget** ([`Dagger::label_budget`], sampled data only): `B` expert queries in all,
+//! round `i` getting `b_i = ⌊B/N⌋` (plus one for the first `B mod N` rounds). In each round
+//! episodes of `π_i` are drawn until exactly `b_i` queries, one per visited state; an episode
+//! ends at a terminal state (every action costs 0 and stays, e.g. the navigation goal), at a
+//! provable cycle (stationary `π_i`, a repeated state reached by deterministic steps only: the
+//! rest of the episode repeats states already labelled in it, and a deterministic expert would
+//! give the same labels again) or at `T`; the round's last episode is truncated to fit. Each
+//! label is weighted `1/(m_i T)` with `m_i` the round's episodes, and the `episodes` of
+//! [`Data::Sampled`] is not used. Behaviour cloning has the same accounting
+//! ([`crate::imitate::BehaviourCloning::with_label_budget`]), so equal `B` means equal expert
+//! queries.
+//!
 //! **Bound** (Theorem 4.1, infinite samples; `ℓ_max = 1` for the 0-1 loss): with
 //! `ε_N = min_π (1/N) Σ_i ℓ_i(π)`, `γ_N = (1/N)[Σ_i ℓ_i(π̂_i) − min_π Σ_i ℓ_i(π)]` and
 //! `n_β = max{n ≤ N : β_n > 1/T}`,
@@ -54,7 +66,10 @@ use rand::Rng;
 use crate::error::{Error, Result};
 
 use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{check_interactive, check_probability, sample_trajectory, Data, Steps};
+use super::common::{
+    check_interactive, check_label_budget, check_probability, sample_episode, sample_trajectory,
+    Data, Steps,
+};
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{output, play_rounds, uniform_mixture, Settings};
 use super::learner::ObservationPolicy;
@@ -144,16 +159,20 @@ pub struct Dagger {
     pub data: Data,
     /// Episodes per iterate for validation in the sampled variant (`≥ 1`).
     pub validation_episodes: usize,
+    /// Expert queries in all, split evenly over the rounds (sampled data only, `≥ N`; module
+    /// docs). `None` (default): `episodes` full-length episodes per round, `T` labels each.
+    pub label_budget: Option<usize>,
 }
 
 impl Default for Dagger {
-    /// `N = 10`, `β_1 = 1` then 0, exact data, 100 validation episodes.
+    /// `N = 10`, `β_1 = 1` then 0, exact data, 100 validation episodes, no label budget.
     fn default() -> Self {
         Dagger {
             iterations: 10,
             beta: BetaSchedule::FirstOnly,
             data: Data::Exact,
             validation_episodes: 100,
+            label_budget: None,
         }
     }
 }
@@ -267,9 +286,23 @@ impl Dagger {
         learner: &mut dyn OnlineLearner,
     ) -> Result<DaggerOutcome> {
         self.check()?;
+        let terminal = match self.label_budget {
+            Some(b) => Some(check_label_budget(problem, &self.data, b, self.iterations)?),
+            None => None,
+        };
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let mut labels = 0;
+        let mut round_index = 0;
+        let mut seen = vec![
+            (0u64, 0usize);
+            if terminal.is_some() {
+                mdp.n_states()
+            } else {
+                0
+            }
+        ];
+        let mut stamp = 0u64;
         let scale = 1.0 / horizon as f64;
         let exact = self.data == Data::Exact;
         let rounds = play_rounds(
@@ -288,7 +321,35 @@ impl Dagger {
                     },
                     |t, d| errors[t] = expert.error_at(mdp, t, d, &round.lifted),
                 )?;
-                if let Data::Sampled { episodes, .. } = self.data {
+                round_index += 1;
+                if let (Some(budget), Some(terminal)) = (self.label_budget, &terminal) {
+                    let n = self.iterations;
+                    let b = budget / n + usize::from(round_index <= budget % n);
+                    let mut examples = Vec::with_capacity(b);
+                    let mut used = 0;
+                    let mut m = 0usize;
+                    while used < b {
+                        m += 1;
+                        stamp += 1;
+                        used += sample_episode(
+                            mdp,
+                            round.mixture(),
+                            round.is_stationary(),
+                            terminal,
+                            b - used,
+                            horizon,
+                            &mut seen,
+                            stamp,
+                            rng,
+                            |t, s, rng| examples.push((s, expert.sample(mdp, t, s, rng.random()))),
+                        );
+                    }
+                    let w = 1.0 / (m * horizon) as f64;
+                    for (s, label) in examples {
+                        add_label(problem, s, label, w, loss);
+                    }
+                    labels += used;
+                } else if let Data::Sampled { episodes, .. } = self.data {
                     let w = 1.0 / (episodes * horizon) as f64;
                     sample_labels(problem, &expert, round.mixture(), episodes, w, rng, loss);
                     labels += episodes * horizon;
@@ -378,18 +439,24 @@ fn sample_labels(
     rng: &mut rand_chacha::ChaCha8Rng,
     loss: &mut LinearLoss,
 ) {
-    let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
+    let (mdp, horizon) = (problem.mdp(), problem.horizon());
     for _ in 0..episodes {
         sample_trajectory(mdp, policy, horizon, rng, |t, s, rng| {
             let label = expert.sample(mdp, t, s, rng.random::<f64>());
-            let o = map.observation(s);
-            loss.weights[o] += w;
-            for a in 0..mdp.n_actions(s) {
-                if a != label {
-                    loss.costs[map.row(s, a)] += w;
-                }
-            }
+            add_label(problem, s, label, w, loss);
         });
+    }
+}
+
+/// Adds one expert label `label` at `s` with weight `w`: `w` at `o(s)` and at every other action.
+fn add_label(problem: &ImitationProblem, s: usize, label: usize, w: f64, loss: &mut LinearLoss) {
+    let (mdp, map) = (problem.mdp(), problem.observations());
+    let o = map.observation(s);
+    loss.weights[o] += w;
+    for a in 0..mdp.n_actions(s) {
+        if a != label {
+            loss.costs[map.row(s, a)] += w;
+        }
     }
 }
 

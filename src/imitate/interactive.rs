@@ -58,6 +58,12 @@ impl Round {
         })
     }
 
+    /// Whether `π_i` is the same policy at every step (always when `β_i = 0` or the expert is
+    /// stationary).
+    pub(crate) fn is_stationary(&self) -> bool {
+        matches!(self.mixed, None | Some(Markov::Stationary(_)))
+    }
+
     /// The executed policy `π_i`.
     pub(crate) fn mixture(&self) -> &dyn Steps {
         match &self.mixed {
