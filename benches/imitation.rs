@@ -33,8 +33,31 @@ fn main() {
             beta: BetaSchedule::FirstOnly,
             name: "N = 4, β₁ = 1 then 0",
         }];
-        navigation_table(8, &[100, 200, 400, 800, 1600, 3200], 10, &main);
-        navigation_table(32, &[1000, 4000, 16000, 64000], 5, &main);
+        let sensitivity = [
+            Protocol {
+                rounds: 2,
+                beta: BetaSchedule::FirstOnly,
+                name: "N = 2, β₁ = 1 then 0",
+            },
+            Protocol {
+                rounds: 8,
+                beta: BetaSchedule::FirstOnly,
+                name: "N = 8, β₁ = 1 then 0",
+            },
+            Protocol {
+                rounds: 4,
+                beta: BetaSchedule::Exponential { p: 0.5 },
+                name: "N = 4, β_i = 0.5^(i−1)",
+            },
+        ];
+        let all: Vec<&Protocol> = main.iter().chain(&sensitivity).collect();
+        let which: &[&Protocol] = if std::env::args().any(|a| a == "sensitivity") {
+            &all
+        } else {
+            &all[..1]
+        };
+        navigation_table(8, &[100, 200, 400, 800, 1600, 3200], 10, which);
+        navigation_table(32, &[1000, 4000, 16000, 64000], 5, which);
         return;
     }
     let task = Navigation::new().size(32).horizon(200).build().unwrap();
@@ -129,7 +152,7 @@ struct Protocol {
 /// One table: maze `size` × `size` (seed 3, horizon 1000); for each label budget `B` (expert
 /// queries), BC and DAgger with `label_budget = B` (episodes end at the goal, at a provable
 /// cycle or at 1000 steps; the last one truncated), over data seeds `0..seeds`.
-fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[Protocol]) {
+fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[&Protocol]) {
     let start = Instant::now();
     let task = Navigation::new()
         .size(size)
