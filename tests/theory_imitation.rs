@@ -1407,7 +1407,7 @@ proptest! {
         let sampled = Data::Sampled { episodes: 3, seed };
         let mut fast = None;
         for data in [Data::Exact, sampled] {
-            let dagger = Dagger { iterations, beta: beta.clone(), data, validation_episodes: 5 };
+            let dagger = Dagger { iterations, beta: beta.clone(), data, validation_episodes: 5, label_budget: None };
             let on = |e: &dyn Expert| dagger.run(&problem, e, &mut ftl()).unwrap();
             let out = on(&stationary);
             prop_assert_eq!(&out, &on(&general));
@@ -1502,4 +1502,114 @@ proptest! {
             prop_assert_eq!(fast.iterates[fast.best].validation_cost, least);
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Label-budget accounting (docs/navigation.md): one expert query per visited state; episodes
+// end at a terminal state, a provable cycle or T; the last episode truncated to the budget.
+// ---------------------------------------------------------------------------------------------
+
+/// DAgger's cycle stop, on the 4 × 4 navigation maze with a deterministic learner that always
+/// turns left and one round with β = 0: from any non-goal start `(c, h)` it visits the four
+/// headings of `c` and returns to `(c, h)` by deterministic steps, so each episode makes exactly
+/// 4 queries (derived from the dynamics: turning never moves). A budget of 10 is then spent as
+/// 4 + 4 + 2: `m = 3` episodes, each label weighted `1/(mT)`, total weight `10/(3T)`; the
+/// labelled states are the start cells' headings, at most 10, never a goal state (the goal is
+/// not a start). With the cycle stop missing, one episode would take all 10 queries (T = 50)
+/// and the total weight would be `10/T`.
+#[test]
+fn label_budget_stops_dagger_episodes_at_provable_cycles() {
+    use apprentice::envs::navigation::{Navigation, TURN_LEFT};
+    let task = Navigation::new()
+        .size(4)
+        .seed(1)
+        .horizon(50)
+        .build()
+        .unwrap();
+    let problem = ImitationProblem::new(&task.mdp, None).unwrap();
+    let map = problem.observations();
+    let n = task.mdp.n_states();
+    let mut probs = vec![0.0; n * 4];
+    for s in 0..n {
+        probs[4 * s + TURN_LEFT] = 1.0;
+    }
+    let initial = ObservationPolicy::new(map, probs).unwrap();
+    let out = Dagger {
+        iterations: 1,
+        beta: BetaSchedule::Constant { beta: 0.0 },
+        data: Data::Sampled {
+            episodes: 1,
+            seed: 5,
+        },
+        label_budget: Some(10),
+        ..Default::default()
+    }
+    .run(
+        &problem,
+        &DeterministicExpert(task.expert.clone()),
+        &mut FollowTheLeader::with_initial(initial),
+    )
+    .unwrap();
+    assert_eq!(out.labels, 10);
+    let w = &out.iterates[0].loss.weights;
+    let total: f64 = w.iter().sum();
+    assert!((total - 10.0 / (3.0 * 50.0)).abs() < 1e-12, "{total}");
+    let labelled: Vec<usize> = (0..n).filter(|&s| w[s] > 0.0).collect();
+    assert!(labelled.len() <= 10);
+    assert!(labelled.iter().all(|&s| task.cell_of(s) != task.goal));
+}
+
+/// BC's accounting on the 6 × 6 maze: an expert episode from `s` makes exactly `distance[s]`
+/// queries (it ends at the goal, which is terminal: every action costs 0 and stays), so with a
+/// budget of 1 the only label is at the start state (one one-hot state, the rest uniform), and
+/// with any budget BC reports exactly the budget and never labels a goal state. The settings
+/// errors name `label_budget` (exact data; DAgger with fewer labels than rounds).
+#[test]
+fn label_budget_charges_expert_queries() {
+    use apprentice::envs::navigation::Navigation;
+    let task = Navigation::new()
+        .size(6)
+        .seed(2)
+        .horizon(200)
+        .build()
+        .unwrap();
+    let problem = ImitationProblem::new(&task.mdp, None).unwrap();
+    let expert = DeterministicExpert(task.expert.clone());
+    let one_hot = |p: &ObservationPolicy| -> Vec<usize> {
+        (0..task.mdp.n_states())
+            .filter(|&s| p.action_probs(s).contains(&1.0))
+            .collect()
+    };
+    for budget in [1usize, 7, 150] {
+        let bc = BehaviourCloning::new(TabularClassifier::majority())
+            .with_data(Data::Sampled {
+                episodes: 1,
+                seed: 3,
+            })
+            .with_label_budget(budget)
+            .fit(&problem, &expert)
+            .unwrap();
+        assert_eq!(bc.labels, budget);
+        let labelled = one_hot(&bc.policy);
+        assert!(!labelled.is_empty() && labelled.len() <= budget);
+        assert!(labelled.iter().all(|&s| task.cell_of(s) != task.goal));
+        if budget == 1 {
+            assert_eq!(labelled.len(), 1);
+        }
+    }
+    let exact = BehaviourCloning::new(TabularClassifier::majority())
+        .with_label_budget(10)
+        .fit(&problem, &expert);
+    assert!(matches!(exact, Err(Error::Setting { ref name, .. }) if *name == "label_budget"));
+    let few = Dagger {
+        iterations: 4,
+        data: Data::Sampled {
+            episodes: 1,
+            seed: 0,
+        },
+        label_budget: Some(3),
+        ..Default::default()
+    }
+    .run(&problem, &expert, &mut FollowTheLeader::new());
+    assert!(matches!(few, Err(Error::Setting { ref name, .. }) if *name == "label_budget"));
 }
