@@ -1600,7 +1600,7 @@ fn label_budget_charges_expert_queries() {
     let exact = BehaviourCloning::new(TabularClassifier::majority())
         .with_label_budget(10)
         .fit(&problem, &expert);
-    assert!(matches!(exact, Err(Error::Setting { ref name, .. }) if *name == "label_budget"));
+    assert!(matches!(exact, Err(Error::Setting { name, .. }) if name == "label_budget"));
     let few = Dagger {
         iterations: 4,
         data: Data::Sampled {
@@ -1611,5 +1611,5 @@ fn label_budget_charges_expert_queries() {
         ..Default::default()
     }
     .run(&problem, &expert, &mut FollowTheLeader::new());
-    assert!(matches!(few, Err(Error::Setting { ref name, .. }) if *name == "label_budget"));
+    assert!(matches!(few, Err(Error::Setting { name, .. }) if name == "label_budget"));
 }
