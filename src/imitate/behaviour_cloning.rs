@@ -9,8 +9,8 @@
 //! `m` full-length episodes, expert episodes are drawn until exactly `B` expert queries have
 //! been made, one per visited state, an episode ending at a terminal state (every action costs
 //! 0 and stays, e.g. the navigation goal), at a provable cycle, or at `T`; the last episode is
-//! truncated to fit (accounting: [`crate::imitate::common`]'s label-budget episodes). An expert
-//! trajectory of length `L` thus costs `L` labels; each label is weighted `1/(mT)` with `m` the
+//! truncated to fit (the accounting of DAgger's label budget, [`crate::imitate::dagger`]). An
+//! expert trajectory of length `L` thus costs `L` labels; each label is weighted `1/(mT)` with `m` the
 //! number of episodes drawn, and the `episodes` of [`Data::Sampled`] is not used.
 //!
 //! **Bound** (refined form, (D)): with `ε_t := E_{s∼d^t_{π*}}[e_π̂(s)]` (steps `t = 1..T`) and
