@@ -3,8 +3,10 @@
 //!
 //! `cargo bench --bench imitation -- navigation` prints instead the navigation tables of
 //! `docs/navigation.md`: shortest path, behaviour cloning and DAgger on the mazes of
-//! ENVIRONMENTS.md §5 at equal label budgets, mean ± standard error over data seeds (exact
-//! `J` and exact success probabilities; only the training data are sampled).
+//! ENVIRONMENTS.md §5 at equal numbers of expert queries (`label_budget`: one query per visited
+//! state, episodes ending at the goal, a provable cycle or 1000 steps), mean ± standard error
+//! over data seeds (exact `J` and exact success probabilities; only the training data are
+//! sampled); `-- navigation sensitivity` adds the other DAgger rules of the doc.
 //!
 //! Both wall-clock time and the thread's own CPU time (Linux `/proc/thread-self/schedstat`,
 //! when available) are printed: on a machine shared with other jobs the wall clock includes
