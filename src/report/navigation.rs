@@ -26,8 +26,9 @@ pub struct Experiment {
     pub maze_seed: u64,
     /// Horizon (default 1000).
     pub horizon: usize,
-    /// Expert trajectories M given to BC; DAgger gets `rounds` rounds of `M/rounds` (default
-    /// 4, 8, 16, 32).
+    /// Label budgets B: expert queries given to each method (BC: expert trajectories until the
+    /// budget is spent; DAgger: ⌊B/N⌋ queries per round), as in `docs/navigation.md`
+    /// (default 100, 200, 400, 800, 1600, 3200).
     pub budgets: Vec<usize>,
     /// DAgger rounds (default 4).
     pub rounds: usize,
@@ -41,7 +42,7 @@ impl Default for Experiment {
             size: 8,
             maze_seed: 3,
             horizon: 1000,
-            budgets: vec![4, 8, 16, 32],
+            budgets: vec![100, 200, 400, 800, 1600, 3200],
             rounds: 4,
             seeds: 10,
         }
@@ -101,14 +102,13 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
         let mut labels = (0, 0);
         for seed in 0..exp.seeds {
             let bc = BehaviourCloning::new(TabularClassifier::majority())
-                .with_data(Data::Sampled { episodes: m, seed })
+                .with_data(Data::Sampled { episodes: 1, seed })
+                .with_label_budget(m)
                 .fit(&problem, &expert)?;
             let dg = Dagger {
                 iterations: exp.rounds,
-                data: Data::Sampled {
-                    episodes: (m / exp.rounds).max(1),
-                    seed,
-                },
+                data: Data::Sampled { episodes: 1, seed },
+                label_budget: Some(m),
                 ..Default::default()
             }
             .run(&problem, &expert, &mut FollowTheLeader::new())?;
@@ -126,7 +126,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
         out.bc_success.push(bs);
         out.dagger_length.push(dl);
         out.dagger_success.push(ds);
-        step(&format!("navigation: budget M = {m}"));
+        step(&format!("navigation: budget B = {m}"));
     }
     Ok(out)
 }
@@ -135,7 +135,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
 pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
     let exp = if settings.quick {
         Experiment {
-            budgets: vec![4, 8, 16],
+            budgets: vec![100, 400, 1600],
             seeds: 2,
             ..Default::default()
         }
@@ -169,7 +169,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
     let svg = line_chart(
         &Axes {
             title: format!("Navigation {0}×{0}: average trajectory length", exp.size),
-            x_label: "expert trajectories M (label budget)".into(),
+            x_label: "expert label budget B (queries)".into(),
             y_label: "average length (exact J)".into(),
             log_x: true,
             log_y: true,
@@ -185,15 +185,19 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
     let markdown = format!(
         "**Setup.** ENVIRONMENTS.md §5: {n}×{n} maze (seed {ms}), state = (cell, heading), cost 1 \
          per step until the goal, horizon {h} (an episode cut at {h} counts as {h}). Expert: BFS \
-         shortest path. BC (majority vote per state) learns from M seeded expert trajectories; \
-         DAgger (β₁ = 1 then 0, Follow-the-Leader) from {r} rounds of M/{r} trajectories, returning \
-         the best on validation among π̂_1..π̂_{{N+1}}. Length = exact J; success = exact probability \
+         shortest path. Both methods get the same budget B of expert queries (one label per visited \
+         state queried; an episode ends at the goal, at a provable cycle or at the cut, the last \
+         one truncated to the budget). BC (majority vote per state) learns from expert \
+         trajectories; DAgger (β₁ = 1 then 0, Follow-the-Leader) from {r} rounds of ⌊B/{r}⌋ \
+         queries, returning the best on validation among π̂_1..π̂_{{N+1}}. Length = exact J; success = exact probability \
          of reaching the goal in fewer than {half} steps. Mean ± s.e. over {seeds} data seeds; labels \
-         = expert queries of seed 0 (BC / DAgger).\n\n{t}\n![navigation](navigation.svg)\n\n\
+         = expert queries used by seed 0 (BC / DAgger).\n\n{t}\n![navigation](navigation.svg)\n\n\
          DAgger's average length is at or below BC's at {better} of {k} budgets. Where it is not, \
-         that is the measured result, not hidden: with M/{r} trajectories per round the rounds are \
-         noisy and the output is chosen on a sampled validation, and at large M BC's data already \
-         cover the maze (see `docs/navigation.md` for the per-round analysis).\n",
+         that is the measured result, not hidden: the tabular learner acts uniformly at random in \
+         unlabelled states, so DAgger's own episodes are random walks that re-query states \
+         already labelled (only about a third of its queries are distinct states at small B on \
+         32×32, against ~90 % for BC's shortest-path trajectories), while BC's labels form whole \
+         start-to-goal chains (see `docs/navigation.md` for the measured cause).\n",
         n = exp.size,
         ms = exp.maze_seed,
         h = exp.horizon,
@@ -203,7 +207,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         k = exp.budgets.len(),
         t = table(
             &[
-                "M",
+                "B",
                 "labels (BC / DAgger)",
                 "shortest path: length",
                 "BC: length",
