@@ -5,12 +5,13 @@
 //!   `Q_t = r + γ P V_{t+1}`, `V_t(s) = log Σ_a exp Q_t(s,a)`, `π_t = exp(Q_t − V_t)`, with max
 //!   subtraction: `V_t = m + log Σ_a exp(Q_t − m)`, `m = max_a Q_t`, so every exponent is `≤ 0`.
 //!   The exponentials computed for the log-sum-exp are reused as the policy (one `exp` per row
-//!   and step, one `ln` per state and step). Cost O(T · nnz).
+//!   and step, computed in one branch-free batch per block by [`exp_nonpositive`]; one `ln` per
+//!   state and step). Cost O(T · nnz).
 //! * [`Passes::forward`] — `d_0 = ρ`, `d_t(s,a) = d_t(s) π_t(a|s)`,
 //!   `d_{t+1}(s') = Σ_{(s,a)} d_t(s,a) P(s'|s,a)`, accumulating `Σ_t γ^t d_t(s,a)`. The
 //!   propagation is a gather over the transposed transition matrix (built once per [`Passes`],
-//!   O(nnz)), so it runs in parallel with results independent of the thread count. Cost
-//!   O(T · nnz).
+//!   O(nnz)), fused with the next step's policy multiply into one parallel sweep per step, so it
+//!   runs in parallel with results independent of the thread count. Cost O(T · nnz).
 //! * [`Passes::log_partition_backward`] — MaxEnt's partition functions in log space:
 //!   `log Z_T = 0`, `log Z^t_a(s) = r(s,a) + log Σ_{s'} P(s'|s,a) Z^{t+1}(s')` (a log-sum-exp
 //!   over successors of `log P + log Z^{t+1}`), `log Z^t(s) = log Σ_a Z^t_a(s)`.
@@ -72,6 +73,31 @@ fn blocks<'s, T: Send, U: Send>(
     out
 }
 
+/// Splits two per-row slices (the rows of the states `0..m`) into aligned per-block pieces:
+/// `(s0, s1, a, b)` with the rows of the states `s0..s1`.
+#[allow(clippy::type_complexity)]
+fn row_blocks<'s>(
+    off: &[usize],
+    m: usize,
+    a: &'s mut [f64],
+    b: &'s mut [f64],
+) -> Vec<(usize, usize, &'s mut [f64], &'s mut [f64])> {
+    let mut out = Vec::with_capacity(m.div_ceil(BLOCK));
+    let (mut ra, mut rb) = (a, b);
+    let mut s0 = 0;
+    while s0 < m {
+        let s1 = (s0 + BLOCK).min(m);
+        let len = off[s1] - off[s0];
+        let (x, y) = std::mem::take(&mut ra).split_at_mut(len);
+        let (u, v) = std::mem::take(&mut rb).split_at_mut(len);
+        out.push((s0, s1, x, u));
+        ra = y;
+        rb = v;
+        s0 = s1;
+    }
+    out
+}
+
 impl<'a> Passes<'a> {
     /// Prepares the passes for `mdp` (transposes the transition matrix, O(nnz)).
     pub(crate) fn new(mdp: &'a Mdp) -> Self {
@@ -118,44 +144,58 @@ impl<'a> Passes<'a> {
         self.mdp.n_rows() >= PARALLEL_MIN_ROWS
     }
 
-    /// Soft backup of one state (rows `lo..lo + pol.len()`): writes `π(a|s)` into `pol` and
-    /// returns `log Σ_a exp Q(s,a)`. A NaN or infinite Q-value makes the result non-finite,
-    /// which the caller reports.
-    #[inline(always)]
-    fn soft_state(
+    /// Soft backup of the states `s0 .. s0 + vs.len()` (rows `off[s0] ..`, in `pol`): writes
+    /// `π(a|s)` into `pol` and `log Σ_a exp Q(s,a)` into `vs`, returning whether all of `vs`
+    /// is finite. Separate sweeps, so that the exponentials form one branch-free loop
+    /// ([`exp_nonpositive`]) instead of a library call per row: `Q` and `m = max_a Q`, then
+    /// `Q − m` per row, the exponentials, then the per-state normalisation and `m + log Σ`. A NaN or infinite
+    /// Q-value makes the state's value NaN.
+    fn soft_block(
         &self,
-        lo: usize,
+        s0: usize,
         rewards: &[f64],
         gamma: f64,
         v_next: &[f64],
+        vs: &mut [f64],
         pol: &mut [f64],
-    ) -> f64 {
+    ) -> bool {
         let (rp, ci, pv) = self.mdp.csr();
-        let mut m = f64::NEG_INFINITY;
-        let mut bad = false;
-        for (j, p) in pol.iter_mut().enumerate() {
-            let row = lo + j;
-            let (a, b) = (rp[row] as usize, rp[row + 1] as usize);
-            let q = rewards[row] + gamma * dot_gather(&ci[a..b], &pv[a..b], v_next);
-            *p = q;
-            bad |= !q.is_finite();
-            m = m.max(q);
+        let off = self.mdp.offsets();
+        let base = off[s0];
+        for (j, x) in vs.iter_mut().enumerate() {
+            let (lo, hi) = (off[s0 + j], off[s0 + j + 1]);
+            let p = &mut pol[lo - base..hi - base];
+            let mut m = f64::NEG_INFINITY;
+            let mut bad = false;
+            for (k, q) in p.iter_mut().enumerate() {
+                let row = lo + k;
+                let (a, b) = (rp[row] as usize, rp[row + 1] as usize);
+                *q = rewards[row] + gamma * dot_gather(&ci[a..b], &pv[a..b], v_next);
+                bad |= !q.is_finite();
+                m = m.max(*q);
+            }
+            *x = if bad { f64::NAN } else { m };
         }
-        let mut sum = 0.0;
-        for p in pol.iter_mut() {
-            let e = (*p - m).exp();
-            *p = e;
-            sum += e;
+        // A separate sweep: subtracting right after the scalar stores of the Q-values made the
+        // vectorised loads wait on store forwarding.
+        for (j, &m) in vs.iter().enumerate() {
+            for q in &mut pol[off[s0 + j] - base..off[s0 + j + 1] - base] {
+                *q -= m;
+            }
         }
-        let inv = 1.0 / sum;
-        for p in pol.iter_mut() {
-            *p *= inv;
+        exp_nonpositive(pol);
+        let mut finite = true;
+        for (j, x) in vs.iter_mut().enumerate() {
+            let p = &mut pol[off[s0 + j] - base..off[s0 + j + 1] - base];
+            let sum: f64 = p.iter().sum();
+            let inv = 1.0 / sum;
+            for e in p.iter_mut() {
+                *e *= inv;
+            }
+            *x += sum.ln();
+            finite &= x.is_finite();
         }
-        if bad {
-            f64::NAN
-        } else {
-            m + sum.ln()
-        }
+        finite
     }
 
     /// The finite-horizon soft Bellman recursion (module docs) for per-row `rewards`: writes
@@ -182,21 +222,7 @@ impl<'a> Passes<'a> {
             let pol_t = &mut policies[t * rows..t * rows + off[m]];
             let vm = &mut v[..m];
             let work = |s0: usize, vs: &mut [f64], pol: &mut [f64]| -> bool {
-                let base = off[s0];
-                let mut finite = true;
-                for (j, x) in vs.iter_mut().enumerate() {
-                    let s = s0 + j;
-                    let (lo, hi) = (off[s], off[s + 1]);
-                    *x = self.soft_state(
-                        lo,
-                        rewards,
-                        gamma,
-                        &v_next,
-                        &mut pol[lo - base..hi - base],
-                    );
-                    finite &= x.is_finite();
-                }
-                finite
+                self.soft_block(s0, rewards, gamma, &v_next, vs, pol)
             };
             let finite = if self.parallel() {
                 blocks(mdp, vm, pol_t)
@@ -217,28 +243,17 @@ impl<'a> Passes<'a> {
         Ok(v_next)
     }
 
-    /// `d_{t+1} = Pᵀ w` by a gather over the transposed matrix (for the states of `out`).
-    fn propagate(&self, w: &[f64], out: &mut [f64]) {
-        let gather = |s0: usize, o: &mut [f64]| {
-            for (j, x) in o.iter_mut().enumerate() {
-                let s = s0 + j;
-                let (a, b) = (self.tr_ptr[s], self.tr_ptr[s + 1]);
-                *x = dot_gather(&self.tr_row[a..b], &self.tr_prob[a..b], w);
-            }
-        };
-        if self.parallel() {
-            out.par_chunks_mut(BLOCK)
-                .enumerate()
-                .for_each(|(c, o)| gather(c * BLOCK, o));
-        } else {
-            gather(0, out);
-        }
-    }
-
     /// The forward pass (module docs): returns `Σ_{t<T} γ^t d_t(s,a)` per row for the
     /// per-step policies `policies[t·rows ..]` from `initial`. With `prune`, step `t` touches
     /// only the states `0..live(t)` (the others have `d_t = 0`; `initial` must be the model's
     /// `ρ`, whose support defines `live`).
+    ///
+    /// One sweep per step: for each state `s'` (in parallel blocks) the gather
+    /// `d_{t+1}(s') = Σ P(s'|s,a) w_t(s,a)` over the transposed matrix is followed at once by
+    /// `w_{t+1}(s',a) = d_{t+1}(s') π_{t+1}(a|s')` and the occupancy update of the rows of `s'`,
+    /// with `w_t` and `w_{t+1}` in two buffers (the rows of states beyond `live(t)` stay 0
+    /// since `live` never shrinks). The sums are those of a separate multiply-then-propagate
+    /// pass, in the same order.
     pub(crate) fn forward(
         &self,
         policies: &[f64],
@@ -250,54 +265,66 @@ impl<'a> Passes<'a> {
         let mdp = self.mdp;
         let rows = mdp.n_rows();
         let off = mdp.offsets();
-        let mut d = initial.to_vec();
         let mut w = vec![0.0; rows];
+        let mut w_next = vec![0.0; rows];
         let mut occ = vec![0.0; rows];
+        if horizon == 0 {
+            return Ok(occ);
+        }
+        let m0 = self.live(0, prune);
+        for s in 0..m0 {
+            for row in off[s]..off[s + 1] {
+                let x = initial[s] * policies[row];
+                w[row] = x;
+                occ[row] += x;
+            }
+        }
         let mut weight = 1.0;
-        for t in 0..horizon {
+        for t in 1..horizon {
+            weight *= gamma;
             let pol_t = &policies[t * rows..(t + 1) * rows];
+            // States at or beyond live(t) keep d_t = 0: no row below off[live(t − 1)] reaches
+            // them.
             let m = self.live(t, prune);
-            let step = |s0: usize, ds: &mut [f64], ws: &mut [f64], os: &mut [f64]| {
+            let w_prev = &w;
+            let step = |s0: usize, s1: usize, ws: &mut [f64], os: &mut [f64]| -> Option<usize> {
                 let base = off[s0];
-                for (j, &dj) in ds.iter().enumerate() {
-                    let s = s0 + j;
+                let mut bad = None;
+                for s in s0..s1 {
+                    let (a, b) = (self.tr_ptr[s], self.tr_ptr[s + 1]);
+                    let d = dot_gather(&self.tr_row[a..b], &self.tr_prob[a..b], w_prev);
+                    if !d.is_finite() && bad.is_none() {
+                        bad = Some(s);
+                    }
                     for row in off[s]..off[s + 1] {
-                        let x = dj * pol_t[row];
+                        let x = d * pol_t[row];
                         ws[row - base] = x;
                         os[row - base] += weight * x;
                     }
                 }
+                bad
             };
-            if self.parallel() {
-                let mut dd = std::mem::take(&mut d);
-                let b1 = blocks(mdp, &mut dd[..m], &mut w[..off[m]]);
-                let mut occ_chunks = Vec::with_capacity(b1.len());
-                let mut rest = occ.as_mut_slice();
-                for (s0, ds, _) in &b1 {
-                    let len = off[s0 + ds.len()] - off[*s0];
-                    let (a, b) = std::mem::take(&mut rest).split_at_mut(len);
-                    occ_chunks.push(a);
-                    rest = b;
-                }
-                b1.into_par_iter()
-                    .zip(occ_chunks)
-                    .for_each(|((s0, ds, ws), os)| step(s0, ds, ws, os));
-                d = dd;
+            let (wn, oc) = (&mut w_next[..off[m]], &mut occ[..off[m]]);
+            let bad = if self.parallel() {
+                row_blocks(off, m, wn, oc)
+                    .into_par_iter()
+                    .map(|(s0, s1, ws, os)| step(s0, s1, ws, os))
+                    .reduce(
+                        || None,
+                        |x, y| match (x, y) {
+                            (Some(a), Some(b)) => Some(a.min(b)),
+                            (a, b) => a.or(b),
+                        },
+                    )
             } else {
-                step(0, &mut d[..m], &mut w[..off[m]], &mut occ[..off[m]]);
+                step(0, m, wn, oc)
+            };
+            if let Some(s) = bad {
+                return Err(Error::NonFinite {
+                    context: format!("forward visitation pass, step {t}, state {s}"),
+                });
             }
-            if t + 1 < horizon {
-                // States at or beyond live(t + 1) keep d = 0: no row below off[live(t)]
-                // reaches them.
-                let m1 = self.live(t + 1, prune);
-                self.propagate(&w, &mut d[..m1]);
-                if let Some(s) = d.iter().position(|x| !x.is_finite()) {
-                    return Err(Error::NonFinite {
-                        context: format!("forward visitation pass, step {}, state {s}", t + 1),
-                    });
-                }
-            }
-            weight *= gamma;
+            std::mem::swap(&mut w, &mut w_next);
         }
         Ok(occ)
     }
@@ -423,6 +450,53 @@ fn reachable_prefixes(mdp: &Mdp) -> Vec<usize> {
     prefix
 }
 
+const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
+/// `1.5 · 2⁵²`: adding it rounds a number of magnitude below `2⁵¹` to an integer, which then
+/// sits in the low bits of the sum's representation.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+/// Below this the result is set to 0 (`e^{−708} ≈ 3.3·10⁻³⁰⁸` is the smallest normal range
+/// the scaling by `2ⁿ` through the exponent bits can produce).
+const EXP_UNDERFLOW: f64 = -708.0;
+
+/// `x ← eˣ` for `x ≤ 0` in place, as one branch-free loop the compiler vectorises (two `f64`
+/// lanes on plain x86-64), about 1.5× faster than a call to the library's `exp` per entry.
+///
+/// Cody–Waite reduction `x = n ln 2 + r`, `|r| ≤ ln 2 / 2` (`n` rounded with [`ROUND`], `ln 2`
+/// split in a 32-bit head, so `n·LN2_HI` is exact, and a tail), the Taylor polynomial of `eʳ`
+/// to degree 13 (truncation below `4·10⁻¹⁸` relative), and `2ⁿ` built from the exponent bits.
+/// Relative error within about one ulp of `f64::exp` (unit test: `≤ 4·10⁻¹⁶`), exactly 1 at
+/// 0, exactly 0 below [`EXP_UNDERFLOW`] (where `f64::exp` would return ≤ `3.3·10⁻³⁰⁸`).
+/// Positive inputs are outside the contract; NaN gives an unspecified value (callers detect
+/// non-finite inputs before).
+pub(crate) fn exp_nonpositive(xs: &mut [f64]) {
+    for x in xs.iter_mut() {
+        let v = *x;
+        let xc = v.max(EXP_UNDERFLOW);
+        let k = xc * std::f64::consts::LOG2_E + ROUND;
+        let n = k - ROUND;
+        let r = (xc - n * LN2_HI) - n * LN2_LO;
+        let mut p = 1.0 / 6_227_020_800.0;
+        p = p * r + 1.0 / 479_001_600.0;
+        p = p * r + 1.0 / 39_916_800.0;
+        p = p * r + 1.0 / 3_628_800.0;
+        p = p * r + 1.0 / 362_880.0;
+        p = p * r + 1.0 / 40_320.0;
+        p = p * r + 1.0 / 5_040.0;
+        p = p * r + 1.0 / 720.0;
+        p = p * r + 1.0 / 120.0;
+        p = p * r + 1.0 / 24.0;
+        p = p * r + 1.0 / 6.0;
+        p = p * r + 0.5;
+        // e^r = 1 + (r + r² p): the small part summed first keeps the rounding at the end.
+        let y = 1.0 + (p * r * r + r);
+        // The low bits of k hold n (two's complement); n + 1023 in 1..=2046 is the exponent.
+        let scale = f64::from_bits(k.to_bits().wrapping_add(1023) << 52);
+        let e = y * scale;
+        *x = if v < EXP_UNDERFLOW { 0.0 } else { e };
+    }
+}
+
 /// `log Σ_i exp(x_i)` with max subtraction; NaN in, NaN out.
 #[inline]
 pub(crate) fn log_sum_exp(x: &[f64]) -> f64 {
@@ -441,6 +515,31 @@ mod tests {
     use crate::mdp::{NonStationaryPolicy, Policy};
     use crate::measure::finite_horizon_occupancy;
     use crate::plan::soft::SoftFiniteHorizon;
+
+    /// The batched exponential against the standard library's `f64::exp` (an independent
+    /// implementation, correctly rounded to within an ulp): relative error ≤ 4e-16 on a dense
+    /// grid of [−708, 0] (cubically spaced, so dense near 0, plus a uniform grid of [−1, 0]),
+    /// exactly 1 at 0 (and at −0), exactly 0 below the underflow threshold.
+    #[test]
+    fn batched_exp_matches_the_standard_library() {
+        let n = 200_000;
+        let mut xs: Vec<f64> = (0..=n)
+            .map(|i| -708.0 * (i as f64 / n as f64).powi(3))
+            .chain((0..=n).map(|i| -(i as f64) / n as f64))
+            .chain([-1e-300, -5e-324, -0.5 * std::f64::consts::LN_2, -707.999])
+            .collect();
+        let reference: Vec<f64> = xs.iter().map(|x| x.exp()).collect();
+        exp_nonpositive(&mut xs);
+        let worst = xs
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= 4e-16, "max relative error {worst:e}");
+        let mut edge = vec![0.0, -0.0, -708.0001, -745.2, -1e300, f64::NEG_INFINITY];
+        exp_nonpositive(&mut edge);
+        assert_eq!(edge, vec![1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    }
 
     /// Pruning to the reachable prefix changes nothing the gradient uses: on the slippery
     /// gridworld from the corner (where the prefix grows by about n states per step) the pruned
