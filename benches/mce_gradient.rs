@@ -17,7 +17,9 @@
 //! policy of the true reward (backward induction, ties to the lowest action), sampled with seed
 //! `n`. With `--instances DIR` the model is read from `DIR/slippery-{n}.npz` and the
 //! demonstrations from `DIR/slippery-{n}.demos.jsonl` (the files the Python peers read); the
-//! horizon is the model's (or `3n` if it has none). One JSON line per size is printed:
+//! horizon is the model's (or `3n` if it has none), and the recursion, the counts and the EVD
+//! are undiscounted (γ = 1 over the horizon, the convention of `benches/peers/mce_numpy.py`, so
+//! both sides compute the same gradient and the same EVD). One JSON line per size is printed:
 //! `{"impl":"apprentice","n":..,"states":..,"horizon":..,"gradient_seconds":..,"fit_seconds":..,
 //! "iterations":..,"gradient_norm":..,"evd":..}`.
 
@@ -46,11 +48,13 @@ fn instance(n: usize, dir: Option<&PathBuf>) -> (Mdp, Demonstrations) {
             let mdp = io::read_mdp(d.join(format!("slippery-{n}.npz")))
                 .expect("reading the model")
                 .mdp;
-            let mdp = if mdp.horizon().is_none() {
-                mdp.with_horizon(Some(3 * n)).expect("horizon 3n")
-            } else {
-                mdp
-            };
+            // The peers' convention (benches/peers/mce_numpy.py): horizon 3n, undiscounted
+            // recursion, counts and EVD, from the file's start state. The file's γ = 0.9 is the
+            // expert's planning discount only.
+            let mdp = mdp
+                .with_horizon(Some(mdp.horizon().unwrap_or(3 * n)))
+                .and_then(|m| m.with_discount(1.0))
+                .expect("horizon 3n, γ = 1");
             let demos = io::read_demos(d.join(format!("slippery-{n}.demos.jsonl")))
                 .expect("reading the demonstrations");
             (mdp, demos)
