@@ -53,6 +53,8 @@ pub mod guide {
     pub mod planning {}
     #[doc = include_str!("../docs/irl-gridworld.md")]
     pub mod irl_gridworld {}
+    #[doc = include_str!("../docs/probabilistic-irl.md")]
+    pub mod probabilistic_irl {}
     #[doc = include_str!("../docs/compounding-errors.md")]
     pub mod compounding_errors {}
     #[doc = include_str!("../docs/navigation.md")]
