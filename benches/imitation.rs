@@ -6,7 +6,9 @@
 //! ENVIRONMENTS.md §5 at equal numbers of expert queries (`label_budget`: one query per visited
 //! state, episodes ending at the goal, a provable cycle or 1000 steps), mean ± standard error
 //! over data seeds (exact `J` and exact success probabilities; only the training data are
-//! sampled); `-- navigation sensitivity` adds the other DAgger rules of the doc.
+//! sampled); `-- navigation sensitivity` adds the other DAgger rules of the doc, and
+//! `-- navigation memo` uses memoised queries (`LabelCost::PerDistinctState`: a query at a state
+//! already labelled in the run is free, for BC and DAgger alike) instead of per-visit charging.
 //!
 //! Both wall-clock time and the thread's own CPU time (Linux `/proc/thread-self/schedstat`,
 //! when available) are printed: on a machine shared with other jobs the wall clock includes
@@ -15,6 +17,7 @@
 use std::time::Instant;
 
 use apprentice::envs::navigation::Navigation;
+use apprentice::imitate::common::LabelCost;
 use apprentice::imitate::{
     BehaviourCloning, BetaSchedule, Dagger, Data, DeterministicExpert, FollowTheLeader,
     ImitationProblem, TabularClassifier,
@@ -58,8 +61,13 @@ fn main() {
         } else {
             &all[..1]
         };
-        navigation_table(8, &[100, 200, 400, 800, 1600, 3200], 10, which);
-        navigation_table(32, &[1000, 4000, 16000, 64000], 5, which);
+        let cost = if std::env::args().any(|a| a == "memo") {
+            LabelCost::PerDistinctState
+        } else {
+            LabelCost::PerVisit
+        };
+        navigation_table(8, &[100, 200, 400, 800, 1600, 3200], 10, which, cost);
+        navigation_table(32, &[1000, 4000, 16000, 64000], 5, which, cost);
         return;
     }
     let task = Navigation::new().size(32).horizon(200).build().unwrap();
@@ -154,7 +162,13 @@ struct Protocol {
 /// One table: maze `size` × `size` (seed 3, horizon 1000); for each label budget `B` (expert
 /// queries), BC and DAgger with `label_budget = B` (episodes end at the goal, at a provable
 /// cycle or at 1000 steps; the last one truncated), over data seeds `0..seeds`.
-fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[&Protocol]) {
+fn navigation_table(
+    size: usize,
+    budgets: &[usize],
+    seeds: u64,
+    protocols: &[&Protocol],
+    cost: LabelCost,
+) {
     let start = Instant::now();
     let task = Navigation::new()
         .size(size)
@@ -167,26 +181,30 @@ fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[&Pr
     let goal: Vec<usize> = (0..4).map(|h| task.state(task.goal, h)).collect();
     let shortest = Policy::Deterministic(task.expert.clone());
     println!(
-        "\nmaze {size}×{size} (seed 3), {} states; shortest path: length {:.2}, success {:.1} %",
+        "\nmaze {size}×{size} (seed 3), {} states, {cost:?}; shortest path: length {:.2}, \
+         success {:.1} %",
         task.mdp.n_states(),
         problem.stationary_cost(&shortest).unwrap(),
         100.0 * success(&task.mdp, &shortest, &goal)
     );
     println!(
         "| DAgger protocol | labels B | BC: length | BC: success % | DAgger: length | \
-         DAgger: success % | output is π̂_N+1 | labelled states: BC | labelled states: DAgger |"
+         DAgger: success % | output is π̂_N+1 | labelled states: BC | labelled states: DAgger | \
+         charged: BC | charged: DAgger | answers: BC | answers: DAgger |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for protocol in protocols {
         for &b in budgets {
             let (mut bc_len, mut bc_ok, mut dg_len, mut dg_ok) = (vec![], vec![], vec![], vec![]);
             let (mut bc_states, mut dg_states) = (vec![], vec![]);
             let mut picks_last = 0;
+            let (mut charged, mut answers) = ((vec![], vec![]), (vec![], vec![]));
             for seed in 0..seeds {
                 let data = Data::Sampled { episodes: 1, seed };
                 let bc = BehaviourCloning::new(TabularClassifier::majority())
                     .with_data(data)
                     .with_label_budget(b)
+                    .with_label_cost(cost)
                     .fit(&problem, &expert)
                     .unwrap();
                 let dg = Dagger {
@@ -194,11 +212,22 @@ fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[&Pr
                     beta: protocol.beta.clone(),
                     data,
                     label_budget: Some(b),
+                    label_cost: cost,
                     ..Default::default()
                 }
                 .run(&problem, &expert, &mut FollowTheLeader::new())
                 .unwrap();
-                assert_eq!((bc.labels, dg.labels), (b, b), "equal label budgets");
+                match cost {
+                    LabelCost::PerVisit => {
+                        assert_eq!((bc.labels, dg.labels), (b, b), "equal label budgets")
+                    }
+                    // Memoised: at most B (fewer only when no unlabelled state is reachable).
+                    LabelCost::PerDistinctState => assert!(bc.labels <= b && dg.labels <= b),
+                }
+                charged.0.push(bc.labels as f64);
+                charged.1.push(dg.labels as f64);
+                answers.0.push(bc.visits as f64);
+                answers.1.push(dg.visits as f64);
                 let (policy, cost) = dg.output();
                 picks_last += usize::from(std::ptr::eq(policy, &dg.last.policy));
                 bc_len.push(bc.cost);
@@ -218,14 +247,18 @@ fn navigation_table(size: usize, budgets: &[usize], seeds: u64, protocols: &[&Pr
                 dg_states.push(visited as f64);
             }
             println!(
-                "| {} | {b} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} |",
+                "| {} | {b} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} | {} | {} | {} | {} |",
                 protocol.name,
                 mean_se(&bc_len),
                 mean_se(&bc_ok),
                 mean_se(&dg_len),
                 mean_se(&dg_ok),
                 mean_se(&bc_states),
-                mean_se(&dg_states)
+                mean_se(&dg_states),
+                mean_se(&charged.0),
+                mean_se(&charged.1),
+                mean_se(&answers.0),
+                mean_se(&answers.1)
             );
         }
     }

@@ -1407,7 +1407,7 @@ proptest! {
         let sampled = Data::Sampled { episodes: 3, seed };
         let mut fast = None;
         for data in [Data::Exact, sampled] {
-            let dagger = Dagger { iterations, beta: beta.clone(), data, validation_episodes: 5, label_budget: None };
+            let dagger = Dagger { iterations, beta: beta.clone(), data, validation_episodes: 5, label_budget: None, ..Default::default() };
             let on = |e: &dyn Expert| dagger.run(&problem, e, &mut ftl()).unwrap();
             let out = on(&stationary);
             prop_assert_eq!(&out, &on(&general));
@@ -1612,4 +1612,115 @@ fn label_budget_charges_expert_queries() {
     }
     .run(&problem, &expert, &mut FollowTheLeader::new());
     assert!(matches!(few, Err(Error::Setting { name, .. }) if name == "label_budget"));
+}
+
+/// Memoised queries (`LabelCost::PerDistinctState`) on the 6 × 6 maze (deterministic BFS
+/// expert, majority vote / Follow-the-Leader), each expectation derived without the sampler:
+///
+/// (a) the charged queries equal the distinct labelled states: with a deterministic expert a
+///     state's majority vote is one-hot on the expert's action exactly where it has data and
+///     uniform elsewhere, so the one-hot states (each on the expert's action) number
+///     `bc.labels`; for DAgger the states with positive loss weight in some round number
+///     `dg.labels`, and `π̂_{N+1}` (FTL on the aggregated 0-1 losses, whose argmin at a
+///     labelled state is the expert's action, cost 0 against > 0) is one-hot on the expert
+///     there. A budget above the maze's size is capped at the non-goal states (every one is a
+///     start state, hence reachable; the goal is terminal, never queried): 36·4 − 4 = 140.
+/// (b) the policy is that of the per-visit accounting on the same episodes: both accountings
+///     draw the same random numbers per step and differ only in when they stop, and the
+///     memoised run stops after exactly `bc.visits` answered queries (at the end of an episode
+///     or when the charged budget is spent), so per-visit BC with budget `bc.visits` and the
+///     same seed draws the same episodes and data: the same policy and the same `J`, exactly.
+/// (c) a stochastic expert with memoisation is an `Error::Setting` naming `label_cost` (a
+///     cached answer need not be what a new query would return).
+#[test]
+fn memoised_queries_charge_distinct_states() {
+    use apprentice::envs::navigation::Navigation;
+    use apprentice::imitate::common::LabelCost;
+    let task = Navigation::new()
+        .size(6)
+        .seed(2)
+        .horizon(200)
+        .build()
+        .unwrap();
+    let problem = ImitationProblem::new(&task.mdp, None).unwrap();
+    let expert = DeterministicExpert(task.expert.clone());
+    let n = task.mdp.n_states();
+    let non_goal = (0..n).filter(|&s| task.cell_of(s) != task.goal).count();
+    assert_eq!(non_goal, 140);
+    let one_hot_on_expert = |p: &ObservationPolicy| -> Vec<usize> {
+        (0..n)
+            .filter(|&s| p.action_probs(s).contains(&1.0))
+            .inspect(|&s| assert_eq!(p.action_probs(s)[task.expert[s] as usize], 1.0))
+            .collect()
+    };
+    for (budget, seed) in [(1usize, 0u64), (7, 1), (40, 2), (100, 3), (1000, 4)] {
+        let data = Data::Sampled { episodes: 1, seed };
+        let bc = BehaviourCloning::new(TabularClassifier::majority())
+            .with_data(data)
+            .with_label_budget(budget)
+            .with_label_cost(LabelCost::PerDistinctState)
+            .fit(&problem, &expert)
+            .unwrap();
+        // (a)
+        let labelled = one_hot_on_expert(&bc.policy);
+        assert_eq!(labelled.len(), bc.labels, "budget {budget}");
+        assert_eq!(bc.labels, budget.min(non_goal), "budget {budget}");
+        assert!(bc.visits >= bc.labels);
+        assert!(labelled.iter().all(|&s| task.cell_of(s) != task.goal));
+        // (b)
+        let replay = BehaviourCloning::new(TabularClassifier::majority())
+            .with_data(data)
+            .with_label_budget(bc.visits)
+            .fit(&problem, &expert)
+            .unwrap();
+        assert_eq!(replay.labels, bc.visits);
+        assert_eq!(replay.policy, bc.policy, "budget {budget}");
+        assert_eq!(replay.cost, bc.cost);
+        // (a) for DAgger, N = 4 rounds.
+        if budget >= 4 {
+            let dg = Dagger {
+                iterations: 4,
+                data,
+                label_budget: Some(budget),
+                label_cost: LabelCost::PerDistinctState,
+                ..Default::default()
+            }
+            .run(&problem, &expert, &mut FollowTheLeader::new())
+            .unwrap();
+            let weighted: Vec<usize> = (0..n)
+                .filter(|&s| dg.iterates.iter().any(|it| it.loss.weights[s] > 0.0))
+                .collect();
+            assert_eq!(weighted.len(), dg.labels, "budget {budget}");
+            assert!(dg.labels <= budget && dg.visits >= dg.labels);
+            assert_eq!(one_hot_on_expert(&dg.last.policy), weighted);
+        }
+    }
+    // (c)
+    let uniform = Policy::Stochastic(vec![0.25; n * 4]);
+    let noisy = apprentice::imitate::policy_expert(&task.mdp, &uniform).unwrap();
+    let data = Data::Sampled {
+        episodes: 1,
+        seed: 0,
+    };
+    let bc = BehaviourCloning::new(TabularClassifier::majority())
+        .with_data(data)
+        .with_label_budget(10)
+        .with_label_cost(LabelCost::PerDistinctState)
+        .fit(&problem, &noisy);
+    assert!(matches!(bc, Err(Error::Setting { name, .. }) if name == "label_cost"));
+    let dg = Dagger {
+        iterations: 2,
+        data,
+        label_budget: Some(10),
+        label_cost: LabelCost::PerDistinctState,
+        ..Default::default()
+    }
+    .run(&problem, &noisy, &mut FollowTheLeader::new());
+    assert!(matches!(dg, Err(Error::Setting { name, .. }) if name == "label_cost"));
+    // The per-visit default accepts the stochastic expert.
+    assert!(BehaviourCloning::new(TabularClassifier::majority())
+        .with_data(data)
+        .with_label_budget(10)
+        .fit(&problem, &noisy)
+        .is_ok());
 }

@@ -12,6 +12,10 @@
 //! truncated to fit (the accounting of DAgger's label budget, [`crate::imitate::dagger`]). An
 //! expert trajectory of length `L` thus costs `L` labels; each label is weighted `1/(mT)` with `m` the
 //! number of episodes drawn, and the `episodes` of [`Data::Sampled`] is not used.
+//! With [`LabelCost::PerDistinctState`] ([`BehaviourCloning::with_label_cost`]) the expert's
+//! answers are memoised for the run: only the first query at a state is charged, episodes are
+//! drawn until `B` distinct states are labelled or none is left to reach, and the data keep
+//! every answered `(state, label)` pair as before.
 //!
 //! **Bound** (refined form, (D)): with `ε_t := E_{s∼d^t_{π*}}[e_π̂(s)]` (steps `t = 1..T`) and
 //! `ε = (1/T) Σ_t ε_t`, for any cost `C ∈ [0, 1]` and a deterministic expert,
@@ -37,7 +41,7 @@
 
 use crate::error::Result;
 
-use super::common::{check_label_budget, sample_episode, sample_trajectory, Data};
+use super::common::{check_label_budget, sample_episode, sample_trajectory, Data, LabelCost, Memo};
 use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
@@ -51,6 +55,8 @@ pub struct BehaviourCloning {
     pub data: Data,
     /// Expert queries in all (sampled data only; `None`: `episodes` full-length episodes).
     pub label_budget: Option<usize>,
+    /// What the label budget charges (default: every query, [`LabelCost::PerVisit`]).
+    pub label_cost: LabelCost,
 }
 
 /// What behaviour cloning returns, with the terms of its bound.
@@ -70,8 +76,11 @@ pub struct BcOutcome {
     pub refined_bound: f64,
     /// `J(π*) + T²ε`.
     pub bound: f64,
-    /// Expert labels used (0 for exact data).
+    /// Expert labels used (0 for exact data): the charged queries under a label budget.
     pub labels: usize,
+    /// Expert answers in the data (`(state, label)` pairs): `labels` unless queries are
+    /// memoised ([`LabelCost::PerDistinctState`]), when revisits are answered free.
+    pub visits: usize,
     /// Whether the expert is deterministic (the bound assumes it).
     pub expert_deterministic: bool,
 }
@@ -83,7 +92,14 @@ impl BehaviourCloning {
             classifier,
             data: Data::Exact,
             label_budget: None,
+            label_cost: LabelCost::PerVisit,
         }
+    }
+    /// Sets what the label budget charges ([`LabelCost`]); memoised queries need a
+    /// deterministic stationary expert (checked by [`BehaviourCloning::fit`]).
+    pub fn with_label_cost(mut self, cost: LabelCost) -> Self {
+        self.label_cost = cost;
+        self
     }
     /// Spends exactly `labels` expert queries on sampled expert episodes that end at a
     /// terminal state, a provable cycle or `T` (module docs); needs sampled data.
@@ -110,6 +126,7 @@ impl BehaviourCloning {
     pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<BcOutcome> {
         self.check(problem)?;
         let expert = ExpertTable::new(problem, expert)?;
+        self.label_cost.check(&expert)?;
         let horizon = problem.horizon();
         let mdp = problem.mdp();
         let map = problem.observations();
@@ -117,6 +134,7 @@ impl BehaviourCloning {
         let expert_d = problem.distributions(&expert_policy)?;
         let mut data = LabelledData::empty(map);
         let mut labels = 0;
+        let mut visits = 0;
         match self.data {
             Data::Exact => {
                 for t in 0..horizon {
@@ -135,8 +153,13 @@ impl BehaviourCloning {
                 let mut rng = self.data.rng();
                 let mut seen = vec![(0u64, 0usize); mdp.n_states()];
                 let mut examples = Vec::with_capacity(budget);
+                let mut memo = (self.label_cost == LabelCost::PerDistinctState).then(|| {
+                    let mut memo = Memo::new(mdp.n_states());
+                    memo.reach(mdp, expert.step(0), &terminal, horizon);
+                    memo
+                });
                 let mut m = 0u64;
-                while labels < budget {
+                while labels < budget && memo.as_ref().is_none_or(|m| m.remaining > 0) {
                     m += 1;
                     labels += sample_episode(
                         mdp,
@@ -147,6 +170,7 @@ impl BehaviourCloning {
                         horizon,
                         &mut seen,
                         m,
+                        memo.as_mut(),
                         &mut rng,
                         |t, s, rng| {
                             let a = expert.sample(mdp, t, s, rand::Rng::random::<f64>(rng));
@@ -155,6 +179,7 @@ impl BehaviourCloning {
                     );
                 }
                 let w = 1.0 / (m as f64 * horizon as f64);
+                visits = examples.len();
                 for (s, a) in examples {
                     data.add_example(map, s, a, w);
                 }
@@ -167,6 +192,7 @@ impl BehaviourCloning {
                         let a = expert.sample(mdp, t, s, rand::Rng::random::<f64>(rng));
                         data.add_example(map, s, a, w);
                         labels += 1;
+                        visits += 1;
                     });
                 }
             }
@@ -192,6 +218,7 @@ impl BehaviourCloning {
             refined_bound: expert_cost + refined,
             bound: expert_cost + t * t * epsilon,
             labels,
+            visits,
             expert_deterministic: expert.is_deterministic(),
         })
     }

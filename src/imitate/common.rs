@@ -38,6 +38,115 @@ impl Data {
     }
 }
 
+/// How a label budget charges expert queries (BC's and DAgger's `label_budget`).
+///
+/// Either way every visited state is answered and every `(state, label)` pair is kept in the
+/// data (so, given the same episodes, the learned policies are the same); only what counts
+/// against the budget differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LabelCost {
+    /// Every query is charged, also at a state already labelled earlier in the run (default).
+    #[default]
+    PerVisit,
+    /// Memoised queries: the expert's answers are cached for the whole run (every episode and
+    /// round), and a cached answer costs nothing, so the budget counts the distinct states
+    /// labelled. Valid only for a deterministic stationary expert, whose answer at a state is
+    /// always the same label (a stochastic or step-dependent expert is an `Error::Setting`
+    /// naming `label_cost`). Episodes are drawn until the budget is spent or no unlabelled state
+    /// can be reached any more (then fewer labels than the budget are charged).
+    PerDistinctState,
+}
+
+impl LabelCost {
+    /// Checks that the expert allows this accounting (memoised queries need a deterministic
+    /// stationary expert).
+    pub(crate) fn check(&self, expert: &ExpertTable) -> Result<()> {
+        if *self == LabelCost::PerDistinctState
+            && !(expert.is_deterministic() && expert.is_stationary())
+        {
+            return Err(Error::setting(
+                "label_cost",
+                "memoised queries (PerDistinctState) need a deterministic stationary expert: \
+                 a cached answer must be the answer a new query would give",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The run-wide memo of [`LabelCost::PerDistinctState`]: which states are labelled, and how many
+/// not yet labelled states the current stationary policy can still query.
+#[derive(Debug, Clone)]
+pub(crate) struct Memo {
+    /// `labelled[s]`: the expert has answered at `s` earlier in the run.
+    pub(crate) labelled: Vec<bool>,
+    /// `reachable[s]`: an episode of the current policy queries `s` with positive probability.
+    reachable: Vec<bool>,
+    /// Not yet labelled states with `reachable[s]`.
+    pub(crate) remaining: usize,
+}
+
+impl Memo {
+    /// An empty memo for `n` states.
+    pub(crate) fn new(n: usize) -> Memo {
+        Memo {
+            labelled: vec![false; n],
+            reachable: vec![false; n],
+            remaining: 0,
+        }
+    }
+
+    /// Sets the reachable set to the states an episode of the stationary `policy` queries with
+    /// positive probability: breadth-first search from the support of `ρ` along positive-
+    /// probability actions and successors, not through terminal states, to depth `until − 1`.
+    /// (A shortest path repeats no state, so no cycle stop cuts it: every state found is queried
+    /// with positive probability, and no other state is ever queried.)
+    pub(crate) fn reach(&mut self, mdp: &Mdp, policy: &Policy, terminal: &[bool], until: usize) {
+        self.reachable.fill(false);
+        let mut frontier: Vec<usize> = (0..mdp.n_states())
+            .filter(|&s| mdp.initial()[s] > 0.0 && !terminal[s])
+            .collect();
+        for &s in &frontier {
+            self.reachable[s] = true;
+        }
+        let mut depth = 1;
+        while !frontier.is_empty() && depth < until {
+            let mut next = Vec::new();
+            for &s in &frontier {
+                policy.for_each_action(mdp, s, |row, p| {
+                    if p > 0.0 {
+                        let (ns, ps) = mdp.successors(row);
+                        for (&j, &q) in ns.iter().zip(ps) {
+                            let j = j as usize;
+                            if q > 0.0 && !terminal[j] && !self.reachable[j] {
+                                self.reachable[j] = true;
+                                next.push(j);
+                            }
+                        }
+                    }
+                });
+            }
+            frontier = next;
+            depth += 1;
+        }
+        self.remaining = (0..mdp.n_states())
+            .filter(|&s| self.reachable[s] && !self.labelled[s])
+            .count();
+    }
+
+    /// Records an answer at `s`; returns whether it is charged (first answer at `s`).
+    fn record(&mut self, s: usize) -> bool {
+        if self.labelled[s] {
+            return false;
+        }
+        self.labelled[s] = true;
+        if self.reachable[s] {
+            self.remaining -= 1;
+        }
+        true
+    }
+}
+
 /// Checks a probability-valued setting.
 pub(crate) fn check_probability(name: &'static str, x: f64) -> Result<()> {
     if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
@@ -358,8 +467,12 @@ pub(crate) fn sampled_cost(
 /// - the step cut `T`, or the caller's remaining budget `max_labels` (the last episode of a
 ///   budget is truncated to fit it).
 ///
-/// Returns the number of queries (`visit` calls). `seen` (length `S`, reused across episodes)
-/// holds `(episode stamp, last visit step)` per state.
+/// With a memo ([`LabelCost::PerDistinctState`]) a query at a state already labelled in the run
+/// is answered (`visit` is called) but not charged: `max_labels` bounds the charged queries and
+/// the episode continues, free queries included, while some remain.
+///
+/// Returns the number of charged queries (`visit` calls without a memo). `seen` (length `S`,
+/// reused across episodes) holds `(episode stamp, last visit step)` per state.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_episode(
     mdp: &Mdp,
@@ -370,6 +483,7 @@ pub(crate) fn sample_episode(
     until: usize,
     seen: &mut [(u64, usize)],
     stamp: u64,
+    mut memo: Option<&mut Memo>,
     rng: &mut ChaCha8Rng,
     mut visit: impl FnMut(usize, usize, &mut ChaCha8Rng),
 ) -> usize {
@@ -387,7 +501,9 @@ pub(crate) fn sample_episode(
         }
         seen[s] = (stamp, t);
         visit(t, s, rng);
-        labels += 1;
+        if memo.as_deref_mut().is_none_or(|m| m.record(s)) {
+            labels += 1;
+        }
         let step = policy.at(t);
         let a = sampling::action(mdp, step, s, rng);
         let sure_action = match step {

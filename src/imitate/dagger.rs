@@ -21,7 +21,11 @@
 //! label is weighted `1/(m_i T)` with `m_i` the round's episodes, and the `episodes` of
 //! [`Data::Sampled`] is not used. Behaviour cloning has the same accounting
 //! ([`crate::imitate::BehaviourCloning::with_label_budget`]), so equal `B` means equal expert
-//! queries.
+//! queries. With [`Dagger::label_cost`] = [`LabelCost::PerDistinctState`] the expert's answers
+//! are memoised for the whole run (all rounds): a query at a state labelled in any earlier
+//! episode or round is answered free (and its pair kept in the data), so `b_i` counts the new
+//! states labelled in round `i`; a round ends early when `π_i` can reach no unlabelled state (its
+//! unspent share is not carried over). Needs a deterministic stationary expert.
 //!
 //! **Bound** (Theorem 4.1, infinite samples; `ℓ_max = 1` for the 0-1 loss): with
 //! `ε_N = min_π (1/N) Σ_i ℓ_i(π)`, `γ_N = (1/N)[Σ_i ℓ_i(π̂_i) − min_π Σ_i ℓ_i(π)]` and
@@ -68,7 +72,7 @@ use crate::error::{Error, Result};
 use super::aggregation::{LinearLoss, OnlineLearner};
 use super::common::{
     check_interactive, check_label_budget, check_probability, sample_episode, sample_trajectory,
-    Data, Steps,
+    Data, LabelCost, Memo, Steps,
 };
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{output, play_rounds, uniform_mixture, Settings};
@@ -162,10 +166,13 @@ pub struct Dagger {
     /// Expert queries in all, split evenly over the rounds (sampled data only, `≥ N`; module
     /// docs). `None` (default): `episodes` full-length episodes per round, `T` labels each.
     pub label_budget: Option<usize>,
+    /// What the label budget charges (default: every query, [`LabelCost::PerVisit`]).
+    pub label_cost: LabelCost,
 }
 
 impl Default for Dagger {
-    /// `N = 10`, `β_1 = 1` then 0, exact data, 100 validation episodes, no label budget.
+    /// `N = 10`, `β_1 = 1` then 0, exact data, 100 validation episodes, no label budget
+    /// (per-visit accounting when one is set).
     fn default() -> Self {
         Dagger {
             iterations: 10,
@@ -173,6 +180,7 @@ impl Default for Dagger {
             data: Data::Exact,
             validation_episodes: 100,
             label_budget: None,
+            label_cost: LabelCost::PerVisit,
         }
     }
 }
@@ -241,8 +249,11 @@ pub struct DaggerOutcome {
     pub bound: f64,
     /// The learner's name.
     pub learner: &'static str,
-    /// Expert labels used (0 for exact data).
+    /// Expert labels used (0 for exact data): the charged queries under a label budget.
     pub labels: usize,
+    /// Expert answers in the data (`(state, label)` pairs): `labels` unless queries are
+    /// memoised ([`LabelCost::PerDistinctState`]), when revisits are answered free.
+    pub visits: usize,
     /// Whether the expert is deterministic (the bound assumes it).
     pub expert_deterministic: bool,
 }
@@ -291,8 +302,12 @@ impl Dagger {
             None => None,
         };
         let expert = ExpertTable::new(problem, expert)?;
+        self.label_cost.check(&expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let mut labels = 0;
+        let mut visits = 0;
+        let mut memo = (self.label_cost == LabelCost::PerDistinctState && terminal.is_some())
+            .then(|| Memo::new(mdp.n_states()));
         let mut round_index = 0;
         let mut seen = vec![
             (0u64, 0usize);
@@ -328,7 +343,10 @@ impl Dagger {
                     let mut examples = Vec::with_capacity(b);
                     let mut used = 0;
                     let mut m = 0usize;
-                    while used < b {
+                    if let Some(memo) = memo.as_mut() {
+                        memo.reach(mdp, round.mixture().at(0), terminal, horizon);
+                    }
+                    while used < b && memo.as_ref().is_none_or(|m| m.remaining > 0) {
                         m += 1;
                         stamp += 1;
                         used += sample_episode(
@@ -340,11 +358,13 @@ impl Dagger {
                             horizon,
                             &mut seen,
                             stamp,
+                            memo.as_mut(),
                             rng,
                             |t, s, rng| examples.push((s, expert.sample(mdp, t, s, rng.random()))),
                         );
                     }
-                    let w = 1.0 / (m * horizon) as f64;
+                    let w = 1.0 / (m.max(1) * horizon) as f64;
+                    visits += examples.len();
                     for (s, label) in examples {
                         add_label(problem, s, label, w, loss);
                     }
@@ -353,6 +373,7 @@ impl Dagger {
                     let w = 1.0 / (episodes * horizon) as f64;
                     sample_labels(problem, &expert, round.mixture(), episodes, w, rng, loss);
                     labels += episodes * horizon;
+                    visits += episodes * horizon;
                 }
                 Ok((shift, cost, errors.iter().sum::<f64>() / horizon as f64))
             },
@@ -377,6 +398,7 @@ impl Dagger {
             bound: expert_cost + u * horizon as f64 * (epsilon_n + regret + mixing),
             learner: learner.name(),
             labels,
+            visits,
             expert_deterministic: expert.is_deterministic(),
             last: rounds.last,
             iterates: rounds
