@@ -57,6 +57,8 @@ pub mod guide {
     pub mod probabilistic_irl {}
     #[doc = include_str!("../docs/compounding-errors.md")]
     pub mod compounding_errors {}
+    #[doc = include_str!("../docs/formats.md")]
+    pub mod formats {}
     #[doc = include_str!("../docs/navigation.md")]
     pub mod navigation {}
 }
