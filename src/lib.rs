@@ -32,6 +32,7 @@ pub mod io;
 pub mod irl;
 pub mod mdp;
 pub mod measure;
+mod numeric;
 pub mod online;
 pub mod optim;
 pub mod plan;

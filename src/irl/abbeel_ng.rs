@@ -84,10 +84,11 @@ use clarabel::solver::{
 };
 
 use super::apprenticeship::{
-    checked_features, dot, measure, norm2, sub, Mixture, Planner, RoundObserver,
+    checked_features, measure, norm2, sub, Mixture, Planner, RoundObserver,
 };
 use crate::error::{Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
+use crate::numeric::dot;
 use crate::plan::Termination;
 
 /// Which Abbeel–Ng variant runs.

@@ -7,6 +7,7 @@
 //! Conventions (THEORY §0): `μ(π) = Σ_s x^π(s) φ(s)` with the **unnormalised** occupancy
 //! `x = d/(1−γ)`, so `J_w(π) = ρᵀV^π = w·μ(π)` for the state reward `R(s) = w·φ(s)`.
 
+use crate::numeric::dot;
 use std::ops::ControlFlow;
 
 use crate::error::{ensure_finite, Error, ModelError, Result};
@@ -267,10 +268,6 @@ pub(crate) fn clean_simplex(mut w: Vec<f64>, method: &'static str, what: &str) -
         *x /= sum;
     }
     Ok(w)
-}
-
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 pub(crate) fn norm2(a: &[f64]) -> f64 {

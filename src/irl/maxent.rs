@@ -48,10 +48,11 @@
 //! ```
 
 use super::reward_model::RewardModel;
-use super::soft_passes::{dot, Passes};
+use super::soft_passes::Passes;
 use crate::demos::{empirical_initial, Demonstrations};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::numeric::dot;
 use crate::optim::{Lbfgs, OptimTermination};
 
 /// Which of Ziebart's path models the dynamics give (module docs).

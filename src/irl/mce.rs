@@ -63,11 +63,12 @@
 //! ```
 
 use super::reward_model::RewardModel;
-use super::soft_passes::{dot, Passes};
+use super::soft_passes::Passes;
 use crate::demos::{empirical_initial, Demonstrations};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::measure::{LearnerPolicy, OccupancyMeasure};
+use crate::numeric::dot;
 use crate::optim::{Lbfgs, OptimTermination};
 use crate::plan::soft::SoftValueIteration;
 

@@ -54,9 +54,10 @@
 
 use std::ops::ControlFlow;
 
-use super::apprenticeship::{checked_features, dot, measure, Mixture, Planner, RoundObserver};
+use super::apprenticeship::{checked_features, measure, Mixture, Planner, RoundObserver};
 use crate::error::{Error, ModelError, Result};
 use crate::mdp::{Mdp, Policy};
+use crate::numeric::dot;
 use crate::plan::Termination;
 
 /// Settings of MWAL (see the module docs).

@@ -56,10 +56,11 @@ use good_lp::{
     Solution as _, SolutionWithDual, SolverModel, Variable,
 };
 
-use super::apprenticeship::{checked_features, clean_simplex, dot, measure};
+use super::apprenticeship::{checked_features, clean_simplex, measure};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::policy_from_occupancy;
+use crate::numeric::dot;
 use crate::plan::lp::flow_residual;
 use crate::plan::{LpBackend, PolicyIteration};
 

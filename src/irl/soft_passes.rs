@@ -503,11 +503,6 @@ pub(crate) fn log_sum_exp(x: &[f64]) -> f64 {
     crate::plan::soft::log_sum_exp(x, 1.0)
 }
 
-/// `Σ_i a_i b_i`.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,6 +20,7 @@
 //! `[0, B]`; OGD: a gradient-norm bound), documented on each type.
 
 use crate::error::{ensure_finite, Error, Result};
+use crate::numeric::dot;
 
 /// One round's loss (see the module docs for the meaning of each variant).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -191,8 +192,4 @@ impl Loss<'_> {
             }
         }
     }
-}
-
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

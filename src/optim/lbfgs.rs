@@ -50,8 +50,9 @@
 use std::cell::Cell;
 use std::collections::VecDeque;
 
-use super::line_search::{backtracking, dot, strong_wolfe, Trial};
+use super::line_search::{backtracking, strong_wolfe, Trial};
 use crate::error::{ensure_finite, Error, Result};
+use crate::numeric::dot;
 
 /// Settings of the optimiser (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]

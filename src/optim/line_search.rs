@@ -10,6 +10,7 @@
 //!   increase holds.
 
 use crate::error::Result;
+use crate::numeric::dot;
 
 /// Sufficient-increase constant `c₁`.
 const C1: f64 = 1e-4;
@@ -57,10 +58,6 @@ where
         },
         slope,
     ))
-}
-
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Strong-Wolfe line search from `x` (value `f0`, slope `slope0 > 0` along `d`), first trial

@@ -40,6 +40,7 @@ use super::bellman::best_backup;
 use super::certificate::rounding_slack;
 use crate::error::{Error, PolicyError, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::numeric::dot;
 
 /// The horizon to use: `requested` if given (it must be at least 1), else the model's.
 pub fn resolve_horizon(mdp: &Mdp, requested: Option<usize>) -> Result<usize> {
@@ -224,10 +225,6 @@ fn evaluate_steps<'a>(
         objective,
         bound: err,
     })
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[cfg(test)]

@@ -283,7 +283,7 @@ fn krylov_solve(
     let mut buf = MemBuffer::new(bicgstab::bicgstab_scratch(id, id, &op, 1, Par::Seq));
     let mut x = vec![0.0; n];
     let mut total = 0;
-    let mut res = sup_norm_of(b);
+    let mut res = super::bellman::sup_norm(b);
     for _round in 0..KRYLOV_ROUNDS {
         if res <= target {
             break;
@@ -333,7 +333,3 @@ const KRYLOV_ROUNDS: usize = 8;
 const KRYLOV_REL_TOLERANCE: f64 = 1e-7;
 /// Iteration cap of each inner BiCGSTAB solve (the outer loop reports the true residual).
 const KRYLOV_MAX_ITERS: usize = 1000;
-
-fn sup_norm_of(x: &[f64]) -> f64 {
-    x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
-}

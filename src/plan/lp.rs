@@ -55,6 +55,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use crate::numeric::dot;
 use std::time::{Duration, Instant};
 
 use good_lp::solvers::clarabel::ClarabelSolution;
@@ -240,10 +241,6 @@ pub fn flow_residual(mdp: &Mdp, x: &[f64]) -> f64 {
         }
     }
     super::bellman::sup_norm(&inflow)
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The primal constraint of row `(s,a)`: `V(s) − γ Σ P V ≥ r(s,a)`.
