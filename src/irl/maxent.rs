@@ -47,6 +47,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use super::penalty::{check_l2, log_linear_dual};
 use super::reward_model::RewardModel;
 use super::soft_passes::Passes;
 use crate::demos::{empirical_initial, Demonstrations};
@@ -250,12 +251,7 @@ impl MaxEnt {
 
     /// Checks the settings against the model and returns the horizon.
     pub fn check(&self, mdp: &Mdp) -> Result<usize> {
-        if !(self.l2.is_finite() && self.l2 >= 0.0) {
-            return Err(Error::setting(
-                "l2",
-                format!("must be a finite number ≥ 0, got {}", self.l2),
-            ));
-        }
+        check_l2(self.l2)?;
         crate::plan::check_tolerance("gradient_tolerance", self.gradient_tolerance)?;
         if self.max_iterations == 0 {
             return Err(Error::setting("max_iterations", "must be at least 1"));
@@ -379,16 +375,13 @@ impl MaxEnt {
         theta: &[f64],
         model: &MaxEntModel,
     ) -> MaxEntGradient {
-        let l2 = self.l2;
-        let objective = dot(theta, target)
-            - model.log_partition
-            - 0.5 * l2 * theta.iter().map(|x| x * x).sum::<f64>();
-        let gradient = target
-            .iter()
-            .zip(&model.expected_features)
-            .zip(theta)
-            .map(|((f, m), th)| f - m - l2 * th)
-            .collect();
+        let (objective, gradient) = log_linear_dual(
+            self.l2,
+            target,
+            theta,
+            model.log_partition,
+            &model.expected_features,
+        );
         MaxEntGradient {
             objective,
             gradient,

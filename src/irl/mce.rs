@@ -62,6 +62,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use super::penalty::{check_l2, log_linear_dual};
 use super::reward_model::RewardModel;
 use super::soft_passes::Passes;
 use crate::demos::{empirical_initial, Demonstrations};
@@ -299,12 +300,7 @@ impl MaxCausalEntropy {
 
     /// Checks the settings against the model and returns the horizon (`None`: discounted).
     pub fn check(&self, mdp: &Mdp) -> Result<Option<usize>> {
-        if !(self.l2.is_finite() && self.l2 >= 0.0) {
-            return Err(Error::setting(
-                "l2",
-                format!("must be a finite number ≥ 0, got {}", self.l2),
-            ));
-        }
+        check_l2(self.l2)?;
         crate::plan::check_tolerance("value_tolerance", self.value_tolerance)?;
         crate::plan::check_tolerance("gradient_tolerance", self.gradient_tolerance)?;
         if self.max_iterations == 0 {
@@ -489,16 +485,13 @@ impl MaxCausalEntropy {
     }
 
     fn dual(&self, target: &[f64], theta: &[f64], model: &MceModel) -> MceGradient {
-        let l2 = self.l2;
-        let objective = dot(theta, target)
-            - model.log_partition
-            - 0.5 * l2 * theta.iter().map(|x| x * x).sum::<f64>();
-        let gradient = target
-            .iter()
-            .zip(&model.expected_features)
-            .zip(theta)
-            .map(|((f, m), th)| f - m - l2 * th)
-            .collect();
+        let (objective, gradient) = log_linear_dual(
+            self.l2,
+            target,
+            theta,
+            model.log_partition,
+            &model.expected_features,
+        );
         MceGradient {
             objective,
             gradient,

@@ -57,10 +57,12 @@ use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::penalty::{check_l2, penalise};
 use crate::demos::Demonstrations;
 use crate::error::{Error, Result};
 use crate::mdp::features::FeatureDomain;
 use crate::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy};
+use crate::numeric::dot;
 use crate::optim::{Lbfgs, Maximum};
 use crate::plan::linear::{solve_discounted, transpose, LinearSolver};
 
@@ -706,12 +708,7 @@ impl Mlirl {
                 ),
             ));
         }
-        if !(self.l2.is_finite() && self.l2 >= 0.0) {
-            return Err(Error::setting(
-                "l2",
-                format!("must be finite and non-negative, got {}", self.l2),
-            ));
-        }
+        check_l2(self.l2)?;
         if self.max_sweeps == 0 {
             return Err(Error::setting("max_sweeps", "must be at least 1"));
         }
@@ -781,16 +778,13 @@ impl Mlirl {
     /// `L` itself at the returned θ.
     pub fn fit(&self, mdp: &Mdp, visits: &[Visit]) -> Result<MlirlOutcome> {
         let problem = self.problem(mdp, visits)?;
-        let half_sq = |x: &[f64]| 0.5 * x.iter().map(|v| v * v).sum::<f64>();
         let mut runs = Vec::new();
         for start in self.starts(problem.k) {
             let maximum = self.optimiser.maximise(
                 |x, grad| {
                     let (v, g) = problem.value_and_gradient(x, visits)?;
-                    for ((gi, g0), xi) in grad.iter_mut().zip(&g).zip(x) {
-                        *gi = g0 - self.l2 * xi;
-                    }
-                    Ok(v - self.l2 * half_sq(x))
+                    grad.copy_from_slice(&g);
+                    Ok(penalise(self.l2, x, v, grad))
                 },
                 start.clone(),
             )?;
@@ -808,7 +802,7 @@ impl Mlirl {
         let best = &runs[best_run].maximum;
         Ok(MlirlOutcome {
             theta: best.x.clone(),
-            log_likelihood: best.value + self.l2 * half_sq(&best.x),
+            log_likelihood: best.value + 0.5 * self.l2 * dot(&best.x, &best.x),
             gradient_norm: best.gradient_norm,
             rewards: problem.rewards(&best.x),
             best_run,

@@ -25,5 +25,6 @@ pub mod mwal;
 pub mod mwal_lp;
 pub mod ng_russell;
 pub mod ng_russell_trajectories;
+mod penalty;
 pub mod reward_model;
 pub(crate) mod soft_passes;
