@@ -17,6 +17,7 @@
 pub mod abbeel_ng;
 pub mod apprenticeship;
 pub mod birl;
+pub(crate) mod lane_passes;
 pub mod maxent;
 pub mod mce;
 pub mod mlirl;

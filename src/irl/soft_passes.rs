@@ -26,6 +26,7 @@
 
 use rayon::prelude::*;
 
+use super::lane_passes::LaneLayout;
 use crate::error::{Error, Result};
 use crate::mdp::{dot_gather, Mdp};
 
@@ -47,6 +48,8 @@ pub(crate) struct Passes<'a> {
     /// `prefix[t] = 1 + max{s : s reachable from supp ρ in at most t steps}`, until it stops
     /// growing (later steps use the last entry).
     prefix: Vec<usize>,
+    /// The lane-interleaved layout, when the model admits it ([`LaneLayout::new`]).
+    lanes: Option<LaneLayout>,
 }
 
 /// Splits `rows` (one entry per state-action row) and `states` (one per state) into aligned
@@ -121,12 +124,24 @@ impl<'a> Passes<'a> {
                 fill[j] += 1;
             }
         }
+        let lanes = LaneLayout::new(mdp, &tr_ptr, &tr_row, &tr_prob);
         Passes {
             mdp,
             tr_ptr,
             tr_row,
             tr_prob,
             prefix: reachable_prefixes(mdp),
+            lanes,
+        }
+    }
+
+    /// The same passes without the lane layout (row-wise kernels only), to test that both
+    /// give the same results.
+    #[cfg(test)]
+    fn row_wise(mdp: &'a Mdp) -> Self {
+        Passes {
+            lanes: None,
+            ..Passes::new(mdp)
         }
     }
 
@@ -151,6 +166,33 @@ impl<'a> Passes<'a> {
     /// `Q − m` per row, the exponentials, then the per-state normalisation and `m + log Σ`. A NaN or infinite
     /// Q-value makes the state's value NaN.
     fn soft_block(
+        &self,
+        s0: usize,
+        rewards: &[f64],
+        gamma: f64,
+        v_next: &[f64],
+        vs: &mut [f64],
+        pol: &mut [f64],
+    ) -> bool {
+        let Some(lanes) = &self.lanes else {
+            return self.soft_rows(s0, rewards, gamma, v_next, vs, pol);
+        };
+        let (finite, done) = lanes.soft_blocks(s0, rewards, gamma, v_next, vs, pol);
+        let off = self.mdp.offsets();
+        let split = off[s0 + done] - off[s0];
+        let rest = self.soft_rows(
+            s0 + done,
+            rewards,
+            gamma,
+            v_next,
+            &mut vs[done..],
+            &mut pol[split..],
+        );
+        finite && rest
+    }
+
+    /// [`soft_block`](Self::soft_block) one state (and its rows) at a time.
+    fn soft_rows(
         &self,
         s0: usize,
         rewards: &[f64],
@@ -192,7 +234,7 @@ impl<'a> Passes<'a> {
             for e in p.iter_mut() {
                 *e *= inv;
             }
-            *x += sum.ln();
+            *x += ln_at_least_one(sum);
             finite &= x.is_finite();
         }
         finite
@@ -289,8 +331,11 @@ impl<'a> Passes<'a> {
             let w_prev = &w;
             let step = |s0: usize, s1: usize, ws: &mut [f64], os: &mut [f64]| -> Option<usize> {
                 let base = off[s0];
-                let mut bad = None;
-                for s in s0..s1 {
+                let (mut bad, done) = match &self.lanes {
+                    Some(lanes) => lanes.forward_blocks(s0, s1, w_prev, pol_t, weight, ws, os),
+                    None => (None, 0),
+                };
+                for s in s0 + done..s1 {
                     let (a, b) = (self.tr_ptr[s], self.tr_ptr[s + 1]);
                     let d = dot_gather(&self.tr_row[a..b], &self.tr_prob[a..b], w_prev);
                     if !d.is_finite() && bad.is_none() {
@@ -469,6 +514,7 @@ const EXP_UNDERFLOW: f64 = -708.0;
 /// 0, exactly 0 below [`EXP_UNDERFLOW`] (where `f64::exp` would return ≤ `3.3·10⁻³⁰⁸`).
 /// Positive inputs are outside the contract; NaN gives an unspecified value (callers detect
 /// non-finite inputs before).
+#[inline(always)]
 pub(crate) fn exp_nonpositive(xs: &mut [f64]) {
     for x in xs.iter_mut() {
         let v = *x;
@@ -495,6 +541,40 @@ pub(crate) fn exp_nonpositive(xs: &mut [f64]) {
         let e = y * scale;
         *x = if v < EXP_UNDERFLOW { 0.0 } else { e };
     }
+}
+
+/// `ln x` for finite `x ≥ 1` (the sum of a log-sum-exp after max subtraction), branch-free so
+/// that a loop of them vectorises.
+///
+/// `x = 2ᵏ f` with `f ∈ [√½, √2)` (from the exponent bits, halving `f` above `√2`), then
+/// `ln f = 2 atanh s = 2 Σ_j s^{2j+1}/(2j+1)` with `s = (f − 1)/(f + 1)`, `|s| ≤ 0.1716`; ten
+/// terms leave a relative truncation error below `3·10⁻¹⁷`, and `f − 1` is exact (Sterbenz).
+/// `ln x = k·ln 2 + ln f` with `ln 2` split in a head and a tail. Unit test: relative error
+/// `≤ 4·10⁻¹⁶` against `f64::ln` on `[1, 10⁶]`, exactly 0 at 1. Inputs below 1, infinite or NaN
+/// are outside the contract (unspecified value; callers detect non-finite sums through the
+/// maxima).
+#[inline(always)]
+pub(crate) fn ln_at_least_one(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let k = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let f = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let high = f > std::f64::consts::SQRT_2;
+    let f = if high { 0.5 * f } else { f };
+    let k = (k + high as i64) as f64;
+    let s = (f - 1.0) / (f + 1.0);
+    let z = s * s;
+    let mut r = 2.0 / 19.0;
+    r = r * z + 2.0 / 17.0;
+    r = r * z + 2.0 / 15.0;
+    r = r * z + 2.0 / 13.0;
+    r = r * z + 2.0 / 11.0;
+    r = r * z + 2.0 / 9.0;
+    r = r * z + 2.0 / 7.0;
+    r = r * z + 2.0 / 5.0;
+    r = r * z + 2.0 / 3.0;
+    // ln f = 2s + s·z·r, the small correction added to the leading term last.
+    let ln_f = 2.0 * s + s * z * r;
+    k * LN2_HI + (k * LN2_LO + ln_f)
 }
 
 /// `log Σ_i exp(x_i)` with max subtraction; NaN in, NaN out.
@@ -534,6 +614,121 @@ mod tests {
         let mut edge = vec![0.0, -0.0, -708.0001, -745.2, -1e300, f64::NEG_INFINITY];
         exp_nonpositive(&mut edge);
         assert_eq!(edge, vec![1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    }
+
+    /// The lane kernels (`lane_passes`) return bitwise what the row-wise kernels return: on
+    /// slippery gridworlds (49 states: a partial last lane block; 64 states) and on random
+    /// Garnets of several shapes (irregular incoming counts, so padded slots), for the
+    /// backward pass (every `V_0` and every stored policy entry) and the forward pass (every
+    /// occupancy), with and without pruning; and the run-time-dispatched (AVX2 where
+    /// available) lane sweep equals the portable one. Equality is `==` on every f64: the
+    /// module docs of `lane_passes` argue why the sums are the same.
+    #[test]
+    fn lane_kernels_equal_the_row_wise_kernels() {
+        let mut models = vec![
+            crate::envs::SlipperyGridworld::new(7).build().unwrap(),
+            crate::envs::SlipperyGridworld::new(8).build().unwrap(),
+        ];
+        for (seed, (n, a, b)) in [(9, 3, 3), (37, 3, 4), (64, 4, 5), (101, 2, 7)]
+            .iter()
+            .enumerate()
+        {
+            models.push(Garnet::new(*n, *a, *b).seed(seed as u64).build().unwrap());
+        }
+        for mdp in &models {
+            let horizon = 9;
+            let lanes = Passes::new(mdp);
+            let rows_only = Passes::row_wise(mdp);
+            assert!(
+                lanes.lanes.is_some(),
+                "layout expected for {} states",
+                mdp.n_states()
+            );
+            let rows = mdp.n_rows();
+            let r: Vec<f64> = (0..rows)
+                .map(|i| ((i * 7919) % 13) as f64 * 0.37 - 2.0)
+                .collect();
+            for prune in [false, true] {
+                let (mut a, mut b) = (vec![0.0; horizon * rows], vec![0.0; horizon * rows]);
+                let va = lanes
+                    .soft_backward(&r, horizon, 0.9, &mut a, prune)
+                    .unwrap();
+                let vb = rows_only
+                    .soft_backward(&r, horizon, 0.9, &mut b, prune)
+                    .unwrap();
+                if prune {
+                    assert_eq!(va[0], vb[0]);
+                } else {
+                    assert_eq!(va, vb);
+                    assert_eq!(a, b);
+                }
+                let oa = lanes
+                    .forward(&a, mdp.initial(), horizon, 0.9, prune)
+                    .unwrap();
+                let ob = rows_only
+                    .forward(&b, mdp.initial(), horizon, 0.9, prune)
+                    .unwrap();
+                assert_eq!(oa, ob);
+            }
+            let layout = lanes.lanes.as_ref().unwrap();
+            let m = mdp.n_states() / 4 * 4;
+            let v_next: Vec<f64> = (0..mdp.n_states()).map(|i| (i % 5) as f64 * 0.3).collect();
+            let (mut v1, mut v2) = (vec![0.0; m], vec![0.0; m]);
+            let (mut p1, mut p2) = (
+                vec![0.0; m * mdp.n_actions(0)],
+                vec![0.0; m * mdp.n_actions(0)],
+            );
+            let d1 = layout.soft_blocks(0, &r, 0.9, &v_next, &mut v1, &mut p1);
+            let d2 = layout.soft_blocks_portable(0, &r, 0.9, &v_next, &mut v2, &mut p2);
+            assert_eq!((d1, &v1, &p1), (d2, &v2, &p2));
+        }
+    }
+
+    /// A non-finite reward reaches the lane kernel's flag: the backward pass fails with an
+    /// error naming a step, as in the row-wise kernel.
+    #[test]
+    fn lane_kernel_reports_non_finite_values() {
+        let mdp = crate::envs::SlipperyGridworld::new(8).build().unwrap();
+        let p = Passes::new(&mdp);
+        assert!(p.lanes.is_some());
+        let rows = mdp.n_rows();
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut r = vec![0.1; rows];
+            r[4 * 5 + 2] = bad;
+            let mut pol = vec![0.0; 3 * rows];
+            let e = p.soft_backward(&r, 3, 0.9, &mut pol, false).unwrap_err();
+            assert!(matches!(e, Error::NonFinite { .. }), "{e:?}");
+        }
+    }
+
+    /// The branch-free logarithm against the standard library's `f64::ln` (an independent,
+    /// correctly rounded implementation): relative error ≤ 4e-16 on a geometric grid of
+    /// [1, 10⁶] and a uniform grid of [1, 4] (the range of a 4-action sum), exactly 0 at 1,
+    /// exact at powers of two up to the rounding of `k·ln 2`.
+    #[test]
+    fn branch_free_ln_matches_the_standard_library() {
+        let n = 200_000;
+        let xs = (0..=n)
+            .map(|i| 10f64.powf(6.0 * i as f64 / n as f64))
+            .chain((0..=n).map(|i| 1.0 + 3.0 * i as f64 / n as f64))
+            .chain([
+                1.0 + f64::EPSILON,
+                std::f64::consts::SQRT_2,
+                2.0,
+                1024.0,
+                1e300,
+            ]);
+        let mut worst = 0.0f64;
+        for x in xs {
+            let (a, b) = (ln_at_least_one(x), x.ln());
+            worst = worst.max(if b == 0.0 {
+                a.abs()
+            } else {
+                ((a - b) / b).abs()
+            });
+        }
+        assert!(worst <= 4e-16, "max relative error {worst:e}");
+        assert_eq!(ln_at_least_one(1.0), 0.0);
     }
 
     /// Pruning to the reachable prefix changes nothing the gradient uses: on the slippery
