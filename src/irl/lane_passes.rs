@@ -20,32 +20,86 @@
 //! `is_x86_feature_detected!`. No floating-point contraction is enabled (no FMA), so both
 //! versions compute the same IEEE operations in the same order: identical results.
 
+// The lane loops index several arrays by the lane number `l`: the fixed-width form that the
+// compiler vectorises, clearer than zipped iterators over four arrays.
+#![allow(clippy::needless_range_loop)]
+
 use crate::mdp::Mdp;
 
+/// `0` for a finite `x`, NaN for an infinite or NaN one: summing these flags non-finite values
+/// with vector arithmetic instead of a branch per value.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn finite_flag(x: f64) -> f64 {
+    x - x
+}
+
 /// States per SIMD block.
-pub(crate) const LANES: usize = 4;
+pub(crate) const LANES: usize = 8;
 /// Lane blocks per batch of exponentials (a 4-action batch is `4 · 4 · 16 = 256` entries).
 const BATCH: usize = 16;
 
 /// The lane-interleaved transition arrays (module docs).
 pub(crate) struct LaneLayout {
+    /// Whole lane blocks; the states `blocks·LANES ..` (fewer than `LANES`) are left to the
+    /// row-wise kernels.
+    blocks: usize,
     n_states: usize,
     n_rows: usize,
     /// Actions per state (the same for all).
     actions: usize,
     /// Successor slots per row.
     out_width: usize,
-    /// `out_col[((b·A + a)·out_width + k)·LANES + l]`: slot `k` of row `(4b + l, a)`.
+    /// Whether all rows of each state have the same successor list (as in gridworlds, where
+    /// an action only changes the probabilities): then `out_col` holds one list per state and
+    /// the successor values are gathered once per state instead of once per row.
+    shared: bool,
+    /// `out_col[((b·A + a)·out_width + k)·LANES + l]`: slot `k` of row `(4b + l, a)`; when
+    /// `shared`, `out_col[(b·out_width + k)·LANES + l]`, the same for every action.
     out_col: Vec<u32>,
+    /// `out_prob[((b·A + a)·out_width + k)·LANES + l]`: the probability of that slot.
     out_prob: Vec<f64>,
     /// Incoming slots per state.
     in_width: usize,
-    /// `in_row[(b·in_width + k)·LANES + l]`: incoming slot `k` of state `4b + l` (a row index).
+    /// `in_row[(b·in_width + k)·LANES + l]`: incoming slot `k` of state `4b + l`, as the lane
+    /// position ([`position`](Self::position)) of its row.
     in_row: Vec<u32>,
     in_prob: Vec<f64>,
 }
 
+/// Where row `s·A + a` sits in lane order: the rows of lane block `b` are stored action-major,
+/// `(b·A + a)·LANES + l` for state `b·LANES + l`, so that each action's values of a block are
+/// one contiguous vector; the rows of the states after the last whole block keep their index.
+fn lane_position(blocks: usize, actions: usize, row: usize) -> usize {
+    if row >= blocks * LANES * actions {
+        return row;
+    }
+    let (s, a) = (row / actions, row % actions);
+    (s / LANES * actions + a) * LANES + s % LANES
+}
+
 impl LaneLayout {
+    /// The lane-order position of `row` (a permutation of the rows; [`lane_position`]). The
+    /// rows of the first `k·LANES` states occupy the first `k·LANES·A` positions, so per-block
+    /// slices are the same ranges in both orders.
+    pub(crate) fn position(&self, row: usize) -> usize {
+        lane_position(self.blocks, self.actions, row)
+    }
+
+    /// `x` (one entry per row) in lane order.
+    pub(crate) fn to_lane_order(&self, x: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; x.len()];
+        for (r, &v) in x.iter().enumerate() {
+            out[self.position(r)] = v;
+        }
+        out
+    }
+
+    /// `x` (one entry per row, in lane order) back in row order.
+    pub(crate) fn to_row_order(&self, x: &[f64]) -> Vec<f64> {
+        (0..x.len()).map(|r| x[self.position(r)]).collect()
+    }
+
     /// The layout of `mdp` with the transposed matrix `(tr_ptr, tr_row, tr_prob)`, or `None`
     /// when the action counts differ between states, a row or a state has no entry, or the
     /// padding would more than double the stored entries.
@@ -75,8 +129,13 @@ impl LaneLayout {
         if padded > 4 * nnz {
             return None;
         }
+        let shared = (0..blocks * LANES).all(|s| {
+            let cols = |a: usize| &ci[rp[off[s] + a] as usize..rp[off[s] + a + 1] as usize];
+            (1..actions).all(|a| cols(a) == cols(0))
+        });
         let mut out_col = vec![0u32; blocks * actions * out_width * LANES];
         let mut out_prob = vec![0.0; out_col.len()];
+        let mut shared_col = vec![0u32; blocks * out_width * LANES];
         let mut in_row = vec![0u32; blocks * in_width * LANES];
         let mut in_prob = vec![0.0; in_row.len()];
         for b in 0..blocks {
@@ -95,6 +154,9 @@ impl LaneLayout {
                         };
                         out_col[i] = c;
                         out_prob[i] = p;
+                        if a == 0 {
+                            shared_col[(b * out_width + k) * LANES + l] = c;
+                        }
                     }
                 }
                 let (lo, hi) = (tr_ptr[s], tr_ptr[s + 1]);
@@ -105,7 +167,7 @@ impl LaneLayout {
                     } else {
                         (tr_row[lo], 0.0)
                     };
-                    in_row[i] = r;
+                    in_row[i] = lane_position(blocks, actions, r as usize) as u32;
                     in_prob[i] = p;
                 }
             }
@@ -114,7 +176,12 @@ impl LaneLayout {
         // checked here so that soundness does not depend on it).
         assert!(out_col.iter().all(|&c| (c as usize) < n));
         assert!(in_row.iter().all(|&r| (r as usize) < mdp.n_rows()));
+        if shared {
+            out_col = shared_col;
+        }
         Some(LaneLayout {
+            blocks,
+            shared,
             n_states: n,
             n_rows: mdp.n_rows(),
             actions,
@@ -127,11 +194,11 @@ impl LaneLayout {
         })
     }
 
-    /// The soft backup of the whole lane blocks of states `s0 .. s0 + 4·⌊vs.len()/4⌋`
-    /// (`s0` a multiple of [`LANES`]; `pol` holds their rows): writes `π(a|s)` into `pol` and
-    /// `log Σ_a exp Q(s,a)` into `vs` exactly as the row-wise `soft_block` does, returning
-    /// whether those values are finite and how many states were done. The remaining
-    /// `vs.len() mod 4` states are the caller's.
+    /// The soft backup of the whole lane blocks of states `s0 .. s0 + L·⌊vs.len()/L⌋`
+    /// (`L` = [`LANES`], `s0` a multiple of it): with `rewards` in lane order, writes
+    /// `π(a|s)` into `pol` (their rows, in lane order) and `log Σ_a exp Q(s,a)` into `vs`
+    /// exactly as the row-wise `soft_block` does, returning whether those values are finite
+    /// and how many states were done. The remaining `vs.len() mod L` states are the caller's.
     pub(crate) fn soft_blocks(
         &self,
         s0: usize,
@@ -142,12 +209,31 @@ impl LaneLayout {
         pol: &mut [f64],
     ) -> (bool, usize) {
         #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: as below, for AVX-512F.
+            return unsafe { self.soft_blocks_avx512(s0, rewards, gamma, v_next, vs, pol) };
+        }
+        #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: `soft_blocks_avx2` only differs from the portable version by being
             // compiled with AVX2 enabled; calling it is sound when the CPU supports AVX2,
             // which was just checked at run time.
             return unsafe { self.soft_blocks_avx2(s0, rewards, gamma, v_next, vs, pol) };
         }
+        self.soft_blocks_portable(s0, rewards, gamma, v_next, vs, pol)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn soft_blocks_avx512(
+        &self,
+        s0: usize,
+        rewards: &[f64],
+        gamma: f64,
+        v_next: &[f64],
+        vs: &mut [f64],
+        pol: &mut [f64],
+    ) -> (bool, usize) {
         self.soft_blocks_portable(s0, rewards, gamma, v_next, vs, pol)
     }
 
@@ -185,6 +271,8 @@ impl LaneLayout {
         // Per batch: the Q-values (then the exponentials) as [block][action][lane], the maxima.
         let mut e = vec![0.0; BATCH * na * LANES];
         let mut mx = [[0.0; LANES]; BATCH];
+        // The successor values of a block's states when the lists are shared.
+        let mut g = vec![0.0; kw * LANES];
         // Stays 0 while every value is finite (`x − x`, as for the Q-values below).
         let mut chk = [0.0; LANES];
         let mut first = 0;
@@ -192,28 +280,46 @@ impl LaneLayout {
             let count = BATCH.min(blocks - first);
             for j in 0..count {
                 let b = b0 + first + j;
-                let rw = &rewards[b * LANES * na..(b + 1) * LANES * na];
                 let mut m = [f64::NEG_INFINITY; LANES];
                 // `x − x` is 0 for finite x and NaN otherwise: `qchk` flags any non-finite Q.
                 let mut qchk = [0.0; LANES];
+                if self.shared {
+                    let cols = &self.out_col[b * kw * LANES..(b + 1) * kw * LANES];
+                    for (gk, c) in g.chunks_exact_mut(LANES).zip(cols.chunks_exact(LANES)) {
+                        for l in 0..LANES {
+                            // SAFETY: as below.
+                            gk[l] = unsafe { *v_next.get_unchecked(c[l] as usize) };
+                        }
+                    }
+                }
                 for a in 0..na {
                     let base = (b * na + a) * kw * LANES;
-                    let cols = &self.out_col[base..base + kw * LANES];
                     let probs = &self.out_prob[base..base + kw * LANES];
                     let mut acc = [0.0; LANES];
-                    for (c, p) in cols.chunks_exact(LANES).zip(probs.chunks_exact(LANES)) {
-                        for l in 0..LANES {
-                            // SAFETY: every `out_col` entry is a column index of the model's
-                            // transition matrix, so `< n_states` (checked in `new`), and
-                            // `v_next.len() >= n_states` was asserted above.
-                            acc[l] += p[l] * unsafe { *v_next.get_unchecked(c[l] as usize) };
+                    if self.shared {
+                        // The same products in the same order as the row-wise sum.
+                        for (gk, p) in g.chunks_exact(LANES).zip(probs.chunks_exact(LANES)) {
+                            for l in 0..LANES {
+                                acc[l] += p[l] * gk[l];
+                            }
+                        }
+                    } else {
+                        let cols = &self.out_col[base..base + kw * LANES];
+                        for (c, p) in cols.chunks_exact(LANES).zip(probs.chunks_exact(LANES)) {
+                            for l in 0..LANES {
+                                // SAFETY: every `out_col` entry is a column index of the
+                                // model's transition matrix, so `< n_states` (checked in
+                                // `new`), and `v_next.len() >= n_states` was asserted above.
+                                acc[l] += p[l] * unsafe { *v_next.get_unchecked(c[l] as usize) };
+                            }
                         }
                     }
                     let q = &mut e[(j * na + a) * LANES..(j * na + a + 1) * LANES];
+                    let rw = &rewards[(b * na + a) * LANES..(b * na + a + 1) * LANES];
                     for l in 0..LANES {
-                        let x = rw[l * na + a] + gamma * acc[l];
+                        let x = rw[l] + gamma * acc[l];
                         q[l] = x;
-                        qchk[l] += x - x;
+                        qchk[l] += finite_flag(x);
                         m[l] = if x > m[l] { x } else { m[l] };
                     }
                 }
@@ -243,14 +349,15 @@ impl LaneLayout {
                 for l in 0..LANES {
                     inv[l] = 1.0 / sum[l];
                     v[l] = mx[j][l] + super::soft_passes::ln_at_least_one(sum[l]);
-                    chk[l] += v[l] - v[l];
+                    chk[l] += finite_flag(v[l]);
                 }
                 vs[local..local + LANES].copy_from_slice(&v);
                 let p = &mut pol[local * na..(local + LANES) * na];
                 for a in 0..na {
                     let x = &e[(j * na + a) * LANES..(j * na + a + 1) * LANES];
+                    let pa = &mut p[a * LANES..(a + 1) * LANES];
                     for l in 0..LANES {
-                        p[l * na + a] = x[l] * inv[l];
+                        pa[l] = x[l] * inv[l];
                     }
                 }
             }
@@ -259,11 +366,12 @@ impl LaneLayout {
         (chk.iter().all(|&c| c == 0.0), blocks * LANES)
     }
 
-    /// The fused forward step of the whole lane blocks of states `s0 .. s0 + 4·⌊(s1 − s0)/4⌋`
-    /// (`s0` a multiple of [`LANES`]): `d(s') = Σ P(s'|s,a) w_prev(s,a)` over the incoming
-    /// slots, then `ws[row] = d·π(row)` and `os[row] += weight · ws[row]` for the rows of `s'`
-    /// (`ws`, `os` start at the first row of `s0`), exactly as the row-wise step. Returns the
-    /// first state whose `d` is not finite, and the number of states done.
+    /// The fused forward step of the whole lane blocks of states `s0 .. s0 + L·⌊(s1 − s0)/L⌋`
+    /// (`s0` a multiple of `L` = [`LANES`]), all per-row arrays in lane order:
+    /// `d(s') = Σ P(s'|s,a) w_prev(s,a)` over the incoming slots, then `ws[row] = d·π(row)` and
+    /// `os[row] += weight · ws[row]` for the rows of `s'` (`ws`, `os` start at the first row of
+    /// `s0`), exactly as the row-wise step. Returns the first state whose `d` is not finite,
+    /// and the number of states done.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn forward_blocks(
         &self,
@@ -276,11 +384,32 @@ impl LaneLayout {
         os: &mut [f64],
     ) -> (Option<usize>, usize) {
         #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: as below, for AVX-512F.
+            return unsafe { self.forward_blocks_avx512(s0, s1, w_prev, pol_t, weight, ws, os) };
+        }
+        #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: as in `soft_blocks`: the AVX2 build of the same code, called only after
             // the run-time check that the CPU supports AVX2.
             return unsafe { self.forward_blocks_avx2(s0, s1, w_prev, pol_t, weight, ws, os) };
         }
+        self.forward_blocks_portable(s0, s1, w_prev, pol_t, weight, ws, os)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    fn forward_blocks_avx512(
+        &self,
+        s0: usize,
+        s1: usize,
+        w_prev: &[f64],
+        pol_t: &[f64],
+        weight: f64,
+        ws: &mut [f64],
+        os: &mut [f64],
+    ) -> (Option<usize>, usize) {
         self.forward_blocks_portable(s0, s1, w_prev, pol_t, weight, ws, os)
     }
 
@@ -343,9 +472,9 @@ impl LaneLayout {
             let pol = &pol_t[first..first + LANES * na];
             let w = &mut ws[first - base_row..first - base_row + LANES * na];
             let o = &mut os[first - base_row..first - base_row + LANES * na];
-            for l in 0..LANES {
-                for a in 0..na {
-                    let i = l * na + a;
+            for a in 0..na {
+                for l in 0..LANES {
+                    let i = a * LANES + l;
                     let x = d[l] * pol[i];
                     w[i] = x;
                     o[i] += weight * x;

@@ -354,8 +354,19 @@ impl MaxCausalEntropy {
                 let mut pol = buffer;
                 // Every entry is overwritten by the backward pass.
                 pol.resize(t * mdp.n_rows(), 0.0);
-                let v0 = passes.soft_backward(&rewards, t, g, &mut pol, prune)?;
-                let occ = passes.forward(&pol, mdp.initial(), t, g, prune)?;
+                // Both passes run on a thread of the pool: their per-step parallel sweeps then
+                // share the work by stealing, instead of each step being handed to the pool
+                // from outside it and waited for (several µs per step, which is most of a
+                // step's time on a 32 × 32 grid).
+                let (v0, occ) = rayon::scope(|_| -> Result<_> {
+                    let v0 = passes.soft_backward(&rewards, t, g, &mut pol, prune)?;
+                    let occ = passes.forward(&pol, mdp.initial(), t, g, prune)?;
+                    Ok((v0, occ))
+                })?;
+                if !prune {
+                    // The policies are returned to the user (gradients only reuse the buffer).
+                    passes.policies_in_row_order(&mut pol);
+                }
                 (v0, pol, occ, 0)
             }
             None => {

@@ -33,10 +33,12 @@ use crate::mdp::{dot_gather, Mdp};
 /// `(log Z^t per state for t = 0..=T, log Z^t_a per row for t = 0..T)`.
 pub(crate) type LogPartitions = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
-/// States per parallel task.
-const BLOCK: usize = 2048;
+/// States per parallel task (a multiple of the lane width, so that tasks split at lane
+/// blocks; small enough that a 32 × 32 gridworld's 1024 states make two tasks).
+const BLOCK: usize = 512;
+const _: () = assert!(BLOCK % super::lane_passes::LANES == 0);
 /// Smallest number of rows swept in parallel.
-const PARALLEL_MIN_ROWS: usize = 16_384;
+const PARALLEL_MIN_ROWS: usize = 2_048;
 
 /// The model's transition arrays and their transpose, prepared once for many passes.
 pub(crate) struct Passes<'a> {
@@ -45,6 +47,9 @@ pub(crate) struct Passes<'a> {
     tr_ptr: Vec<usize>,
     tr_row: Vec<u32>,
     tr_prob: Vec<f64>,
+    /// With a lane layout, `tr_row` as lane positions (the forward pass keeps its per-row
+    /// arrays in lane order).
+    tr_pos: Option<Vec<u32>>,
     /// `prefix[t] = 1 + max{s : s reachable from supp ρ in at most t steps}`, until it stops
     /// growing (later steps use the last entry).
     prefix: Vec<usize>,
@@ -125,12 +130,28 @@ impl<'a> Passes<'a> {
             }
         }
         let lanes = LaneLayout::new(mdp, &tr_ptr, &tr_row, &tr_prob);
+        let tr_pos = lanes.as_ref().map(|l| {
+            tr_row
+                .iter()
+                .map(|&r| l.position(r as usize) as u32)
+                .collect()
+        });
+        let mut prefix = reachable_prefixes(mdp);
+        if lanes.is_some() {
+            // Live prefixes end at whole lane blocks (or at the last state), so that the lane
+            // kernels never leave part of a block, stored in lane order, to the row-wise ones.
+            let n = mdp.n_states();
+            for p in &mut prefix {
+                *p = p.next_multiple_of(super::lane_passes::LANES).min(n);
+            }
+        }
         Passes {
             mdp,
             tr_ptr,
             tr_row,
             tr_prob,
-            prefix: reachable_prefixes(mdp),
+            tr_pos,
+            prefix,
             lanes,
         }
     }
@@ -141,12 +162,31 @@ impl<'a> Passes<'a> {
     fn row_wise(mdp: &'a Mdp) -> Self {
         Passes {
             lanes: None,
+            tr_pos: None,
             ..Passes::new(mdp)
         }
     }
 
-    /// The states `0..live(t)` are the only ones that can be occupied at step `t` (all states
-    /// when not pruning).
+    /// Where the soft backward pass stores row `row` of a step (and where the forward pass
+    /// reads it): the lane order of [`LaneLayout::position`] when there is a layout, else the
+    /// row itself.
+    fn position(&self, row: usize) -> usize {
+        self.lanes.as_ref().map_or(row, |l| l.position(row))
+    }
+
+    /// Puts the per-step policies written by [`soft_backward`](Self::soft_backward) (in the
+    /// passes' storage order) into row order, in place.
+    pub(crate) fn policies_in_row_order(&self, policies: &mut [f64]) {
+        let Some(lanes) = &self.lanes else { return };
+        let rows = self.mdp.n_rows();
+        for step in policies.chunks_exact_mut(rows) {
+            let ordered = lanes.to_row_order(step);
+            step.copy_from_slice(&ordered);
+        }
+    }
+
+    /// The states `0..live(t)` include all that can be occupied at step `t` (all states when
+    /// not pruning; with a lane layout the prefix is rounded up to whole lane blocks).
     fn live(&self, t: usize, prune: bool) -> usize {
         if prune {
             self.prefix[t.min(self.prefix.len() - 1)]
@@ -159,7 +199,8 @@ impl<'a> Passes<'a> {
         self.mdp.n_rows() >= PARALLEL_MIN_ROWS
     }
 
-    /// Soft backup of the states `s0 .. s0 + vs.len()` (rows `off[s0] ..`, in `pol`): writes
+    /// Soft backup of the states `s0 .. s0 + vs.len()` (rows `off[s0] ..`, in `pol`; `pol` and
+    /// `rewards` in the storage order of [`position`](Self::position)): writes
     /// `π(a|s)` into `pol` and `log Σ_a exp Q(s,a)` into `vs`, returning whether all of `vs`
     /// is finite. Separate sweeps, so that the exponentials form one branch-free loop
     /// ([`exp_nonpositive`]) instead of a library call per row: `Q` and `m = max_a Q`, then
@@ -241,7 +282,9 @@ impl<'a> Passes<'a> {
     }
 
     /// The finite-horizon soft Bellman recursion (module docs) for per-row `rewards`: writes
-    /// `π_t` into `policies[t·rows .. (t+1)·rows]` and returns `V_0`. With `prune`, step `t`
+    /// `π_t` into `policies[t·rows .. (t+1)·rows]`, each step in the passes' storage order
+    /// ([`policies_in_row_order`](Self::policies_in_row_order) puts it in row order; the
+    /// forward pass reads it as stored), and returns `V_0`. With `prune`, step `t`
     /// only computes the states `0..live(t)` (those that can be occupied at step `t` and the
     /// states below them): `ρ·V_0` and every value the forward pass reads are unchanged
     /// (bitwise), while `V_t` and `π_t` of the skipped states are left unspecified.
@@ -257,6 +300,8 @@ impl<'a> Passes<'a> {
         let (n, rows) = (mdp.n_states(), mdp.n_rows());
         assert_eq!(policies.len(), horizon * rows);
         let off = mdp.offsets();
+        let lane_rewards = self.lanes.as_ref().map(|l| l.to_lane_order(rewards));
+        let rewards = lane_rewards.as_deref().unwrap_or(rewards);
         let mut v_next = vec![0.0; n];
         let mut v = vec![0.0; n];
         for t in (0..horizon).rev() {
@@ -285,8 +330,9 @@ impl<'a> Passes<'a> {
         Ok(v_next)
     }
 
-    /// The forward pass (module docs): returns `Σ_{t<T} γ^t d_t(s,a)` per row for the
-    /// per-step policies `policies[t·rows ..]` from `initial`. With `prune`, step `t` touches
+    /// The forward pass (module docs): returns `Σ_{t<T} γ^t d_t(s,a)` per row (in row order)
+    /// for the per-step policies `policies[t·rows ..]` (as stored by
+    /// [`soft_backward`](Self::soft_backward)) from `initial`. With `prune`, step `t` touches
     /// only the states `0..live(t)` (the others have `d_t = 0`; `initial` must be the model's
     /// `ρ`, whose support defines `live`).
     ///
@@ -316,11 +362,13 @@ impl<'a> Passes<'a> {
         let m0 = self.live(0, prune);
         for s in 0..m0 {
             for row in off[s]..off[s + 1] {
-                let x = initial[s] * policies[row];
-                w[row] = x;
-                occ[row] += x;
+                let i = self.position(row);
+                let x = initial[s] * policies[i];
+                w[i] = x;
+                occ[i] += x;
             }
         }
+        let tr_row = self.tr_pos.as_deref().unwrap_or(&self.tr_row);
         let mut weight = 1.0;
         for t in 1..horizon {
             weight *= gamma;
@@ -337,7 +385,7 @@ impl<'a> Passes<'a> {
                 };
                 for s in s0 + done..s1 {
                     let (a, b) = (self.tr_ptr[s], self.tr_ptr[s + 1]);
-                    let d = dot_gather(&self.tr_row[a..b], &self.tr_prob[a..b], w_prev);
+                    let d = dot_gather(&tr_row[a..b], &self.tr_prob[a..b], w_prev);
                     if !d.is_finite() && bad.is_none() {
                         bad = Some(s);
                     }
@@ -371,7 +419,10 @@ impl<'a> Passes<'a> {
             }
             std::mem::swap(&mut w, &mut w_next);
         }
-        Ok(occ)
+        Ok(match &self.lanes {
+            Some(l) => l.to_row_order(&occ),
+            None => occ,
+        })
     }
 
     /// MaxEnt's partition functions in log space (module docs) for per-row `rewards`:
@@ -587,6 +638,7 @@ pub(crate) fn log_sum_exp(x: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use crate::envs::Garnet;
+    use crate::irl::lane_passes::LANES;
     use crate::mdp::{NonStationaryPolicy, Policy};
     use crate::measure::finite_horizon_occupancy;
     use crate::plan::soft::SoftFiniteHorizon;
@@ -656,12 +708,7 @@ mod tests {
                 let vb = rows_only
                     .soft_backward(&r, horizon, 0.9, &mut b, prune)
                     .unwrap();
-                if prune {
-                    assert_eq!(va[0], vb[0]);
-                } else {
-                    assert_eq!(va, vb);
-                    assert_eq!(a, b);
-                }
+                // The forward pass reads the policies as stored.
                 let oa = lanes
                     .forward(&a, mdp.initial(), horizon, 0.9, prune)
                     .unwrap();
@@ -669,10 +716,18 @@ mod tests {
                     .forward(&b, mdp.initial(), horizon, 0.9, prune)
                     .unwrap();
                 assert_eq!(oa, ob);
+                if prune {
+                    assert_eq!(va[0], vb[0]);
+                } else {
+                    assert_eq!(va, vb);
+                    lanes.policies_in_row_order(&mut a);
+                    assert_eq!(a, b);
+                }
             }
             let layout = lanes.lanes.as_ref().unwrap();
-            let m = mdp.n_states() / 4 * 4;
+            let m = mdp.n_states() / LANES * LANES;
             let v_next: Vec<f64> = (0..mdp.n_states()).map(|i| (i % 5) as f64 * 0.3).collect();
+            let r = layout.to_lane_order(&r);
             let (mut v1, mut v2) = (vec![0.0; m], vec![0.0; m]);
             let (mut p1, mut p2) = (
                 vec![0.0; m * mdp.n_actions(0)],
@@ -694,7 +749,7 @@ mod tests {
         let rows = mdp.n_rows();
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             let mut r = vec![0.1; rows];
-            r[4 * 5 + 2] = bad;
+            r[4 * 9 + 2] = bad;
             let mut pol = vec![0.0; 3 * rows];
             let e = p.soft_backward(&r, 3, 0.9, &mut pol, false).unwrap_err();
             assert!(matches!(e, Error::NonFinite { .. }), "{e:?}");
@@ -741,7 +796,7 @@ mod tests {
             .build()
             .unwrap();
         let p = Passes::new(&mdp);
-        assert!(p.prefix[0] == 1 && p.prefix[3] < mdp.n_states());
+        assert!(p.prefix[0] <= LANES && p.prefix[3] < mdp.n_states());
         let rows = mdp.n_rows();
         let r: Vec<f64> = (0..rows).map(|i| ((i * 7919) % 13) as f64 * 0.1).collect();
         let (mut a, mut b) = (vec![0.0; 12 * rows], vec![0.0; 12 * rows]);
@@ -771,6 +826,8 @@ mod tests {
         let v0 = p
             .soft_backward(mdp.rewards(), 5, 0.8, &mut pol, false)
             .unwrap();
+        let stored = pol.clone();
+        p.policies_in_row_order(&mut pol);
         let reference = SoftFiniteHorizon::new(1.0).solve(&mdp).unwrap();
         for (a, b) in v0.iter().zip(&reference.values[0]) {
             assert!((a - b).abs() < 1e-12);
@@ -780,7 +837,7 @@ mod tests {
             .collect();
         assert_eq!(steps.len(), reference.policy.steps.len());
         let nsp = NonStationaryPolicy { steps };
-        let occ = p.forward(&pol, mdp.initial(), 5, 0.8, false).unwrap();
+        let occ = p.forward(&stored, mdp.initial(), 5, 0.8, false).unwrap();
         let fh = finite_horizon_occupancy(&mdp, &nsp).unwrap();
         let mut expect = vec![0.0; rows];
         let mut w = 1.0;
