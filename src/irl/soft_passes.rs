@@ -36,7 +36,7 @@ pub(crate) type LogPartitions = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 /// States per parallel task (a multiple of the lane width, so that tasks split at lane
 /// blocks; small enough that a 32 × 32 gridworld's 1024 states make two tasks).
 const BLOCK: usize = 512;
-const _: () = assert!(BLOCK % super::lane_passes::LANES == 0);
+const _: () = assert!(BLOCK.is_multiple_of(super::lane_passes::LANES));
 /// Smallest number of rows swept in parallel.
 const PARALLEL_MIN_ROWS: usize = 2_048;
 
