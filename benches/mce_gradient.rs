@@ -21,7 +21,9 @@
 //! are undiscounted (γ = 1 over the horizon, the convention of `benches/peers/mce_numpy.py`, so
 //! both sides compute the same gradient and the same EVD). One JSON line per size is printed:
 //! `{"impl":"apprentice","n":..,"states":..,"horizon":..,"gradient_seconds":..,"fit_seconds":..,
-//! "iterations":..,"gradient_norm":..,"evd":..}`.
+//! "iterations":..,"gradient_norm":..,"evd":..,"l2":..}` (`l2` the λ used: given, or chosen by
+//! `--l2 cv`, 4-fold cross-validation of the held-out likelihood over 1e-4 … 1,
+//! `irl::mce_selection`; the fit time then includes the selection's 20 fits).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -30,10 +32,14 @@ use apprentice::demos::{empirical_initial, Demonstrations, Sampling};
 use apprentice::envs::{SlipperyFeatures, SlipperyGridworld};
 use apprentice::io;
 use apprentice::irl::mce::MaxCausalEntropy;
+use apprentice::irl::mce_selection::select_l2;
 use apprentice::irl::reward_model::RewardModel;
 use apprentice::mdp::Mdp;
 use apprentice::measure::expected_value_difference;
 use apprentice::plan::BackwardInduction;
+
+/// The λ grid of `--l2 cv`.
+const CV_CANDIDATES: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
 
 fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.iter()
@@ -88,6 +94,9 @@ fn main() {
         .map(|v| v.split(',').map(|x| x.parse().expect("a size")).collect())
         .unwrap_or_else(|| vec![16, 32, 64, 128]);
     let fit = !args.iter().any(|a| a == "--gradient-only");
+    // `--l2 cv` chooses λ per instance by 4-fold cross-validation of the held-out likelihood
+    // (irl::mce_selection) among CV_CANDIDATES; a number fixes it.
+    let cross_validate = arg(&args, "--l2") == Some("cv");
     let l2: f64 = arg(&args, "--l2")
         .and_then(|v| v.parse().ok())
         .unwrap_or(1e-3);
@@ -119,9 +128,20 @@ fn main() {
         }
         let (mut fit_seconds, mut iterations, mut gradient_norm, mut evd) =
             (f64::NAN, 0usize, f64::NAN, f64::NAN);
+        let mut chosen = l2;
         if fit {
             let start = Instant::now();
-            let out = settings.fit(&mdp, &demos).expect("fit");
+            let out = if cross_validate {
+                let sel = select_l2(&settings, &mdp, &demos, &CV_CANDIDATES, 4).expect("selection");
+                eprintln!(
+                    "n = {n}: held-out log-likelihood per λ {:?}: {:?} → λ = {}",
+                    sel.candidates, sel.held_out, sel.l2
+                );
+                chosen = sel.l2;
+                sel.fit
+            } else {
+                settings.fit(&mdp, &demos).expect("fit")
+            };
             fit_seconds = start.elapsed().as_secs_f64();
             iterations = out.iterations;
             gradient_norm = out.gradient_norm;
@@ -132,12 +152,13 @@ fn main() {
         println!(
             "{{\"impl\":\"apprentice\",\"n\":{n},\"states\":{},\"horizon\":{horizon},\
              \"gradient_seconds\":{},\"fit_seconds\":{},\"iterations\":{iterations},\
-             \"gradient_norm\":{},\"evd\":{}}}",
+             \"gradient_norm\":{},\"evd\":{},\"l2\":{}}}",
             mdp.n_states(),
             num(best),
             num(fit_seconds),
             num(gradient_norm),
             num(evd),
+            num(chosen),
         );
     }
 }

@@ -11,10 +11,12 @@
 // Index loops over states and steps mirror the formulas being checked.
 #![allow(clippy::needless_range_loop)]
 
+use apprentice::demos::{Demonstrations, Trajectory};
 use apprentice::envs::theory::risky_lottery;
 use apprentice::envs::Garnet;
 use apprentice::irl::maxent::{MaxEnt, MaxEntForward, PathModel};
 use apprentice::irl::mce::MaxCausalEntropy;
+use apprentice::irl::mce_selection::select_l2;
 use apprentice::irl::reward_model::RewardModel;
 use apprentice::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy, Rewards};
 use apprentice::measure::{finite_horizon_occupancy, occupancy, LearnerPolicy};
@@ -739,4 +741,122 @@ fn bad_input_is_a_typed_error() {
         mce.clone().with_l2(f64::NAN).gradient(&mdp, &ok, &ok),
         Err(Error::Setting { name: "l2", .. })
     ));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Held-out likelihood and the cross-validated choice of λ (irl::mce_selection)
+// ---------------------------------------------------------------------------------------------
+
+/// The one-decision model of the `irl::mce` module docs: from state 0, action 0 → state 1
+/// (reward θ₁), action 1 → state 2 (reward θ₂), both absorbing; horizon 2, γ = 1.
+fn one_decision() -> Mdp {
+    Mdp::builder(3, 2)
+        .transitions_rows(vec![
+            vec![(1, 1.0)],
+            vec![(2, 1.0)],
+            vec![(1, 1.0)],
+            vec![(1, 1.0)],
+            vec![(2, 1.0)],
+            vec![(2, 1.0)],
+        ])
+        .rewards(Rewards::PerState(vec![0.0; 3]))
+        .discount(1.0)
+        .horizon(Some(2))
+        .initial(vec![1.0, 0.0, 0.0])
+        .build()
+        .unwrap()
+}
+
+/// The causal log-likelihood in closed form on the one-decision model at θ = (0, 1, 0):
+/// `π_0(0|0) = e/(1+e)`, and at step 1 every action of an absorbing state leads to the same
+/// state, so `π_1(a|s) = 1/2`. The trajectory 0 →a0→ 1 →a1→ 1 has log-likelihood
+/// `ln(e/(1+e)) + ln ½`; a third step is cut by the horizon. A probability that underflows to 0
+/// (θ₂ = −800 makes `π_0(1|0) = e^{−800}/(1 + e^{−800}) = 0` in doubles) is an error naming the
+/// trajectory and step, never a silent −∞ or NaN.
+#[test]
+fn mce_log_likelihood_closed_form() {
+    let mdp = one_decision();
+    let settings = MaxCausalEntropy::new();
+    let model = settings.evaluate(&mdp, &[0.0, 1.0, 0.0]).unwrap();
+    let demos = Demonstrations::new(vec![
+        Trajectory::new(vec![0, 1, 1, 1], vec![0, 1, 0]).unwrap()
+    ])
+    .unwrap();
+    let e = 1f64.exp();
+    let expect = (e / (1.0 + e)).ln() + 0.5f64.ln();
+    let got = model.log_likelihood(&mdp, &demos).unwrap();
+    assert!((got - expect).abs() < 1e-12, "{got} vs {expect}");
+    let extreme = settings.evaluate(&mdp, &[0.0, 0.0, -800.0]).unwrap();
+    let to_two = Demonstrations::new(vec![Trajectory::new(vec![0, 2], vec![1]).unwrap()]).unwrap();
+    let err = extreme.log_likelihood(&mdp, &to_two).unwrap_err();
+    assert!(matches!(err, Error::NonFinite { .. }), "{err:?}");
+    assert!(err.to_string().contains("trajectory 0, step 0"), "{err}");
+}
+
+/// `select_l2`'s held-out scores equal a by-hand K-fold computation (trajectory i in fold
+/// i mod K, fit on the rest with `MaxCausalEntropy::fit`, sum of `log_likelihood` over the
+/// folds), the chosen λ is the arg-max, and the returned fit is the fit on all demonstrations
+/// at that λ (same θ to 1e-12). Bad settings are typed errors.
+#[test]
+fn l2_selection_is_k_fold_held_out_likelihood() {
+    let mdp = garnet(3, 8, 2, 3, Some(6), 0.9);
+    let expert = apprentice::plan::BackwardInduction::default()
+        .solve(&mdp)
+        .unwrap()
+        .policy();
+    let demos = apprentice::demos::Sampling::new(9, 6)
+        .seed(4)
+        .sample_non_stationary(&mdp, &expert)
+        .unwrap();
+    let settings = MaxCausalEntropy::new().with_horizon(6);
+    let candidates = [1e-2, 1e-1, 1.0];
+    let k = 3;
+    let chosen = select_l2(&settings, &mdp, &demos, &candidates, k).unwrap();
+    for (j, &l2) in candidates.iter().enumerate() {
+        let mut total = 0.0;
+        for fold in 0..k {
+            let pick = |held: bool| {
+                let t: Vec<Trajectory> = demos
+                    .trajectories()
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| (i % k == fold) == held)
+                    .map(|(_, t)| t.clone())
+                    .collect();
+                Demonstrations::new(t).unwrap()
+            };
+            let fit = settings
+                .clone()
+                .with_l2(l2)
+                .fit(&mdp, &pick(false))
+                .unwrap();
+            total += fit.model.log_likelihood(&mdp, &pick(true)).unwrap();
+        }
+        assert!(
+            (chosen.held_out[j] - total).abs() <= 1e-9 * total.abs(),
+            "λ = {l2}"
+        );
+    }
+    let best = (0..3)
+        .max_by(|&a, &b| chosen.held_out[a].total_cmp(&chosen.held_out[b]))
+        .unwrap();
+    assert_eq!(chosen.l2, candidates[best]);
+    let refit = settings
+        .clone()
+        .with_l2(chosen.l2)
+        .fit(&mdp, &demos)
+        .unwrap();
+    for (a, b) in refit.theta.iter().zip(&chosen.fit.theta) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    for (c, f) in [
+        (&[][..], 3),
+        (&[-1.0][..], 3),
+        (&[f64::NAN][..], 3),
+        (&[0.1][..], 1),
+        (&[0.1][..], 10),
+    ] {
+        let e = select_l2(&settings, &mdp, &demos, c, f).unwrap_err();
+        assert!(matches!(e, Error::Setting { .. }), "{e:?}");
+    }
 }

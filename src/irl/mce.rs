@@ -259,6 +259,52 @@ impl MceModel {
         })
     }
 
+    /// The causal log-likelihood `Σ_traj Σ_t log π_t(a_t|s_t)` of `demos` under this model
+    /// (finite horizon: the steps `t < T`, as the empirical counts are cut at the horizon;
+    /// discounted: every step, under the stationary policy). Used to compare regularisation
+    /// weights on held-out data ([`select_l2`](super::mce_selection::select_l2)).
+    ///
+    /// Errors: demonstrations that do not fit the model (state or action out of range), and a
+    /// demonstrated action of probability 0 (the likelihood would be −∞), naming the
+    /// trajectory and step.
+    pub fn log_likelihood(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<f64> {
+        match self.log_likelihood_or_impossible(mdp, demos)? {
+            Ok(l) => Ok(l),
+            Err((i, t, s, a)) => Err(Error::NonFinite {
+                context: format!(
+                    "log-likelihood: trajectory {i}, step {t}: π(a = {a} | s = {s}) = 0 \
+                     (the likelihood is −∞)"
+                ),
+            }),
+        }
+    }
+
+    /// [`log_likelihood`](Self::log_likelihood), or the first `(trajectory, step, state,
+    /// action)` whose demonstrated action has probability 0.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn log_likelihood_or_impossible(
+        &self,
+        mdp: &Mdp,
+        demos: &Demonstrations,
+    ) -> Result<std::result::Result<f64, (usize, usize, u32, u32)>> {
+        demos.validate(mdp)?;
+        let mut total = 0.0;
+        for (i, traj) in demos.trajectories().iter().enumerate() {
+            for (t, (s, a)) in traj.pairs().enumerate() {
+                if self.horizon.is_some_and(|h| t >= h) {
+                    break;
+                }
+                let p = self.policy_prob(mdp, t, s as usize, a as usize);
+                if p == 0.0 {
+                    return Ok(Err((i, t, s, a)));
+                }
+                total += p.ln();
+            }
+        }
+        ensure_finite(&[total], "log-likelihood")?;
+        Ok(Ok(total))
+    }
+
     /// The discounted policy (`None` for finite horizon).
     pub fn stationary_policy(&self) -> Option<Policy> {
         self.horizon

@@ -20,6 +20,7 @@ pub mod birl;
 pub(crate) mod lane_passes;
 pub mod maxent;
 pub mod mce;
+pub mod mce_selection;
 pub mod mlirl;
 pub mod mlirl_em;
 pub mod mwal;
