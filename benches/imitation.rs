@@ -9,6 +9,11 @@
 //! sampled); `-- navigation sensitivity` adds the other DAgger rules of the doc, and
 //! `-- navigation memo` uses memoised queries (`LabelCost::PerDistinctState`: a query at a state
 //! already labelled in the run is free, for BC and DAgger alike) instead of per-visit charging.
+//! The learner (the same for BC and DAgger) is the tabular majority vote, uniform where a state
+//! has no label, unless `-- navigation nearest` (the nearest labelled state along the maze's
+//! corridors, same heading: `NavigationTask::corridor_metric`), `-- navigation position` (the
+//! nearest labelled state in the plane, same heading: `NavigationTask::position_metric`) or
+//! `-- navigation fixed` (action 0, forward, where a state has no label).
 //!
 //! Both wall-clock time and the thread's own CPU time (Linux `/proc/thread-self/schedstat`,
 //! when available) are printed: on a machine shared with other jobs the wall clock includes
@@ -16,11 +21,11 @@
 
 use std::time::Instant;
 
-use apprentice::envs::navigation::Navigation;
+use apprentice::envs::navigation::{Navigation, NavigationTask};
 use apprentice::imitate::common::LabelCost;
 use apprentice::imitate::{
     BehaviourCloning, BetaSchedule, Dagger, Data, DeterministicExpert, FollowTheLeader,
-    ImitationProblem, TabularClassifier,
+    ImitationProblem, ObservationPolicy, TabularClassifier, Unvisited,
 };
 use apprentice::{Mdp, Policy};
 
@@ -66,8 +71,28 @@ fn main() {
         } else {
             LabelCost::PerVisit
         };
-        navigation_table(8, &[100, 200, 400, 800, 1600, 3200], 10, which, cost);
-        navigation_table(32, &[1000, 4000, 16000, 64000], 5, which, cost);
+        let arg = |name: &str| std::env::args().any(|a| a == name);
+        let learner = if arg("nearest") {
+            Learner::Corridor
+        } else if arg("position") {
+            Learner::Position
+        } else if arg("fixed") {
+            Learner::Fixed
+        } else {
+            Learner::Uniform
+        };
+        let small_only = arg("small");
+        navigation_table(
+            8,
+            &[100, 200, 400, 800, 1600, 3200],
+            10,
+            which,
+            cost,
+            learner,
+        );
+        if !small_only {
+            navigation_table(32, &[1000, 4000, 16000, 64000], 5, which, cost, learner);
+        }
         return;
     }
     let task = Navigation::new().size(32).horizon(200).build().unwrap();
@@ -159,6 +184,54 @@ struct Protocol {
     name: &'static str,
 }
 
+/// The learner of both BC and DAgger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Learner {
+    /// Majority vote, uniform where a state has no label (the crate's default).
+    Uniform,
+    /// Majority vote, the nearest labelled state along the corridors (same heading) elsewhere.
+    Corridor,
+    /// Majority vote, the nearest labelled state in the plane (same heading) elsewhere.
+    Position,
+    /// Majority vote, action 0 (forward) where a state has no label.
+    Fixed,
+}
+
+impl Learner {
+    /// BC's classifier and DAgger's Follow-the-Leader, the same learner.
+    fn build(
+        self,
+        task: &NavigationTask,
+        problem: &ImitationProblem,
+    ) -> (TabularClassifier, FollowTheLeader) {
+        let majority = TabularClassifier::majority();
+        match self {
+            Learner::Uniform => (majority, FollowTheLeader::new()),
+            Learner::Corridor | Learner::Position => {
+                let nn = if self == Learner::Corridor {
+                    task.corridor_metric().unwrap()
+                } else {
+                    task.position_metric().unwrap()
+                };
+                (
+                    majority.with_nearest(nn.clone()),
+                    FollowTheLeader::new().with_nearest(nn),
+                )
+            }
+            Learner::Fixed => {
+                let map = problem.observations();
+                let forward = vec![0u32; map.n_observations()];
+                (
+                    majority.with_unvisited(Unvisited::Action(0)),
+                    FollowTheLeader::with_initial(
+                        ObservationPolicy::deterministic(map, &forward).unwrap(),
+                    ),
+                )
+            }
+        }
+    }
+}
+
 /// One table: maze `size` × `size` (seed 3, horizon 1000); for each label budget `B` (expert
 /// queries), BC and DAgger with `label_budget = B` (episodes end at the goal, at a provable
 /// cycle or at 1000 steps; the last one truncated), over data seeds `0..seeds`.
@@ -168,6 +241,7 @@ fn navigation_table(
     seeds: u64,
     protocols: &[&Protocol],
     cost: LabelCost,
+    learner: Learner,
 ) {
     let start = Instant::now();
     let task = Navigation::new()
@@ -180,9 +254,10 @@ fn navigation_table(
     let expert = DeterministicExpert(task.expert.clone());
     let goal: Vec<usize> = (0..4).map(|h| task.state(task.goal, h)).collect();
     let shortest = Policy::Deterministic(task.expert.clone());
+    let (classifier, ftl) = learner.build(&task, &problem);
     println!(
-        "\nmaze {size}×{size} (seed 3), {} states, {cost:?}; shortest path: length {:.2}, \
-         success {:.1} %",
+        "\nmaze {size}×{size} (seed 3), {} states, {cost:?}, learner {learner:?}; shortest path: \
+         length {:.2}, success {:.1} %",
         task.mdp.n_states(),
         problem.stationary_cost(&shortest).unwrap(),
         100.0 * success(&task.mdp, &shortest, &goal)
@@ -201,12 +276,15 @@ fn navigation_table(
             let (mut charged, mut answers) = ((vec![], vec![]), (vec![], vec![]));
             for seed in 0..seeds {
                 let data = Data::Sampled { episodes: 1, seed };
-                let bc = BehaviourCloning::new(TabularClassifier::majority())
-                    .with_data(data)
-                    .with_label_budget(b)
-                    .with_label_cost(cost)
-                    .fit(&problem, &expert)
-                    .unwrap();
+                let bc_with = |classifier: TabularClassifier| {
+                    BehaviourCloning::new(classifier)
+                        .with_data(data)
+                        .with_label_budget(b)
+                        .with_label_cost(cost)
+                        .fit(&problem, &expert)
+                        .unwrap()
+                };
+                let bc = bc_with(classifier.clone());
                 let dg = Dagger {
                     iterations: protocol.rounds,
                     beta: protocol.beta.clone(),
@@ -215,7 +293,7 @@ fn navigation_table(
                     label_cost: cost,
                     ..Default::default()
                 }
-                .run(&problem, &expert, &mut FollowTheLeader::new())
+                .run(&problem, &expert, &mut ftl.clone())
                 .unwrap();
                 match cost {
                     LabelCost::PerVisit => {
@@ -234,11 +312,17 @@ fn navigation_table(
                 bc_ok.push(100.0 * success(&task.mdp, &bc.policy.lift(), &goal));
                 dg_len.push(cost);
                 dg_ok.push(100.0 * success(&task.mdp, &policy.lift(), &goal));
-                // Distinct states that received a label: BC's majority classifier is one-hot
-                // exactly where it has data (uniform elsewhere); DAgger's rounds put weight there.
+                // Distinct states that received a label: BC's plain majority classifier is
+                // one-hot exactly where it has data (uniform elsewhere; BC's episodes are the
+                // expert's, the same whatever the learner); DAgger's rounds put weight there.
                 let map = problem.observations();
+                let plain = if learner == Learner::Uniform {
+                    bc.policy.clone()
+                } else {
+                    bc_with(TabularClassifier::majority()).policy
+                };
                 let one_hot = (0..map.n_observations())
-                    .filter(|&o| bc.policy.action_probs(o).contains(&1.0))
+                    .filter(|&o| plain.action_probs(o).contains(&1.0))
                     .count();
                 let visited = (0..map.n_observations())
                     .filter(|&o| dg.iterates.iter().any(|it| it.loss.weights[o] > 0.0))

@@ -1724,3 +1724,280 @@ fn memoised_queries_charge_distinct_states() {
         .fit(&problem, &noisy)
         .is_ok());
 }
+
+// ---------------------------------------------------------------------------------------------
+// The nearest-labelled-observation fallback (`imitate::nearest`, docs/navigation.md): a learner
+// that generalises, for BC (TabularClassifier::with_nearest) and DAgger
+// (FollowTheLeader::with_nearest) alike.
+// ---------------------------------------------------------------------------------------------
+
+/// A hand-built Euclidean example on the 16 observations (4 actions each) of the 2 × 2 maze:
+/// observation `o` sits at `x = o` on a line, observation 15 alone in group 1. Data: `o = 0`
+/// action 1; `o = 5` action 2 (weight 0.7) and action 3 (0.3); `o = 9` action 3. Nearest
+/// labelled, by hand: 1, 2 → 0 (distances 1, 2 against ≥ 3); 3, 4, 6 → 5; 7 is at distance 2
+/// from both 5 and 9, a tie broken to the lowest index, 5; 8, 10..14 → 9; 15 has no labelled
+/// observation in its group → the `unvisited` rule (uniform, or action 0 with
+/// `Unvisited::Action(0)`). So the majority policy is action 1 on {0, 1, 2}, 2 on {3..7}, 3 on
+/// {8..14}. Labelled observations keep the plain classifier's rows (majority and log loss), and
+/// an unlabelled one gets its nearest's row exactly (log loss: `(1 − ε)·labels/weight + ε/K`
+/// at observation 5, i.e. (0.05, 0.05, 0.575, 0.325) with ε = 0.2).
+#[test]
+fn nearest_labelled_fallback_copies_the_nearest_labelled_observation() {
+    use apprentice::envs::navigation::Navigation;
+    use apprentice::imitate::{LabelledData, NearestLabelled};
+    let task = Navigation::new().size(2).seed(0).build().unwrap();
+    let problem = ImitationProblem::new(&task.mdp, None).unwrap();
+    let map = problem.observations();
+    assert_eq!(map.n_observations(), 16);
+    let features: Vec<Vec<f64>> = (0..16).map(|o| vec![o as f64, 0.0]).collect();
+    let mut groups = vec![0u32; 16];
+    groups[15] = 1;
+    let nn = NearestLabelled::euclidean(&features, Some(groups)).unwrap();
+    let mut data = LabelledData::empty(map);
+    data.add_example(map, 0, 1, 1.0);
+    data.add_example(map, 5, 2, 0.7);
+    data.add_example(map, 5, 3, 0.3);
+    data.add_example(map, 9, 3, 1.0);
+    let majority = TabularClassifier::majority();
+    let plain = majority.fit(map, &data).unwrap();
+    let fit = majority
+        .clone()
+        .with_nearest(nn.clone())
+        .fit(map, &data)
+        .unwrap();
+    let expected = |o: usize| match o {
+        0..=2 => Some(1usize),
+        3..=7 => Some(2),
+        8..=14 => Some(3),
+        _ => None,
+    };
+    for o in 0..16 {
+        let mut row = [0.0; 4];
+        match expected(o) {
+            Some(a) => row[a] = 1.0,
+            None => row = [0.25; 4],
+        }
+        assert_eq!(fit.action_probs(o), &row, "observation {o}");
+    }
+    for o in [0, 5, 9] {
+        assert_eq!(fit.action_probs(o), plain.action_probs(o));
+    }
+    let fixed = majority
+        .clone()
+        .with_unvisited(Unvisited::Action(0))
+        .with_nearest(nn.clone())
+        .fit(map, &data)
+        .unwrap();
+    assert_eq!(fixed.action_probs(15), &[1.0, 0.0, 0.0, 0.0]);
+    let smooth = TabularClassifier::log_loss(0.2);
+    let ll = smooth.clone().with_nearest(nn).fit(map, &data).unwrap();
+    let at5 = [0.05, 0.05, 0.8 * 0.7 + 0.05, 0.8 * 0.3 + 0.05];
+    for (x, y) in ll.action_probs(5).iter().zip(at5) {
+        assert!((x - y).abs() < 1e-15);
+    }
+    let plain_ll = smooth.fit(map, &data).unwrap();
+    for o in [0, 5, 9] {
+        assert_eq!(ll.action_probs(o), plain_ll.action_probs(o));
+    }
+    assert_eq!(ll.action_probs(7), ll.action_probs(5), "the tie goes to 5");
+    assert_eq!(ll.action_probs(15), &[0.25; 4]);
+}
+
+/// Nearest labelled states under `NavigationTask::corridor_metric` on the 6 × 6 maze, against
+/// an independent reference: for an unlabelled state `(c, h)`, the labelled states of heading
+/// `h` at the least cell distance `Maze::cell_distances(c)` (a separate BFS over the walls),
+/// the lowest-index one. Checked (a) for random label sets; (b) in BC with the nearest
+/// fallback: its policy is, at every state, the expert's action at the reference nearest
+/// labelled state (the labelled states are those where plain majority BC on the same seed is
+/// one-hot: BC's episodes are the expert's, whatever the learner); (c) in DAgger with
+/// `FollowTheLeader::with_nearest`: `π̂_{N+1}` is the expert's action at the reference nearest
+/// of the states with positive loss weight in some round (FTL's argmin of the aggregated 0-1
+/// losses is the expert's action where there is data), and every iterate after the first is
+/// deterministic (one-hot rows), so the β = 0 rounds execute a deterministic stationary policy.
+#[test]
+fn corridor_metric_nearest_is_the_maze_cell_distance_within_a_heading() {
+    use apprentice::envs::navigation::Navigation;
+    let task = Navigation::new()
+        .size(6)
+        .seed(2)
+        .horizon(200)
+        .build()
+        .unwrap();
+    let n = task.mdp.n_states();
+    let nn = task.corridor_metric().unwrap();
+    let cell_dist: Vec<Vec<Option<usize>>> = (0..task.maze.n_cells())
+        .map(|c| task.maze.cell_distances(c))
+        .collect();
+    let reference = |labelled: &[bool]| -> Vec<Option<usize>> {
+        (0..n)
+            .map(|s| {
+                if labelled[s] {
+                    return Some(s);
+                }
+                let mut best: Option<(usize, usize)> = None;
+                for t in (0..n).filter(|&t| labelled[t]) {
+                    if task.heading_of(t) != task.heading_of(s) {
+                        continue;
+                    }
+                    let d = cell_dist[task.cell_of(s)][task.cell_of(t)].expect("connected");
+                    if best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, t));
+                    }
+                }
+                best.map(|(_, t)| t)
+            })
+            .collect()
+    };
+    // (a)
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for density in [0.01, 0.05, 0.2, 0.6] {
+        let labelled: Vec<bool> = (0..n).map(|_| rng.random::<f64>() < density).collect();
+        assert_eq!(nn.nearest(&labelled).unwrap(), reference(&labelled));
+    }
+    let problem = ImitationProblem::new(&task.mdp, None).unwrap();
+    let expert = DeterministicExpert(task.expert.clone());
+    let copies_expert = |p: &ObservationPolicy, labelled: &[bool]| {
+        for (s, near) in reference(labelled).into_iter().enumerate() {
+            let mut row = [0.25; 4];
+            if let Some(t) = near {
+                row = [0.0; 4];
+                row[task.expert[t] as usize] = 1.0;
+            }
+            assert_eq!(p.action_probs(s), &row, "state {s}");
+        }
+    };
+    for (budget, seed) in [(30usize, 0u64), (120, 1)] {
+        let data = Data::Sampled { episodes: 1, seed };
+        let bc = |c: TabularClassifier| {
+            BehaviourCloning::new(c)
+                .with_data(data)
+                .with_label_budget(budget)
+                .fit(&problem, &expert)
+                .unwrap()
+        };
+        // (b)
+        let plain = bc(TabularClassifier::majority());
+        let labelled: Vec<bool> = (0..n)
+            .map(|s| plain.policy.action_probs(s).contains(&1.0))
+            .collect();
+        let general = bc(TabularClassifier::majority().with_nearest(nn.clone()));
+        assert_eq!(general.labels, budget);
+        copies_expert(&general.policy, &labelled);
+        // (c)
+        let dg = Dagger {
+            iterations: 3,
+            data,
+            label_budget: Some(budget),
+            ..Default::default()
+        }
+        .run(
+            &problem,
+            &expert,
+            &mut FollowTheLeader::new().with_nearest(nn.clone()),
+        )
+        .unwrap();
+        assert_eq!(dg.labels, budget);
+        let weighted: Vec<bool> = (0..n)
+            .map(|s| dg.iterates.iter().any(|it| it.loss.weights[s] > 0.0))
+            .collect();
+        copies_expert(&dg.last.policy, &weighted);
+        for it in &dg.iterates[1..] {
+            assert!((0..n).all(|s| it.policy.action_probs(s).contains(&1.0)));
+        }
+    }
+}
+
+/// Bad input to the fallback is a typed error, never a panic: feature vectors of unequal length
+/// or empty (`Setting` naming `features`), a non-finite feature (`NonFinite` naming the
+/// observation), `groups` of the wrong length (`Shape`), a graph edge outside the observations
+/// (`Setting` naming `edges`), a metric for another number of observations (`Shape` naming
+/// `nearest`, from BC's fit and from FTL's reset), two observations with different action
+/// counts at finite distance (`Setting` naming `nearest`; separated by groups it is accepted).
+#[test]
+fn nearest_labelled_rejects_bad_input_with_typed_errors() {
+    use apprentice::imitate::{NearestLabelled, ObservationMap, OnlineLearner};
+    use apprentice::mdp::Rewards;
+    let setting = |r: apprentice::Result<NearestLabelled>| match r {
+        Err(Error::Setting { name, .. }) => name,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(
+        setting(NearestLabelled::euclidean(
+            &[vec![0.0, 1.0], vec![2.0]],
+            None
+        )),
+        "features"
+    );
+    assert_eq!(setting(NearestLabelled::euclidean(&[], None)), "features");
+    assert_eq!(
+        setting(NearestLabelled::euclidean(&[vec![]], None)),
+        "features"
+    );
+    for bad in [f64::NAN, f64::INFINITY] {
+        match NearestLabelled::euclidean(&[vec![0.0], vec![1.0], vec![bad]], None) {
+            Err(Error::NonFinite { context }) => assert!(context.contains("observation 2")),
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(matches!(
+        NearestLabelled::euclidean(&[vec![0.0], vec![1.0]], Some(vec![0])),
+        Err(Error::Shape {
+            what: "groups",
+            expected: 2,
+            found: 1
+        })
+    ));
+    assert_eq!(
+        setting(NearestLabelled::graph(3, &[(0, 1), (1, 3)])),
+        "edges"
+    );
+    assert_eq!(setting(NearestLabelled::graph(0, &[])), "features");
+    let f = oscillator(3).unwrap().family;
+    let problem = ImitationProblem::new(&f.mdp, None).unwrap();
+    let three = NearestLabelled::graph(3, &[(0, 1)]).unwrap();
+    let bc = BehaviourCloning::new(TabularClassifier::majority().with_nearest(three.clone()))
+        .fit(&problem, &DeterministicExpert(f.expert.clone()));
+    assert!(
+        matches!(
+            bc,
+            Err(Error::Shape {
+                what: "nearest",
+                ..
+            })
+        ),
+        "{bc:?}"
+    );
+    let mut ftl = FollowTheLeader::new().with_nearest(three.clone());
+    assert!(matches!(
+        ftl.reset(problem.observations()),
+        Err(Error::Shape {
+            what: "nearest",
+            ..
+        })
+    ));
+    assert!(three.nearest(&[true, false]).is_err());
+    let mdp = Mdp::builder_per_state(vec![2, 1])
+        .transitions_rows(vec![vec![(0, 1.0)], vec![(1, 1.0)], vec![(1, 1.0)]])
+        .rewards(Rewards::PerRow(vec![0.0; 3]))
+        .discount(0.9)
+        .build()
+        .unwrap();
+    let map = ObservationMap::identity(&mdp);
+    let mismatch = |nn: NearestLabelled| match nn.check(&map) {
+        Err(Error::Setting { name, .. }) => name,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(
+        mismatch(NearestLabelled::graph(2, &[(0, 1)]).unwrap()),
+        "nearest"
+    );
+    let line = [vec![0.0], vec![1.0]];
+    assert_eq!(
+        mismatch(NearestLabelled::euclidean(&line, None).unwrap()),
+        "nearest"
+    );
+    assert!(NearestLabelled::euclidean(&line, Some(vec![0, 1]))
+        .unwrap()
+        .check(&map)
+        .is_ok());
+}

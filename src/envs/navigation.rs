@@ -48,6 +48,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::gridworld::{check_discount, check_probability};
 use crate::error::{Error, Result};
+use crate::imitate::NearestLabelled;
 use crate::mdp::{FeatureMap, Mdp, Policy, Rewards};
 
 /// Move one cell along the heading.
@@ -527,5 +528,81 @@ impl NavigationTask {
     /// The expert as a validated deterministic [`Policy`].
     pub fn expert_policy(&self) -> Result<Policy> {
         Ok(Policy::deterministic(&self.mdp, self.expert.clone())?)
+    }
+
+    /// The corridor metric on states for a generalising learner
+    /// ([`NearestLabelled`], `docs/navigation.md`): states `(c, h)` and `(c', h)` are joined
+    /// when the wall between cells `c` and `c'` is open, so the distance between two states of
+    /// the same heading is the maze's cell distance ([`Maze::cell_distances`]) and the distance
+    /// between different headings is infinite.
+    ///
+    /// **Why this metric.** The expert's action at `(c, h)` is a function of `h` and of the
+    /// absolute direction `p(c)` in which the shortest path leaves `c` (forward if `p = h`,
+    /// backward if `p = h + 2`, a turn otherwise). The actions are relative to the heading, so
+    /// a label is only copied within the same heading; and it is copied along open
+    /// passages, not across walls: cells joined by a passage lie on one route and share `p`
+    /// along straight corridors, while in a depth-first maze a cell's neighbour across a wall is
+    /// often on the other leg of a switchback, heading the other way. The metric uses the walls
+    /// only (no goal, no expert), so it is the same for every task on the maze. Cost O(n²) to
+    /// build; a fit's nearest-neighbour search is one breadth-first search, O(n²).
+    ///
+    /// ```
+    /// use apprentice::envs::navigation::Navigation;
+    /// let task = Navigation::new().size(4).seed(1).build()?;
+    /// let nn = task.corridor_metric()?;
+    /// let mut labelled = vec![false; task.mdp.n_states()];
+    /// let s = task.state(0, 2);
+    /// labelled[s] = true; // one label, at cell 0 with heading 2
+    /// let near = nn.nearest(&labelled)?;
+    /// // Every state with heading 2 copies it (the maze is connected); other headings nothing.
+    /// for t in 0..task.mdp.n_states() {
+    ///     assert_eq!(near[t], (task.heading_of(t) == 2).then_some(s));
+    /// }
+    /// # Ok::<(), apprentice::Error>(())
+    /// ```
+    pub fn corridor_metric(&self) -> Result<NearestLabelled> {
+        let mut edges = Vec::new();
+        for c in 0..self.maze.n_cells() {
+            // Each passage once: the +x and +y walls of every cell.
+            for d in [0usize, 1] {
+                if self.maze.is_open(c, d) {
+                    let t = self.maze.move_from(c, d);
+                    edges.extend((0..4).map(|h| (self.state(c, h), self.state(t, h))));
+                }
+            }
+        }
+        NearestLabelled::graph(self.mdp.n_states(), &edges)
+    }
+
+    /// The position metric on states: the Euclidean distance between cell coordinates `(x, y)`,
+    /// infinite between different headings (groups = headings). The plain alternative to
+    /// [`NavigationTask::corridor_metric`]: it ignores the walls, so it copies labels across
+    /// them. Cost O(n²) to build; a fit's search O(n²·|labelled|) in the worst case.
+    ///
+    /// ```
+    /// use apprentice::envs::navigation::Navigation;
+    /// let task = Navigation::new().size(4).seed(1).build()?;
+    /// let nn = task.position_metric()?;
+    /// let mut labelled = vec![false; task.mdp.n_states()];
+    /// let (a, b) = (task.state(task.maze.cell(0, 0), 1), task.state(task.maze.cell(3, 3), 1));
+    /// labelled[a] = true;
+    /// labelled[b] = true;
+    /// let near = nn.nearest(&labelled)?;
+    /// assert_eq!(near[task.state(task.maze.cell(1, 1), 1)], Some(a)); // √2 against √8
+    /// assert_eq!(near[task.state(task.maze.cell(2, 2), 1)], Some(b));
+    /// assert_eq!(near[task.state(task.maze.cell(3, 0), 1)], Some(a)); // a tie: lowest index
+    /// assert_eq!(near[task.state(task.maze.cell(1, 1), 0)], None); // another heading
+    /// # Ok::<(), apprentice::Error>(())
+    /// ```
+    pub fn position_metric(&self) -> Result<NearestLabelled> {
+        let n = self.mdp.n_states();
+        let features: Vec<Vec<f64>> = (0..n)
+            .map(|s| {
+                let (x, y) = self.maze.coords(self.cell_of(s));
+                vec![x as f64, y as f64]
+            })
+            .collect();
+        let groups = (0..n).map(|s| self.heading_of(s) as u32).collect();
+        NearestLabelled::euclidean(&features, Some(groups))
     }
 }

@@ -7,12 +7,16 @@
 //! (the loss at `o` ranges over `[min_a c_i(o,·), max_a c_i(o,·)] ⊂ [0, ℓ_max·weight_i(o)]`).
 //! **Follow-the-Leader** plays `π̂_{i+1}(·|o) = 1[· = argmin_a Σ_{j ≤ i} c_j(o, a)]` (ties →
 //! lowest index) where the aggregated weight is positive and its initial policy elsewhere:
-//! training on the aggregated data set (THEORY §2.5). It is no-regret only for strongly convex
+//! training on the aggregated data set (THEORY §2.5). With
+//! [`FollowTheLeader::with_nearest`] it plays, where it has no data, its choice at the nearest
+//! observation that has data ([`NearestLabelled`]), and the initial policy only where none is
+//! at finite distance. It is no-regret only for strongly convex
 //! losses; on linear losses it can have linear regret (THEORY §3.2, family IL4).
 
 use crate::error::{Error, Result};
 
-use super::learner::{argmin, ObservationPolicy};
+use super::learner::{argmin, copy_nearest, ObservationPolicy};
+use super::nearest::NearestLabelled;
 use super::problem::ObservationMap;
 
 /// A linear loss over policies on observations.
@@ -85,6 +89,9 @@ pub trait OnlineLearner {
 pub struct FollowTheLeader {
     /// The policy played where no data has been seen (default: uniform).
     pub initial: Option<ObservationPolicy>,
+    /// Where no data has been seen, play the leader's choice at the nearest observation with
+    /// data (default `None`: the initial policy).
+    pub nearest: Option<NearestLabelled>,
     run: Option<(ObservationMap, LinearLoss)>,
 }
 
@@ -97,8 +104,31 @@ impl FollowTheLeader {
     pub fn with_initial(initial: ObservationPolicy) -> Self {
         FollowTheLeader {
             initial: Some(initial),
-            run: None,
+            ..Self::default()
         }
+    }
+    /// Generalises where there is no data: plays the leader's action of the nearest observation
+    /// with positive aggregated weight under `metric` (ties → lowest index; the initial policy
+    /// where none is at finite distance). For the 0-1 loss of DAgger the leader's action is the
+    /// majority label, so this is [`TabularClassifier::with_nearest`](super::TabularClassifier::with_nearest)
+    /// trained on the aggregated data. Adds one [`NearestLabelled::nearest`] call to
+    /// [`OnlineLearner::current`].
+    ///
+    /// ```
+    /// use apprentice::envs::imitation::oscillator;
+    /// use apprentice::imitate::{FollowTheLeader, ImitationProblem, LinearLoss, NearestLabelled, OnlineLearner};
+    /// let f = oscillator(3)?.family;
+    /// let map = ImitationProblem::new(&f.mdp, None)?.observations().clone();
+    /// let mut ftl = FollowTheLeader::new().with_nearest(NearestLabelled::graph(2, &[(0, 1)])?);
+    /// ftl.reset(&map)?;
+    /// // Data at observation 0 only, where action 1 has the lower aggregated cost.
+    /// ftl.update(&LinearLoss { costs: vec![1.0, 0.0, 0.0, 0.0], weights: vec![1.0, 0.0] })?;
+    /// assert_eq!(ftl.current()?.action_probs(1), &[0.0, 1.0]);
+    /// # Ok::<(), apprentice::Error>(())
+    /// ```
+    pub fn with_nearest(mut self, metric: NearestLabelled) -> Self {
+        self.nearest = Some(metric);
+        self
     }
     /// The aggregated loss so far.
     pub fn aggregated(&self) -> Option<&LinearLoss> {
@@ -119,6 +149,9 @@ impl OnlineLearner for FollowTheLeader {
                     "the initial policy is for another observation map",
                 ));
             }
+        }
+        if let Some(nn) = &self.nearest {
+            nn.check(map)?;
         }
         self.run = Some((map.clone(), LinearLoss::zero(map)));
         Ok(())
@@ -142,6 +175,10 @@ impl OnlineLearner for FollowTheLeader {
                 out.fill(0.0);
                 out[best] = 1.0;
             }
+        }
+        if let Some(nn) = &self.nearest {
+            let labelled: Vec<bool> = total.weights.iter().map(|&w| w > 0.0).collect();
+            copy_nearest(map, &nn.nearest(&labelled)?, &mut probs);
         }
         ObservationPolicy::new(map, probs)
     }

@@ -7,6 +7,7 @@ use crate::mdp::policy::POLICY_SUM_TOLERANCE;
 use crate::mdp::{NonStationaryPolicy, Policy};
 
 use super::expert::ExpertTable;
+use super::nearest::NearestLabelled;
 use super::problem::{ImitationProblem, ObservationMap};
 
 /// A stationary policy over observations, `π(a|o)`, stored observation-major (the rows of
@@ -242,8 +243,12 @@ pub enum Classifier {
 pub struct TabularClassifier {
     /// The loss it minimises.
     pub classifier: Classifier,
-    /// Its answer where it has no data.
+    /// Its answer where it has no data (and, with `nearest`, no labelled observation is at
+    /// finite distance).
     pub unvisited: Unvisited,
+    /// Where it has no data, copy the fitted row of the nearest labelled observation
+    /// ([`NearestLabelled`]; default `None`: the `unvisited` rule everywhere without data).
+    pub nearest: Option<NearestLabelled>,
 }
 
 impl Default for TabularClassifier {
@@ -251,6 +256,7 @@ impl Default for TabularClassifier {
         TabularClassifier {
             classifier: Classifier::Majority,
             unvisited: Unvisited::Uniform,
+            nearest: None,
         }
     }
 }
@@ -264,14 +270,14 @@ impl TabularClassifier {
     pub fn log_loss(smoothing: f64) -> Self {
         TabularClassifier {
             classifier: Classifier::LogLoss { smoothing },
-            unvisited: Unvisited::Uniform,
+            ..Self::default()
         }
     }
     /// The controlled-error classifier with one error probability per observation.
     pub fn controlled_error(error: Vec<f64>) -> Self {
         TabularClassifier {
             classifier: Classifier::ControlledError { error },
-            unvisited: Unvisited::Uniform,
+            ..Self::default()
         }
     }
     /// Sets the answer where there is no data.
@@ -279,10 +285,36 @@ impl TabularClassifier {
         self.unvisited = unvisited;
         self
     }
+    /// Generalises: where there is no data, predicts as at the nearest labelled observation
+    /// under `metric` (ties → lowest index), falling back to the `unvisited` rule where none is
+    /// at finite distance. Labelled observations keep their own fit. Adds the cost of one
+    /// [`NearestLabelled::nearest`] call to [`TabularClassifier::fit`].
+    ///
+    /// ```
+    /// use apprentice::envs::imitation::oscillator;
+    /// use apprentice::imitate::{ImitationProblem, LabelledData, NearestLabelled, TabularClassifier};
+    /// let f = oscillator(3)?.family;
+    /// let problem = ImitationProblem::new(&f.mdp, None)?;
+    /// let map = problem.observations();
+    /// let mut data = LabelledData::empty(map);
+    /// data.add_example(map, 0, 1, 1.0); // observation 0: action 1; observation 1: no data
+    /// let nn = NearestLabelled::graph(2, &[(0, 1)])?;
+    /// let fit = TabularClassifier::majority().with_nearest(nn).fit(map, &data)?;
+    /// assert_eq!(fit.action_probs(1), &[0.0, 1.0]); // copied from observation 0
+    /// # Ok::<(), apprentice::Error>(())
+    /// ```
+    pub fn with_nearest(mut self, metric: NearestLabelled) -> Self {
+        self.nearest = Some(metric);
+        self
+    }
 
     /// Checks the settings against a map: `smoothing` and `error` entries in `[0, 1]`, one error
-    /// per observation, the `unvisited` action present at every observation.
+    /// per observation, the `unvisited` action present at every observation, the `nearest`
+    /// metric fitting the map ([`NearestLabelled::check`]).
     pub fn check(&self, map: &ObservationMap) -> Result<()> {
+        if let Some(nn) = &self.nearest {
+            nn.check(map)?;
+        }
         match &self.classifier {
             Classifier::Majority => {}
             Classifier::LogLoss { smoothing } => {
@@ -326,10 +358,16 @@ impl TabularClassifier {
         Ok(())
     }
 
-    /// Fits the classifier to weighted labels. Cost O(|O|·K).
+    /// Fits the classifier to weighted labels. Cost O(|O|·K), plus one
+    /// [`NearestLabelled::nearest`] call with a `nearest` metric.
     pub fn fit(&self, map: &ObservationMap, data: &LabelledData) -> Result<ObservationPolicy> {
         self.check(map)?;
         let mut probs = vec![0.0; map.n_rows()];
+        let labelled: Vec<bool> = data.weight.iter().map(|&w| w > 0.0).collect();
+        let nearest = match &self.nearest {
+            Some(nn) => Some(nn.nearest(&labelled)?),
+            None => None,
+        };
         for o in 0..map.n_observations() {
             let rows = map.rows_of(o);
             let k = rows.len();
@@ -361,11 +399,27 @@ impl TabularClassifier {
                 }
             }
         }
+        if let Some(nearest) = nearest {
+            copy_nearest(map, &nearest, &mut probs);
+        }
         crate::error::ensure_finite(&probs, "classifier output")?;
         Ok(ObservationPolicy {
             map: map.clone(),
             probs,
         })
+    }
+}
+
+/// Overwrites the row of every unlabelled observation `o` with a `nearest(o) = Some(l ≠ o)` by
+/// the (already fitted) row of `l` (same action count: [`NearestLabelled::check`]).
+pub(crate) fn copy_nearest(map: &ObservationMap, nearest: &[Option<usize>], probs: &mut [f64]) {
+    for (o, l) in nearest.iter().enumerate() {
+        if let Some(l) = *l {
+            if l != o {
+                let (to, from) = (map.rows_of(o), map.rows_of(l));
+                probs.copy_within(from, to.start);
+            }
+        }
     }
 }
 

@@ -39,6 +39,7 @@ pub mod expert;
 pub mod forward_training;
 mod interactive;
 pub mod learner;
+pub mod nearest;
 pub mod problem;
 pub mod sampling;
 pub mod searn;
@@ -57,6 +58,7 @@ pub use forward_training::{ForwardOutcome, ForwardTraining};
 pub use learner::{
     Classifier, ControlledError, LabelledData, ObservationPolicy, TabularClassifier, Unvisited,
 };
+pub use nearest::{NearestLabelled, ObservationMetric};
 pub use problem::{average_l1_distance, ImitationProblem, ObservationMap};
 pub use searn::{Searn, SearnOutcome};
 pub use smile::{Smile, SmileOutcome};
