@@ -55,6 +55,11 @@ fn main() {
                 name: "N = 8, β₁ = 1 then 0",
             },
             Protocol {
+                rounds: 16,
+                beta: BetaSchedule::FirstOnly,
+                name: "N = 16, β₁ = 1 then 0",
+            },
+            Protocol {
                 rounds: 4,
                 beta: BetaSchedule::Exponential { p: 0.5 },
                 name: "N = 4, β_i = 0.5^(i−1)",
@@ -265,13 +270,15 @@ fn navigation_table(
     println!(
         "| DAgger protocol | labels B | BC: length | BC: success % | DAgger: length | \
          DAgger: success % | output is π̂_N+1 | labelled states: BC | labelled states: DAgger | \
-         charged: BC | charged: DAgger | answers: BC | answers: DAgger |"
+         charged: BC | charged: DAgger | answers: BC | answers: DAgger | expert action at \
+         unlabelled states %: BC | same: DAgger |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for protocol in protocols {
         for &b in budgets {
             let (mut bc_len, mut bc_ok, mut dg_len, mut dg_ok) = (vec![], vec![], vec![], vec![]);
             let (mut bc_states, mut dg_states) = (vec![], vec![]);
+            let (mut bc_right, mut dg_right) = (vec![], vec![]);
             let mut picks_last = 0;
             let (mut charged, mut answers) = ((vec![], vec![]), (vec![], vec![]));
             for seed in 0..seeds {
@@ -329,9 +336,25 @@ fn navigation_table(
                     .count();
                 bc_states.push(one_hot as f64);
                 dg_states.push(visited as f64);
+                // How well the learner generalises: the mean probability of the expert's action
+                // at the non-goal states without a label (25 % for the uniform fallback).
+                let right = |p: &ObservationPolicy, labelled: &dyn Fn(usize) -> bool| {
+                    let free: Vec<usize> = (0..map.n_observations())
+                        .filter(|&s| task.cell_of(s) != task.goal && !labelled(s))
+                        .collect();
+                    let sum: f64 = free
+                        .iter()
+                        .map(|&s| p.prob(s, task.expert[s] as usize))
+                        .sum();
+                    100.0 * sum / free.len().max(1) as f64
+                };
+                bc_right.push(right(&bc.policy, &|s| plain.action_probs(s).contains(&1.0)));
+                dg_right.push(right(policy, &|s| {
+                    dg.iterates.iter().any(|it| it.loss.weights[s] > 0.0)
+                }));
             }
             println!(
-                "| {} | {b} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {b} | {} | {} | {} | {} | {picks_last}/{seeds} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 protocol.name,
                 mean_se(&bc_len),
                 mean_se(&bc_ok),
@@ -342,7 +365,9 @@ fn navigation_table(
                 mean_se(&charged.0),
                 mean_se(&charged.1),
                 mean_se(&answers.0),
-                mean_se(&answers.1)
+                mean_se(&answers.1),
+                mean_se(&bc_right),
+                mean_se(&dg_right)
             );
         }
     }

@@ -3,7 +3,9 @@
 //! at the horizon counting as the horizon) and success rate (the exact probability of reaching
 //! the goal within half the horizon). Only the training data are sampled; results are averaged
 //! over data seeds. The protocol is `docs/navigation.md`'s; it calls the public
-//! [`crate::imitate`] API only.
+//! [`crate::imitate`] API only. Two learners, each used by both methods: the tabular majority
+//! vote (uniform where a state has no label) and the generalising one (the nearest labelled
+//! state along the maze's corridors, same heading: [`NavigationTask::corridor_metric`]).
 
 use serde_json::json;
 
@@ -34,6 +36,8 @@ pub struct Experiment {
     pub rounds: usize,
     /// Data seeds `0..seeds` (default 10).
     pub seeds: u64,
+    /// Also run both methods with the nearest-labelled-state learner (default true).
+    pub nearest: bool,
 }
 
 impl Default for Experiment {
@@ -45,6 +49,7 @@ impl Default for Experiment {
             budgets: vec![100, 200, 400, 800, 1600, 3200],
             rounds: 4,
             seeds: 10,
+            nearest: true,
         }
     }
 }
@@ -67,6 +72,10 @@ pub struct Outcome {
     pub dagger_length: Vec<Vec<f64>>,
     /// `dagger_success[budget][seed]`.
     pub dagger_success: Vec<Vec<f64>>,
+    /// The same four, BC then DAgger, with the nearest-labelled-state learner
+    /// (`[length_bc, success_bc, length_dagger, success_dagger][budget][seed]`; empty unless
+    /// [`Experiment::nearest`]).
+    pub nearest: [Vec<Vec<f64>>; 4],
 }
 
 fn success(
@@ -97,10 +106,39 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
         shortest_success: success(&task, &problem, exp.horizon, &shortest_policy)?,
         ..Default::default()
     };
+    let nn = if exp.nearest {
+        Some(task.corridor_metric()?)
+    } else {
+        None
+    };
     for &m in &exp.budgets {
         let (mut bl, mut bs, mut dl, mut ds) = (vec![], vec![], vec![], vec![]);
+        let mut near: [Vec<f64>; 4] = Default::default();
         let mut labels = (0, 0);
         for seed in 0..exp.seeds {
+            if let Some(nn) = &nn {
+                let bc =
+                    BehaviourCloning::new(TabularClassifier::majority().with_nearest(nn.clone()))
+                        .with_data(Data::Sampled { episodes: 1, seed })
+                        .with_label_budget(m)
+                        .fit(&problem, &expert)?;
+                let dg = Dagger {
+                    iterations: exp.rounds,
+                    data: Data::Sampled { episodes: 1, seed },
+                    label_budget: Some(m),
+                    ..Default::default()
+                }
+                .run(
+                    &problem,
+                    &expert,
+                    &mut FollowTheLeader::new().with_nearest(nn.clone()),
+                )?;
+                let (policy, cost) = dg.output();
+                near[0].push(bc.cost);
+                near[1].push(success(&task, &problem, exp.horizon, &bc.policy.lift())?);
+                near[2].push(cost);
+                near[3].push(success(&task, &problem, exp.horizon, &policy.lift())?);
+            }
             let bc = BehaviourCloning::new(TabularClassifier::majority())
                 .with_data(Data::Sampled { episodes: 1, seed })
                 .with_label_budget(m)
@@ -126,6 +164,11 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
         out.bc_success.push(bs);
         out.dagger_length.push(dl);
         out.dagger_success.push(ds);
+        if nn.is_some() {
+            for (all, one) in out.nearest.iter_mut().zip(near) {
+                all.push(one);
+            }
+        }
         step(&format!("navigation: budget B = {m}"));
     }
     Ok(out)
@@ -148,6 +191,46 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
     let (bs, bs_se) = ms(&out.bc_success);
     let (dl, dl_se) = ms(&out.dagger_length);
     let (ds, ds_se) = ms(&out.dagger_success);
+    let [(nbl, nbl_se), (nbs, nbs_se), (ndl, ndl_se), (nds, nds_se)] =
+        [0, 1, 2, 3].map(|i| ms(&out.nearest[i]));
+    let nearest_rows: Vec<Vec<String>> = (0..nbl.len())
+        .map(|i| {
+            vec![
+                exp.budgets[i].to_string(),
+                pm(nbl[i], nbl_se[i], 2),
+                pm(100.0 * nbs[i], 100.0 * nbs_se[i], 1),
+                pm(ndl[i], ndl_se[i], 2),
+                pm(100.0 * nds[i], 100.0 * nds_se[i], 1),
+            ]
+        })
+        .collect();
+    let nearest_better = ndl.iter().zip(&nbl).filter(|(d, b)| d <= b).count();
+    let nearest_text = if exp.nearest {
+        format!(
+            "**A generalising learner.** The same protocol with, for both methods, the nearest \
+             labelled state along the maze's corridors (same heading) where a state has no label \
+             (`NavigationTask::corridor_metric`; deterministic, so DAgger's learner episodes stop \
+             at their first repeated state):\n\n{}\n\
+             DAgger's average length is at or below BC's at {nearest_better} of {k} budgets with this \
+             learner. Copying a relative action (forward, backward, turn) from another cell often \
+             makes a trap (forward into a wall, a turning loop) that a deterministic policy never \
+             leaves, so both methods are worse with it than with the uniform fallback \
+             (`docs/navigation.md`).\n",
+            table(
+                &[
+                    "B",
+                    "BC: length",
+                    "BC: success %",
+                    "DAgger: length",
+                    "DAgger: success %"
+                ],
+                &nearest_rows
+            ),
+            k = exp.budgets.len(),
+        )
+    } else {
+        String::new()
+    };
     let rows: Vec<Vec<String>> = exp
         .budgets
         .iter()
@@ -179,7 +262,20 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             Series::new("shortest path", pts(&vec![out.shortest; x.len()])),
             Series::new("BC", pts(&bl)).with_errors(bl_se.clone()),
             Series::new("DAgger", pts(&dl)).with_errors(dl_se.clone()),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            exp.nearest
+                .then(|| {
+                    [
+                        Series::new("BC, nearest", pts(&nbl)).with_errors(nbl_se.clone()),
+                        Series::new("DAgger, nearest", pts(&ndl)).with_errors(ndl_se.clone()),
+                    ]
+                })
+                .into_iter()
+                .flatten(),
+        )
+        .collect::<Vec<_>>(),
     )?;
     let better = dl.iter().zip(&bl).filter(|(d, b)| d <= b).count();
     let markdown = format!(
@@ -197,7 +293,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          unlabelled states, so DAgger's own episodes are random walks that re-query states \
          already labelled (only about a third of its queries are distinct states at small B on \
          32×32, against ~90 % for BC's shortest-path trajectories), while BC's labels form whole \
-         start-to-goal chains (see `docs/navigation.md` for the measured cause).\n",
+         start-to-goal chains (see `docs/navigation.md` for the measured cause).\n\n{nearest_text}",
         n = exp.size,
         ms = exp.maze_seed,
         h = exp.horizon,
@@ -231,6 +327,12 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             "bc_success": {"mean": nums(&bs), "se": nums(&bs_se)},
             "dagger_length": {"mean": nums(&dl), "se": nums(&dl_se)},
             "dagger_success": {"mean": nums(&ds), "se": nums(&ds_se)},
+            "nearest": {
+                "bc_length": {"mean": nums(&nbl), "se": nums(&nbl_se)},
+                "bc_success": {"mean": nums(&nbs), "se": nums(&nbs_se)},
+                "dagger_length": {"mean": nums(&ndl), "se": nums(&ndl_se)},
+                "dagger_success": {"mean": nums(&nds), "se": nums(&nds_se)},
+            },
         }),
         figures: vec![Figure {
             file: "navigation.svg".into(),
