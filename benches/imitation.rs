@@ -14,6 +14,7 @@
 //! corridors, same heading: `NavigationTask::corridor_metric`), `-- navigation position` (the
 //! nearest labelled state in the plane, same heading: `NavigationTask::position_metric`) or
 //! `-- navigation fixed` (action 0, forward, where a state has no label).
+//! `small` restricts any of these to the 8 × 8 maze.
 //!
 //! Both wall-clock time and the thread's own CPU time (Linux `/proc/thread-self/schedstat`,
 //! when available) are printed: on a machine shared with other jobs the wall clock includes

@@ -15,7 +15,7 @@ use super::{nums, table, Event, Figure, Observer, Section, Settings};
 use crate::envs::navigation::{Navigation, NavigationTask};
 use crate::imitate::{
     BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
-    TabularClassifier,
+    NearestLabelled, TabularClassifier,
 };
 use crate::{Policy, Result};
 
@@ -111,54 +111,59 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
     } else {
         None
     };
-    for &m in &exp.budgets {
-        let (mut bl, mut bs, mut dl, mut ds) = (vec![], vec![], vec![], vec![]);
-        let mut near: [Vec<f64>; 4] = Default::default();
-        let mut labels = (0, 0);
-        for seed in 0..exp.seeds {
-            if let Some(nn) = &nn {
-                let bc =
-                    BehaviourCloning::new(TabularClassifier::majority().with_nearest(nn.clone()))
-                        .with_data(Data::Sampled { episodes: 1, seed })
-                        .with_label_budget(m)
-                        .fit(&problem, &expert)?;
-                let dg = Dagger {
-                    iterations: exp.rounds,
-                    data: Data::Sampled { episodes: 1, seed },
-                    label_budget: Some(m),
-                    ..Default::default()
-                }
-                .run(
-                    &problem,
-                    &expert,
-                    &mut FollowTheLeader::new().with_nearest(nn.clone()),
-                )?;
-                let (policy, cost) = dg.output();
-                near[0].push(bc.cost);
-                near[1].push(success(&task, &problem, exp.horizon, &bc.policy.lift())?);
-                near[2].push(cost);
-                near[3].push(success(&task, &problem, exp.horizon, &policy.lift())?);
-            }
-            let bc = BehaviourCloning::new(TabularClassifier::majority())
-                .with_data(Data::Sampled { episodes: 1, seed })
+    // One seed with one learner for both methods: (BC's length, success, DAgger's length,
+    // success) and the labels used.
+    let both =
+        |m: usize, seed: u64, nn: Option<&NearestLabelled>| -> Result<([f64; 4], (usize, usize))> {
+            let data = Data::Sampled { episodes: 1, seed };
+            let (classifier, mut ftl) = match nn {
+                Some(nn) => (
+                    TabularClassifier::majority().with_nearest(nn.clone()),
+                    FollowTheLeader::new().with_nearest(nn.clone()),
+                ),
+                None => (TabularClassifier::majority(), FollowTheLeader::new()),
+            };
+            let bc = BehaviourCloning::new(classifier)
+                .with_data(data)
                 .with_label_budget(m)
                 .fit(&problem, &expert)?;
             let dg = Dagger {
                 iterations: exp.rounds,
-                data: Data::Sampled { episodes: 1, seed },
+                data,
                 label_budget: Some(m),
                 ..Default::default()
             }
-            .run(&problem, &expert, &mut FollowTheLeader::new())?;
+            .run(&problem, &expert, &mut ftl)?;
             let (policy, cost) = dg.output();
-            bl.push(bc.cost);
-            bs.push(success(&task, &problem, exp.horizon, &bc.policy.lift())?);
-            dl.push(cost);
-            ds.push(success(&task, &problem, exp.horizon, &policy.lift())?);
+            Ok((
+                [
+                    bc.cost,
+                    success(&task, &problem, exp.horizon, &bc.policy.lift())?,
+                    cost,
+                    success(&task, &problem, exp.horizon, &policy.lift())?,
+                ],
+                (bc.labels, dg.labels),
+            ))
+        };
+    for &m in &exp.budgets {
+        let mut plain: [Vec<f64>; 4] = Default::default();
+        let mut near: [Vec<f64>; 4] = Default::default();
+        let mut labels = (0, 0);
+        for seed in 0..exp.seeds {
+            let (values, used) = both(m, seed, None)?;
+            for (all, v) in plain.iter_mut().zip(values) {
+                all.push(v);
+            }
+            if let Some(nn) = &nn {
+                for (all, v) in near.iter_mut().zip(both(m, seed, Some(nn))?.0) {
+                    all.push(v);
+                }
+            }
             if seed == 0 {
-                labels = (bc.labels, dg.labels);
+                labels = used;
             }
         }
+        let [bl, bs, dl, ds] = plain;
         out.labels.push(labels);
         out.bc_length.push(bl);
         out.bc_success.push(bs);
