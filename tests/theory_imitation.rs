@@ -1910,7 +1910,7 @@ fn corridor_metric_nearest_is_the_maze_cell_distance_within_a_heading() {
 /// Bad input to the fallback is a typed error, never a panic: feature vectors of unequal length
 /// or empty (`Setting` naming `features`), a non-finite feature (`NonFinite` naming the
 /// observation), `groups` of the wrong length (`Shape`), a graph edge outside the observations
-/// (`Setting` naming `edges`), a metric for another number of observations (`Shape` naming
+/// (`Setting` naming `edges`; no observation at all, naming `nearest`), a metric for another number of observations (`Shape` naming
 /// `nearest`, from BC's fit and from FTL's reset), two observations with different action
 /// counts at finite distance (`Setting` naming `nearest`; separated by groups it is accepted).
 #[test]
@@ -1951,7 +1951,7 @@ fn nearest_labelled_rejects_bad_input_with_typed_errors() {
         setting(NearestLabelled::graph(3, &[(0, 1), (1, 3)])),
         "edges"
     );
-    assert_eq!(setting(NearestLabelled::graph(0, &[])), "features");
+    assert_eq!(setting(NearestLabelled::graph(0, &[])), "nearest");
     let f = oscillator(3).unwrap().family;
     let problem = ImitationProblem::new(&f.mdp, None).unwrap();
     let three = NearestLabelled::graph(3, &[(0, 1)]).unwrap();

@@ -132,12 +132,12 @@ impl NearestLabelled {
 
     /// The hop distance of the undirected graph on `n ≥ 1` observations with these `edges`
     /// (self-loops and repeated edges are harmless). Errors name `edges` (an endpoint outside
-    /// `0..n`) or `features` (`n = 0`).
+    /// `0..n`) or `nearest` (`n = 0`).
     pub fn graph(n: usize, edges: &[(usize, usize)]) -> Result<NearestLabelled> {
         if n == 0 || n > u32::MAX as usize {
             return Err(Error::setting(
-                "features",
-                format!("need 1..=2^32 − 1 observations, got {n}"),
+                "nearest",
+                format!("a graph needs 1..=2^32 − 1 observations, got {n}"),
             ));
         }
         let mut degree = vec![0usize; n + 1];
