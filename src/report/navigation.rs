@@ -3,7 +3,9 @@
 //! at the horizon counting as the horizon) and success rate (the exact probability of reaching
 //! the goal within half the horizon). Only the training data are sampled; results are averaged
 //! over data seeds. The protocol is `docs/navigation.md`'s; it calls the public
-//! [`crate::imitate`] API only.
+//! [`crate::imitate`] API only. Two learners, each used by both methods: the tabular majority
+//! vote (uniform where a state has no label) and the generalising one (the nearest labelled
+//! state along the maze's corridors, same heading: [`NavigationTask::corridor_metric`]).
 
 use serde_json::json;
 
@@ -13,7 +15,7 @@ use super::{nums, table, Event, Figure, Observer, Section, Settings};
 use crate::envs::navigation::{Navigation, NavigationTask};
 use crate::imitate::{
     BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
-    TabularClassifier,
+    NearestLabelled, TabularClassifier,
 };
 use crate::{Policy, Result};
 
@@ -34,6 +36,8 @@ pub struct Experiment {
     pub rounds: usize,
     /// Data seeds `0..seeds` (default 10).
     pub seeds: u64,
+    /// Also run both methods with the nearest-labelled-state learner (default true).
+    pub nearest: bool,
 }
 
 impl Default for Experiment {
@@ -45,6 +49,7 @@ impl Default for Experiment {
             budgets: vec![100, 200, 400, 800, 1600, 3200],
             rounds: 4,
             seeds: 10,
+            nearest: true,
         }
     }
 }
@@ -67,6 +72,10 @@ pub struct Outcome {
     pub dagger_length: Vec<Vec<f64>>,
     /// `dagger_success[budget][seed]`.
     pub dagger_success: Vec<Vec<f64>>,
+    /// The same four, BC then DAgger, with the nearest-labelled-state learner
+    /// (`[length_bc, success_bc, length_dagger, success_dagger][budget][seed]`; empty unless
+    /// [`Experiment::nearest`]).
+    pub nearest: [Vec<Vec<f64>>; 4],
 }
 
 fn success(
@@ -97,35 +106,74 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
         shortest_success: success(&task, &problem, exp.horizon, &shortest_policy)?,
         ..Default::default()
     };
-    for &m in &exp.budgets {
-        let (mut bl, mut bs, mut dl, mut ds) = (vec![], vec![], vec![], vec![]);
-        let mut labels = (0, 0);
-        for seed in 0..exp.seeds {
-            let bc = BehaviourCloning::new(TabularClassifier::majority())
-                .with_data(Data::Sampled { episodes: 1, seed })
+    let nn = if exp.nearest {
+        Some(task.corridor_metric()?)
+    } else {
+        None
+    };
+    // One seed with one learner for both methods: (BC's length, success, DAgger's length,
+    // success) and the labels used.
+    let both =
+        |m: usize, seed: u64, nn: Option<&NearestLabelled>| -> Result<([f64; 4], (usize, usize))> {
+            let data = Data::Sampled { episodes: 1, seed };
+            let (classifier, mut ftl) = match nn {
+                Some(nn) => (
+                    TabularClassifier::majority().with_nearest(nn.clone()),
+                    FollowTheLeader::new().with_nearest(nn.clone()),
+                ),
+                None => (TabularClassifier::majority(), FollowTheLeader::new()),
+            };
+            let bc = BehaviourCloning::new(classifier)
+                .with_data(data)
                 .with_label_budget(m)
                 .fit(&problem, &expert)?;
             let dg = Dagger {
                 iterations: exp.rounds,
-                data: Data::Sampled { episodes: 1, seed },
+                data,
                 label_budget: Some(m),
                 ..Default::default()
             }
-            .run(&problem, &expert, &mut FollowTheLeader::new())?;
+            .run(&problem, &expert, &mut ftl)?;
             let (policy, cost) = dg.output();
-            bl.push(bc.cost);
-            bs.push(success(&task, &problem, exp.horizon, &bc.policy.lift())?);
-            dl.push(cost);
-            ds.push(success(&task, &problem, exp.horizon, &policy.lift())?);
+            Ok((
+                [
+                    bc.cost,
+                    success(&task, &problem, exp.horizon, &bc.policy.lift())?,
+                    cost,
+                    success(&task, &problem, exp.horizon, &policy.lift())?,
+                ],
+                (bc.labels, dg.labels),
+            ))
+        };
+    for &m in &exp.budgets {
+        let mut plain: [Vec<f64>; 4] = Default::default();
+        let mut near: [Vec<f64>; 4] = Default::default();
+        let mut labels = (0, 0);
+        for seed in 0..exp.seeds {
+            let (values, used) = both(m, seed, None)?;
+            for (all, v) in plain.iter_mut().zip(values) {
+                all.push(v);
+            }
+            if let Some(nn) = &nn {
+                for (all, v) in near.iter_mut().zip(both(m, seed, Some(nn))?.0) {
+                    all.push(v);
+                }
+            }
             if seed == 0 {
-                labels = (bc.labels, dg.labels);
+                labels = used;
             }
         }
+        let [bl, bs, dl, ds] = plain;
         out.labels.push(labels);
         out.bc_length.push(bl);
         out.bc_success.push(bs);
         out.dagger_length.push(dl);
         out.dagger_success.push(ds);
+        if nn.is_some() {
+            for (all, one) in out.nearest.iter_mut().zip(near) {
+                all.push(one);
+            }
+        }
         step(&format!("navigation: budget B = {m}"));
     }
     Ok(out)
@@ -148,6 +196,46 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
     let (bs, bs_se) = ms(&out.bc_success);
     let (dl, dl_se) = ms(&out.dagger_length);
     let (ds, ds_se) = ms(&out.dagger_success);
+    let [(nbl, nbl_se), (nbs, nbs_se), (ndl, ndl_se), (nds, nds_se)] =
+        [0, 1, 2, 3].map(|i| ms(&out.nearest[i]));
+    let nearest_rows: Vec<Vec<String>> = (0..nbl.len())
+        .map(|i| {
+            vec![
+                exp.budgets[i].to_string(),
+                pm(nbl[i], nbl_se[i], 2),
+                pm(100.0 * nbs[i], 100.0 * nbs_se[i], 1),
+                pm(ndl[i], ndl_se[i], 2),
+                pm(100.0 * nds[i], 100.0 * nds_se[i], 1),
+            ]
+        })
+        .collect();
+    let nearest_better = ndl.iter().zip(&nbl).filter(|(d, b)| d <= b).count();
+    let nearest_text = if exp.nearest {
+        format!(
+            "**A generalising learner.** The same protocol with, for both methods, the nearest \
+             labelled state along the maze's corridors (same heading) where a state has no label \
+             (`NavigationTask::corridor_metric`; deterministic, so DAgger's learner episodes stop \
+             at their first repeated state):\n\n{}\n\
+             DAgger's average length is at or below BC's at {nearest_better} of {k} budgets with this \
+             learner. Copying a relative action (forward, backward, turn) from another cell often \
+             makes a trap (forward into a wall, a turning loop) that a deterministic policy never \
+             leaves, so both methods are worse with it than with the uniform fallback \
+             (`docs/navigation.md`).\n",
+            table(
+                &[
+                    "B",
+                    "BC: length",
+                    "BC: success %",
+                    "DAgger: length",
+                    "DAgger: success %"
+                ],
+                &nearest_rows
+            ),
+            k = exp.budgets.len(),
+        )
+    } else {
+        String::new()
+    };
     let rows: Vec<Vec<String>> = exp
         .budgets
         .iter()
@@ -179,7 +267,20 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             Series::new("shortest path", pts(&vec![out.shortest; x.len()])),
             Series::new("BC", pts(&bl)).with_errors(bl_se.clone()),
             Series::new("DAgger", pts(&dl)).with_errors(dl_se.clone()),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            exp.nearest
+                .then(|| {
+                    [
+                        Series::new("BC, nearest", pts(&nbl)).with_errors(nbl_se.clone()),
+                        Series::new("DAgger, nearest", pts(&ndl)).with_errors(ndl_se.clone()),
+                    ]
+                })
+                .into_iter()
+                .flatten(),
+        )
+        .collect::<Vec<_>>(),
     )?;
     let better = dl.iter().zip(&bl).filter(|(d, b)| d <= b).count();
     let markdown = format!(
@@ -197,7 +298,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
          unlabelled states, so DAgger's own episodes are random walks that re-query states \
          already labelled (only about a third of its queries are distinct states at small B on \
          32×32, against ~90 % for BC's shortest-path trajectories), while BC's labels form whole \
-         start-to-goal chains (see `docs/navigation.md` for the measured cause).\n",
+         start-to-goal chains (see `docs/navigation.md` for the measured cause).\n\n{nearest_text}",
         n = exp.size,
         ms = exp.maze_seed,
         h = exp.horizon,
@@ -231,6 +332,12 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
             "bc_success": {"mean": nums(&bs), "se": nums(&bs_se)},
             "dagger_length": {"mean": nums(&dl), "se": nums(&dl_se)},
             "dagger_success": {"mean": nums(&ds), "se": nums(&ds_se)},
+            "nearest": {
+                "bc_length": {"mean": nums(&nbl), "se": nums(&nbl_se)},
+                "bc_success": {"mean": nums(&nbs), "se": nums(&nbs_se)},
+                "dagger_length": {"mean": nums(&ndl), "se": nums(&ndl_se)},
+                "dagger_success": {"mean": nums(&nds), "se": nums(&nds_se)},
+            },
         }),
         figures: vec![Figure {
             file: "navigation.svg".into(),
