@@ -13,7 +13,8 @@
 //! has no label, unless `-- navigation nearest` (the nearest labelled state along the maze's
 //! corridors, same heading: `NavigationTask::corridor_metric`), `-- navigation position` (the
 //! nearest labelled state in the plane, same heading: `NavigationTask::position_metric`) or
-//! `-- navigation fixed` (action 0, forward, where a state has no label).
+//! `-- navigation fixed` (action 0, forward, where a state has no label), or
+//! `-- navigation smoothed` (label smoothing ε = 0.1 for both, as in the THOR report).
 //! `small` restricts any of these to the 8 × 8 maze.
 //!
 //! Both wall-clock time and the thread's own CPU time (Linux `/proc/thread-self/schedstat`,
@@ -24,9 +25,10 @@ use std::time::Instant;
 
 use apprentice::envs::navigation::{Navigation, NavigationTask};
 use apprentice::imitate::common::LabelCost;
+use apprentice::imitate::problem::ObservationMap;
 use apprentice::imitate::{
     BehaviourCloning, BetaSchedule, Dagger, Data, DeterministicExpert, FollowTheLeader,
-    ImitationProblem, ObservationPolicy, TabularClassifier, Unvisited,
+    ImitationProblem, LinearLoss, ObservationPolicy, OnlineLearner, TabularClassifier, Unvisited,
 };
 use apprentice::{Mdp, Policy};
 
@@ -84,6 +86,8 @@ fn main() {
             Learner::Position
         } else if arg("fixed") {
             Learner::Fixed
+        } else if arg("smoothed") {
+            Learner::Smoothed
         } else {
             Learner::Uniform
         };
@@ -201,6 +205,42 @@ enum Learner {
     Position,
     /// Majority vote, action 0 (forward) where a state has no label.
     Fixed,
+    /// Label smoothing as in the THOR report, ε = 0.1 (the conventional value, fixed before
+    /// measuring): BC's log-loss classifier on labels smoothed to `(1 − ε)·y + ε/K`, DAgger's
+    /// leader played as `(1 − ε)·leader + ε·uniform` (the same policy on the same data, since
+    /// the expert is deterministic); uniform where a state has no label.
+    Smoothed,
+}
+
+/// Label smoothing `ε` of [`Learner::Smoothed`].
+const SMOOTHING: f64 = 0.1;
+
+/// Follow-the-Leader played with label smoothing: `(1 − ε)·π_FTL + ε·uniform` (plain FTL at
+/// `ε = 0`), the online counterpart of BC's smoothed classifier.
+#[derive(Debug, Clone)]
+struct SmoothedLeader {
+    leader: FollowTheLeader,
+    smoothing: f64,
+}
+
+impl OnlineLearner for SmoothedLeader {
+    fn name(&self) -> &'static str {
+        "smoothed ftl"
+    }
+    fn reset(&mut self, map: &ObservationMap) -> apprentice::Result<()> {
+        self.leader.reset(map)
+    }
+    fn current(&self) -> apprentice::Result<ObservationPolicy> {
+        let p = self.leader.current()?;
+        if self.smoothing == 0.0 {
+            return Ok(p);
+        }
+        let u = ObservationPolicy::uniform(p.map());
+        ObservationPolicy::mixture(&[p, u], &[1.0 - self.smoothing, self.smoothing])
+    }
+    fn update(&mut self, loss: &LinearLoss) -> apprentice::Result<()> {
+        self.leader.update(loss)
+    }
 }
 
 impl Learner {
@@ -209,9 +249,13 @@ impl Learner {
         self,
         task: &NavigationTask,
         problem: &ImitationProblem,
-    ) -> (TabularClassifier, FollowTheLeader) {
+    ) -> (TabularClassifier, SmoothedLeader) {
         let majority = TabularClassifier::majority();
-        match self {
+        let plain = |leader| SmoothedLeader {
+            leader,
+            smoothing: 0.0,
+        };
+        let (classifier, leader) = match self {
             Learner::Uniform => (majority, FollowTheLeader::new()),
             Learner::Corridor | Learner::Position => {
                 let nn = if self == Learner::Corridor {
@@ -234,7 +278,17 @@ impl Learner {
                     ),
                 )
             }
-        }
+            Learner::Smoothed => {
+                return (
+                    TabularClassifier::log_loss(SMOOTHING),
+                    SmoothedLeader {
+                        leader: FollowTheLeader::new(),
+                        smoothing: SMOOTHING,
+                    },
+                )
+            }
+        };
+        (classifier, plain(leader))
     }
 }
 

@@ -24,10 +24,12 @@
 //! **Cost per gradient:** finite horizon O(T · nnz) time (one backward and one forward sweep per
 //! step, parallel over states for large models), O(T · rows) memory for the per-step policies;
 //! discounted O(nnz) per soft-VI sweep plus one sparse solve. Nothing dense in `S × A × S`.
-//! Measured (`cargo bench --bench mce_gradient`, docs/benchmarks.md) on the 128 × 128 slippery
-//! gridworld (16 384 states, `T = 384`): about 0.31–0.32 s of CPU per gradient, i.e. about
-//! 0.16 s wall on two free cores; per state and step the work is ~16 multiply-adds in each pass,
-//! 4 `exp` and one `ln`.
+//! Per state and step the work is ~16 multiply-adds in each pass, 4 `exp` and one `ln`, done
+//! 8 states at a time by the SIMD lane kernels (crate-internal `irl::lane_passes`) when every
+//! state has the same number of actions. Measured (`cargo bench --bench mce_gradient`,
+//! docs/benchmarks.md): 1.2–1.7 ms per gradient on the 32 × 32 slippery gridworld (`T = 96`),
+//! 0.083 s on the 128 × 128 one (16 384 states, `T = 384`) with two free cores (≈ 0.18 s on
+//! one).
 //!
 //! **Fitting** ([`MaxCausalEntropy::fit`]): `f̃` is the demonstrations' empirical count
 //! ([`RewardModel::empirical`], discount `γ`, cut at the horizon), the start distribution `ρ` is

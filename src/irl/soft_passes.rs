@@ -19,6 +19,17 @@
 //!   successor weights of the path model or of the dynamics alone
 //!   ([`MaxEntForward`](super::maxent::MaxEntForward)).
 //!
+//! **Kernels.** When every state has the same number of actions (and padding costs at most
+//! twice the entries), [`soft_backward`](Passes::soft_backward) and
+//! [`forward`](Passes::forward) run the SIMD lane kernels of
+//! [`lane_passes`](super::lane_passes) — 8 states per block, AVX-512 or AVX2 chosen at run
+//! time — on whole blocks and the row-wise code below on the rest; both give bitwise the same
+//! numbers (unit test `lane_kernels_equal_the_row_wise_kernels`). The per-step policies are
+//! then stored in the layout's lane order (`policies_in_row_order` converts them), and the
+//! log-sum-exp's `ln` is the branch-free [`ln_at_least_one`] in both kernels. Steps of more
+//! than 2 048 rows are split over the rayon pool in blocks of 512 states (callers run the
+//! whole recursion inside the pool, so a step costs no hand-off to it).
+//!
 //! Memory: the policies of all `T` steps (`T · rows` f64: 200 MB at 65 536 rows and
 //! `T = 384`), since the forward pass needs them in the reverse order of their computation.
 //!
