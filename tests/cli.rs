@@ -1925,6 +1925,55 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
             assert_eq!(r["policy_probs"].as_array().unwrap().len(), 36);
         }
     }
+    // --l2-folds: λ chosen by cross-validation; the choice is the arg-max of the reported
+    // held-out log-likelihoods, and refitting with --l2 set to it gives the same rewards.
+    let cv = run(["irl", "mce", "--mdp", m, "--demos", d, "--l2-folds", "4"]);
+    assert_ok(&cv);
+    let r = json(&cv);
+    let sel = &r["l2_selection"];
+    let candidates = floats(&sel["candidates"]);
+    assert_eq!(candidates, vec![1e-4, 1e-3, 1e-2, 1e-1, 1.0]);
+    let held: Vec<f64> = sel["held_out_log_likelihood"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap_or(f64::NEG_INFINITY))
+        .collect();
+    let best = (0..held.len())
+        .max_by(|&a, &b| held[a].total_cmp(&held[b]).then(b.cmp(&a)))
+        .unwrap();
+    let chosen = sel["chosen"].as_f64().unwrap();
+    assert_eq!(chosen, candidates[best]);
+    let lambda = chosen.to_string();
+    let refit = json(&run([
+        "irl",
+        "mce",
+        "--mdp",
+        m,
+        "--demos",
+        d,
+        "--l2",
+        lambda.as_str(),
+    ]));
+    for (a, b) in floats(&r["state_rewards"])
+        .iter()
+        .zip(floats(&refit["state_rewards"]))
+    {
+        assert!((a - b).abs() < 1e-12);
+    }
+    for (extra, needle) in [
+        (vec!["--l2-folds", "1"], "--l2-folds"),
+        (vec!["--l2-folds", "4", "--l2", "0.1"], "--l2-folds"),
+        (vec!["--l2-folds", "100"], "folds"),
+    ] {
+        let mut args = vec!["irl", "mce", "--mdp", m, "--demos", d];
+        args.extend(extra);
+        assert_one_line_error(&run(args), &[needle]);
+    }
+    assert_one_line_error(
+        &run(["irl", "maxent", "--mdp", m, "--demos", d, "--l2-folds", "4"]),
+        &["--l2-folds"],
+    );
     let bad = write(
         &dir,
         "bad.demos",

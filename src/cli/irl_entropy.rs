@@ -1,5 +1,6 @@
 //! `apprentice irl maxent|mce --mdp MDP --demos DEMOS [--horizon T] [--reward
-//! state|state-action|features] [--tolerance TOL] [--iterations N] [--l2 λ] --out REWARD`:
+//! state|state-action|features] [--tolerance TOL] [--iterations N] [--l2 λ | --l2-folds K]
+//! --out REWARD`:
 //! MaxEnt IRL (Ziebart et al. 2008) and maximum-causal-entropy IRL (Ziebart et al. 2010),
 //! fitted by L-BFGS from the demonstrations' empirical feature counts and start distribution
 //! (see `apprentice::irl::mce` and `apprentice::irl::maxent`).
@@ -10,13 +11,16 @@
 //! horizon), and the diagnostics `iterations`, `evaluations`, `gradient_norm`, `objective`,
 //! `termination`, `horizon`, `reward_model` (MaxEnt also `path_model`), `seconds`, and, under the
 //! model's own reward, `evd` (the optimal policy of the learned reward, Levine et al. 2011) and
-//! `evd_soft_policy` (the learned soft policy itself).
+//! `evd_soft_policy` (the learned soft policy itself). With `--l2-folds K` (mce) λ is chosen
+//! by K-fold cross-validation (`irl::mce_selection::select_l2`) and `l2_selection` records the
+//! candidates, their held-out log-likelihoods (null for −∞) and the choice.
 
 use std::time::Instant;
 
 use apprentice::io::{self, RewardFile};
 use apprentice::irl::maxent::{MaxEnt, PathModel};
 use apprentice::irl::mce::MaxCausalEntropy;
+use apprentice::irl::mce_selection::select_l2;
 use apprentice::irl::reward_model::RewardModel;
 use apprentice::mdp::NonStationaryPolicy;
 use apprentice::measure::{evd_of_policy, expected_value_difference, PolicyRef};
@@ -57,7 +61,14 @@ pub struct EntropyArgs {
     /// Stop when the gradient norm is at most this (maxent, mce).
     #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     pub tolerance: f64,
+    /// mce only: choose λ by K-fold cross-validation of the held-out likelihood among
+    /// 1e-4, 1e-3, 1e-2, 0.1, 1 instead of taking --l2 (`irl::mce_selection`).
+    #[arg(long, value_name = "K")]
+    pub l2_folds: Option<usize>,
 }
+
+/// The λ grid of `--l2-folds`.
+const L2_CANDIDATES: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
 
 /// What a fit returns to the command.
 struct Fitted {
@@ -101,7 +112,24 @@ fn fit(
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
             s.horizon = args.horizon;
-            let out = s.fit(mdp, demos)?;
+            let out = match e.l2_folds {
+                Some(folds) => {
+                    let sel = select_l2(&s, mdp, demos, &L2_CANDIDATES, folds)?;
+                    // −∞ (a held-out action of probability 0) is written as null.
+                    let held: Vec<Option<f64>> = sel
+                        .held_out
+                        .iter()
+                        .map(|v| v.is_finite().then_some(*v))
+                        .collect();
+                    diag.insert(
+                        "l2_selection".into(),
+                        json!({"folds": folds, "candidates": sel.candidates,
+                               "held_out_log_likelihood": held, "chosen": sel.l2}),
+                    );
+                    sel.fit
+                }
+                None => s.fit(mdp, demos)?,
+            };
             diag.insert("horizon".into(), json!(out.model.horizon));
             diag.insert("iterations".into(), json!(out.iterations));
             diag.insert("evaluations".into(), json!(out.evaluations));
@@ -179,6 +207,21 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(),
     }
     if args.iterations == 0 {
         return Err(Failure::msg("--iterations must be at least 1"));
+    }
+    if let Some(k) = e.l2_folds {
+        if method != EntropyMethod::Mce {
+            return Err(Failure::msg("--l2-folds is an option of irl mce only"));
+        }
+        if args.l2 != 0.0 {
+            return Err(Failure::msg(
+                "give either --l2 or --l2-folds (which chooses λ), not both",
+            ));
+        }
+        if k < 2 {
+            return Err(Failure::msg(format!(
+                "--l2-folds must be at least 2, got {k}"
+            )));
+        }
     }
     let Some(demos_path) = &args.demos else {
         return Err(Failure::msg(
