@@ -7,7 +7,16 @@
 //! successors as `width` slots per lane (ELLPACK, lane-interleaved), padded with probability
 //! `0` at the row's own first successor; likewise the transposed matrix's incoming entries per
 //! state. It applies when every state has the same number of actions and padding at most
-//! doubles the stored entries (otherwise the row-wise kernels run).
+//! doubles the stored entries (otherwise the row-wise kernels run — e.g. when one state has
+//! far more predecessors than the others, as an absorbing state reached from everywhere). When
+//! all rows of a state share one successor list (gridworlds: an action changes only the
+//! probabilities), the successor values are gathered once per state, not once per row.
+//!
+//! **Lane order.** The per-row arrays the sweeps read and write (rewards, the stored policies,
+//! the forward pass's `d_t(s)π_t(a|s)` and occupancy) are kept in lane order
+//! ([`LaneLayout::position`]): block `b`'s rows action-major, so each action's values of a
+//! block are one contiguous vector and every store is a vector store. `soft_passes` converts
+//! at its boundary (rewards in, occupancy out, policies on request).
 //!
 //! **Same results, bit for bit.** Every sum is taken in the same order as the row-wise kernel
 //! (slots in the CSR order), and a padded slot adds `0·v = ±0`, which leaves a finite sum
@@ -15,10 +24,13 @@
 //! successor of its own row). The exponentials are the same function per entry. So the lane
 //! sweeps return exactly what the row-wise ones return (tested on random models).
 //!
-//! **Run-time dispatch.** On x86-64 CPUs with AVX2 the same code is compiled a second time with
-//! AVX2 enabled (4 `f64` lanes instead of SSE2's 2) and chosen at run time with
-//! `is_x86_feature_detected!`. No floating-point contraction is enabled (no FMA), so both
-//! versions compute the same IEEE operations in the same order: identical results.
+//! **Run-time dispatch.** On x86-64 the same code is compiled three times — with AVX-512F
+//! (8 `f64` lanes per register), with AVX2 (4) and for the baseline (SSE2, 2) — and the widest
+//! the CPU supports is chosen at run time with `is_x86_feature_detected!`. No floating-point
+//! contraction is enabled (no FMA), so every version computes the same IEEE operations in the
+//! same order: identical results (unit test in `soft_passes`). The only `unsafe` are these
+//! calls (sound after the feature check) and the unchecked gathers (indices validated when the
+//! layout is built, slice lengths asserted on entry); each carries its argument.
 
 // The lane loops index several arrays by the lane number `l`: the fixed-width form that the
 // compiler vectorises, clearer than zipped iterators over four arrays.
@@ -36,7 +48,7 @@ fn finite_flag(x: f64) -> f64 {
 
 /// States per SIMD block.
 pub(crate) const LANES: usize = 8;
-/// Lane blocks per batch of exponentials (a 4-action batch is `4 · 4 · 16 = 256` entries).
+/// Lane blocks per batch of exponentials (a 4-action batch is `4 · 8 · 16 = 512` entries).
 const BATCH: usize = 16;
 
 /// The lane-interleaved transition arrays (module docs).
@@ -54,14 +66,14 @@ pub(crate) struct LaneLayout {
     /// an action only changes the probabilities): then `out_col` holds one list per state and
     /// the successor values are gathered once per state instead of once per row.
     shared: bool,
-    /// `out_col[((b·A + a)·out_width + k)·LANES + l]`: slot `k` of row `(4b + l, a)`; when
+    /// `out_col[((b·A + a)·out_width + k)·LANES + l]`: slot `k` of row `(LANES·b + l, a)`; when
     /// `shared`, `out_col[(b·out_width + k)·LANES + l]`, the same for every action.
     out_col: Vec<u32>,
     /// `out_prob[((b·A + a)·out_width + k)·LANES + l]`: the probability of that slot.
     out_prob: Vec<f64>,
     /// Incoming slots per state.
     in_width: usize,
-    /// `in_row[(b·in_width + k)·LANES + l]`: incoming slot `k` of state `4b + l`, as the lane
+    /// `in_row[(b·in_width + k)·LANES + l]`: incoming slot `k` of state `LANES·b + l`, as the lane
     /// position ([`position`](Self::position)) of its row.
     in_row: Vec<u32>,
     in_prob: Vec<f64>,
@@ -101,8 +113,9 @@ impl LaneLayout {
     }
 
     /// The layout of `mdp` with the transposed matrix `(tr_ptr, tr_row, tr_prob)`, or `None`
-    /// when the action counts differ between states, a row or a state has no entry, or the
-    /// padding would more than double the stored entries.
+    /// when the action counts differ between states, a row has no entry, or the padding would
+    /// more than double the stored entries. A state without predecessors gets only padded
+    /// incoming slots (probability 0 at row 0).
     pub(crate) fn new(
         mdp: &Mdp,
         tr_ptr: &[usize],
@@ -118,7 +131,7 @@ impl LaneLayout {
         }
         let row_len = |r: usize| (rp[r + 1] - rp[r]) as usize;
         let in_len = |s: usize| tr_ptr[s + 1] - tr_ptr[s];
-        if (0..mdp.n_rows()).any(|r| row_len(r) == 0) || (0..n).any(|s| in_len(s) == 0) {
+        if (0..mdp.n_rows()).any(|r| row_len(r) == 0) {
             return None;
         }
         let out_width = (0..mdp.n_rows()).map(row_len).max()?;
@@ -164,8 +177,10 @@ impl LaneLayout {
                     let i = (b * in_width + k) * LANES + l;
                     let (r, p) = if lo + k < hi {
                         (tr_row[lo + k], tr_prob[lo + k])
-                    } else {
+                    } else if lo < hi {
                         (tr_row[lo], 0.0)
+                    } else {
+                        (0, 0.0)
                     };
                     in_row[i] = lane_position(blocks, actions, r as usize) as u32;
                     in_prob[i] = p;

@@ -680,8 +680,9 @@ mod tests {
     }
 
     /// The lane kernels (`lane_passes`) return bitwise what the row-wise kernels return: on
-    /// slippery gridworlds (49 states: a partial last lane block; 64 states) and on random
-    /// Garnets of several shapes (irregular incoming counts, so padded slots), for the
+    /// slippery gridworlds (49 states: a partial last lane block; 64 states), a chain whose
+    /// first state has no predecessor (incoming slots all padding), and random Garnets of
+    /// several shapes (irregular incoming counts, so padded slots), for the
     /// backward pass (every `V_0` and every stored policy entry) and the forward pass (every
     /// occupancy), with and without pruning; and the run-time-dispatched (AVX2 where
     /// available) lane sweep equals the portable one. Equality is `==` on every f64: the
@@ -692,6 +693,30 @@ mod tests {
             crate::envs::SlipperyGridworld::new(7).build().unwrap(),
             crate::envs::SlipperyGridworld::new(8).build().unwrap(),
         ];
+        // A chain (s → s+1 or s+2, the last state absorbing) whose state 0 has no predecessor:
+        // its incoming slots are all padding.
+        let chain = 21;
+        let rows: Vec<Vec<(usize, f64)>> = (0..chain)
+            .flat_map(|s| {
+                let next = |d: usize| (s + d).min(chain - 1);
+                [vec![(next(1), 0.7), (next(2), 0.3)], vec![(next(2), 1.0)]]
+            })
+            .map(|r| {
+                if r.len() == 2 && r[0].0 == r[1].0 {
+                    vec![(r[0].0, 1.0)]
+                } else {
+                    r
+                }
+            })
+            .collect();
+        models.push(
+            Mdp::builder(chain, 2)
+                .transitions_rows(rows)
+                .rewards(crate::mdp::Rewards::PerState(vec![0.0; chain]))
+                .discount(0.9)
+                .build()
+                .unwrap(),
+        );
         for (seed, (n, a, b)) in [(9, 3, 3), (37, 3, 4), (64, 4, 5), (101, 2, 7)]
             .iter()
             .enumerate()
