@@ -51,6 +51,42 @@ pub(crate) const LANES: usize = 8;
 /// Lane blocks per batch of exponentials (a 4-action batch is `4 · 8 · 16 = 512` entries).
 const BATCH: usize = 16;
 
+/// Defines the method `$name`, which runs `$portable` compiled for the widest instruction set
+/// among AVX-512F, AVX2 and the baseline that the CPU supports (checked at run time). The
+/// wrappers are the same function body (`$portable` is `#[inline(always)]`) under a
+/// `#[target_feature]` attribute, so each is vectorised for its width.
+macro_rules! dispatched {
+    ($(#[$doc:meta])* fn $name:ident => $portable:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        pub(crate) fn $name(&self, $($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx512(this: &LaneLayout, $($arg: $ty),*) -> $ret {
+                    this.$portable($($arg),*)
+                }
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx2(this: &LaneLayout, $($arg: $ty),*) -> $ret {
+                    this.$portable($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: `avx512` only adds the AVX-512F target feature to safe code;
+                    // calling it is sound on a CPU with AVX-512F, just checked at run time.
+                    return unsafe { avx512(self, $($arg),*) };
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: likewise, AVX2 was just detected.
+                    return unsafe { avx2(self, $($arg),*) };
+                }
+            }
+            self.$portable($($arg),*)
+        }
+    };
+}
+
 /// The lane-interleaved transition arrays (module docs).
 pub(crate) struct LaneLayout {
     /// Whole lane blocks; the states `blocks·LANES ..` (fewer than `LANES`) are left to the
@@ -209,61 +245,20 @@ impl LaneLayout {
         })
     }
 
-    /// The soft backup of the whole lane blocks of states `s0 .. s0 + L·⌊vs.len()/L⌋`
-    /// (`L` = [`LANES`], `s0` a multiple of it): with `rewards` in lane order, writes
-    /// `π(a|s)` into `pol` (their rows, in lane order) and `log Σ_a exp Q(s,a)` into `vs`
-    /// exactly as the row-wise `soft_block` does, returning whether those values are finite
-    /// and how many states were done. The remaining `vs.len() mod L` states are the caller's.
-    pub(crate) fn soft_blocks(
-        &self,
-        s0: usize,
-        rewards: &[f64],
-        gamma: f64,
-        v_next: &[f64],
-        vs: &mut [f64],
-        pol: &mut [f64],
-    ) -> (bool, usize) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: as below, for AVX-512F.
-            return unsafe { self.soft_blocks_avx512(s0, rewards, gamma, v_next, vs, pol) };
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: `soft_blocks_avx2` only differs from the portable version by being
-            // compiled with AVX2 enabled; calling it is sound when the CPU supports AVX2,
-            // which was just checked at run time.
-            return unsafe { self.soft_blocks_avx2(s0, rewards, gamma, v_next, vs, pol) };
-        }
-        self.soft_blocks_portable(s0, rewards, gamma, v_next, vs, pol)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn soft_blocks_avx512(
-        &self,
-        s0: usize,
-        rewards: &[f64],
-        gamma: f64,
-        v_next: &[f64],
-        vs: &mut [f64],
-        pol: &mut [f64],
-    ) -> (bool, usize) {
-        self.soft_blocks_portable(s0, rewards, gamma, v_next, vs, pol)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn soft_blocks_avx2(
-        &self,
-        s0: usize,
-        rewards: &[f64],
-        gamma: f64,
-        v_next: &[f64],
-        vs: &mut [f64],
-        pol: &mut [f64],
-    ) -> (bool, usize) {
-        self.soft_blocks_portable(s0, rewards, gamma, v_next, vs, pol)
+    dispatched! {
+        /// The soft backup of the whole lane blocks of states `s0 .. s0 + L·⌊vs.len()/L⌋`
+        /// (`L` = [`LANES`], `s0` a multiple of it): with `rewards` in lane order, writes
+        /// `π(a|s)` into `pol` (their rows, in lane order) and `log Σ_a exp Q(s,a)` into `vs`
+        /// exactly as the row-wise `soft_block` does, returning whether those values are finite
+        /// and how many states were done. The remaining `vs.len() mod L` states are the caller's.
+        fn soft_blocks => soft_blocks_portable(
+            s0: usize,
+            rewards: &[f64],
+            gamma: f64,
+            v_next: &[f64],
+            vs: &mut [f64],
+            pol: &mut [f64],
+        ) -> (bool, usize)
     }
 
     #[inline(always)]
@@ -381,67 +376,22 @@ impl LaneLayout {
         (chk.iter().all(|&c| c == 0.0), blocks * LANES)
     }
 
-    /// The fused forward step of the whole lane blocks of states `s0 .. s0 + L·⌊(s1 − s0)/L⌋`
-    /// (`s0` a multiple of `L` = [`LANES`]), all per-row arrays in lane order:
-    /// `d(s') = Σ P(s'|s,a) w_prev(s,a)` over the incoming slots, then `ws[row] = d·π(row)` and
-    /// `os[row] += weight · ws[row]` for the rows of `s'` (`ws`, `os` start at the first row of
-    /// `s0`), exactly as the row-wise step. Returns the first state whose `d` is not finite,
-    /// and the number of states done.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn forward_blocks(
-        &self,
-        s0: usize,
-        s1: usize,
-        w_prev: &[f64],
-        pol_t: &[f64],
-        weight: f64,
-        ws: &mut [f64],
-        os: &mut [f64],
-    ) -> (Option<usize>, usize) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: as below, for AVX-512F.
-            return unsafe { self.forward_blocks_avx512(s0, s1, w_prev, pol_t, weight, ws, os) };
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: as in `soft_blocks`: the AVX2 build of the same code, called only after
-            // the run-time check that the CPU supports AVX2.
-            return unsafe { self.forward_blocks_avx2(s0, s1, w_prev, pol_t, weight, ws, os) };
-        }
-        self.forward_blocks_portable(s0, s1, w_prev, pol_t, weight, ws, os)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[allow(clippy::too_many_arguments)]
-    fn forward_blocks_avx512(
-        &self,
-        s0: usize,
-        s1: usize,
-        w_prev: &[f64],
-        pol_t: &[f64],
-        weight: f64,
-        ws: &mut [f64],
-        os: &mut [f64],
-    ) -> (Option<usize>, usize) {
-        self.forward_blocks_portable(s0, s1, w_prev, pol_t, weight, ws, os)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    fn forward_blocks_avx2(
-        &self,
-        s0: usize,
-        s1: usize,
-        w_prev: &[f64],
-        pol_t: &[f64],
-        weight: f64,
-        ws: &mut [f64],
-        os: &mut [f64],
-    ) -> (Option<usize>, usize) {
-        self.forward_blocks_portable(s0, s1, w_prev, pol_t, weight, ws, os)
+    dispatched! {
+        /// The fused forward step of the whole lane blocks of states `s0 .. s0 + L·⌊(s1 − s0)/L⌋`
+        /// (`s0` a multiple of `L` = [`LANES`]), all per-row arrays in lane order:
+        /// `d(s') = Σ P(s'|s,a) w_prev(s,a)` over the incoming slots, then `ws[row] = d·π(row)` and
+        /// `os[row] += weight · ws[row]` for the rows of `s'` (`ws`, `os` start at the first row of
+        /// `s0`), exactly as the row-wise step. Returns the first state whose `d` is not finite,
+        /// and the number of states done.
+        fn forward_blocks => forward_blocks_portable(
+            s0: usize,
+            s1: usize,
+            w_prev: &[f64],
+            pol_t: &[f64],
+            weight: f64,
+            ws: &mut [f64],
+            os: &mut [f64],
+        ) -> (Option<usize>, usize)
     }
 
     #[inline(always)]
