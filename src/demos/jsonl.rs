@@ -3,7 +3,7 @@
 //! One trajectory per line, `{"states": [s0, s1, ...], "actions": [a0, a1, ...]}`, with
 //! `len(states) == len(actions)` or `len(actions) + 1`. The first line may be a header
 //! `{"format": "apprentice.demos/1", ...metadata}`; its other members are kept as
-//! [`Metadata`](super::Metadata).
+//! [`Metadata`].
 //!
 //! Reading is strict, like the other readers of the crate: every problem is an
 //! [`Error::Format`] naming the 1-based line number and the field (and the array index where

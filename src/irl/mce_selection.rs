@@ -10,7 +10,7 @@
 //!
 //! **Procedure** ([`select_l2`]): trajectory `i` goes to fold `i mod K`. For each candidate
 //! `λ` and each fold `k`, fit on the other folds ([`MaxCausalEntropy::fit`]) and add the
-//! held-out log-likelihood [`MceModel::log_likelihood`] of fold `k` (`−∞` when a held-out
+//! held-out log-likelihood [`MceModel::log_likelihood`](super::mce::MceModel::log_likelihood) of fold `k` (`−∞` when a held-out
 //! action has probability 0, which happens when a small `λ` lets `θ` drive unvisited states'
 //! probabilities below the smallest double). The chosen `λ` has the largest total (ties: the
 //! first candidate in the given order); the returned fit is refitted

@@ -3,8 +3,8 @@
 //!
 //! **Discounted** ([`OccupancyMeasure`]): the state occupancy solves the flow equation
 //! `(I − γP_πᵀ) d_S = (1−γ) ρ`, i.e. `d_S = (1−γ)(I − γP_πᵀ)⁻¹ρ`, by
-//! [`solve_discounted`](crate::plan::linear::solve_discounted) on
-//! [`transpose`](crate::plan::linear::transpose)`(P_π)`; then `d(s,a) = d_S(s) π(a|s)`. Both are
+//! [`solve_discounted`] on
+//! [`transpose`]`(P_π)`; then `d(s,a) = d_S(s) π(a|s)`. Both are
 //! normalised (sum to 1); `x = d/(1−γ)` is the unnormalised occupancy. The residual of the solve
 //! is reported, and since `‖(I − γP_πᵀ)⁻¹‖₁ = ‖(I − γP_π)⁻¹‖∞ ≤ 1/(1−γ)`, the proven error is
 //! `‖d_S − d^π_S‖₁ ≤ ‖residual‖₁/(1−γ)` (plus a rounding allowance), reported as `l1_bound`; it

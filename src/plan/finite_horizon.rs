@@ -15,7 +15,7 @@
 //!
 //! Both are exact up to floating-point rounding; the reported `bound` is a proven allowance for
 //! that rounding (`Σ_t γ^t · slack_t`, with the per-backup slack of
-//! [`rounding_slack`](super::certificate::rounding_slack)). Cost: O(T · nnz) time, O(T · S)
+//! [`rounding_slack`]). Cost: O(T · nnz) time, O(T · S)
 //! memory for the values (plus O(T · rows) if Q-values are stored).
 //!
 //! ```

@@ -25,7 +25,7 @@
 //!   Accuracy ≈ 1e-12 relative, but slow beyond a few thousand rows.
 //!
 //! Whatever the backend, the reported bound never comes from the solver's tolerance: the
-//! returned `V` goes through [`certify`](super::certify) (MacQueen bounds of one Bellman sweep),
+//! returned `V` goes through [`certify`] (MacQueen bounds of one Bellman sweep),
 //! and the flow residual and the most negative entry of `x` are computed by us.
 //! Cost: interior point ≈ 10–15 iterations, each a sparse KKT factorisation (fill-in grows fast
 //! on random transition structure); simplex O(rows) pivots of O(S · rows) each in the worst
@@ -129,7 +129,7 @@ pub struct LinearProgramming {
 /// The LP answer with its evidence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LpOutcome {
-    /// Values from the primal LP, certified by [`certify`](super::certify); method `"lp"`,
+    /// Values from the primal LP, certified by [`certify`]; method `"lp"`,
     /// iterations = interior-point iterations of the primal (0 for microlp, which does not
     /// report them), termination [`Termination::Direct`].
     pub solution: Solution,

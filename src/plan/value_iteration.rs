@@ -14,7 +14,7 @@
 //!   For Gauss–Seidel with the span rule, the MacQueen bounds of one Jacobi sweep are checked
 //!   every few Gauss–Seidel sweeps.
 //!
-//! Whatever the rule, the returned bound comes from [`certify`](super::certify) at the returned
+//! Whatever the rule, the returned bound comes from [`certify`] at the returned
 //! values (intersected with the last sweep's bounds). Iterations are never capped silently:
 //! with `max_iterations` set, an early stop says [`Termination::MaxIterations`](super::Termination::MaxIterations) and reports the
 //! (valid, larger) bound. Cost: O(nnz) per sweep; Jacobi sweeps run in parallel for large models.
