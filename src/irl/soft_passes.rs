@@ -584,18 +584,23 @@ pub(crate) fn exp_nonpositive(xs: &mut [f64]) {
         let k = xc * std::f64::consts::LOG2_E + ROUND;
         let n = k - ROUND;
         let r = (xc - n * LN2_HI) - n * LN2_LO;
-        let mut p = 1.0 / 6_227_020_800.0;
-        p = p * r + 1.0 / 479_001_600.0;
-        p = p * r + 1.0 / 39_916_800.0;
-        p = p * r + 1.0 / 3_628_800.0;
-        p = p * r + 1.0 / 362_880.0;
-        p = p * r + 1.0 / 40_320.0;
-        p = p * r + 1.0 / 5_040.0;
-        p = p * r + 1.0 / 720.0;
-        p = p * r + 1.0 / 120.0;
-        p = p * r + 1.0 / 24.0;
-        p = p * r + 1.0 / 6.0;
-        p = p * r + 0.5;
+        let p = horner(
+            r,
+            &[
+                1.0 / 6_227_020_800.0,
+                1.0 / 479_001_600.0,
+                1.0 / 39_916_800.0,
+                1.0 / 3_628_800.0,
+                1.0 / 362_880.0,
+                1.0 / 40_320.0,
+                1.0 / 5_040.0,
+                1.0 / 720.0,
+                1.0 / 120.0,
+                1.0 / 24.0,
+                1.0 / 6.0,
+                0.5,
+            ],
+        );
         // e^r = 1 + (r + r² p): the small part summed first keeps the rounding at the end.
         let y = 1.0 + (p * r * r + r);
         // The low bits of k hold n (two's complement); n + 1023 in 1..=2046 is the exponent.
@@ -603,6 +608,15 @@ pub(crate) fn exp_nonpositive(xs: &mut [f64]) {
         let e = y * scale;
         *x = if v < EXP_UNDERFLOW { 0.0 } else { e };
     }
+}
+
+/// `c₀xⁿ⁻¹ + c₁xⁿ⁻² + … + cₙ₋₁` by Horner's rule, highest coefficient first (a fixed-size
+/// loop the compiler unrolls, so it vectorises inside the callers' element loops).
+#[inline(always)]
+fn horner<const N: usize>(x: f64, coefficients: &[f64; N]) -> f64 {
+    coefficients[1..]
+        .iter()
+        .fold(coefficients[0], |p, &c| p * x + c)
 }
 
 /// `ln x` for finite `x ≥ 1` (the sum of a log-sum-exp after max subtraction), branch-free so
@@ -625,15 +639,20 @@ pub(crate) fn ln_at_least_one(x: f64) -> f64 {
     let k = (k + high as i64) as f64;
     let s = (f - 1.0) / (f + 1.0);
     let z = s * s;
-    let mut r = 2.0 / 19.0;
-    r = r * z + 2.0 / 17.0;
-    r = r * z + 2.0 / 15.0;
-    r = r * z + 2.0 / 13.0;
-    r = r * z + 2.0 / 11.0;
-    r = r * z + 2.0 / 9.0;
-    r = r * z + 2.0 / 7.0;
-    r = r * z + 2.0 / 5.0;
-    r = r * z + 2.0 / 3.0;
+    let r = horner(
+        z,
+        &[
+            2.0 / 19.0,
+            2.0 / 17.0,
+            2.0 / 15.0,
+            2.0 / 13.0,
+            2.0 / 11.0,
+            2.0 / 9.0,
+            2.0 / 7.0,
+            2.0 / 5.0,
+            2.0 / 3.0,
+        ],
+    );
     // ln f = 2s + s·z·r, the small correction added to the leading term last.
     let ln_f = 2.0 * s + s * z * r;
     k * LN2_HI + (k * LN2_LO + ln_f)
