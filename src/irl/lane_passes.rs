@@ -182,9 +182,10 @@ impl LaneLayout {
             let cols = |a: usize| &ci[rp[off[s] + a] as usize..rp[off[s] + a + 1] as usize];
             (1..actions).all(|a| cols(a) == cols(0))
         });
-        let mut out_col = vec![0u32; blocks * actions * out_width * LANES];
-        let mut out_prob = vec![0.0; out_col.len()];
-        let mut shared_col = vec![0u32; blocks * out_width * LANES];
+        // One successor list per state when shared, else one per row.
+        let col_lists = if shared { 1 } else { actions };
+        let mut out_col = vec![0u32; blocks * col_lists * out_width * LANES];
+        let mut out_prob = vec![0.0; blocks * actions * out_width * LANES];
         let mut in_row = vec![0u32; blocks * in_width * LANES];
         let mut in_prob = vec![0.0; in_row.len()];
         for b in 0..blocks {
@@ -201,10 +202,11 @@ impl LaneLayout {
                         } else {
                             (ci[lo], 0.0)
                         };
-                        out_col[i] = c;
                         out_prob[i] = p;
-                        if a == 0 {
-                            shared_col[(b * out_width + k) * LANES + l] = c;
+                        if !shared {
+                            out_col[i] = c;
+                        } else if a == 0 {
+                            out_col[(b * out_width + k) * LANES + l] = c;
                         }
                     }
                 }
@@ -227,9 +229,6 @@ impl LaneLayout {
         // checked here so that soundness does not depend on it).
         assert!(out_col.iter().all(|&c| (c as usize) < n));
         assert!(in_row.iter().all(|&r| (r as usize) < mdp.n_rows()));
-        if shared {
-            out_col = shared_col;
-        }
         Some(LaneLayout {
             blocks,
             shared,
