@@ -32,14 +32,11 @@ use apprentice::demos::{empirical_initial, Demonstrations, Sampling};
 use apprentice::envs::{SlipperyFeatures, SlipperyGridworld};
 use apprentice::io;
 use apprentice::irl::mce::MaxCausalEntropy;
-use apprentice::irl::mce_selection::select_l2;
+use apprentice::irl::mce_selection::{select_l2, L2_GRID};
 use apprentice::irl::reward_model::RewardModel;
 use apprentice::mdp::Mdp;
 use apprentice::measure::expected_value_difference;
 use apprentice::plan::BackwardInduction;
-
-/// The λ grid of `--l2 cv`.
-const CV_CANDIDATES: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
 
 fn arg<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.iter()
@@ -95,7 +92,7 @@ fn main() {
         .unwrap_or_else(|| vec![16, 32, 64, 128]);
     let fit = !args.iter().any(|a| a == "--gradient-only");
     // `--l2 cv` chooses λ per instance by 4-fold cross-validation of the held-out likelihood
-    // (irl::mce_selection) among CV_CANDIDATES; a number fixes it.
+    // (irl::mce_selection) among mce_selection::L2_GRID; a number fixes it.
     let cross_validate = arg(&args, "--l2") == Some("cv");
     let l2: f64 = arg(&args, "--l2")
         .and_then(|v| v.parse().ok())
@@ -132,7 +129,7 @@ fn main() {
         if fit {
             let start = Instant::now();
             let out = if cross_validate {
-                let sel = select_l2(&settings, &mdp, &demos, &CV_CANDIDATES, 4).expect("selection");
+                let sel = select_l2(&settings, &mdp, &demos, &L2_GRID, 4).expect("selection");
                 eprintln!(
                     "n = {n}: held-out log-likelihood per λ {:?}: {:?} → λ = {}",
                     sel.candidates, sel.held_out, sel.l2

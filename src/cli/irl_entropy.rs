@@ -20,7 +20,7 @@ use std::time::Instant;
 use apprentice::io::{self, RewardFile};
 use apprentice::irl::maxent::{MaxEnt, PathModel};
 use apprentice::irl::mce::MaxCausalEntropy;
-use apprentice::irl::mce_selection::select_l2;
+use apprentice::irl::mce_selection::{select_l2, L2_GRID};
 use apprentice::irl::reward_model::RewardModel;
 use apprentice::mdp::NonStationaryPolicy;
 use apprentice::measure::{evd_of_policy, expected_value_difference, PolicyRef};
@@ -67,9 +67,6 @@ pub struct EntropyArgs {
     pub l2_folds: Option<usize>,
 }
 
-/// The λ grid of `--l2-folds`.
-const L2_CANDIDATES: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
-
 /// What a fit returns to the command.
 struct Fitted {
     theta: Vec<f64>,
@@ -114,7 +111,7 @@ fn fit(
             s.horizon = args.horizon;
             let out = match e.l2_folds {
                 Some(folds) => {
-                    let sel = select_l2(&s, mdp, demos, &L2_CANDIDATES, folds)?;
+                    let sel = select_l2(&s, mdp, demos, &L2_GRID, folds)?;
                     // −∞ (a held-out action of probability 0) is written as null.
                     let held: Vec<Option<f64>> = sel
                         .held_out

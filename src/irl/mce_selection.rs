@@ -40,6 +40,10 @@ use crate::demos::Demonstrations;
 use crate::error::{Error, Result};
 use crate::mdp::Mdp;
 
+/// A decade grid of λ from 1e-4 to 1, the default candidates of the command line
+/// (`apprentice irl mce --l2-folds K`) and of `cargo bench --bench mce_gradient -- --l2 cv`.
+pub const L2_GRID: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
+
 /// The answer of [`select_l2`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct L2Selection {
