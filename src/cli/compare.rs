@@ -107,7 +107,7 @@ pub fn run(args: CompareArgs, global: Global) -> Result<(), Failure> {
             continue;
         }
         let req = SolveRequest::new(method, tolerance);
-        let mut progress = ProgressLine::new(global.progress);
+        let mut progress = ProgressLine::new(global);
         match solve_with(&mdp, &req, &mut progress) {
             Ok(s) => {
                 let values = s.values.clone().unwrap_or_default();

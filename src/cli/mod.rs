@@ -26,9 +26,18 @@ use output::Failure;
 #[derive(Debug, Parser)]
 #[command(name = "apprentice", version, about)]
 pub struct Cli {
-    /// Silence progress output on stderr (errors are still reported).
+    /// Silence progress output and warnings on stderr (errors are still reported).
     #[arg(long, short, global = true)]
     pub quiet: bool,
+    /// Treat every warning (a fit stopped at its iteration limit, a chosen parameter at the edge
+    /// of its grid, a Markov chain too short for its estimate, ...) as an error: exit 1 with the
+    /// warning as the error line, and write no output file.
+    #[arg(long, global = true)]
+    pub strict: bool,
+    /// Report progress of long runs on stderr even when it is not a terminal: one line every few
+    /// seconds (on a terminal, progress is shown anyway unless `--quiet`).
+    #[arg(long, global = true, conflicts_with = "quiet")]
+    pub progress: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -58,10 +67,16 @@ pub enum Command {
 /// Shared switches passed to every subcommand.
 #[derive(Debug, Clone, Copy)]
 pub struct Global {
-    /// Show progress on stderr (only when it is a terminal and `--quiet` is off).
+    /// Show progress on stderr (when it is a terminal and `--quiet` is off, or with `--progress`).
     pub progress: bool,
-    /// `--quiet` was given (no reports on stderr).
+    /// Progress off a terminal was asked for (`--progress`): plain lines every few seconds
+    /// instead of a redrawn line.
+    pub progress_lines: bool,
+    /// `--quiet` was given (no reports or warnings on stderr).
     pub quiet: bool,
+    /// `--strict` was given: a warning is an error (see [`output::Warnings`]).
+    #[allow(dead_code)] // read through output::Warnings as commands adopt it
+    pub strict: bool,
 }
 
 fn install_panic_hook() {
@@ -92,9 +107,12 @@ pub fn run() -> i32 {
         panic!("panic requested by APPRENTICE_TEST_PANIC");
     }
     let cli = Cli::parse();
+    let terminal = output::stderr_is_terminal();
     let global = Global {
-        progress: !cli.quiet && output::stderr_is_terminal(),
+        progress: cli.progress || (!cli.quiet && terminal),
+        progress_lines: cli.progress && !terminal,
         quiet: cli.quiet,
+        strict: cli.strict,
     };
     let result: Result<(), Failure> = match cli.command {
         Command::Solve(a) => solve::run(a, global),

@@ -74,44 +74,68 @@ pub fn stderr_is_terminal() -> bool {
     std::io::stderr().is_terminal()
 }
 
-/// A progress line on stderr, redrawn at most every 200 ms (only when enabled).
+/// Progress on stderr: on a terminal one line redrawn at most every 200 ms; off a terminal (with
+/// `--progress`) one plain line every [`ProgressLine::LINE_PERIOD`]; nothing when disabled.
 pub struct ProgressLine {
     enabled: bool,
+    lines: bool,
     last: Option<Instant>,
     drawn: bool,
 }
 
 impl ProgressLine {
-    /// A progress line that draws only if `enabled`.
-    pub fn new(enabled: bool) -> Self {
+    /// How often a plain progress line is printed off a terminal.
+    pub const LINE_PERIOD: Duration = Duration::from_secs(5);
+
+    /// Progress as the global switches ask for it.
+    pub fn new(global: super::Global) -> Self {
         ProgressLine {
-            enabled,
+            enabled: global.progress,
+            lines: global.progress_lines,
             last: None,
             drawn: false,
         }
     }
 
-    /// Reports one iteration of `method`.
-    pub fn update(&mut self, method: &str, p: &Progress) {
-        if !self.enabled {
+    /// A free-form progress message (e.g. `round 3 of 40`) under the same rate limits.
+    pub fn message(&mut self, text: &str) {
+        if !self.due() {
             return;
         }
+        let mut e = std::io::stderr().lock();
+        if self.lines {
+            let _ = writeln!(e, "{text}");
+        } else {
+            self.drawn = true;
+            let _ = write!(e, "\r{text:72}");
+        }
+        let _ = e.flush();
+    }
+
+    fn due(&mut self) -> bool {
+        if !self.enabled {
+            return false;
+        }
+        let period = if self.lines {
+            Self::LINE_PERIOD
+        } else {
+            Duration::from_millis(200)
+        };
         let now = Instant::now();
-        if self
-            .last
-            .is_some_and(|t| now.duration_since(t) < Duration::from_millis(200))
-        {
-            return;
+        if self.last.is_some_and(|t| now.duration_since(t) < period) {
+            return false;
         }
         self.last = Some(now);
-        self.drawn = true;
-        let mut e = std::io::stderr().lock();
-        let _ = write!(
-            e,
-            "\r{method}: iteration {}, residual {:.3e}, bound {:.3e}   ",
+        true
+    }
+
+    /// Reports one iteration of `method`.
+    pub fn update(&mut self, method: &str, p: &Progress) {
+        let text = format!(
+            "{method}: iteration {}, residual {:.3e}, bound {:.3e}",
             p.iteration, p.residual, p.bound
         );
-        let _ = e.flush();
+        self.message(&text);
     }
 
     /// Clears the line if anything was drawn.
@@ -128,6 +152,82 @@ impl ProgressLine {
 impl Drop for ProgressLine {
     fn drop(&mut self) {
         self.finish();
+    }
+}
+
+/// Warnings of one command: conditions under which the result was still produced but may not be
+/// what the user wants (a fit stopped at its iteration limit, a cross-validated parameter at the
+/// edge of its grid, a Markov chain too short for its estimate).
+///
+/// The rule, the same for every command: each warning is printed at once on stderr as one line
+/// `warning: ...` (unless `--quiet`), recorded in the output file under `"warnings"` (a list of
+/// strings, empty when there were none), and under `--strict` turned into the command's error:
+/// [`Warnings::check`] is called before anything is written, so a strict run that warns exits 1
+/// with that line and leaves no file behind.
+#[derive(Debug, Default)]
+#[allow(dead_code)] // adopted command by command (issue 11); remove once every command uses it
+pub struct Warnings {
+    quiet: bool,
+    strict: bool,
+    list: Vec<String>,
+}
+
+#[allow(dead_code)]
+impl Warnings {
+    /// An empty list obeying `--quiet` and `--strict`.
+    pub fn new(global: super::Global) -> Self {
+        Warnings {
+            quiet: global.quiet,
+            strict: global.strict,
+            list: Vec::new(),
+        }
+    }
+
+    /// Records one warning (one line; line breaks are collapsed) and prints it unless quiet.
+    pub fn push(&mut self, message: impl Into<String>) {
+        let message = one_line(&message.into());
+        if !self.quiet && !self.strict {
+            eprintln!("warning: {message}");
+        }
+        self.list.push(message);
+    }
+
+    /// The warnings so far, in order.
+    pub fn as_slice(&self) -> &[String] {
+        &self.list
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// Under `--strict`, the first warning as a failure (call before writing any output).
+    pub fn check(&self) -> Result<(), Failure> {
+        match (self.strict, self.list.first()) {
+            (true, Some(first)) => {
+                let more = match self.list.len() {
+                    1 => String::new(),
+                    n => format!(
+                        " (and {} more warning{})",
+                        n - 1,
+                        if n == 2 { "" } else { "s" }
+                    ),
+                };
+                Err(Failure::msg(format!("{first}{more} [--strict]")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The warnings as a JSON array, for the output file's `"warnings"` key.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::Value::Array(
+            self.list
+                .iter()
+                .map(|w| serde_json::Value::String(w.clone()))
+                .collect(),
+        )
     }
 }
 

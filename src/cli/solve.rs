@@ -341,7 +341,7 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
             Backend::Microlp => LpBackend::Microlp,
         },
     };
-    let mut progress = ProgressLine::new(global.progress);
+    let mut progress = ProgressLine::new(global);
     let solution =
         solve_with(mdp, &req, &mut progress).map_err(|e| Failure::reading(&args.mdp, e))?;
     output::write_result(args.out.as_deref(), |w| io::write_solution(w, &solution))
