@@ -62,6 +62,10 @@ pub mod guide {
     pub mod formats {}
     #[doc = include_str!("../docs/navigation.md")]
     pub mod navigation {}
+    #[doc = include_str!("../docs/theory.md")]
+    pub mod theory {}
+    #[doc = include_str!("../docs/environments.md")]
+    pub mod environments {}
 }
 
 #[doc = include_str!("../README.md")]

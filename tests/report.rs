@@ -171,3 +171,534 @@ fn unknown_section_is_one_line_error() {
     assert!(err.contains("nonsense"), "{err}");
     assert!(!dir.join("index.md").exists());
 }
+
+// ---------------------------------------------------------------------------------------------
+// Dangling references: every document a file of the repository cites must be in the repository.
+
+/// Directories scanned (with `README.md` at the root) and the file kinds read in them.
+const SCAN_DIRS: [&str; 5] = ["src", "tests", "benches", "docs", "proofs"];
+const SCAN_EXTENSIONS: [&str; 4] = ["rs", "md", "py", "sh"];
+/// Output of `benches/peers/run.sh`, not documentation.
+const SKIP_DIRS: [&str; 1] = ["benches/peers/results"];
+/// Names of files the programs write (`apprentice report`: `index.md`, `results.json`, the SVG
+/// figures; `benches/peers/run.sh`: `LATEST.md`): a mention of one is not a reference.
+const GENERATED: [&str; 3] = ["index.md", "LATEST.md", "results.json"];
+/// The documents with numbered sections, each with its anchor prefix: in `docs/theory.md`,
+/// §1.4 has the anchor `<a id="s1-4">`; in `docs/environments.md`, §3 has `<a id="e3">`.
+const SECTIONED: [(&str, char); 3] = [
+    ("docs/theory.md", 's'),
+    ("docs/environments.md", 'e'),
+    ("docs/formats.md", 'f'),
+];
+/// Authors and works whose own sections may be cited (`Puterman 1994 §6.9`).
+const EXTERNAL: [&str; 12] = [
+    "Puterman",
+    "Nocedal",
+    "Wright",
+    "Higham",
+    "Knuth",
+    "Cesa-Bianchi",
+    "Shalev-Shwartz",
+    "Ng & Russell",
+    "Abbeel & Ng",
+    "ICML 2000",
+    "seed report",
+    "the paper",
+];
+
+/// How a line takes part in a paragraph: comment lines of one kind (`//!`, `///`, `//`, `#`)
+/// and Markdown prose lines continue a paragraph until a blank line or a change of kind; code
+/// lines, Markdown table rows and headings are paragraphs of their own.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum LineKind {
+    Inner,
+    Outer,
+    Comment,
+    Hash,
+    Prose,
+    Alone,
+}
+
+/// The kind of a line of a file with extension `ext`, and its text after the comment leader.
+fn line_kind<'a>(ext: &str, line: &'a str) -> (LineKind, &'a str) {
+    let t = line.trim_start();
+    match ext {
+        "rs" => {
+            if let Some(r) = t.strip_prefix("//!") {
+                (LineKind::Inner, r)
+            } else if let Some(r) = t.strip_prefix("///") {
+                (LineKind::Outer, r)
+            } else if let Some(r) = t.strip_prefix("//") {
+                (LineKind::Comment, r)
+            } else {
+                (LineKind::Alone, line)
+            }
+        }
+        "md" => {
+            if t.starts_with('|') || t.starts_with('#') {
+                (LineKind::Alone, line)
+            } else {
+                (LineKind::Prose, line)
+            }
+        }
+        _ => match t.strip_prefix('#') {
+            Some(r) => (LineKind::Hash, r),
+            None => (LineKind::Alone, line),
+        },
+    }
+}
+
+/// Byte offset just past the last occurrence of `needle` in `hay` that does not continue a
+/// word on its left.
+fn last_mention(hay: &str, needle: &str) -> Option<usize> {
+    hay.match_indices(needle)
+        .filter(|(i, _)| {
+            !hay[..*i]
+                .chars()
+                .next_back()
+                .is_some_and(|c| c.is_alphanumeric() || c == '_')
+        })
+        .map(|(i, m)| i + m.len())
+        .last()
+}
+
+/// The section number `1.4` (and a range end) after a `§` at the start of `s`, with the text
+/// after it; `None` when no digit follows.
+fn section_number(s: &str) -> Option<(String, Option<String>, &str)> {
+    fn number(s: &str) -> Option<(String, &str)> {
+        let mut end = 0;
+        let b = s.as_bytes();
+        while end < b.len() && b[end].is_ascii_digit() {
+            end += 1;
+        }
+        if end == 0 {
+            return None;
+        }
+        while end + 1 < b.len() && b[end] == b'.' && b[end + 1].is_ascii_digit() {
+            end += 1;
+            while end < b.len() && b[end].is_ascii_digit() {
+                end += 1;
+            }
+        }
+        Some((s[..end].to_string(), &s[end..]))
+    }
+    let (first, rest) = number(s.strip_prefix(' ').unwrap_or(s))?;
+    for dash in ["–", "-"] {
+        if let Some(r) = rest.strip_prefix(dash) {
+            if let Some((second, rest)) = number(r.strip_prefix('§').unwrap_or(r)) {
+                return Some((first, Some(second), rest));
+            }
+        }
+    }
+    Some((first, None, rest))
+}
+
+/// The sections of a sectioned document, from its explicit anchors.
+fn anchored_sections(text: &str, prefix: char) -> Vec<String> {
+    let key = format!("<a id=\"{prefix}");
+    text.match_indices(&key)
+        .filter_map(|(i, _)| {
+            let rest = &text[i + key.len()..];
+            let id = &rest[..rest.find('"')?];
+            (!id.is_empty() && id.chars().all(|c| c.is_ascii_digit() || c == '-'))
+                .then(|| id.replace('-', "."))
+        })
+        .collect()
+}
+
+/// What the checker knows about the repository: its root and the sections of each sectioned
+/// document.
+struct RefIndex {
+    root: PathBuf,
+    sections: Vec<(&'static str, Vec<String>)>,
+}
+
+impl RefIndex {
+    fn load(root: &Path) -> RefIndex {
+        let sections = SECTIONED
+            .iter()
+            .map(|&(doc, prefix)| {
+                let text = std::fs::read_to_string(root.join(doc)).unwrap_or_default();
+                (doc, anchored_sections(&text, prefix))
+            })
+            .collect();
+        RefIndex {
+            root: root.canonicalize().unwrap(),
+            sections,
+        }
+    }
+
+    /// Whether `target` names a file or directory of the repository, relative to the
+    /// directory of the mentioning file `rel` or to the root.
+    fn resolves(&self, rel: &str, target: &str) -> bool {
+        let base = Path::new(rel).parent().unwrap_or(Path::new(""));
+        [self.root.join(base).join(target), self.root.join(target)]
+            .iter()
+            .any(|p| p.canonicalize().is_ok_and(|c| c.starts_with(&self.root)))
+    }
+}
+
+/// The offenders of one file (`rel` relative to the root), each as `rel:line: text (why)`.
+///
+/// The rule, exactly:
+/// 1. *File mentions.* Every token naming a Markdown file (a path of letters, digits, `_`, `-`,
+///    `.`, `/` ending in `.md` and not continued by a letter or digit) must resolve to a file of the
+///    repository, relative to the mentioning file's directory or to the root; a path leaving
+///    the repository (such as `../shared/...`) fails. The short names of the sectioned
+///    documents (`theory.md` for `docs/theory.md`), names of generated files ([`GENERATED`])
+///    and parts of URLs are exempt.
+/// 2. *Links.* In Markdown files and Rust doc comments (`//!`, `///`), outside inline code,
+///    every link target `](TARGET)` that looks like a path (has a `.` or `/`, no `::`, no URL
+///    scheme, not a bare `#fragment`) must resolve the same way; a `#fragment` into a sectioned
+///    document must be one of its anchors.
+/// 3. *Sections.* Every `§` followed by a number (as in `docs/theory.md §1.4`, `§2.3–2.4`,
+///    `§1–§3`) names the
+///    document mentioned nearest before it in the same paragraph (see [`LineKind`]), among the
+///    sectioned documents ([`SECTIONED`], written `docs/theory.md` or `theory.md`) and the
+///    external works ([`EXTERNAL`]). A sectioned document must have the section (both ends of a
+///    range); an external work is not checked; a `§N of the paper` is external. Without either,
+///    a `§` inside `docs/theory.md` or `docs/environments.md` means that document; anywhere else
+///    it is an offender.
+fn reference_offenders(index: &RefIndex, rel: &str, text: &str) -> Vec<String> {
+    let ext = rel.rsplit('.').next().unwrap_or("");
+    let own = SECTIONED.iter().map(|s| s.0).find(|d| *d == rel);
+    let mut out = Vec::new();
+    let mut para = String::new();
+    let mut para_kind = LineKind::Alone;
+    for (i, line) in text.lines().enumerate() {
+        let mut bad = |why: String| out.push(format!("{rel}:{}: {} ({why})", i + 1, line.trim()));
+        let (kind, content) = line_kind(ext, line);
+        if kind == LineKind::Alone || kind != para_kind || content.trim().is_empty() {
+            para.clear();
+        }
+        para_kind = kind;
+
+        // 1. File mentions.
+        for (at, _) in line.match_indices(".md") {
+            let after = &line[at + 3..];
+            if after
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_alphanumeric() || c == '_')
+            {
+                continue;
+            }
+            let start = line[..at]
+                .rfind(|c: char| !(c.is_alphanumeric() || "_-./".contains(c)))
+                .map_or(0, |j| j + line[j..].chars().next().unwrap().len_utf8());
+            let token = &line[start..at + 3];
+            let stem = &line[start..at];
+            if !stem
+                .chars()
+                .next_back()
+                .is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '-')
+                || line[..start].ends_with(':')
+            {
+                continue;
+            }
+            let name = token.rsplit('/').next().unwrap();
+            let short = SECTIONED
+                .iter()
+                .any(|(d, _)| d.strip_prefix("docs/") == Some(token));
+            if !GENERATED.contains(&name) && !short && !index.resolves(rel, token) {
+                bad(format!("`{token}` is not a file of the repository"));
+            }
+        }
+
+        // 2. Links (prose and doc comments only, inline code removed).
+        if matches!(kind, LineKind::Prose | LineKind::Inner | LineKind::Outer) {
+            let prose: String = content
+                .split('`')
+                .enumerate()
+                .filter(|(j, _)| j % 2 == 0)
+                .map(|(_, s)| s)
+                .collect::<Vec<_>>()
+                .join(" ");
+            for (at, _) in prose.match_indices("](") {
+                let rest = &prose[at + 2..];
+                let target = rest[..rest.find([')', ' ']).unwrap_or(rest.len())]
+                    .trim_start_matches('<')
+                    .trim_end_matches('>');
+                let (path, fragment) = target.split_once('#').unwrap_or((target, ""));
+                let url = ["http:", "https:", "mailto:"]
+                    .iter()
+                    .any(|s| target.starts_with(s));
+                if url
+                    || path.is_empty()
+                    || path.contains("::")
+                    || !(path.contains('.') || path.contains('/'))
+                {
+                    continue;
+                }
+                let name = path.rsplit('/').next().unwrap();
+                if GENERATED.contains(&name) || name.ends_with(".svg") {
+                    continue;
+                }
+                if !index.resolves(rel, path) {
+                    bad(format!(
+                        "link target `{path}` is not a file of the repository"
+                    ));
+                    continue;
+                }
+                let sectioned = SECTIONED.iter().zip(&index.sections).find(|((doc, _), _)| {
+                    let file = doc.rsplit('/').next().unwrap();
+                    path == *doc || path.ends_with(&format!("/{file}")) || path == file
+                });
+                if let (Some(((_, prefix), (_, secs))), false) = (sectioned, fragment.is_empty()) {
+                    let ok = fragment
+                        .strip_prefix(*prefix)
+                        .is_some_and(|n| secs.contains(&n.replace('-', ".")));
+                    if !ok {
+                        bad(format!("anchor `#{fragment}` is not a section of `{path}`"));
+                    }
+                }
+            }
+        }
+
+        // 3. Section references.
+        let joined_start = para.len() + 1;
+        para.push(' ');
+        para.push_str(content);
+        for (at, _) in content.match_indices('§') {
+            let Some((first, second, after)) = section_number(&content[at + '§'.len_utf8()..])
+            else {
+                continue;
+            };
+            if after.starts_with(" of the paper") {
+                continue;
+            }
+            let context = &para[..joined_start + at];
+            let nearest = SECTIONED
+                .iter()
+                .filter_map(|&(d, _)| {
+                    let file = d.rsplit('/').next().unwrap();
+                    last_mention(context, file).map(|p| (p, Some(d)))
+                })
+                .chain(
+                    EXTERNAL
+                        .iter()
+                        .filter_map(|e| last_mention(context, e).map(|p| (p, None))),
+                )
+                .max_by_key(|(p, _)| *p);
+            let doc = match nearest {
+                Some((_, Some(d))) => d,
+                Some((_, None)) => continue,
+                None => match own {
+                    Some(d) if d != "docs/formats.md" => d,
+                    _ => {
+                        bad(format!("§{first} names no document"));
+                        continue;
+                    }
+                },
+            };
+            let secs = &index.sections.iter().find(|(d, _)| *d == doc).unwrap().1;
+            for n in std::iter::once(&first).chain(second.as_ref()) {
+                if !secs.contains(n) {
+                    bad(format!("{doc} has no §{n}"));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The files the reference check reads, relative to the root, sorted.
+fn scanned_files(root: &Path) -> Vec<String> {
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            let rel = p
+                .strip_prefix(root)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/");
+            if p.is_dir() {
+                if !SKIP_DIRS.contains(&rel.as_str()) {
+                    walk(root, &p, out);
+                }
+            } else if SCAN_EXTENSIONS
+                .iter()
+                .any(|x| rel.ends_with(&format!(".{x}")))
+            {
+                out.push(rel);
+            }
+        }
+    }
+    let mut out = vec!["README.md".to_string()];
+    for d in SCAN_DIRS {
+        walk(root, &root.join(d), &mut out);
+    }
+    out.sort();
+    out
+}
+
+/// No dangling reference anywhere (issue 18): every mention of a Markdown file, every link and
+/// every `§` of `src/`, `tests/`, `benches/`, `docs/`, `proofs/` and `README.md` resolves, by
+/// the rule of [`reference_offenders`]. The failure lists every offender as `file:line: text`.
+#[test]
+fn no_dangling_references() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let index = RefIndex::load(root);
+    for (doc, secs) in &index.sections {
+        if *doc != "docs/formats.md" {
+            assert!(
+                secs.len() > 5,
+                "{doc}: only {} anchored sections",
+                secs.len()
+            );
+        }
+    }
+    let files = scanned_files(root);
+    assert!(files.len() > 100, "only {} files scanned", files.len());
+    let offenders: Vec<String> = files
+        .iter()
+        .flat_map(|rel| {
+            let text = std::fs::read_to_string(root.join(rel)).unwrap();
+            reference_offenders(&index, rel, &text)
+        })
+        .collect();
+    assert!(
+        offenders.is_empty(),
+        "{} dangling references:\n{}",
+        offenders.len(),
+        offenders.join("\n")
+    );
+}
+
+/// The checker fails on each kind of dangling reference and accepts the allowed forms. Inputs
+/// are written by hand; the `§` and `.` of the inputs are escapes so that this file itself
+/// holds no such reference.
+#[test]
+fn reference_checker_flags_each_kind_of_dangling_reference() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let index = RefIndex::load(root);
+    let check = |rel: &str, text: &str| reference_offenders(&index, rel, text).len();
+    // Allowed.
+    assert_eq!(
+        check(
+            "src/a.rs",
+            "//! See docs/theory.md \u{a7}1.4 and \u{a7}2.5."
+        ),
+        0
+    );
+    assert_eq!(
+        check(
+            "src/a.rs",
+            "/// theory.md \u{a7}2.3\u{2013}2.4, then\n/// \u{a7}4.8."
+        ),
+        0
+    );
+    assert_eq!(
+        check("src/a.rs", "// docs/environments.md \u{a7}1\u{2013}\u{a7}3"),
+        0
+    );
+    assert_eq!(
+        check(
+            "src/a.rs",
+            "// Puterman 1994 \u{a7}6.9; \u{a7}5 of the paper"
+        ),
+        0
+    );
+    assert_eq!(check("docs/theory.md", "as in \u{a7}1.4"), 0);
+    assert_eq!(
+        check(
+            "docs/x.md",
+            "[t](theory.md#s1-4), [p](../proofs/README\x2emd)"
+        ),
+        0
+    );
+    assert_eq!(check("src/a.rs", "let d = dir.join(\"index\x2emd\");"), 0);
+    // Dangling.
+    assert_eq!(
+        check("src/a.rs", "// see \u{a7}1.4"),
+        1,
+        "no document named"
+    );
+    assert_eq!(
+        check("src/a.rs", "// THEORY \u{a7}1.4"),
+        1,
+        "a document outside the repository"
+    );
+    assert_eq!(
+        check("src/a.rs", "// docs/theory.md \u{a7}9.9"),
+        1,
+        "no such section"
+    );
+    assert_eq!(
+        check("src/a.rs", "// theory.md \u{a7}1.1\u{2013}1.99"),
+        1,
+        "range end"
+    );
+    assert_eq!(
+        check("src/a.rs", "// environments.md \u{a7}1.4"),
+        1,
+        "wrong document"
+    );
+    assert_eq!(
+        check("src/a.rs", "// docs/theory.md \u{a7}1.4\n\n// \u{a7}1.5"),
+        1,
+        "new paragraph"
+    );
+    assert_eq!(
+        check(
+            "src/a.rs",
+            "/// docs/theory.md \u{a7}1.4\nfn f() {} // \u{a7}1.5"
+        ),
+        1
+    );
+    assert_eq!(check("src/a.rs", "//! FORMATS\x2emd"), 1, "missing file");
+    assert_eq!(
+        check("docs/x.md", "see `../shared/FORMATS\x2emd`"),
+        1,
+        "outside the repository"
+    );
+    assert_eq!(
+        check("docs/x.md", "[f](../../x/README\x2emd)"),
+        1,
+        "link outside"
+    );
+    assert_eq!(
+        check("docs/x.md", "[t](theory.md#s9-9)"),
+        1,
+        "missing anchor"
+    );
+    assert_eq!(
+        check("src/a.rs", "/// [l](nowhere/file.txt)"),
+        1,
+        "missing link target"
+    );
+}
+
+/// Each anchor of a sectioned document sits right before the heading of the section it
+/// names (`<a id="s1-4"></a>` then a heading starting `### §1.4`), and no section is anchored
+/// twice: the anchors the checker trusts are the sections a reader sees.
+#[test]
+fn section_anchors_match_headings() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (doc, prefix) in [("docs/theory.md", 's'), ("docs/environments.md", 'e')] {
+        let text = std::fs::read_to_string(root.join(doc)).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let mut seen = Vec::new();
+        for (i, l) in lines.iter().enumerate() {
+            let key = format!("<a id=\"{prefix}");
+            let Some(rest) = l.strip_prefix(&key) else {
+                continue;
+            };
+            let id = &rest[..rest.find('"').unwrap()];
+            if !id.chars().all(|c| c.is_ascii_digit() || c == '-') {
+                continue;
+            }
+            let n = id.replace('-', ".");
+            let heading = lines.get(i + 1).copied().unwrap_or("");
+            let title = heading.trim_start_matches('#').trim_start();
+            assert!(
+                heading.starts_with('#') && title.starts_with(&format!("\u{a7}{n} ")),
+                "{doc}:{}: anchor {id} is followed by {heading:?}",
+                i + 1
+            );
+            assert!(!seen.contains(&n), "{doc}: section {n} anchored twice");
+            seen.push(n);
+        }
+        assert!(seen.len() >= 7, "{doc}: {} anchors", seen.len());
+    }
+}
