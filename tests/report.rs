@@ -602,7 +602,7 @@ fn reference_checker_flags_each_kind_of_dangling_reference() {
     assert_eq!(check("docs/theory.md", "as in \u{a7}1.4"), 0);
     assert_eq!(
         check(
-            "docs/x.md",
+            "docs/x\x2emd",
             "[t](theory.md#s1-4), [p](../proofs/README\x2emd)"
         ),
         0
@@ -648,17 +648,17 @@ fn reference_checker_flags_each_kind_of_dangling_reference() {
     );
     assert_eq!(check("src/a.rs", "//! FORMATS\x2emd"), 1, "missing file");
     assert_eq!(
-        check("docs/x.md", "see `../shared/FORMATS\x2emd`"),
+        check("docs/x\x2emd", "see `../shared/FORMATS\x2emd`"),
         1,
         "outside the repository"
     );
     assert_eq!(
-        check("docs/x.md", "[f](../../x/README\x2emd)"),
+        check("docs/x\x2emd", "[f](../../x/README\x2emd)"),
         1,
         "link outside"
     );
     assert_eq!(
-        check("docs/x.md", "[t](theory.md#s9-9)"),
+        check("docs/x\x2emd", "[t](theory.md#s9-9)"),
         1,
         "missing anchor"
     );
