@@ -654,8 +654,8 @@ fn reference_checker_flags_each_kind_of_dangling_reference() {
     );
     assert_eq!(
         check("docs/x\x2emd", "[f](../../x/README\x2emd)"),
-        1,
-        "link outside"
+        2,
+        "the mention and the link leave the repository"
     );
     assert_eq!(
         check("docs/x\x2emd", "[t](theory.md#s9-9)"),
@@ -670,7 +670,7 @@ fn reference_checker_flags_each_kind_of_dangling_reference() {
 }
 
 /// Each anchor of a sectioned document sits right before the heading of the section it
-/// names (`<a id="s1-4"></a>` then a heading starting `### §1.4`), and no section is anchored
+/// names (in docs/theory.md, `<a id="s1-4"></a>` then a heading starting `### §1.4`), and no section is anchored
 /// twice: the anchors the checker trusts are the sections a reader sees.
 #[test]
 fn section_anchors_match_headings() {
