@@ -139,7 +139,13 @@ fn expert_features(mdp: &Mdp, expert: &Expert) -> apprentice::Result<(Vec<f64>, 
 
 /// Runs the method; returns the reward document (without the EVD diagnostics) and the learned
 /// policy.
-fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(RewardFile, Policy)> {
+fn learn(
+    mdp: &Mdp,
+    args: &IrlArgs,
+    expert: &Expert,
+    global: Global,
+    w: &mut output::Warnings,
+) -> apprentice::Result<(RewardFile, Policy)> {
     let backend = match args.lp_backend {
         Backend::Clarabel => LpBackend::Clarabel,
         Backend::Microlp => LpBackend::Microlp,
@@ -230,7 +236,7 @@ fn learn(mdp: &Mdp, args: &IrlArgs, expert: &Expert) -> apprentice::Result<(Rewa
                 Expert::Demos(d) => Some(d),
                 Expert::Policy(_) => None,
             };
-            super::irl_bayes::learn(mdp, args, demos, &mut diag, &mut file)?
+            super::irl_bayes::learn(mdp, args, demos, &mut diag, &mut file, global, w)?
         }
     };
     file.method = match args.method {
@@ -282,8 +288,9 @@ pub fn run(args: IrlArgs, _global: Global) -> Result<(), Failure> {
         (None, None) => return Err(Failure::msg("give --demos or --policy")),
     };
     let start = Instant::now();
-    let (mut doc, learned) =
-        learn(mdp, &args, &expert).map_err(|e| Failure::reading(&args.mdp, e))?;
+    let mut warnings = output::Warnings::new(_global);
+    let (mut doc, learned) = learn(mdp, &args, &expert, _global, &mut warnings)
+        .map_err(|e| Failure::reading(&args.mdp, e))?;
     let seconds = start.elapsed().as_secs_f64();
     doc.policy_probs = Some(per_state(mdp, &learned));
     // Against the model's own (true) reward.
@@ -306,6 +313,9 @@ pub fn run(args: IrlArgs, _global: Global) -> Result<(), Failure> {
         }
     }
     doc.diagnostics.insert("seconds".into(), json!(seconds));
+    doc.diagnostics
+        .insert("warnings".into(), warnings.to_json());
+    warnings.check()?;
     output::write_result(args.out.as_deref(), |w| {
         io::write_reward(w, &doc).map_err(|e| Error::Io {
             context: "writing the reward".into(),

@@ -7,23 +7,35 @@
 //!   `--restarts` seeded starting points (K = 1) or EM restarts (K > 1). The written reward is
 //!   `θ·φ` of the intention with the largest prior; every intention is in the diagnostics.
 //! - `birl`: reward per state on the grid `(δℤ)^n ∩ [−R_max, R_max]^n` (`--step`, `--rmax`),
-//!   `--prior`, confidence α = `--beta`, `--samples` after `--burn-in`; the written reward is the
-//!   posterior mean.
+//!   `--prior`, confidence α = `--beta`, `--samples` after `--burn-in` on each of `--chains K`
+//!   chains (default 4, run in parallel); the written reward is the posterior mean over every
+//!   chain. Per state the file records the effective sample size (`ess`, Geyer's initial
+//!   monotone sequence over all chains), split-R̂ (`split_rhat`) and the Monte-Carlo standard
+//!   error of the mean (`mcse`); a warning (an error under `--strict`) is given when some R̂
+//!   exceeds 1.01 or some ESS is below 400 (MCSE above 5 % of the posterior standard
+//!   deviation). `--chain-out FILE` writes the draws (JSON Lines).
 //!
 //! The written policy is the optimal policy of the learned reward, so the reported EVD is that of
 //! THEORY §4.8.
 
+use std::io::Write;
+use std::path::PathBuf;
+
 use apprentice::demos::Demonstrations;
 use apprentice::io::RewardFile;
-use apprentice::irl::birl::{PolicyWalk, Prior};
+use apprentice::irl::birl::{PolicyWalk, PolicyWalkChains, Prior};
+use apprentice::irl::mcmc_diagnostics::{MCSE_FRACTION, MIN_ESS, RHAT_THRESHOLD};
 use apprentice::irl::mlirl::{trajectory_visits, Horizon, Mlirl};
 use apprentice::irl::mlirl_em::MlirlEm;
+use apprentice::optim::OptimTermination;
 use apprentice::plan::PolicyIteration;
 use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Map, Value};
 
 use super::irl::{IrlArgs, IrlMethod};
+use super::output::Warnings;
+use super::Global;
 
 /// Priors of `birl`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -71,9 +83,17 @@ pub struct BayesArgs {
     /// birl: a = b of the Beta prior (≥ 1).
     #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub prior_shape: f64,
-    /// Seed (birl chain; mlirl starting points).
+    /// Seed (birl chains: chain c uses stream c of the seeded generator; mlirl starting points).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// birl: independent chains K ≥ 1 (run in parallel), for split-R̂ and a pooled ESS; chain 0
+    /// starts at R = 0, the others at uniformly drawn interior grid points.
+    #[arg(long, default_value_t = 4)]
+    pub chains: usize,
+    /// birl: write every post-burn-in draw of every chain to FILE (JSON Lines,
+    /// `apprentice.chain/1`, docs/formats.md).
+    #[arg(long, value_name = "FILE")]
+    pub chain_out: Option<PathBuf>,
 }
 
 fn positive(name: &'static str, x: f64) -> apprentice::Result<()> {
@@ -99,13 +119,209 @@ fn greedy(mdp: &Mdp, rewards: Vec<f64>, fallback: Policy) -> apprentice::Result<
     }
 }
 
+/// JSON for a number that may be infinite (`null` then).
+fn finite_or_null(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+/// Writes the chains as JSON Lines (`apprentice.chain/1`, docs/formats.md): a header line, then
+/// one line per stored draw.
+fn write_chains(
+    w: &mut dyn Write,
+    out: &PolicyWalkChains,
+    walk: &PolicyWalk,
+) -> std::io::Result<()> {
+    let header = json!({
+        "format": "apprentice.chain/1",
+        "method": "birl",
+        "chains": out.chains.len(),
+        "states": out.mean.len(),
+        "burn_in": walk.burn_in,
+        "thin": walk.thin,
+        "draws_per_chain": out.chains.first().map_or(0, |c| c.samples.len()),
+        "grid_step": walk.step,
+        "r_max": walk.r_max,
+        "seed": walk.seed,
+    });
+    writeln!(w, "{header}")?;
+    for (c, chain) in out.chains.iter().enumerate() {
+        for (i, r) in chain.samples.iter().enumerate() {
+            writeln!(w, "{}", json!({"chain": c, "draw": i, "reward": r}))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs `birl`: the chains, their diagnostics and warnings, `--chain-out`.
+fn birl(
+    mdp: &Mdp,
+    args: &IrlArgs,
+    demos: &Demonstrations,
+    diag: &mut Map<String, Value>,
+    file: &mut RewardFile,
+    global: Global,
+    w: &mut Warnings,
+) -> apprentice::Result<Policy> {
+    let b = &args.bayes;
+    if b.chains == 0 {
+        return Err(Error::setting("--chains", "must be at least 1"));
+    }
+    let prior = match b.prior {
+        PriorKind::Uniform => Prior::Uniform,
+        PriorKind::Gaussian => Prior::Gaussian {
+            std_dev: b.prior_scale,
+        },
+        PriorKind::Laplace => Prior::Laplace {
+            scale: b.prior_scale,
+        },
+        PriorKind::Beta => Prior::Beta {
+            a: b.prior_shape,
+            b: b.prior_shape,
+        },
+    };
+    let walk = PolicyWalk::new()
+        .with_confidence(b.beta)
+        .with_r_max(args.rmax)
+        .with_step(b.step)
+        .with_prior(prior)
+        .with_samples(b.samples)
+        .with_burn_in(b.burn_in)
+        .with_seed(b.seed);
+    let n = mdp.n_states();
+    if !global.quiet {
+        eprintln!(
+            "birl: {} chain(s) of {} burn-in + {} sampled PolicyWalk steps on {n} states",
+            b.chains, b.burn_in, b.samples
+        );
+    }
+    let out = walk.run_chains_demos(&mdp.with_horizon(None)?, demos, b.chains)?;
+    let draws: usize = out.chains.iter().map(|c| c.samples.len()).sum();
+    let std: Vec<f64> = (0..n)
+        .map(|s| {
+            let var = out
+                .chains
+                .iter()
+                .flat_map(|c| c.samples.iter())
+                .map(|r| (r[s] - out.mean[s]).powi(2))
+                .sum::<f64>()
+                / draws as f64;
+            var.sqrt()
+        })
+        .collect();
+    let sum = |f: &dyn Fn(&apprentice::irl::birl::PolicyWalkOutcome) -> usize| -> usize {
+        out.chains.iter().map(f).sum()
+    };
+    let steps = sum(&|c| c.steps);
+    diag.insert("steps".into(), json!(steps));
+    diag.insert("chains".into(), json!(b.chains));
+    diag.insert(
+        "acceptance_rate".into(),
+        json!(sum(&|c| c.accepted) as f64 / steps as f64),
+    );
+    diag.insert(
+        "boundary_rejections".into(),
+        json!(sum(&|c| c.boundary_rejections)),
+    );
+    diag.insert(
+        "policy_iterations".into(),
+        json!(sum(&|c| c.policy_iterations)),
+    );
+    diag.insert("posterior_std".into(), json!(std));
+    diag.insert("prior".into(), json!(format!("{prior:?}")));
+    diag.insert("grid_step".into(), json!(b.step));
+    diag.insert("r_max".into(), json!(args.rmax));
+    diag.insert("confidence".into(), json!(b.beta));
+    diag.insert("rhat_threshold".into(), json!(RHAT_THRESHOLD));
+    diag.insert("min_ess".into(), json!(MIN_ESS));
+    match &out.diagnostics {
+        Some(d) => {
+            diag.insert(
+                "ess".into(),
+                Value::Array(d.iter().map(|x| finite_or_null(x.ess)).collect()),
+            );
+            diag.insert(
+                "split_rhat".into(),
+                Value::Array(d.iter().map(|x| finite_or_null(x.rhat)).collect()),
+            );
+            diag.insert(
+                "mcse".into(),
+                Value::Array(d.iter().map(|x| finite_or_null(x.mcse)).collect()),
+            );
+            // The worst state of each diagnostic (first on ties).
+            let worst_rhat = (0..n)
+                .max_by(|&x, &y| d[x].rhat.total_cmp(&d[y].rhat).then(y.cmp(&x)))
+                .expect("n ≥ 1");
+            let worst_ess = (0..n)
+                .min_by(|&x, &y| d[x].ess.total_cmp(&d[y].ess).then(x.cmp(&y)))
+                .expect("n ≥ 1");
+            let (rhat, ess) = (d[worst_rhat].rhat, d[worst_ess].ess);
+            diag.insert("split_rhat_max".into(), finite_or_null(rhat));
+            diag.insert("ess_min".into(), json!(ess));
+            let converged = rhat <= RHAT_THRESHOLD && ess >= MIN_ESS;
+            diag.insert(
+                "termination".into(),
+                json!(if converged {
+                    "converged"
+                } else {
+                    "not-converged"
+                }),
+            );
+            if rhat > RHAT_THRESHOLD {
+                w.push(format!(
+                    "birl: split-R̂ = {} at state {worst_rhat} exceeds {RHAT_THRESHOLD}: the chains (or the halves of a chain) disagree; run longer (--samples, --burn-in)",
+                    if rhat.is_finite() { format!("{rhat:.4}") } else { "∞".into() }
+                ));
+            }
+            if ess < MIN_ESS {
+                w.push(format!(
+                    "birl: effective sample size {ess:.1} at state {worst_ess} is below {MIN_ESS}, so the Monte-Carlo standard error of its posterior mean ({:.3e}) exceeds {MCSE_FRACTION} of its posterior standard deviation ({:.3e}); increase --samples or --chains",
+                    d[worst_ess].mcse, d[worst_ess].sd
+                ));
+            }
+        }
+        None => {
+            diag.insert("termination".into(), json!("not-converged"));
+            w.push(format!(
+                "birl: {} draws per chain are too few for convergence diagnostics (at least 4); increase --samples",
+                out.chains[0].samples.len()
+            ));
+        }
+    }
+    if let Some(path) = &b.chain_out {
+        // Under --strict a warning is the command's error: write nothing.
+        if w.check().is_ok() {
+            apprentice::io::write_output(path, |wr| {
+                write_chains(wr, &out, &walk).map_err(|e| Error::Io {
+                    context: format!("cannot write the chain to {}", path.display()),
+                    source: e,
+                })
+            })?;
+        }
+    }
+    file.state_rewards = Some(out.mean.clone());
+    let rows = mdp.expand_state_values(&out.mean);
+    greedy(
+        mdp,
+        rows,
+        Policy::Deterministic(out.chains[0].final_policy.clone()),
+    )
+}
+
 /// Runs `mlirl` or `birl`; fills the reward document and returns the policy to evaluate.
+/// Non-convergence (an MLIRL fit or restart at its iteration limit, EM without convergence, a
+/// BIRL chain whose diagnostics fail) is pushed to `w`.
 pub fn learn(
     mdp: &Mdp,
     args: &IrlArgs,
     demos: Option<&Demonstrations>,
     diag: &mut Map<String, Value>,
     file: &mut RewardFile,
+    global: Global,
+    w: &mut Warnings,
 ) -> apprentice::Result<Policy> {
     let b = &args.bayes;
     let demos = demos.ok_or_else(|| {
@@ -124,52 +340,7 @@ pub fn learn(
     positive("--step", b.step)?;
     positive("--rmax", args.rmax)?;
     if args.method == IrlMethod::Birl {
-        let prior = match b.prior {
-            PriorKind::Uniform => Prior::Uniform,
-            PriorKind::Gaussian => Prior::Gaussian {
-                std_dev: b.prior_scale,
-            },
-            PriorKind::Laplace => Prior::Laplace {
-                scale: b.prior_scale,
-            },
-            PriorKind::Beta => Prior::Beta {
-                a: b.prior_shape,
-                b: b.prior_shape,
-            },
-        };
-        let walk = PolicyWalk::new()
-            .with_confidence(b.beta)
-            .with_r_max(args.rmax)
-            .with_step(b.step)
-            .with_prior(prior)
-            .with_samples(b.samples)
-            .with_burn_in(b.burn_in)
-            .with_seed(b.seed);
-        let out = walk.run_demos(&mdp.with_horizon(None)?, demos)?;
-        let n = mdp.n_states();
-        let std: Vec<f64> = (0..n)
-            .map(|s| {
-                let var = out
-                    .samples
-                    .iter()
-                    .map(|r| (r[s] - out.mean[s]).powi(2))
-                    .sum::<f64>()
-                    / out.samples.len() as f64;
-                var.sqrt()
-            })
-            .collect();
-        diag.insert("steps".into(), json!(out.steps));
-        diag.insert("acceptance_rate".into(), json!(out.acceptance_rate));
-        diag.insert("boundary_rejections".into(), json!(out.boundary_rejections));
-        diag.insert("policy_iterations".into(), json!(out.policy_iterations));
-        diag.insert("posterior_std".into(), json!(std));
-        diag.insert("prior".into(), json!(format!("{prior:?}")));
-        diag.insert("grid_step".into(), json!(b.step));
-        diag.insert("r_max".into(), json!(args.rmax));
-        diag.insert("confidence".into(), json!(b.beta));
-        file.state_rewards = Some(out.mean.clone());
-        let rows = mdp.expand_state_values(&out.mean);
-        return greedy(mdp, rows, Policy::Deterministic(out.final_policy));
+        return birl(mdp, args, demos, diag, file, global, w);
     }
     let horizon = if b.discounted {
         if args.horizon.is_some() {
@@ -205,12 +376,25 @@ pub fn learn(
         ));
     }
     let (theta, rewards, fallback) = if b.intentions == 1 {
+        settings.check_restarts_memory(problem.features().1)?;
+        let limit = settings.optimiser.max_iterations;
+        if !global.quiet {
+            eprintln!(
+                "mlirl: {} L-BFGS run(s) of at most {limit} iterations each, horizon {}",
+                b.restarts,
+                problem
+                    .horizon()
+                    .map_or("discounted".to_string(), |t| t.to_string())
+            );
+        }
         let fit = settings.fit(mdp, &all)?;
         let best = &fit.runs[fit.best_run].maximum;
         diag.insert("iterations".into(), json!(best.iterations));
+        diag.insert("max_iterations".into(), json!(limit));
         diag.insert("evaluations".into(), json!(best.evaluations));
         diag.insert("gradient_norm".into(), json!(fit.gradient_norm));
         diag.insert("log_likelihood".into(), json!(fit.log_likelihood));
+        diag.insert("penalised_objective".into(), json!(fit.penalised_objective));
         diag.insert("termination".into(), json!(best.termination.as_str()));
         diag.insert(
             "restarts".into(),
@@ -219,13 +403,40 @@ pub fn learn(
                 .iter()
                 .map(|r| json!({
                     "start": r.start,
-                    "log_likelihood": r.maximum.value,
+                    "log_likelihood": r.log_likelihood,
+                    "penalised_objective": r.maximum.value,
                     "gradient_norm": r.maximum.gradient_norm,
                     "iterations": r.maximum.iterations,
                     "termination": r.maximum.termination.as_str(),
                 }))
                 .collect::<Vec<_>>()),
         );
+        let limited = |t: OptimTermination| {
+            matches!(
+                t,
+                OptimTermination::MaxIterations | OptimTermination::MaxEvaluations
+            )
+        };
+        if limited(best.termination) {
+            w.push(format!(
+                "mlirl: the best fit stopped at its {} limit ({} iterations) with gradient norm {:.3e}, not at the gradient tolerance",
+                if best.termination == OptimTermination::MaxIterations { "iteration" } else { "evaluation" },
+                best.iterations,
+                fit.gradient_norm
+            ));
+        }
+        let others = fit
+            .runs
+            .iter()
+            .enumerate()
+            .filter(|(i, r)| *i != fit.best_run && limited(r.maximum.termination))
+            .count();
+        if others > 0 {
+            w.push(format!(
+                "mlirl: {others} of the other {} restart(s) stopped at an iteration or evaluation limit",
+                fit.runs.len() - 1
+            ));
+        }
         let model = problem.model(&fit.theta)?;
         (fit.theta, fit.rewards, model.first_policy(mdp)?)
     } else {
@@ -234,12 +445,33 @@ pub fn learn(
             .with_seed(b.seed)
             .with_restarts(b.restarts)
             .with_max_iterations(args.iterations);
+        if !global.quiet {
+            eprintln!(
+                "mlirl: EM over {} intentions, {} restart(s) of at most {} EM iterations",
+                b.intentions, b.restarts, args.iterations
+            );
+        }
         let out = em.fit(mdp, &trajectories)?;
         let main = (0..b.intentions)
             .max_by(|&x, &y| out.priors[x].total_cmp(&out.priors[y]).then(y.cmp(&x)))
             .expect("K ≥ 1");
         diag.insert("iterations".into(), json!(out.iterations));
+        diag.insert("max_iterations".into(), json!(args.iterations));
         diag.insert("converged".into(), json!(out.converged));
+        diag.insert(
+            "termination".into(),
+            json!(if out.converged {
+                "converged"
+            } else {
+                "max-iterations"
+            }),
+        );
+        if !out.converged {
+            w.push(format!(
+                "mlirl: EM stopped at its limit of {} iterations (--max-iterations) before the log-likelihood stopped improving",
+                args.iterations
+            ));
+        }
         diag.insert("gradient_norm".into(), json!(out.gradient_norm));
         diag.insert("log_likelihood".into(), json!(out.log_likelihood));
         diag.insert(

@@ -250,6 +250,19 @@ pub struct PolicyWalkOutcome {
     pub trace: Vec<WalkStep>,
 }
 
+/// The answer of [`PolicyWalk::run_chains`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyWalkChains {
+    /// Every chain, in order (chain 0 is [`PolicyWalk::run`]'s).
+    pub chains: Vec<PolicyWalkOutcome>,
+    /// The posterior mean estimate: the average of the chains' means (all chains have the same
+    /// length, so this is the mean over every post-burn-in step of every chain).
+    pub mean: Vec<f64>,
+    /// Per state: ESS, split-R̂, MCSE, mean and sd of the stored draws of all chains
+    /// ([`crate::irl::mcmc_diagnostics`]); `None` when each chain stored fewer than 4 draws.
+    pub diagnostics: Option<Vec<super::mcmc_diagnostics::Diagnostics>>,
+}
+
 /// Counts of demonstrated pairs per model row, and their totals per state.
 struct PairCounts {
     rows: Vec<f64>,
@@ -451,10 +464,87 @@ impl PolicyWalk {
         Ok((ratio * (1.0 + 1e-12)).floor() as i64)
     }
 
-    /// Runs the chain on demonstration pairs `(state, action)`.
+    /// Refuses chains whose stored draws would exceed the memory budget
+    /// ([`crate::imitate::common::check_budget`]): `chains·⌈samples/thin⌉` vectors of `n`
+    /// rewards.
+    fn check_memory(&self, n: usize, chains: usize) -> Result<()> {
+        let kept = self.samples.div_ceil(self.thin.max(1));
+        crate::imitate::common::check_budget(
+            &format!(
+                "BIRL with {chains} chain(s) of {} samples (thin {}) on {n} states (chains·samples·(8·states + 24) bytes of stored draws)",
+                self.samples, self.thin
+            ),
+            crate::imitate::common::bytes_of(&[chains, kept, 8 * n + 24]),
+        )
+    }
+
+    /// Runs the chain on demonstration pairs `(state, action)` (chain 0 of
+    /// [`run_chains`](Self::run_chains): seed `seed`, stream 0, started at `R = 0`).
     pub fn run(&self, mdp: &Mdp, pairs: &[(usize, usize)]) -> Result<PolicyWalkOutcome> {
         let kmax = self.check(mdp)?;
+        self.check_memory(mdp.n_states(), 1)?;
         let counts = pair_counts(mdp, pairs)?;
+        self.run_chain(mdp, &counts, kmax, 0)
+    }
+
+    /// Runs `chains ≥ 1` independent chains, in parallel (rayon). Chain `c` draws from the
+    /// `ChaCha8` generator seeded with [`seed`](Self::seed) on stream `c`; chain 0 starts at
+    /// `R = 0` (so it is exactly [`run`](Self::run)), chain `c ≥ 1` at a grid point drawn
+    /// uniformly from the interior `|k| ≤ K − 1` of the grid by its own generator (over-dispersed
+    /// starts make split-R̂ informative; every prior here is positive on the interior). The
+    /// result is the same for any number of threads. Diagnostics per state
+    /// ([`crate::irl::mcmc_diagnostics`]) are computed on the stored draws (every post-burn-in
+    /// step when `thin = 1`) when each chain stored at least 4.
+    pub fn run_chains(
+        &self,
+        mdp: &Mdp,
+        pairs: &[(usize, usize)],
+        chains: usize,
+    ) -> Result<PolicyWalkChains> {
+        use rayon::prelude::*;
+        if chains == 0 {
+            return Err(Error::setting("chains", "must be at least 1"));
+        }
+        let kmax = self.check(mdp)?;
+        self.check_memory(mdp.n_states(), chains)?;
+        let counts = pair_counts(mdp, pairs)?;
+        let runs = (0..chains)
+            .into_par_iter()
+            .map(|c| self.run_chain(mdp, &counts, kmax, c))
+            .collect::<Result<Vec<_>>>()?;
+        let n = mdp.n_states();
+        let mean = (0..n)
+            .map(|s| runs.iter().map(|r| r.mean[s]).sum::<f64>() / chains as f64)
+            .collect();
+        let diagnostics = if runs[0].samples.len() >= 4 {
+            let mut out = Vec::with_capacity(n);
+            let mut columns: Vec<Vec<f64>> = vec![Vec::new(); chains];
+            for s in 0..n {
+                for (col, r) in columns.iter_mut().zip(&runs) {
+                    col.clear();
+                    col.extend(r.samples.iter().map(|x| x[s]));
+                }
+                let refs: Vec<&[f64]> = columns.iter().map(|c| c.as_slice()).collect();
+                out.push(super::mcmc_diagnostics::diagnose(&refs)?);
+            }
+            Some(out)
+        } else {
+            None
+        };
+        Ok(PolicyWalkChains {
+            chains: runs,
+            mean,
+            diagnostics,
+        })
+    }
+
+    fn run_chain(
+        &self,
+        mdp: &Mdp,
+        counts: &PairCounts,
+        kmax: i64,
+        chain: usize,
+    ) -> Result<PolicyWalkOutcome> {
         let n = mdp.n_states();
         let g = mdp.discount();
         let delta = self.step;
@@ -471,13 +561,15 @@ impl PolicyWalk {
                 .sum()
         };
 
-        // Start at R = 0: every policy is optimal and Q* = 0.
-        let mut cur = {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(chain as u64);
+        let mut cur = if chain == 0 || kmax < 2 {
+            // Start at R = 0: every policy is optimal and Q* = 0.
             let k = vec![0i64; n];
             let policy = vec![0u32; n];
             let values = vec![0.0; n];
             let q = vec![0.0; mdp.n_rows()];
-            let lp = log_prior(&k) + log_likelihood_from_q(mdp, &q, &counts, alpha);
+            let lp = log_prior(&k) + log_likelihood_from_q(mdp, &q, counts, alpha);
             Point {
                 k,
                 policy,
@@ -485,17 +577,32 @@ impl PolicyWalk {
                 q,
                 log_post: lp,
             }
+        } else {
+            // An over-dispersed start: a uniform interior grid point, solved by PI.
+            let k: Vec<i64> = (0..n)
+                .map(|_| rng.random_range(-(kmax - 1)..=kmax - 1))
+                .collect();
+            let m = mdp.with_state_rewards(&reward_of(&k))?;
+            let sol = pi_settings.solve(&m)?;
+            let q = q_from_v(&m, &sol.values);
+            let lp = log_prior(&k) + log_likelihood_from_q(mdp, &q, counts, alpha);
+            Point {
+                k,
+                policy: sol.policy,
+                values: sol.values,
+                q,
+                log_post: lp,
+            }
         };
         if !cur.log_post.is_finite() {
             return Err(Error::setting(
                 "prior",
-                "the prior density is zero at the starting reward R = 0",
+                format!("the prior density is zero at the starting reward of chain {chain}"),
             ));
         }
 
         let cache_columns = n <= COLUMN_CACHE_MAX_STATES;
         let mut columns: Vec<Option<Vec<f64>>> = vec![None; if cache_columns { n } else { 0 }];
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let total = self.burn_in + self.samples;
         let mut out = PolicyWalkOutcome {
             mean: vec![0.0; n],
@@ -592,7 +699,7 @@ impl PolicyWalk {
                         });
                     }
                     let lp_new =
-                        log_prior(&k_new) + log_likelihood_from_q(mdp, &q_new, &counts, alpha);
+                        log_prior(&k_new) + log_likelihood_from_q(mdp, &q_new, counts, alpha);
                     if lp_new.is_nan() {
                         return Err(Error::NonFinite {
                             context: format!("PolicyWalk log posterior at step {step}"),
@@ -661,6 +768,18 @@ impl PolicyWalk {
     pub fn run_demos(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<PolicyWalkOutcome> {
         demos.validate(mdp)?;
         self.run(mdp, &demonstration_pairs(demos))
+    }
+
+    /// [`run_chains`](Self::run_chains) on the pairs of demonstrations (validated against the
+    /// model).
+    pub fn run_chains_demos(
+        &self,
+        mdp: &Mdp,
+        demos: &Demonstrations,
+        chains: usize,
+    ) -> Result<PolicyWalkChains> {
+        demos.validate(mdp)?;
+        self.run_chains(mdp, &demonstration_pairs(demos), chains)
     }
 }
 

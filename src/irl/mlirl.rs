@@ -231,8 +231,11 @@ impl Default for Mlirl {
 pub struct MlirlRun {
     /// The starting point.
     pub start: Vec<f64>,
-    /// The optimiser's answer (`x` = θ, `value` = L(θ)).
+    /// The optimiser's answer (`x` = θ, `value` = the penalised objective
+    /// `L(θ) − (λ/2)‖θ‖²`, which is `L(θ)` when `λ = 0`).
     pub maximum: Maximum,
+    /// `L(θ)` itself (unpenalised) at the run's final θ.
+    pub log_likelihood: f64,
 }
 
 /// The answer of [`Mlirl::fit`].
@@ -240,8 +243,11 @@ pub struct MlirlRun {
 pub struct MlirlOutcome {
     /// The best `θ` over all runs.
     pub theta: Vec<f64>,
-    /// `L(θ)`.
+    /// `L(θ)` (unpenalised).
     pub log_likelihood: f64,
+    /// `L(θ) − (λ/2)‖θ‖²`, the objective the runs maximised (equal to `log_likelihood` when
+    /// `λ = 0`); the best run is the one with the largest.
+    pub penalised_objective: f64,
     /// `‖∇(L − (λ/2)‖θ‖²)‖₂`, the norm the optimiser stopped on (`‖∇L‖₂` when `λ = 0`).
     pub gradient_norm: f64,
     /// The learned per-row reward `θ·φ(s,a)`.
@@ -737,6 +743,15 @@ impl Mlirl {
             }),
         };
         check_visits(mdp, visits, horizon)?;
+        let steps = horizon.unwrap_or(1);
+        crate::imitate::common::check_budget(
+            &format!(
+                "MLIRL with horizon {steps} on {} states and {} state-action rows (horizon·(3·rows + states)·8 bytes of Q_t, log π_t, V_t and visit weights per evaluation)",
+                mdp.n_states(),
+                mdp.n_rows()
+            ),
+            crate::imitate::common::bytes_of(&[steps, 3 * mdp.n_rows() + mdp.n_states(), 8]),
+        )?;
         let (phi, k) = row_features(mdp, self.features.as_ref())?;
         if let Some(init) = &self.initial {
             if init.len() != k {
@@ -759,6 +774,18 @@ impl Mlirl {
         })
     }
 
+    /// Refuses a number of restarts whose starting points and results (`restarts·(2k·8 + 128)`
+    /// bytes) exceed the memory budget.
+    pub fn check_restarts_memory(&self, k: usize) -> Result<()> {
+        crate::imitate::common::check_budget(
+            &format!(
+                "MLIRL --restarts {} with {k} reward parameters (restarts·(16·parameters + 128) bytes of starting points and results)",
+                self.restarts
+            ),
+            crate::imitate::common::bytes_of(&[self.restarts, 16 * k + 128]),
+        )
+    }
+
     /// The starting points: `initial` (or 0) and `restarts − 1` seeded uniform draws.
     pub fn starts(&self, k: usize) -> Vec<Vec<f64>> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
@@ -774,10 +801,14 @@ impl Mlirl {
     }
 
     /// Maximises `L(θ) − (λ/2)‖θ‖²` over the visits from every starting point; keeps the best.
-    /// The runs' `maximum.value` is that penalised objective; the outcome's `log_likelihood` is
-    /// `L` itself at the returned θ.
+    /// The runs' `maximum.value` and the outcome's `penalised_objective` are that penalised
+    /// objective; `log_likelihood` (of the runs and of the outcome) is `L` itself.
+    ///
+    /// Memory: refuses `restarts` whose runs would exceed the memory budget
+    /// ([`crate::imitate::common::check_budget`]) before any run.
     pub fn fit(&self, mdp: &Mdp, visits: &[Visit]) -> Result<MlirlOutcome> {
         let problem = self.problem(mdp, visits)?;
+        self.check_restarts_memory(problem.k)?;
         let mut runs = Vec::new();
         for start in self.starts(problem.k) {
             let maximum = self.optimiser.maximise(
@@ -788,7 +819,12 @@ impl Mlirl {
                 },
                 start.clone(),
             )?;
-            runs.push(MlirlRun { start, maximum });
+            let log_likelihood = maximum.value + 0.5 * self.l2 * dot(&maximum.x, &maximum.x);
+            runs.push(MlirlRun {
+                start,
+                maximum,
+                log_likelihood,
+            });
         }
         let best_run = (0..runs.len())
             .max_by(|&a, &b| {
@@ -802,7 +838,8 @@ impl Mlirl {
         let best = &runs[best_run].maximum;
         Ok(MlirlOutcome {
             theta: best.x.clone(),
-            log_likelihood: best.value + 0.5 * self.l2 * dot(&best.x, &best.x),
+            log_likelihood: runs[best_run].log_likelihood,
+            penalised_objective: best.value,
             gradient_norm: best.gradient_norm,
             rewards: problem.rewards(&best.x),
             best_run,

@@ -10,7 +10,8 @@
 //! - [`mce`]: maximum-causal-entropy IRL (Ziebart et al. 2010), the soft Bellman dual.
 //! - [`reward_model`]: their reward parameterisations (`soft_passes`: their shared log-space
 //!   passes, crate-internal).
-//! - [`birl`]: Bayesian IRL (Ramachandran & Amir 2007) with PolicyWalk.
+//! - [`birl`]: Bayesian IRL (Ramachandran & Amir 2007) with PolicyWalk; [`mcmc_diagnostics`]:
+//!   effective sample size, split-R̂ and Monte-Carlo standard errors of its chains.
 //! - [`mlirl`], [`mlirl_em`]: maximum-likelihood IRL (Babeş-Vroman et al. 2011) and its EM
 //!   over several intentions.
 
@@ -21,6 +22,7 @@ pub(crate) mod lane_passes;
 pub mod maxent;
 pub mod mce;
 pub mod mce_selection;
+pub mod mcmc_diagnostics;
 pub mod mlirl;
 pub mod mlirl_em;
 pub mod mwal;
