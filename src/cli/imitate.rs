@@ -1,14 +1,21 @@
 //! `apprentice imitate bc|forward|smile|searn|dagger|aggrevate --mdp MDP --horizon T
-//! [--expert SOLUTION] [--iterations N] [--beta SCHEDULE] [--episodes M] [--seed S] --out
+//! [--expert SOLUTION] [--max-iterations N] [--beta SCHEDULE] [--episodes M] [--seed S] --out
 //! SOLUTION`: imitation learning on a known finite-horizon model (THEORY §2).
 //!
 //! The model's costs are its negated rewards (in `[0, 1]`, discount 1). The expert defaults to
 //! the model's optimal finite-horizon policy (backward induction on the costs); `--expert`
 //! takes a solution document instead (deterministic `policy`, stationary or non-stationary
 //! `policy_probs`). Data are exact unless `--episodes M` asks for `M` seeded trajectories per
-//! iteration. J(π̂), J(π*) and the terms of the algorithm's bound go to stderr (unless
-//! `--quiet`); the learned policy is written as a solution document — non-stationary
-//! `policy_probs` for Forward Training, stationary `policy_probs` otherwise. DAgger and
+//! iteration. What will run is said on stderr at the start, progress per round is shown with
+//! `--progress` (or on a terminal), and J(π̂), J(π*) and the terms of the algorithm's bound go
+//! to stderr (unless `--quiet`) and into the output file under `imitation` (docs/formats.md),
+//! with `warnings`. The learned policy is written as a solution document — non-stationary
+//! `policy_probs` for Forward Training, stationary `policy_probs` otherwise, and `policy` (one
+//! action per state) only when that policy is deterministic. `labels` counts the expert's
+//! answers the run used: sampled labels, or for exact data one per (round, step, state) of
+//! positive probability where the exact loss read the expert. The `bound` of DAgger and
+//! AggreVaTe bounds the iterates' mixture (`bound_on: "mixture_cost"`), that of BC and Forward
+//! Training the written policy (`bound_on: "cost"`). DAgger and
 //! AggreVaTe write their `output()`: the best on validation among the played iterates
 //! `π̂_1..π̂_N` and the final decision `π̂_{N+1}` (trained on all `N` rounds; validation is the
 //! exact `J` for exact data, `100` sampled episodes per candidate otherwise); the printed
@@ -30,6 +37,7 @@ use apprentice::mdp::NonStationaryPolicy;
 use apprentice::plan::finite_horizon::BackwardInduction;
 use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
+use serde_json::json;
 
 use super::output::{self, Failure};
 use super::Global;
@@ -68,8 +76,9 @@ pub struct ImitateArgs {
     /// Expert policy (apprentice.solution/1) [default: optimal finite-horizon policy].
     #[arg(long)]
     pub expert: Option<PathBuf>,
-    /// Iterations N (smile, searn, dagger, aggrevate).
-    #[arg(long, default_value_t = 10)]
+    /// Iterations (rounds) N of smile, searn, dagger and aggrevate: they run exactly N rounds
+    /// (no early stop), so this is also their limit (alias: --iterations).
+    #[arg(long = "max-iterations", alias = "iterations", default_value_t = 10)]
     pub iterations: usize,
     /// β schedule (see the module docs) [default: first (dagger), 0 (aggrevate), 0.1 (smile,
     /// searn)].
@@ -202,20 +211,34 @@ fn rows(mdp: &Mdp, p: &Policy) -> Vec<Vec<f64>> {
 /// What a run reports: the policy to write, J(π̂), J(π*) and the bound's terms.
 struct Report {
     probs: PolicyProbs,
-    greedy: Option<Vec<u32>>,
+    /// The policy as one action per state, only when `probs` is deterministic (a point mass at
+    /// every state): otherwise a list of actions would describe another policy.
+    deterministic: Option<Vec<u32>>,
     cost: f64,
     expert_cost: f64,
     terms: Vec<(&'static str, f64)>,
+    /// What the `bound` term bounds: `"cost"` (the written policy's J) or `"mixture_cost"`
+    /// (the uniform mixture of the iterates).
+    bound_on: Option<&'static str>,
+}
+
+/// The action of every state when each row is a point mass (exactly 1 on one action).
+fn point_masses(probs: &[Vec<f64>]) -> Option<Vec<u32>> {
+    probs
+        .iter()
+        .map(|r| {
+            let ones: Vec<usize> = (0..r.len()).filter(|&a| r[a] == 1.0).collect();
+            (ones.len() == 1 && r.iter().filter(|&&x| x != 0.0).count() == 1)
+                .then(|| ones[0] as u32)
+        })
+        .collect()
 }
 
 fn stationary(mdp: &Mdp, p: &ObservationPolicy) -> (PolicyProbs, Option<Vec<u32>>) {
     let lifted = p.lift();
     let probs = rows(mdp, &lifted);
-    let greedy = probs
-        .iter()
-        .map(|r| apprentice::mdp::policy::argmax(r) as u32)
-        .collect();
-    (PolicyProbs::Stationary(probs), Some(greedy))
+    let deterministic = point_masses(&probs);
+    (PolicyProbs::Stationary(probs), deterministic)
 }
 
 /// The report of a method with a stationary output policy.
@@ -226,13 +249,14 @@ fn stationary_report(
     expert_cost: f64,
     terms: Vec<(&'static str, f64)>,
 ) -> Report {
-    let (probs, greedy) = stationary(mdp, policy);
+    let (probs, deterministic) = stationary(mdp, policy);
     Report {
         probs,
-        greedy,
+        deterministic,
         cost,
         expert_cost,
         terms,
+        bound_on: None,
     }
 }
 
@@ -240,6 +264,7 @@ fn learn(
     args: &ImitateArgs,
     problem: &ImitationProblem,
     expert: &dyn Expert,
+    progress: &mut dyn FnMut(usize, usize),
 ) -> apprentice::Result<Report> {
     let mdp = problem.mdp();
     let data = match args.episodes {
@@ -266,18 +291,21 @@ fn learn(
             let out = BehaviourCloning::new(TabularClassifier::majority())
                 .with_data(data)
                 .fit(problem, expert)?;
-            stationary_report(
-                mdp,
-                &out.policy,
-                out.cost,
-                out.expert_cost,
-                vec![
-                    ("epsilon", out.epsilon),
-                    ("refined_bound", out.refined_bound),
-                    ("bound", out.bound),
-                    ("labels", out.labels as f64),
-                ],
-            )
+            Report {
+                bound_on: Some("cost"),
+                ..stationary_report(
+                    mdp,
+                    &out.policy,
+                    out.cost,
+                    out.expert_cost,
+                    vec![
+                        ("epsilon", out.epsilon),
+                        ("refined_bound", out.refined_bound),
+                        ("bound", out.bound),
+                        ("labels", out.expert_queries as f64),
+                    ],
+                )
+            }
         }
         ImitateMethod::Forward => {
             let out = ForwardTraining::new(TabularClassifier::majority())
@@ -286,15 +314,16 @@ fn learn(
             let probs = out.policy.steps.iter().map(|p| rows(mdp, p)).collect();
             Report {
                 probs: PolicyProbs::NonStationary(probs),
-                greedy: None,
+                deterministic: None,
                 cost: out.cost,
                 expert_cost: out.expert_cost,
                 terms: vec![
                     ("epsilon", out.epsilon),
                     ("u", out.u),
                     ("bound", out.bound),
-                    ("labels", out.labels as f64),
+                    ("labels", out.expert_queries as f64),
                 ],
+                bound_on: Some("cost"),
             }
         }
         ImitateMethod::Smile => {
@@ -304,7 +333,7 @@ fn learn(
                 classifier: TabularClassifier::majority(),
                 data,
             }
-            .fit(problem, expert)?;
+            .fit_with_progress(problem, expert, progress)?;
             stationary_report(
                 mdp,
                 &out.policy,
@@ -316,7 +345,7 @@ fn learn(
                         "mixture_cost",
                         *out.mixture_costs.last().unwrap_or(&f64::NAN),
                     ),
-                    ("labels", out.labels as f64),
+                    ("labels", out.expert_queries as f64),
                 ],
             )
         }
@@ -327,7 +356,7 @@ fn learn(
                 data,
                 ..Default::default()
             }
-            .fit(problem, expert)?;
+            .fit_with_progress(problem, expert, progress)?;
             stationary_report(
                 mdp,
                 &out.policy,
@@ -351,23 +380,27 @@ fn learn(
                 data,
                 ..Default::default()
             }
-            .run(problem, expert, learner.as_mut())?;
+            .run_with_progress(problem, expert, learner.as_mut(), progress)?;
             let (policy, cost) = out.output();
-            stationary_report(
-                mdp,
-                policy,
-                cost,
-                out.expert_cost,
-                vec![
-                    ("mixture_cost", out.mixture_cost),
-                    ("epsilon_n", out.epsilon_n),
-                    ("regret", out.regret),
-                    ("mixing_term", out.mixing_term),
-                    ("u", out.u),
-                    ("bound", out.bound),
-                    ("labels", out.labels as f64),
-                ],
-            )
+            Report {
+                bound_on: Some("mixture_cost"),
+                ..stationary_report(
+                    mdp,
+                    policy,
+                    cost,
+                    out.expert_cost,
+                    vec![
+                        ("mixture_cost", out.mixture_cost),
+                        ("epsilon_n", out.epsilon_n),
+                        ("regret", out.regret),
+                        ("online_regret", out.online_regret),
+                        ("mixing_term", out.mixing_term),
+                        ("u", out.u),
+                        ("bound", out.bound),
+                        ("labels", out.expert_queries as f64),
+                    ],
+                )
+            }
         }
         ImitateMethod::Aggrevate => {
             let mut learner = aggregation_learner(args.learner, problem.horizon() as f64)?;
@@ -377,22 +410,26 @@ fn learn(
                 data,
                 ..Default::default()
             }
-            .run(problem, expert, learner.as_mut())?;
+            .run_with_progress(problem, expert, learner.as_mut(), progress)?;
             let (policy, cost) = out.output();
-            stationary_report(
-                mdp,
-                policy,
-                cost,
-                out.expert_cost,
-                vec![
-                    ("mixture_cost", out.mixture_cost),
-                    ("epsilon_class", out.epsilon_class),
-                    ("epsilon_regret", out.epsilon_regret),
-                    ("mixing_term", out.mixing_term),
-                    ("bound", out.bound),
-                    ("rollouts", out.rollouts as f64),
-                ],
-            )
+            Report {
+                bound_on: Some("mixture_cost"),
+                ..stationary_report(
+                    mdp,
+                    policy,
+                    cost,
+                    out.expert_cost,
+                    vec![
+                        ("mixture_cost", out.mixture_cost),
+                        ("epsilon_class", out.epsilon_class),
+                        ("epsilon_regret", out.epsilon_regret),
+                        ("online_regret", out.online_regret),
+                        ("mixing_term", out.mixing_term),
+                        ("bound", out.bound),
+                        ("rollouts", out.rollouts as f64),
+                    ],
+                )
+            }
         }
     })
 }
@@ -403,7 +440,7 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         return Err(Failure::msg("--horizon must be at least 1"));
     }
     if args.iterations == 0 {
-        return Err(Failure::msg("--iterations must be at least 1"));
+        return Err(Failure::msg("--max-iterations must be at least 1"));
     }
     if args.episodes == Some(0) {
         return Err(Failure::msg("--episodes must be at least 1"));
@@ -439,17 +476,47 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         ),
     };
     let expert_path = args.expert.clone().unwrap_or_else(|| args.mdp.clone());
+    let method = match args.method {
+        ImitateMethod::Bc => "bc",
+        ImitateMethod::Forward => "forward",
+        ImitateMethod::Smile => "smile",
+        ImitateMethod::Searn => "searn",
+        ImitateMethod::Dagger => "dagger",
+        ImitateMethod::Aggrevate => "aggrevate",
+    };
+    let iterative = !matches!(args.method, ImitateMethod::Bc | ImitateMethod::Forward);
+    let data = match args.episodes {
+        Some(m) => format!("{m} sampled episodes per round"),
+        None => "exact data".to_string(),
+    };
+    if !global.quiet {
+        if iterative {
+            eprintln!(
+                "{method}: {} rounds, {data}, horizon {horizon}, {} states",
+                args.iterations,
+                mdp.n_states()
+            );
+        } else {
+            eprintln!(
+                "{method}: {data}, horizon {horizon}, {} states",
+                mdp.n_states()
+            );
+        }
+    }
+    let mut line = output::ProgressLine::new(global);
+    let mut progress = |i: usize, n: usize| line.message(&format!("{method}: round {i} of {n}"));
     let report = match &expert_policy {
         ExpertPolicy::Stationary(p) => {
             let e = policy_expert(mdp, p).map_err(|e| Failure::reading(&expert_path, e))?;
-            learn(&args, &problem, &e)
+            learn(&args, &problem, &e, &mut progress)
         }
         ExpertPolicy::NonStationary(p) => {
             let e = non_stationary_expert(mdp, p).map_err(|e| Failure::reading(&expert_path, e))?;
-            learn(&args, &problem, &e)
+            learn(&args, &problem, &e, &mut progress)
         }
     }
     .map_err(|e| Failure::reading(&expert_path, e))?;
+    line.finish();
     if !global.quiet {
         let terms: Vec<String> = report
             .terms
@@ -463,18 +530,63 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
             terms.join(", ")
         );
     }
-    let method = match args.method {
-        ImitateMethod::Bc => "bc",
-        ImitateMethod::Forward => "forward",
-        ImitateMethod::Smile => "smile",
-        ImitateMethod::Searn => "searn",
-        ImitateMethod::Dagger => "dagger",
-        ImitateMethod::Aggrevate => "aggrevate",
-    };
+    let mut warnings = output::Warnings::new(global);
+    let bound = report
+        .terms
+        .iter()
+        .find(|(k, _)| *k == "bound")
+        .map(|&(_, b)| b);
+    if let (Some(b), Some("mixture_cost")) = (bound, report.bound_on) {
+        // The bound holds for the iterates' mixture (and the best iterate); the written policy
+        // is chosen on validation, which with sampled validation can pick a worse one.
+        if report.cost > b + 1e-9 * b.abs().max(1.0) {
+            warnings.push(format!(
+                "{method}: the written policy costs J = {}, above the bound {b} on the iterates' mixture (validation on sampled episodes picked it); more --episodes make the validation more reliable",
+                report.cost
+            ));
+        }
+    }
+    let mut metrics = serde_json::Map::new();
+    metrics.insert("cost".into(), json!(report.cost + 0.0));
+    metrics.insert("expert_cost".into(), json!(report.expert_cost + 0.0));
+    for (k, v) in &report.terms {
+        let v = if *k == "labels" || *k == "rollouts" {
+            json!(*v as u64)
+        } else {
+            json!(v + 0.0)
+        };
+        metrics.insert((*k).into(), v);
+    }
+    if let Some(on) = report.bound_on {
+        metrics.insert("bound_on".into(), json!(on));
+    }
+    metrics.insert("horizon".into(), json!(horizon));
+    metrics.insert(
+        "data".into(),
+        json!(if args.episodes.is_some() {
+            "sampled"
+        } else {
+            "exact"
+        }),
+    );
+    metrics.insert("episodes".into(), json!(args.episodes));
+    if iterative {
+        metrics.insert("rounds".into(), json!(args.iterations));
+        metrics.insert("max_iterations".into(), json!(args.iterations));
+        // These methods run all N rounds by definition: there is no early stop.
+        metrics.insert("termination".into(), json!("max-iterations"));
+    }
+    metrics.insert(
+        "deterministic".into(),
+        json!(report.deterministic.is_some()),
+    );
+    warnings.check()?;
     let doc = SolutionFile {
         method: Some(method.into()),
-        policy: report.greedy,
+        policy: report.deterministic,
         policy_probs: Some(report.probs),
+        imitation: Some(metrics),
+        warnings: Some(warnings.as_slice().to_vec()),
         ..Default::default()
     };
     output::write_result(args.out.as_deref(), |w| io::write_solution(w, &doc))

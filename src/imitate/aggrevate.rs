@@ -18,6 +18,17 @@
 //! `(2T A_max/N) Σ_i min(1, Tβ_i)`, `A_max = max |A^E|`. The middle term can be negative when the
 //! expert is suboptimal: AggreVaTe can beat the expert.
 //!
+//! The bound is on the uniform per-episode mixture's cost `(1/N) Σ_i J(π̂_i)`
+//! ([`AggrevateOutcome::mixture_cost`]), hence on the best iterate; the returned policy
+//! ([`AggrevateOutcome::output`]) is chosen on validation and, with sampled validation, may cost
+//! more. Every term is computed from the **exact** losses `ℓ_i` of the played iterates (forward
+//! DP on the known model), also in the sampled variant, where the learner is fed the sampled
+//! losses `ℓ̂_i`: the identity above holds for any sequence `π̂_i`, however it was chosen, so
+//! the bound is then still a true statement. (Mixing the two — the sampled `min_π Σ ℓ̂_i` with
+//! the exact `Σ min_q_i` — is no bound at all: with one episode per round it gave
+//! `bound = −651` against `J = 714` on the navigation maze.) The learner's regret on what it
+//! saw is [`AggrevateOutcome::online_regret`].
+//!
 //! **Returns** every iterate, the best on validation, the uniform per-episode mixture and
 //! `π̂_{N+1}` (trained on every round; [`AggrevateOutcome::output`] picks among all `N + 1`).
 //!
@@ -127,8 +138,11 @@ pub struct AggrevateOutcome {
     pub mixture_cost: f64,
     /// `J(π*)`.
     pub expert_cost: f64,
-    /// `ε_regret = (1/N)[Σ_i ℓ_i(π̂_i) − min_π Σ_i ℓ_i(π)]`.
+    /// `ε_regret = (1/N)[Σ_i ℓ_i(π̂_i) − min_π Σ_i ℓ_i(π)]` on the exact losses (module docs).
     pub epsilon_regret: f64,
+    /// The same regret on the losses fed to the learner (sampled `ℓ̂_i` in the sampled variant;
+    /// equal to `epsilon_regret` for exact data).
+    pub online_regret: f64,
     /// `ε_class = (1/N)[min_π Σ_i ℓ_i(π) − Σ_i min_q_i]`.
     pub epsilon_class: f64,
     /// `(1/N)[min_π Σ_i ℓ_i(π) − Σ_i expert_value_i]`, the identity's middle term (≤ ε_class).
@@ -137,7 +151,7 @@ pub struct AggrevateOutcome {
     pub advantage_max: f64,
     /// `(2T A_max/N) Σ_i min(1, Tβ_i)` (0 when `β ≡ 0`).
     pub mixing_term: f64,
-    /// `J(π*) + T(ε_regret + ε_class) + mixing_term`.
+    /// `J(π*) + T(ε_regret + ε_class) + mixing_term`, an upper bound on `mixture_cost`.
     pub bound: f64,
     /// The learner's name.
     pub learner: &'static str,
@@ -180,6 +194,17 @@ impl Aggrevate {
         expert: &dyn Expert,
         learner: &mut dyn OnlineLearner,
     ) -> Result<AggrevateOutcome> {
+        self.run_with_progress(problem, expert, learner, &mut |_, _| {})
+    }
+
+    /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
+    pub fn run_with_progress(
+        &self,
+        problem: &ImitationProblem,
+        expert: &dyn Expert,
+        learner: &mut dyn OnlineLearner,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<AggrevateOutcome> {
         self.check()?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
@@ -193,61 +218,77 @@ impl Aggrevate {
             data: &self.data,
             validation_episodes: self.validation_episodes,
         };
-        let rounds = play_rounds(problem, &expert, learner, settings, |round, loss, rng| {
-            let (mut min_q, mut expert_value) = (0.0, 0.0);
-            let (shift, cost) = round.distributions(
-                problem,
-                |t, d| {
-                    for (s, &ds) in d.iter().enumerate() {
-                        if ds == 0.0 {
-                            continue;
-                        }
-                        let w = scale * ds;
-                        let qs = &values.q[t][mdp.rows_of(s)];
-                        min_q += w * qs.iter().copied().fold(f64::INFINITY, f64::min);
-                        expert_value += w * values.v[t][s];
-                        if exact {
+        let rounds = play_rounds(
+            problem,
+            &expert,
+            learner,
+            settings,
+            |round, loss, rng| {
+                let (mut min_q, mut expert_value) = (0.0, 0.0);
+                // The exact loss of the round, kept beside the sampled one (module docs).
+                let mut exact_loss = (!exact).then(|| LinearLoss::zero(map));
+                let (shift, cost) = round.distributions(
+                    problem,
+                    |t, d| {
+                        for (s, &ds) in d.iter().enumerate() {
+                            if ds == 0.0 {
+                                continue;
+                            }
+                            let w = scale * ds;
+                            let qs = &values.q[t][mdp.rows_of(s)];
+                            min_q += w * qs.iter().copied().fold(f64::INFINITY, f64::min);
+                            expert_value += w * values.v[t][s];
+                            let target = match exact_loss.as_mut() {
+                                Some(e) => e,
+                                None => &mut *loss,
+                            };
                             let o = map.observation(s);
-                            loss.weights[o] += w;
+                            target.weights[o] += w;
                             for (a, &q) in qs.iter().enumerate() {
-                                loss.costs[map.row(s, a)] += w * q;
+                                target.costs[map.row(s, a)] += w * q;
                             }
                         }
-                    }
-                },
-                |_, _| {},
-            )?;
-            if let Data::Sampled { episodes, .. } = self.data {
-                let m = episodes as f64;
-                let mixture = round.mixture();
-                for _ in 0..episodes {
-                    let t = rng.random_range(0..horizon);
-                    let s = roll_in(mdp, mixture, t, rng);
-                    let k = mdp.n_actions(s);
-                    let o = map.observation(s);
-                    loss.weights[o] += 1.0 / m;
-                    match self.exploration {
-                        Exploration::AllActions => {
-                            for a in 0..k {
+                    },
+                    |_, _| {},
+                )?;
+                if let Data::Sampled { episodes, .. } = self.data {
+                    let m = episodes as f64;
+                    let mixture = round.mixture();
+                    for _ in 0..episodes {
+                        let t = rng.random_range(0..horizon);
+                        let s = roll_in(mdp, mixture, t, rng);
+                        let k = mdp.n_actions(s);
+                        let o = map.observation(s);
+                        loss.weights[o] += 1.0 / m;
+                        match self.exploration {
+                            Exploration::AllActions => {
+                                for a in 0..k {
+                                    let q = roll_out(problem, &expert, t, s, a, rng);
+                                    loss.costs[map.row(s, a)] += q / m;
+                                    rollouts += 1;
+                                }
+                            }
+                            Exploration::Uniform => {
+                                let a = rng.random_range(0..k);
                                 let q = roll_out(problem, &expert, t, s, a, rng);
-                                loss.costs[map.row(s, a)] += q / m;
+                                loss.costs[map.row(s, a)] += k as f64 * q / m;
                                 rollouts += 1;
                             }
                         }
-                        Exploration::Uniform => {
-                            let a = rng.random_range(0..k);
-                            let q = roll_out(problem, &expert, t, s, a, rng);
-                            loss.costs[map.row(s, a)] += k as f64 * q / m;
-                            rollouts += 1;
-                        }
                     }
                 }
-            }
-            Ok((shift, cost, (min_q, expert_value)))
-        })?;
+                Ok((shift, cost, (min_q, expert_value, exact_loss)))
+            },
+            progress,
+        )?;
+        let mut exact_losses = Vec::with_capacity(rounds.played.len());
         let iterates: Vec<AggrevateIterate> = rounds
             .played
             .into_iter()
+            .map(|mut p| {
+                exact_losses.push(p.extra.2.take());
+                p
+            })
             .map(|p| AggrevateIterate {
                 policy: p.policy,
                 beta: p.beta,
@@ -263,9 +304,23 @@ impl Aggrevate {
         let (total, last) = (rounds.total, rounds.last);
         let n = self.iterations as f64;
         let t = horizon as f64;
-        let best_fixed = total.minimum(map);
-        let epsilon_regret =
-            (iterates.iter().map(|it| it.online_loss).sum::<f64>() - best_fixed) / n;
+        let online_best = total.minimum(map);
+        let online_regret =
+            (iterates.iter().map(|it| it.online_loss).sum::<f64>() - online_best) / n;
+        // Exact losses: the fed ones for exact data, the kept ones otherwise.
+        let (best_fixed, epsilon_regret) = if exact {
+            (online_best, online_regret)
+        } else {
+            let mut exact_total = LinearLoss::zero(map);
+            let mut played = 0.0;
+            for (it, e) in iterates.iter().zip(&exact_losses) {
+                let e = e.as_ref().expect("kept for sampled data");
+                exact_total.add(e);
+                played += e.value(&it.policy);
+            }
+            let best = exact_total.minimum(map);
+            (best, (played - best) / n)
+        };
         let epsilon_class = (best_fixed - iterates.iter().map(|it| it.min_q).sum::<f64>()) / n;
         let class_gap = (best_fixed - iterates.iter().map(|it| it.expert_value).sum::<f64>()) / n;
         let mut advantage_max = 0.0f64;
@@ -290,6 +345,7 @@ impl Aggrevate {
             mixture_cost,
             expert_cost: values.cost,
             epsilon_regret,
+            online_regret,
             epsilon_class,
             class_gap,
             advantage_max,

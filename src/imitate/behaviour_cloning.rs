@@ -78,6 +78,10 @@ pub struct BcOutcome {
     pub bound: f64,
     /// Expert labels used (0 for exact data): the charged queries under a label budget.
     pub labels: usize,
+    /// Expert answers the fit used: `labels` for sampled data; for exact data one per
+    /// (step, state) with positive probability under the expert, where the exact data set
+    /// reads the expert's action distribution.
+    pub expert_queries: usize,
     /// Expert answers in the data (`(state, label)` pairs): `labels` unless queries are
     /// memoised ([`LabelCost::PerDistinctState`]), when revisits are answered free.
     pub visits: usize,
@@ -134,10 +138,12 @@ impl BehaviourCloning {
         let expert_d = problem.distributions(&expert_policy)?;
         let mut data = LabelledData::empty(map);
         let mut labels = 0;
+        let mut queries = 0;
         let mut visits = 0;
         match self.data {
             Data::Exact => {
                 for t in 0..horizon {
+                    queries += expert_d.states[t].iter().filter(|&&x| x != 0.0).count();
                     data.add_distribution(
                         problem,
                         &expert,
@@ -218,6 +224,11 @@ impl BehaviourCloning {
             refined_bound: expert_cost + refined,
             bound: expert_cost + t * t * epsilon,
             labels,
+            expert_queries: if self.data == Data::Exact {
+                queries
+            } else {
+                labels
+            },
             visits,
             expert_deterministic: expert.is_deterministic(),
         })

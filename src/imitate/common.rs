@@ -236,6 +236,20 @@ pub(crate) fn check_iterations(n: usize) -> Result<()> {
     Ok(())
 }
 
+/// Refuses `iterations` rounds whose stored iterates (a policy, a loss and bookkeeping per
+/// round: about `8·(3·rows + observations) + 256` bytes each, rows and observations of the
+/// learner class) exceed the memory budget ([`check_budget`]), before the first round.
+pub(crate) fn check_rounds_memory(problem: &ImitationProblem, iterations: usize) -> Result<()> {
+    let map = problem.observations();
+    check_budget(
+        &format!(
+            "--max-iterations {iterations} imitation rounds on {} observation-action rows (rounds·(8·(3·rows + observations) + 256) bytes of stored iterates)",
+            map.n_rows()
+        ),
+        bytes_of(&[iterations, 8 * (3 * map.n_rows() + map.n_observations()) + 256]),
+    )
+}
+
 /// The settings check shared by the interactive reductions (DAgger, AggreVaTe): at least one
 /// iteration, a β schedule valid for that many, valid data, and at least one validation
 /// episode when the data are sampled.

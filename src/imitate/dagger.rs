@@ -233,10 +233,15 @@ pub struct DaggerOutcome {
     pub mixture_cost: f64,
     /// `J(π*)`.
     pub expert_cost: f64,
-    /// `ε_N = (1/N) Σ_o min_a Σ_i c_i(o,a)`.
+    /// `ε_N = (1/N) Σ_o min_a Σ_i c_i(o,a)`, on the exact losses `ℓ_i` of the played rounds
+    /// (also in the sampled variant, where the learner was fed sampled losses: the theorem holds
+    /// for any sequence `π̂_i`, so the bound stays a true statement).
     pub epsilon_n: f64,
-    /// `γ_N = (1/N) Σ_i ℓ_i(π̂_i) − ε_N`.
+    /// `γ_N = (1/N) Σ_i ℓ_i(π̂_i) − ε_N` on the exact losses.
     pub regret: f64,
+    /// The regret on the losses fed to the learner (sampled in the sampled variant; equal to
+    /// `regret` for exact data).
+    pub online_regret: f64,
     /// `(1/N) Σ_i E_{d_{π̂_i}}[e_{π̂_i}]` (also the uniform mixture's own-distribution loss).
     pub mean_own_loss: f64,
     /// `n_β`.
@@ -251,6 +256,10 @@ pub struct DaggerOutcome {
     pub learner: &'static str,
     /// Expert labels used (0 for exact data): the charged queries under a label budget.
     pub labels: usize,
+    /// Expert answers the run used: `labels` for sampled data; for exact data one per
+    /// (round, step, state) with positive probability under `π_i` (the exact loss reads the
+    /// expert's action distribution there).
+    pub expert_queries: usize,
     /// Expert answers in the data (`(state, label)` pairs): `labels` unless queries are
     /// memoised ([`LabelCost::PerDistinctState`]), when revisits are answered free.
     pub visits: usize,
@@ -296,6 +305,17 @@ impl Dagger {
         expert: &dyn Expert,
         learner: &mut dyn OnlineLearner,
     ) -> Result<DaggerOutcome> {
+        self.run_with_progress(problem, expert, learner, &mut |_, _| {})
+    }
+
+    /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
+    pub fn run_with_progress(
+        &self,
+        problem: &ImitationProblem,
+        expert: &dyn Expert,
+        learner: &mut dyn OnlineLearner,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<DaggerOutcome> {
         self.check()?;
         let terminal = match self.label_budget {
             Some(b) => Some(check_label_budget(problem, &self.data, b, self.iterations)?),
@@ -305,6 +325,7 @@ impl Dagger {
         self.label_cost.check(&expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let mut labels = 0;
+        let mut exact_queries = 0;
         let mut visits = 0;
         let mut memo = (self.label_cost == LabelCost::PerDistinctState && terminal.is_some())
             .then(|| Memo::new(mdp.n_states()));
@@ -327,12 +348,15 @@ impl Dagger {
             self.settings(),
             |round, loss, rng| {
                 let mut errors = vec![0.0; horizon];
+                let mut exact_loss = (!exact).then(|| LinearLoss::zero(map));
                 let (shift, cost) = round.distributions(
                     problem,
-                    |t, d| {
-                        if exact {
+                    |t, d| match exact_loss.as_mut() {
+                        None => {
+                            exact_queries += d.iter().filter(|&&x| x != 0.0).count();
                             add_disagreement(problem, &expert, t, d, scale, loss);
                         }
+                        Some(e) => add_disagreement(problem, &expert, t, d, scale, e),
                     },
                     |t, d| errors[t] = expert.error_at(mdp, t, d, &round.lifted),
                 )?;
@@ -375,13 +399,34 @@ impl Dagger {
                     labels += episodes * horizon;
                     visits += episodes * horizon;
                 }
-                Ok((shift, cost, errors.iter().sum::<f64>() / horizon as f64))
+                Ok((
+                    shift,
+                    cost,
+                    (errors.iter().sum::<f64>() / horizon as f64, exact_loss),
+                ))
             },
+            progress,
         )?;
         let n = self.iterations as f64;
-        let epsilon_n = rounds.total.minimum(map) / n;
-        let regret = rounds.mean(|p| p.online_loss) - epsilon_n;
-        let mean_own_loss = rounds.mean(|p| p.extra);
+        let online_epsilon = rounds.total.minimum(map) / n;
+        let online_regret = rounds.mean(|p| p.online_loss) - online_epsilon;
+        let (epsilon_n, regret) = if exact {
+            (online_epsilon, online_regret)
+        } else {
+            let mut total = LinearLoss::zero(map);
+            let mut played = 0.0;
+            for p in &rounds.played {
+                let e = p.extra.1.as_ref().expect("kept for sampled data");
+                total.add(e);
+                played += e.value(&p.policy);
+            }
+            let eps = total.minimum(map) / n;
+            (eps, played / n - eps)
+        };
+        if !exact {
+            exact_queries = labels;
+        }
+        let mean_own_loss = rounds.mean(|p| p.extra.0);
         let betas: Vec<f64> = rounds.played.iter().map(|p| p.beta).collect();
         let (n_beta, mixing) = mixing_term(&betas, horizon, 1.0);
         let (expert_cost, u) = expert.cost_and_max_advantage(problem)?;
@@ -391,6 +436,7 @@ impl Dagger {
             expert_cost,
             epsilon_n,
             regret,
+            online_regret,
             mean_own_loss,
             n_beta,
             mixing_term: mixing,
@@ -398,6 +444,7 @@ impl Dagger {
             bound: expert_cost + u * horizon as f64 * (epsilon_n + regret + mixing),
             learner: learner.name(),
             labels,
+            expert_queries: exact_queries,
             visits,
             expert_deterministic: expert.is_deterministic(),
             last: rounds.last,
@@ -411,7 +458,7 @@ impl Dagger {
                     validation_cost: p.validation_cost,
                     loss: p.loss,
                     online_loss: p.online_loss,
-                    own_loss: p.extra,
+                    own_loss: p.extra.0,
                     shift: p.shift,
                 })
                 .collect(),

@@ -67,6 +67,9 @@ pub struct ForwardOutcome {
     pub bound: f64,
     /// Expert labels used (0 for exact data).
     pub labels: usize,
+    /// Expert answers the fit used: `labels` for sampled data; for exact data one per
+    /// (step, state) with positive probability under the roll-in.
+    pub expert_queries: usize,
     /// Whether the expert is deterministic (the bound assumes it).
     pub expert_deterministic: bool,
 }
@@ -98,12 +101,16 @@ impl ForwardTraining {
         let mut steps = Vec::with_capacity(horizon);
         let mut lifted = Vec::with_capacity(horizon);
         let mut labels = 0;
+        let mut queries = 0;
         let mut rng = self.data.rng();
         let mut d = mdp.initial().to_vec();
         for t in 0..horizon {
             let mut data = LabelledData::empty(map);
             match self.data {
-                Data::Exact => data.add_distribution(problem, &expert, t, &d, 1.0),
+                Data::Exact => {
+                    queries += d.iter().filter(|&&x| x != 0.0).count();
+                    data.add_distribution(problem, &expert, t, &d, 1.0)
+                }
                 Data::Sampled { episodes, .. } => {
                     // Roll in with the steps trained so far (any policy for the steps after t:
                     // they are never used).
@@ -142,6 +149,11 @@ impl ForwardTraining {
             u,
             bound: values.cost + u * horizon as f64 * epsilon,
             labels,
+            expert_queries: if self.data == Data::Exact {
+                queries
+            } else {
+                labels
+            },
             expert_deterministic: expert.is_deterministic(),
             policy,
         })

@@ -197,14 +197,17 @@ impl<X> Rounds<X> {
 /// The loop of the interactive reductions: resets the learner, then for `i = 1..N` starts the
 /// round ([`Round::start`]), lets `round_data` fill the round's loss (and return the shift,
 /// `J(π̂_i)` and its own numbers, usually from [`Round::distributions`]), and ends it
-/// ([`Round::finish`]); finally evaluates `π̂_{N+1}`.
+/// ([`Round::finish`]) and reports `progress(i, N)`; finally evaluates `π̂_{N+1}`. Refuses a
+/// number of rounds whose iterates exceed the memory budget.
 pub(crate) fn play_rounds<X>(
     problem: &ImitationProblem,
     expert: &ExpertTable,
     learner: &mut dyn OnlineLearner,
     settings: Settings<'_>,
     mut round_data: impl FnMut(&Round, &mut LinearLoss, &mut ChaCha8Rng) -> Result<(f64, f64, X)>,
+    progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Rounds<X>> {
+    super::common::check_rounds_memory(problem, settings.iterations)?;
     let map = problem.observations();
     learner.reset(map)?;
     let mut rng = settings.data.rng();
@@ -228,6 +231,7 @@ pub(crate) fn play_rounds<X>(
             shift,
             extra,
         });
+        progress(i, settings.iterations);
     }
     let last = last_policy(problem, learner, validation, &mut rng)?;
     Ok(Rounds {

@@ -151,7 +151,26 @@ impl ImitationProblem {
     /// The problem for `mdp` with horizon `horizon` (default: the model's), fully observed.
     /// Errors: horizon 0 or missing (`horizon`), a discount other than 1 (`discount`), a cost
     /// outside `[0, 1]` or not finite (`costs`, naming the row).
+    ///
+    /// Memory: the algorithms keep per-step tables (`Q^E_t`, `V^E_t`, `d^t`, a non-stationary
+    /// expert), about `8·(T + 1)·(2·rows + 2·states)` bytes; a horizon for which that exceeds
+    /// the memory budget ([`super::common::check_budget`]) is refused here, before anything is
+    /// allocated, so every caller is protected.
     pub fn new(mdp: &Mdp, horizon: Option<usize>) -> Result<ImitationProblem> {
+        if let Some(t) = horizon.or(mdp.horizon()) {
+            super::common::check_budget(
+                &format!(
+                    "imitation with horizon {t} on {} states and {} state-action rows (8·(horizon + 1)·(2·rows + 2·states) bytes of per-step tables)",
+                    mdp.n_states(),
+                    mdp.n_rows()
+                ),
+                super::common::bytes_of(&[
+                    t.saturating_add(1),
+                    2 * (mdp.n_rows() + mdp.n_states()),
+                    8,
+                ]),
+            )?;
+        }
         let horizon = resolve_horizon(mdp, horizon)?;
         if mdp.discount() != 1.0 {
             return Err(Error::setting(

@@ -111,7 +111,19 @@ impl Searn {
 
     /// Runs SEARN.
     pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<SearnOutcome> {
+        self.fit_with_progress(problem, expert, &mut |_, _| {})
+    }
+
+    /// [`fit`](Self::fit), calling `progress(n, N)` after iteration `n`. Refuses a number of
+    /// iterations whose stored learners exceed the memory budget.
+    pub fn fit_with_progress(
+        &self,
+        problem: &ImitationProblem,
+        expert: &dyn Expert,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<SearnOutcome> {
         self.check(problem)?;
+        super::common::check_rounds_memory(problem, self.iterations)?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let beta = self.beta;
@@ -121,7 +133,7 @@ impl Searn {
         let mut expert_weight = 1.0;
         let mut mixture_costs = Vec::with_capacity(self.iterations + 1);
         let mut rollouts = 0;
-        for _ in 0..self.iterations {
+        for round in 1..=self.iterations {
             let learner = if learners.is_empty() {
                 Policy::uniform(mdp)
             } else {
@@ -182,6 +194,7 @@ impl Searn {
             }
             weights.push(beta);
             expert_weight *= 1.0 - beta;
+            progress(round, self.iterations);
         }
         let total: f64 = weights.iter().sum();
         let normalised_weights: Vec<f64> = weights.iter().map(|w| w / total).collect();

@@ -82,6 +82,9 @@ pub struct SmileOutcome {
     pub expert_cost: f64,
     /// Expert labels used (0 for exact data).
     pub labels: usize,
+    /// Expert answers the fit used: `labels` for sampled data; for exact data one per
+    /// (iteration, step, state) with positive probability under the iteration's policy.
+    pub expert_queries: usize,
 }
 
 impl Smile {
@@ -100,7 +103,19 @@ impl Smile {
 
     /// Runs SMILe.
     pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<SmileOutcome> {
+        self.fit_with_progress(problem, expert, &mut |_, _| {})
+    }
+
+    /// [`fit`](Self::fit), calling `progress(n, N)` after iteration `n`. Refuses a number of
+    /// iterations whose stored learners exceed the memory budget.
+    pub fn fit_with_progress(
+        &self,
+        problem: &ImitationProblem,
+        expert: &dyn Expert,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<SmileOutcome> {
         self.check(problem)?;
+        super::common::check_rounds_memory(problem, self.iterations)?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let alpha = self.alpha;
@@ -109,6 +124,7 @@ impl Smile {
         let mut weights: Vec<f64> = Vec::new();
         let mut mixture_costs = Vec::with_capacity(self.iterations + 1);
         let mut labels = 0;
+        let mut queries = 0;
         let mut pi_tilde: Option<Policy> = None;
         for n in 1..=self.iterations {
             // π_{n−1} = (1−α)^{n−1} π* + (1 − (1−α)^{n−1}) π̃_{n−1}.
@@ -121,6 +137,7 @@ impl Smile {
                 Data::Exact => {
                     let d = problem.distributions(&current)?;
                     for t in 0..horizon {
+                        queries += d.states[t].iter().filter(|&&x| x != 0.0).count();
                         data.add_distribution(
                             problem,
                             &expert,
@@ -146,6 +163,7 @@ impl Smile {
             let total: f64 = weights.iter().sum();
             let normalised: Vec<f64> = weights.iter().map(|w| w / total).collect();
             pi_tilde = Some(ObservationPolicy::mixture(&learners, &normalised)?.lift());
+            progress(n, self.iterations);
         }
         let expert_weight = (1.0 - alpha).powi(self.iterations as i32);
         let total = 1.0 - expert_weight;
@@ -171,6 +189,11 @@ impl Smile {
             mixture_costs,
             expert_cost,
             labels,
+            expert_queries: if self.data == Data::Exact {
+                queries
+            } else {
+                labels
+            },
         })
     }
 }

@@ -5,7 +5,8 @@
 //! `certificate` (`"exact"`, `"bound"` or `null`), and the optional additions `policy_probs`
 //! (rows of per-action probabilities, or one such list per time step for a non-stationary
 //! policy), `termination`, `residual` (`‖T values − values‖∞`), `policy_loss_bound` (proven
-//! `‖V* − V^policy‖∞`), `solve_seconds`.
+//! `‖V* − V^policy‖∞`), `solve_seconds`, `imitation` (an object: the metrics of an
+//! `apprentice imitate` run) and `warnings` (a list of strings).
 //!
 //! The writer always emits `format`, and `certificate` (possibly `null`); every other field is
 //! written when present. The reader requires `format` and at least one of `policy` /
@@ -87,6 +88,11 @@ pub struct SolutionFile {
     /// Temperature α of an entropy-regularised (`soft`) solution; its `values` and `bound`
     /// then refer to the soft optimum `V_α`, not the hard `V*`.
     pub temperature: Option<f64>,
+    /// The metrics of an `apprentice imitate` run (`J`, `J(π*)`, the bound's terms, expert
+    /// queries, rounds, termination; docs/formats.md), an object.
+    pub imitation: Option<serde_json::Map<String, serde_json::Value>>,
+    /// Warnings of the run that wrote the file (strings; empty when there were none).
+    pub warnings: Option<Vec<String>>,
 }
 
 impl SolutionFile {
@@ -108,6 +114,8 @@ impl SolutionFile {
             policy_loss_bound: Some(s.policy_loss_bound),
             solve_seconds: None,
             temperature: None,
+            imitation: None,
+            warnings: None,
         }
     }
 
@@ -284,6 +292,8 @@ impl Document for SolutionFile {
         "policy_loss_bound",
         "solve_seconds",
         "temperature",
+        "imitation",
+        "warnings",
     ];
 
     fn read_field<'de, A: MapAccess<'de>>(
@@ -332,6 +342,14 @@ impl Document for SolutionFile {
             "policy_loss_bound" => self.policy_loss_bound = map.next_value_seed(number())?,
             "solve_seconds" => self.solve_seconds = map.next_value_seed(number())?,
             "temperature" => self.temperature = map.next_value_seed(number())?,
+            "imitation" => {
+                self.imitation = map.next_value_seed(Nullable(Plain::<
+                    serde_json::Map<String, serde_json::Value>,
+                >::new()))?
+            }
+            "warnings" => {
+                self.warnings = map.next_value_seed(Nullable(Plain::<Vec<String>>::new()))?
+            }
             "certificate" => {
                 self.certificate = match map.next_value_seed(Nullable(Plain::<String>::new()))? {
                     None => None,
@@ -445,6 +463,12 @@ fn write_doc(w: &mut dyn Write, s: &SolutionFile) -> std::io::Result<()> {
         if let Some(x) = x {
             json::write_f64(o.key(name)?, x)?;
         }
+    }
+    if let Some(m) = &s.imitation {
+        serde_json::to_writer(o.key("imitation")?, m).map_err(std::io::Error::other)?;
+    }
+    if let Some(v) = &s.warnings {
+        json::write_strs(o.key("warnings")?, v)?;
     }
     o.end()
 }
