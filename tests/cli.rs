@@ -1654,7 +1654,8 @@ fn irl_methods_write_rewards_and_reject_bad_inputs() {
 
 /// `apprentice imitate` on IL2 UniformCliff (T = 5, written by `apprentice env`): the expert
 /// (backward induction) always takes action 0 in state 0 at cost 0 and never visits state 1,
-/// so exact BC copies it in state 0 and is uniform in state 1: J(π̂) = J(π*) = 0. DAgger's
+/// so exact BC copies it in state 0 and is uniform in state 1: J(π̂) = J(π*) = 0 (and, the
+/// policy being stochastic, no deterministic `policy` list is written). DAgger's
 /// first iterate is uniform (cost ½ per step, J = 2.5) and every later one is the expert, so
 /// the uniform mixture of N = 10 iterates costs 2.5/10 = 0.25. Forward Training writes one
 /// table per step. Bad horizons, β, and experts are one-line errors.
@@ -1686,7 +1687,8 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
         doc["policy_probs"],
         serde_json::json!([[1.0, 0.0], [0.5, 0.5]])
     );
-    assert_eq!(doc["policy"], serde_json::json!([0, 0]));
+    // State 1 is uniform: no deterministic `policy` list may stand for this policy.
+    assert!(doc.get("policy").is_none(), "{doc}");
 
     let o = run(["--quiet", "imitate", "dagger", "--mdp", m, "--out", "-"]);
     assert_ok(&o);
@@ -2123,4 +2125,361 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         ]),
         &["--demos"],
     );
+}
+
+/// The macro gridworld of `irl_mlirl_and_birl_write_rewards_and_reject_bad_settings` (4×4, 10
+/// expert demonstrations of 8 steps), written into `dir`: (model, demonstrations).
+fn bayes_fixture(dir: &Path) -> (PathBuf, PathBuf) {
+    let mdp = dir.join("mg.json");
+    let sol = dir.join("sol.json");
+    let demos = dir.join("mg.demos");
+    let s = |p: &Path| p.to_str().unwrap().to_owned();
+    assert_ok(&run([
+        "env",
+        "macro-gridworld",
+        "--size",
+        "4",
+        "--out",
+        &s(&mdp),
+    ]));
+    assert_ok(&run(["solve", &s(&mdp), "--out", &s(&sol)]));
+    assert_ok(&run([
+        "sample",
+        &s(&mdp),
+        "--policy",
+        &s(&sol),
+        "--episodes",
+        "10",
+        "--length",
+        "8",
+        "--seed",
+        "3",
+        "--out",
+        &s(&demos),
+    ]));
+    (mdp, demos)
+}
+
+/// Split-R̂ written out from its definition (BDA3 §11.4), independently of the library: halves
+/// of every chain, W the mean within-half variance (divisor n − 1), B/n the variance of the
+/// half means (divisor 2M − 1), R̂ = sqrt(((n − 1)/n·W + B/n)/W).
+fn split_rhat_by_definition(chains: &[Vec<f64>]) -> f64 {
+    let n = chains[0].len() / 2;
+    let halves: Vec<&[f64]> = chains
+        .iter()
+        .flat_map(|c| [&c[..n], &c[c.len() - n..]])
+        .collect();
+    let means: Vec<f64> = halves
+        .iter()
+        .map(|h| h.iter().sum::<f64>() / n as f64)
+        .collect();
+    let w = halves
+        .iter()
+        .zip(&means)
+        .map(|(h, m)| h.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n as f64 - 1.0))
+        .sum::<f64>()
+        / halves.len() as f64;
+    let mm = means.iter().sum::<f64>() / means.len() as f64;
+    let b = means.iter().map(|x| (x - mm).powi(2)).sum::<f64>() / (means.len() as f64 - 1.0);
+    (((n as f64 - 1.0) / n as f64 * w + b) / w).sqrt()
+}
+
+/// `irl birl --chains 3 --chain-out`: the chain file (JSON Lines) has a header and one line per
+/// draw; the written posterior mean is the mean of those draws (recomputed here from the file,
+/// to 1e-12), and each state's `split_rhat` equals split-R̂ recomputed from the file by its
+/// definition (to 1e-9 relative: two summation orders). A short chain (200 samples) is
+/// flagged: a warning on stderr and in the file, `termination` "not-converged"; under
+/// `--strict` the same run exits 1 with one line and writes neither file. `--chains 0` is a
+/// one-line error.
+#[test]
+fn birl_reports_chain_diagnostics_and_warns_on_short_chains() {
+    let dir = scratch("birl-diagnostics");
+    let (mdp, demos) = bayes_fixture(&dir);
+    let chain = dir.join("chain.jsonl");
+    let out = dir.join("b.json");
+    let s = |p: &Path| p.to_str().unwrap().to_owned();
+    let args = |extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "irl",
+            "birl",
+            "--mdp",
+            &s(&mdp),
+            "--demos",
+            &s(&demos),
+            "--step",
+            "0.25",
+            "--seed",
+            "1",
+            "--burn-in",
+            "50",
+            "--samples",
+            "200",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        a.extend(extra.iter().map(|x| x.to_string()));
+        a
+    };
+    let o = run(args(&[
+        "--chains",
+        "3",
+        "--chain-out",
+        &s(&chain),
+        "--out",
+        &s(&out),
+    ]));
+    assert_ok(&o);
+    assert!(stderr(&o).contains("warning: birl:"), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    assert_eq!(r["chains"], 3);
+    assert_eq!(r["termination"], "not-converged");
+    assert!(!r["warnings"].as_array().unwrap().is_empty());
+    let text = std::fs::read_to_string(&chain).unwrap();
+    let mut lines = text.lines();
+    let header: serde_json::Value = serde_json::from_str(lines.next().unwrap()).unwrap();
+    assert_eq!(header["format"], "apprentice.chain/1");
+    assert_eq!(header["chains"], 3);
+    assert_eq!(header["draws_per_chain"], 200);
+    let mut chains = vec![vec![Vec::new(); 16]; 3];
+    let mut count = 0;
+    for line in lines {
+        let d: serde_json::Value = serde_json::from_str(line).unwrap();
+        let c = d["chain"].as_u64().unwrap() as usize;
+        for (s, x) in floats(&d["reward"]).into_iter().enumerate() {
+            chains[c][s].push(x);
+        }
+        count += 1;
+    }
+    assert_eq!(count, 600);
+    let mean = floats(&r["state_rewards"]);
+    let rhat = floats(&r["split_rhat"]);
+    for s in 0..16 {
+        let all: f64 = chains.iter().map(|c| c[s].iter().sum::<f64>()).sum();
+        assert!((mean[s] - all / 600.0).abs() < 1e-12, "state {s}");
+        let per: Vec<Vec<f64>> = chains.iter().map(|c| c[s].clone()).collect();
+        let expected = split_rhat_by_definition(&per);
+        assert!(
+            (rhat[s] - expected).abs() <= 1e-9 * expected,
+            "state {s}: {} vs {expected}",
+            rhat[s]
+        );
+    }
+    assert_eq!(floats(&r["ess"]).len(), 16);
+    assert_eq!(floats(&r["mcse"]).len(), 16);
+
+    let strict_out = dir.join("strict.json");
+    let strict_chain = dir.join("strict.jsonl");
+    let mut a = vec!["--strict".to_string()];
+    a.extend(args(&[
+        "--chain-out",
+        &s(&strict_chain),
+        "--out",
+        &s(&strict_out),
+    ]));
+    assert_one_line_error(&run(a), &["birl:", "[--strict]"]);
+    assert!(!strict_out.exists() && !strict_chain.exists());
+    assert_one_line_error(&run(args(&["--chains", "0"])), &["--chains"]);
+}
+
+/// `irl mlirl --l2 0.5`: the top-level `penalised_objective` is `log_likelihood − (λ/2)‖θ‖²`
+/// with θ the written `weights` (checked to 1e-9), and the best restart (the one with the
+/// largest penalised objective) carries the same two numbers. A one-iteration limit ends the
+/// fit at its limit: a warning, `termination` "max-iterations"; EM with one iteration likewise
+/// warns. Huge `--horizon` and `--restarts` are refused in one line naming the parameter and
+/// the memory budget, and the budget follows `APPRENTICE_MEMORY_BUDGET` (a 1 KiB budget
+/// refuses the default run; an unreadable value is an error).
+#[test]
+fn mlirl_names_objectives_apart_warns_at_limits_and_bounds_memory() {
+    let dir = scratch("mlirl-trust");
+    let (mdp, demos) = bayes_fixture(&dir);
+    let s = |p: &Path| p.to_str().unwrap().to_owned();
+    let base: Vec<String> = ["irl", "mlirl", "--mdp", &s(&mdp), "--demos", &s(&demos)]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+    let with = |extra: &[&str]| {
+        let mut a = base.clone();
+        a.extend(extra.iter().map(|x| x.to_string()));
+        run(a)
+    };
+    let o = with(&["--horizon", "8", "--l2", "0.5", "--restarts", "3"]);
+    assert_ok(&o);
+    let r = json(&o);
+    let theta = floats(&r["weights"]);
+    let ll = r["log_likelihood"].as_f64().unwrap();
+    let pen = r["penalised_objective"].as_f64().unwrap();
+    let norm2: f64 = theta.iter().map(|x| x * x).sum();
+    assert!((pen - (ll - 0.25 * norm2)).abs() < 1e-9 * (1.0 + ll.abs()));
+    let restarts = r["restarts"].as_array().unwrap();
+    assert_eq!(restarts.len(), 3);
+    let best = restarts
+        .iter()
+        .max_by(|a, b| {
+            a["penalised_objective"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["penalised_objective"].as_f64().unwrap())
+        })
+        .unwrap();
+    assert_eq!(best["penalised_objective"].as_f64().unwrap(), pen);
+    assert_eq!(best["log_likelihood"].as_f64().unwrap(), ll);
+    for x in restarts {
+        assert!(
+            x["log_likelihood"].as_f64().unwrap() >= x["penalised_objective"].as_f64().unwrap()
+        );
+    }
+
+    // (`--iterations` is the name `irl` has on this branch; `--max-iterations` is its new name.)
+    let o = with(&["--horizon", "8", "--iterations", "1", "--restarts", "1"]);
+    assert_ok(&o);
+    let r = json(&o);
+    assert_eq!(r["termination"], "max-iterations");
+    assert!(stderr(&o).contains("warning: mlirl:"), "{}", stderr(&o));
+    assert_eq!(r["warnings"].as_array().unwrap().len(), 1);
+    let o = with(&["--horizon", "8", "--intentions", "2", "--iterations", "1"]);
+    assert_ok(&o);
+    assert_eq!(json(&o)["termination"], "max-iterations");
+    assert!(stderr(&o).contains("EM stopped"), "{}", stderr(&o));
+
+    assert_one_line_error(
+        &with(&["--horizon", "1000000000"]),
+        &["horizon 1000000000", "APPRENTICE_MEMORY_BUDGET"],
+    );
+    assert_one_line_error(
+        &with(&["--restarts", "1000000000"]),
+        &["--restarts 1000000000", "memory budget"],
+    );
+    let budget = |value: &str| {
+        Command::new(BIN)
+            .args(&base)
+            .args(["--horizon", "8"])
+            .env("APPRENTICE_MEMORY_BUDGET", value)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap()
+    };
+    assert_one_line_error(&budget("1K"), &["1024 bytes"]);
+    assert_one_line_error(&budget("lots"), &["APPRENTICE_MEMORY_BUDGET", "lots"]);
+    assert_ok(&budget("1G"));
+}
+
+/// Imitation on IL2 UniformCliff (T = 5; costs 0 for action 0 and 1 for action 1 in both
+/// states, start in state 0, so the expert takes action 0 and stays in state 0):
+/// - exact BC queries the expert at the one state of positive probability at each of the 5
+///   steps: `labels` = 5; exact DAgger (10 rounds, every π_i stays in state 0: π_1 is the
+///   expert by β_1 = 1, later iterates copy it) 10·5 = 50; both in the file under `imitation`;
+/// - AggreVaTe with one sampled episode and one round: π̂_1 is the learner's initial uniform
+///   policy, which pays ½ per step, so the mixture costs 5·½ = 2.5, and with β = 0 and an
+///   optimal expert the bound is the identity J* + T(ε_regret + ε_class) = 2.5 (by the
+///   performance difference lemma, on the exact losses) — also for 4 rounds on several seeds,
+///   where bound = mixture_cost to 1e-12 and never below it;
+/// - every method refuses `--horizon 10⁹` and `--max-iterations 10¹²` in one line naming them
+///   (the old `--iterations` still works).
+#[test]
+fn imitate_metrics_labels_and_bounds_describe_the_run() {
+    let dir = scratch("imitate-trust");
+    let mdp = dir.join("il2.json");
+    let m = mdp.to_str().unwrap();
+    assert_ok(&run([
+        "env",
+        "uniform-cliff",
+        "--horizon",
+        "5",
+        "--epsilon",
+        "0.1",
+        "--out",
+        m,
+    ]));
+    let imitation = |o: &Output| json(o)["imitation"].clone();
+    let o = run(["imitate", "bc", "--mdp", m, "--out", "-"]);
+    assert_ok(&o);
+    let i = imitation(&o);
+    assert_eq!(i["labels"], 5);
+    assert_eq!(i["data"], "exact");
+    assert_eq!(i["cost"], 0.0);
+    assert_eq!(i["bound_on"], "cost");
+    assert!(stderr(&o).contains("labels = 5"), "{}", stderr(&o));
+    let o = run(["imitate", "dagger", "--mdp", m, "--out", "-"]);
+    assert_ok(&o);
+    let i = imitation(&o);
+    assert_eq!(i["labels"], 50);
+    assert_eq!(i["rounds"], 10);
+    assert_eq!(i["termination"], "max-iterations");
+    assert_eq!(i["bound_on"], "mixture_cost");
+    assert!((i["mixture_cost"].as_f64().unwrap() - 0.25).abs() < 1e-12);
+
+    let o = run([
+        "imitate",
+        "aggrevate",
+        "--mdp",
+        m,
+        "--episodes",
+        "1",
+        "--max-iterations",
+        "1",
+        "--out",
+        "-",
+    ]);
+    assert_ok(&o);
+    let i = imitation(&o);
+    assert!(
+        (i["mixture_cost"].as_f64().unwrap() - 2.5).abs() < 1e-12,
+        "{i}"
+    );
+    assert!((i["bound"].as_f64().unwrap() - 2.5).abs() < 1e-12, "{i}");
+    for seed in ["0", "1", "2", "3"] {
+        let o = run([
+            "imitate",
+            "aggrevate",
+            "--mdp",
+            m,
+            "--episodes",
+            "1",
+            "--iterations",
+            "4",
+            "--seed",
+            seed,
+            "--out",
+            "-",
+        ]);
+        assert_ok(&o);
+        let i = imitation(&o);
+        let (b, mix) = (
+            i["bound"].as_f64().unwrap(),
+            i["mixture_cost"].as_f64().unwrap(),
+        );
+        assert!((b - mix).abs() < 1e-12 && b >= 0.0, "seed {seed}: {i}");
+    }
+
+    for method in ["bc", "forward", "smile", "searn", "dagger", "aggrevate"] {
+        assert_one_line_error(
+            &run([
+                "imitate",
+                method,
+                "--mdp",
+                m,
+                "--horizon",
+                "1000000000",
+                "--out",
+                "-",
+            ]),
+            &["horizon 1000000000", "memory budget"],
+        );
+    }
+    for method in ["smile", "searn", "dagger", "aggrevate"] {
+        assert_one_line_error(
+            &run([
+                "imitate",
+                method,
+                "--mdp",
+                m,
+                "--max-iterations",
+                "1000000000000",
+                "--out",
+                "-",
+            ]),
+            &["--max-iterations 1000000000000", "memory budget"],
+        );
+    }
 }

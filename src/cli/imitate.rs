@@ -6,8 +6,8 @@
 //! the model's optimal finite-horizon policy (backward induction on the costs); `--expert`
 //! takes a solution document instead (deterministic `policy`, stationary or non-stationary
 //! `policy_probs`). Data are exact unless `--episodes M` asks for `M` seeded trajectories per
-//! iteration. What will run is said on stderr at the start, progress per round is shown with
-//! `--progress` (or on a terminal), and J(π̂), J(π*) and the terms of the algorithm's bound go
+//! iteration. With `--progress` (or on a terminal) what will run is said on stderr at the start
+//! and progress is shown per round; J(π̂), J(π*) and the terms of the algorithm's bound go
 //! to stderr (unless `--quiet`) and into the output file under `imitation` (docs/formats.md),
 //! with `warnings`. The learned policy is written as a solution document — non-stationary
 //! `policy_probs` for Forward Training, stationary `policy_probs` otherwise, and `policy` (one
@@ -489,7 +489,7 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         Some(m) => format!("{m} sampled episodes per round"),
         None => "exact data".to_string(),
     };
-    if !global.quiet {
+    if global.progress {
         if iterative {
             eprintln!(
                 "{method}: {} rounds, {data}, horizon {horizon}, {} states",

@@ -4,8 +4,12 @@
 //! - `mlirl`: `R = θ·φ` (the model's features, lifted to rows; one-hot states without features),
 //!   Boltzmann policy with `--beta`; finite horizon by default (`--horizon T`, else the model's
 //!   horizon, else the longest demonstration), `--discounted` for the discounted fixed point;
-//!   `--restarts` seeded starting points (K = 1) or EM restarts (K > 1). The written reward is
-//!   `θ·φ` of the intention with the largest prior; every intention is in the diagnostics.
+//!   `--restarts` seeded starting points (K = 1) or EM restarts (K > 1); `--max-iterations`
+//!   bounds each L-BFGS run (K = 1) or the EM iterations (K > 1), and a fit that ends there is a
+//!   warning. The written reward is `θ·φ` of the intention with the largest prior; every
+//!   intention is in the diagnostics. `log_likelihood` is the unpenalised `L(θ)` and
+//!   `penalised_objective` the maximised `L(θ) − (λ/2)‖θ‖²` (`--l2`), at the top level and for
+//!   every restart.
 //! - `birl`: reward per state on the grid `(δℤ)^n ∩ [−R_max, R_max]^n` (`--step`, `--rmax`),
 //!   `--prior`, confidence α = `--beta`, `--samples` after `--burn-in` on each of `--chains K`
 //!   chains (default 4, run in parallel); the written reward is the posterior mean over every
@@ -56,7 +60,8 @@ pub struct BayesArgs {
     /// mlirl: fit the discounted Boltzmann fixed point instead of a finite horizon.
     #[arg(long)]
     pub discounted: bool,
-    /// mlirl: number of intentions K (EM when K > 1, at most --iterations EM iterations).
+    /// mlirl: number of intentions K (EM when K > 1, at most --max-iterations EM iterations;
+    /// K = 1: at most --max-iterations L-BFGS iterations per restart).
     #[arg(long, default_value_t = 1)]
     pub intentions: usize,
     /// mlirl: Boltzmann β; birl: confidence α.
@@ -192,7 +197,7 @@ fn birl(
         .with_burn_in(b.burn_in)
         .with_seed(b.seed);
     let n = mdp.n_states();
-    if !global.quiet {
+    if global.progress {
         eprintln!(
             "birl: {} chain(s) of {} burn-in + {} sampled PolicyWalk steps on {n} states",
             b.chains, b.burn_in, b.samples
@@ -376,9 +381,13 @@ pub fn learn(
         ));
     }
     let (theta, rewards, fallback) = if b.intentions == 1 {
+        // --max-iterations bounds each L-BFGS run (as for maxent and mce).
+        let limit = args.iterations;
+        let settings = settings
+            .clone()
+            .with_optimiser(settings.optimiser.clone().max_iterations(limit));
         settings.check_restarts_memory(problem.features().1)?;
-        let limit = settings.optimiser.max_iterations;
-        if !global.quiet {
+        if global.progress {
             eprintln!(
                 "mlirl: {} L-BFGS run(s) of at most {limit} iterations each, horizon {}",
                 b.restarts,
@@ -445,7 +454,7 @@ pub fn learn(
             .with_seed(b.seed)
             .with_restarts(b.restarts)
             .with_max_iterations(args.iterations);
-        if !global.quiet {
+        if global.progress {
             eprintln!(
                 "mlirl: EM over {} intentions, {} restart(s) of at most {} EM iterations",
                 b.intentions, b.restarts, args.iterations
