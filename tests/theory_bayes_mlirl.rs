@@ -881,3 +881,121 @@ fn policywalk_samples_each_prior_on_the_grid() {
         }
     }
 }
+
+/// Multi-chain PolicyWalk on B1 (exact posterior by enumeration): chain 0 of `run_chains` is
+/// exactly `run` (same seed, stream 0, start R = 0); the chains are reproducible; with 4 chains
+/// of 20 000 steps after 2 000 burn-in, split-R̂ is below 1.01 on every coordinate, and the
+/// pooled mean is within 4 reported MCSEs of the exact posterior mean (4σ: a false failure has
+/// probability below 1e-4 per coordinate if the MCSE is honest). A chain of 100 steps reports
+/// an ESS far below the 400 needed for MCSE ≤ 0.05·sd.
+#[test]
+fn b1_multi_chain_diagnostics_are_honest() {
+    use apprentice::irl::mcmc_diagnostics::{MIN_ESS, RHAT_THRESHOLD};
+    let (mdp, pairs, grid, _lp, p) = b1_exact();
+    let walk = b1_walk()
+        .with_samples(20_000)
+        .with_burn_in(2_000)
+        .with_seed(11);
+    let out = walk.run_chains(&mdp, &pairs, 4).unwrap();
+    assert_eq!(out.chains.len(), 4);
+    assert_eq!(out.chains[0], walk.run(&mdp, &pairs).unwrap());
+    assert_eq!(out, walk.run_chains(&mdp, &pairs, 4).unwrap());
+    // Over-dispersed starts: the first stored draws of the chains are not all equal.
+    assert!(out
+        .chains
+        .iter()
+        .any(|c| c.samples[0] != out.chains[0].samples[0]));
+    let d = out.diagnostics.as_ref().unwrap();
+    for j in 0..3 {
+        let exact_mean: f64 = grid.iter().zip(&p).map(|(r, w)| w * r[j]).sum();
+        println!(
+            "B1 coordinate {j}: mean {:.4} (exact {exact_mean:.4}), MCSE {:.4}, ESS {:.0}, R̂ {:.4}",
+            out.mean[j], d[j].mcse, d[j].ess, d[j].rhat
+        );
+        assert!(d[j].rhat < RHAT_THRESHOLD, "R̂ {}", d[j].rhat);
+        assert!(d[j].ess >= MIN_ESS);
+        assert!(
+            (out.mean[j] - exact_mean).abs() <= 4.0 * d[j].mcse,
+            "coordinate {j}: |{} − {exact_mean}| > 4·{}",
+            out.mean[j],
+            d[j].mcse
+        );
+        assert!((d[j].mean - out.mean[j]).abs() < 1e-12);
+    }
+    let short = b1_walk()
+        .with_samples(100)
+        .with_burn_in(0)
+        .with_seed(11)
+        .run_chains(&mdp, &pairs, 2)
+        .unwrap();
+    let d = short.diagnostics.unwrap();
+    assert!(d.iter().any(|x| x.ess < MIN_ESS));
+    assert!(walk.run_chains(&mdp, &pairs, 0).is_err());
+}
+
+/// Memory budget: a chain whose stored draws exceed the budget (10¹² samples) is refused
+/// before it runs, naming the samples.
+#[test]
+fn birl_refuses_chains_beyond_the_memory_budget() {
+    let (mdp, pairs, ..) = b1_exact();
+    let e = b1_walk()
+        .with_samples(1_000_000_000_000)
+        .run_chains(&mdp, &pairs, 2)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("1000000000000 samples") && e.contains("memory budget"),
+        "{e}"
+    );
+}
+
+/// MLIRL with an L2 penalty: every run's `log_likelihood` is `L(θ)` recomputed at the run's θ
+/// by an independent model evaluation (`value_and_gradient`), its `maximum.value` is
+/// `L − (λ/2)‖θ‖²`, and the outcome's `penalised_objective` / `log_likelihood` are those of the
+/// best run (to 1e-12 relative). A horizon of 10⁹ and 10⁹ restarts are refused by the memory
+/// budget before allocating.
+#[test]
+fn mlirl_objectives_are_named_apart_and_memory_is_bounded() {
+    let mdp = featured_garnet(6, 2, 3, 0.9, 4);
+    let visits = random_visits(&mdp, 5, 30, 8);
+    let l2 = 0.7;
+    let fit = Mlirl::new()
+        .with_horizon(Horizon::Finite(5))
+        .with_restarts(3)
+        .with_l2(l2)
+        .fit(&mdp, &visits)
+        .unwrap();
+    let problem = Mlirl::new()
+        .with_horizon(Horizon::Finite(5))
+        .problem(&mdp, &visits)
+        .unwrap();
+    for r in &fit.runs {
+        let (ll, _) = problem.value_and_gradient(&r.maximum.x, &visits).unwrap();
+        let n2: f64 = r.maximum.x.iter().map(|x| x * x).sum();
+        assert!((r.log_likelihood - ll).abs() <= 1e-12 * (1.0 + ll.abs()));
+        assert!((r.maximum.value - (ll - 0.5 * l2 * n2)).abs() <= 1e-10 * (1.0 + ll.abs()));
+    }
+    let best = &fit.runs[fit.best_run];
+    assert_eq!(fit.penalised_objective, best.maximum.value);
+    assert_eq!(fit.log_likelihood, best.log_likelihood);
+    assert!(fit
+        .runs
+        .iter()
+        .all(|r| r.maximum.value <= fit.penalised_objective));
+    let e = Mlirl::new()
+        .with_horizon(Horizon::Finite(1_000_000_000))
+        .problem(&mdp, &visits)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("horizon 1000000000") && e.contains("memory budget"),
+        "{e}"
+    );
+    let e = Mlirl::new()
+        .with_horizon(Horizon::Finite(5))
+        .with_restarts(1_000_000_000)
+        .fit(&mdp, &visits)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--restarts 1000000000"), "{e}");
+}

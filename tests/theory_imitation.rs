@@ -2001,3 +2001,173 @@ fn nearest_labelled_rejects_bad_input_with_typed_errors() {
         .check(&map)
         .is_ok());
 }
+
+/// `proofs/aggrevate.md` (sampled data): the bound is computed from the exact losses of the
+/// played iterates, so it bounds the mixture's cost `(1/N) Σ_i J(π̂_i)` — recomputed here with
+/// the independent forward recursion `cost_of` — for any way the iterates were chosen (here from
+/// 2 sampled episodes per round). With an optimal (backward-induction) expert and β ≡ 0 the
+/// performance-difference identity makes it an equality (to 1e-9·T); with a random
+/// deterministic expert it is an upper bound. (The sampled-loss version of the same formula
+/// was negative on the navigation maze.) `online_regret` is the regret on the sampled losses.
+#[test]
+fn aggrevate_sampled_bound_bounds_the_mixture() {
+    use apprentice::plan::finite_horizon::BackwardInduction;
+    let horizon = 6;
+    for seed in 0..6u64 {
+        let mdp = garnet_problem(8, 3, horizon, seed);
+        let problem = ImitationProblem::new(&mdp, None).unwrap();
+        let settings = Aggrevate {
+            iterations: 5,
+            data: Data::Sampled { episodes: 2, seed },
+            ..Default::default()
+        };
+        let mixture = |out: &apprentice::imitate::AggrevateOutcome| {
+            out.iterates
+                .iter()
+                .map(|it| {
+                    let p = it.policy.lift();
+                    cost_of(&mdp, horizon, &|_, s, a| p.action_probs(&mdp, s)[a])
+                })
+                .sum::<f64>()
+                / out.iterates.len() as f64
+        };
+        let optimal = BackwardInduction::new()
+            .with_horizon(horizon)
+            .solve(&mdp)
+            .unwrap()
+            .policy();
+        let e = non_stationary_expert(&mdp, &optimal).unwrap();
+        let out = settings
+            .run(&problem, &e, &mut FollowTheLeader::new())
+            .unwrap();
+        let mix = mixture(&out);
+        assert!(
+            (out.bound - mix).abs() <= 1e-9 * horizon as f64,
+            "seed {seed}: bound {} vs mixture {mix}",
+            out.bound
+        );
+        assert!((out.mixture_cost - mix).abs() <= 1e-9 * horizon as f64);
+        let mut r = ChaCha8Rng::seed_from_u64(seed + 50);
+        let random: Vec<u32> = (0..8).map(|_| r.random_range(0..3)).collect();
+        let out = settings
+            .run(
+                &problem,
+                &DeterministicExpert(random),
+                &mut FollowTheLeader::new(),
+            )
+            .unwrap();
+        let mix = mixture(&out);
+        assert!(
+            out.bound >= mix - 1e-9 * horizon as f64,
+            "seed {seed}: bound {} < mixture {mix}",
+            out.bound
+        );
+        assert!(out.epsilon_class >= -1e-12);
+    }
+}
+
+/// `proofs/dagger.md` (sampled data): ε_N and γ_N come from the exact losses of the played
+/// rounds, so Theorem 4.1's chain `(1/N) Σ_i E_{d_{π̂_i}}[e_{π̂_i}] ≤ ε_N + γ_N + mixing` holds
+/// (to 1e-12) also when the learner saw 1–3 sampled episodes per round; the mean own loss is
+/// recomputed here from the independent forward recursion.
+#[test]
+fn dagger_sampled_theorem_chain_uses_exact_losses() {
+    let horizon = 5;
+    for seed in 0..6u64 {
+        let mdp = garnet_problem(7, 3, horizon, seed);
+        let problem = ImitationProblem::new(&mdp, None).unwrap();
+        let mut r = ChaCha8Rng::seed_from_u64(seed + 7);
+        let ex: Vec<u32> = (0..7).map(|_| r.random_range(0..3)).collect();
+        let out = Dagger {
+            iterations: 6,
+            data: Data::Sampled {
+                episodes: 1 + seed as usize % 3,
+                seed,
+            },
+            ..Default::default()
+        }
+        .run(
+            &problem,
+            &DeterministicExpert(ex.clone()),
+            &mut FollowTheLeader::new(),
+        )
+        .unwrap();
+        let own: f64 = out
+            .iterates
+            .iter()
+            .map(|it| {
+                let p = it.policy.lift();
+                let d = forward(&mdp, horizon, &|_, s, a| p.action_probs(&mdp, s)[a]);
+                let mut e = 0.0;
+                for t in 0..horizon {
+                    for s in 0..7 {
+                        e += d[t][s] * (1.0 - p.action_probs(&mdp, s)[ex[s] as usize]);
+                    }
+                }
+                e / horizon as f64
+            })
+            .sum::<f64>()
+            / out.iterates.len() as f64;
+        assert!((own - out.mean_own_loss).abs() < 1e-12);
+        assert!(
+            own <= out.epsilon_n + out.regret + out.mixing_term + 1e-12,
+            "seed {seed}: {own} > {} + {} + {}",
+            out.epsilon_n,
+            out.regret,
+            out.mixing_term
+        );
+        assert!(out.epsilon_n >= 0.0 && out.expert_queries == out.labels);
+    }
+}
+
+/// Exact data: `expert_queries` counts the (step, state) pairs of positive probability at which
+/// the expert's answer was read — for BC on the expert's own distributions, recomputed here by
+/// the independent forward recursion; sampled BC counts its labels. A horizon of 10⁹ and 10¹²
+/// rounds are refused by the memory budget before anything is allocated.
+#[test]
+fn exact_expert_queries_and_memory_budget() {
+    let horizon = 6;
+    let mdp = garnet_problem(9, 2, horizon, 3);
+    let problem = ImitationProblem::new(&mdp, None).unwrap();
+    let ex: Vec<u32> = (0..9).map(|s| (s % 2) as u32).collect();
+    let out = BehaviourCloning::new(TabularClassifier::majority())
+        .fit(&problem, &DeterministicExpert(ex.clone()))
+        .unwrap();
+    let d = forward(&mdp, horizon, &|_, s, a| f64::from(ex[s] as usize == a));
+    let support: usize = d
+        .iter()
+        .map(|dt| dt.iter().filter(|&&x| x > 0.0).count())
+        .sum();
+    assert_eq!(out.expert_queries, support);
+    assert!(support >= horizon);
+    let sampled = BehaviourCloning::new(TabularClassifier::majority())
+        .with_data(Data::Sampled {
+            episodes: 3,
+            seed: 1,
+        })
+        .fit(&problem, &DeterministicExpert(ex.clone()))
+        .unwrap();
+    assert_eq!(sampled.expert_queries, 3 * horizon);
+    let e = ImitationProblem::new(&mdp, Some(1_000_000_000))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("horizon 1000000000") && e.contains("memory budget"),
+        "{e}"
+    );
+    let e = Dagger {
+        iterations: 1_000_000_000_000,
+        ..Default::default()
+    }
+    .run(
+        &problem,
+        &DeterministicExpert(ex),
+        &mut FollowTheLeader::new(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("1000000000000") && e.contains("memory budget"),
+        "{e}"
+    );
+}
