@@ -502,6 +502,13 @@ mod tests {
             policy_loss_bound: Some(2e-12),
             solve_seconds: Some(0.25),
             temperature: None,
+            imitation: Some(
+                serde_json::json!({"cost": 2.5, "labels": 5, "data": "exact"})
+                    .as_object()
+                    .unwrap()
+                    .clone(),
+            ),
+            warnings: Some(vec!["a warning".into()]),
         };
         let mut out = Vec::new();
         write_solution(&mut out, &s).unwrap();

@@ -54,6 +54,14 @@
 //! directly each step. Exactly recomputed `V^π` every [`REFRESH_INTERVAL`] accepted moves, so the
 //! incremental updates cannot drift.
 //!
+//! **Several chains and diagnostics.** [`PolicyWalk::run_chains`] runs `K` independent chains
+//! in parallel (stream `c` of the seeded generator for chain `c`; chain 0 is [`PolicyWalk::run`],
+//! the others start at uniformly drawn interior grid points) and reports per state the effective
+//! sample size, split-R̂ and the Monte-Carlo standard error of the pooled posterior mean
+//! ([`super::mcmc_diagnostics`]: Geyer's initial monotone sequence, BDA3 split-R̂). The stored
+//! draws (`chains·samples/thin` vectors of `n` rewards) are checked against the memory budget
+//! before the chains run.
+//!
 //! Discounted models only (policy iteration).
 //!
 //! ```
