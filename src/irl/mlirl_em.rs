@@ -160,8 +160,18 @@ impl MlirlEm {
 
     /// Runs EM on trajectories (each a list of visits; each trajectory is one draw of an
     /// intention), `restarts` times; returns the run with the largest final `F`.
+    ///
+    /// Memory: the final objective of every restart is kept (8 bytes each); a number of
+    /// restarts beyond the memory budget is refused before the first.
     pub fn fit(&self, mdp: &Mdp, trajectories: &[Vec<Visit>]) -> Result<MlirlEmOutcome> {
         self.check()?;
+        crate::imitate::common::check_budget(
+            &format!(
+                "MLIRL EM --restarts {} (8 bytes of final objective per restart)",
+                self.restarts
+            ),
+            crate::imitate::common::bytes_of(&[self.restarts, 8]),
+        )?;
         let mut best: Option<MlirlEmOutcome> = None;
         let mut finals = Vec::new();
         for r in 0..self.restarts {
