@@ -171,35 +171,54 @@ pub fn from_reader(mut r: impl Read) -> Result<Demonstrations> {
 /// Writes the header (format tag plus metadata, keys in sorted order) and one line per
 /// trajectory. A metadata key `format` is an error (it would be a second tag).
 pub fn to_writer(mut w: impl Write, demos: &Demonstrations) -> Result<()> {
-    if demos.metadata().contains_key("format") {
+    write_header(&mut w, demos.metadata())?;
+    for t in demos.trajectories() {
+        write_trajectory(&mut w, t)?;
+    }
+    w.flush().map_err(io_error)
+}
+
+/// Writes the header line alone (for streaming a file trajectory by trajectory with
+/// [`write_trajectory`]); a metadata key `format` is an error.
+pub fn write_header(mut w: impl Write, metadata: &crate::demos::Metadata) -> Result<()> {
+    if metadata.contains_key("format") {
         return Err(Error::Format(
             "metadata may not have a key `format` (the header's tag is written by the writer)"
                 .into(),
         ));
     }
-    write_all(&mut w, demos).map_err(|source| Error::Io {
-        context: "cannot write the demonstrations".into(),
-        source,
-    })
+    header(&mut w, metadata).map_err(io_error)
 }
 
-fn write_all(w: &mut dyn Write, demos: &Demonstrations) -> std::io::Result<()> {
+/// Writes one trajectory line.
+pub fn write_trajectory(mut w: impl Write, t: &crate::demos::Trajectory) -> Result<()> {
+    trajectory_line(&mut w, t).map_err(io_error)
+}
+
+fn io_error(source: std::io::Error) -> Error {
+    Error::Io {
+        context: "cannot write the demonstrations".into(),
+        source,
+    }
+}
+
+fn header(w: &mut dyn Write, metadata: &crate::demos::Metadata) -> std::io::Result<()> {
     write!(w, "{{\"format\": \"{DEMOS_FORMAT}\"")?;
-    for (k, v) in demos.metadata() {
+    for (k, v) in metadata {
         w.write_all(b", ")?;
         serde_json::to_writer(&mut *w, k).map_err(std::io::Error::other)?;
         w.write_all(b": ")?;
         serde_json::to_writer(&mut *w, v).map_err(std::io::Error::other)?;
     }
-    w.write_all(b"}\n")?;
-    for t in demos.trajectories() {
-        w.write_all(b"{\"states\": ")?;
-        list(w, t.states())?;
-        w.write_all(b", \"actions\": ")?;
-        list(w, t.actions())?;
-        w.write_all(b"}\n")?;
-    }
-    w.flush()
+    w.write_all(b"}\n")
+}
+
+fn trajectory_line(w: &mut dyn Write, t: &crate::demos::Trajectory) -> std::io::Result<()> {
+    w.write_all(b"{\"states\": ")?;
+    list(w, t.states())?;
+    w.write_all(b", \"actions\": ")?;
+    list(w, t.actions())?;
+    w.write_all(b"}\n")
 }
 
 fn list(w: &mut dyn Write, xs: &[u32]) -> std::io::Result<()> {

@@ -88,14 +88,12 @@ impl Sampling {
 
     /// Samples from a stationary policy (deterministic or stochastic).
     pub fn sample(&self, mdp: &Mdp, policy: &Policy) -> Result<Demonstrations> {
-        self.check(mdp)?;
-        policy.check(mdp)?;
-        let kind = if policy.is_deterministic() {
-            "deterministic"
-        } else {
-            "stochastic"
-        };
-        self.run(mdp, |_| policy, kind)
+        let mut trajectories = Vec::new();
+        self.sample_each(mdp, policy, |t| {
+            trajectories.push(t);
+            Ok(())
+        })?;
+        Ok(Demonstrations::new(trajectories)?.with_metadata(self.metadata(policy_kind(policy))))
     }
 
     /// Samples from a non-stationary policy: step `t` uses `policy.steps[t]`; the policy needs
@@ -105,6 +103,37 @@ impl Sampling {
         mdp: &Mdp,
         policy: &NonStationaryPolicy,
     ) -> Result<Demonstrations> {
+        let mut trajectories = Vec::new();
+        self.sample_non_stationary_each(mdp, policy, |t| {
+            trajectories.push(t);
+            Ok(())
+        })?;
+        Ok(Demonstrations::new(trajectories)?.with_metadata(self.metadata(NON_STATIONARY)))
+    }
+
+    /// [`sample`](Self::sample) one episode at a time: each trajectory is handed to `sink` as
+    /// soon as it is drawn (in order; the same trajectories and random stream as `sample`), so
+    /// memory is `O(T)` whatever the number of episodes — for writing large files as a stream.
+    /// An error from `sink` stops the sampling and is returned.
+    pub fn sample_each(
+        &self,
+        mdp: &Mdp,
+        policy: &Policy,
+        sink: impl FnMut(Trajectory) -> Result<()>,
+    ) -> Result<()> {
+        self.check(mdp)?;
+        policy.check(mdp)?;
+        self.run(mdp, |_| policy, sink)
+    }
+
+    /// [`sample_non_stationary`](Self::sample_non_stationary) one episode at a time (see
+    /// [`sample_each`](Self::sample_each)).
+    pub fn sample_non_stationary_each(
+        &self,
+        mdp: &Mdp,
+        policy: &NonStationaryPolicy,
+        sink: impl FnMut(Trajectory) -> Result<()>,
+    ) -> Result<()> {
         self.check(mdp)?;
         if policy.steps.len() < self.length {
             return Err(Error::setting(
@@ -119,22 +148,43 @@ impl Sampling {
         for p in &policy.steps[..self.length] {
             p.check(mdp)?;
         }
-        self.run(mdp, |t| &policy.steps[t], "non-stationary")
+        self.run(mdp, |t| &policy.steps[t], sink)
+    }
+
+    /// The metadata [`sample`](Self::sample) records: generator, episodes, length, seed, the
+    /// policy's kind (`"deterministic"`, `"stochastic"` or `"non-stationary"`) and whether the
+    /// start distribution was the model's or given.
+    pub fn metadata(&self, policy_kind: &str) -> Metadata {
+        let mut meta = Metadata::new();
+        meta.insert("generator".into(), "apprentice sampling (ChaCha8)".into());
+        meta.insert("episodes".into(), self.episodes.into());
+        meta.insert("length".into(), self.length.into());
+        meta.insert("seed".into(), self.seed.into());
+        meta.insert("policy".into(), policy_kind.into());
+        meta.insert(
+            "initial".into(),
+            if self.initial.is_some() {
+                "given"
+            } else {
+                "model"
+            }
+            .into(),
+        );
+        meta
     }
 
     fn run<'a>(
         &self,
         mdp: &Mdp,
         step: impl Fn(usize) -> &'a Policy,
-        kind: &str,
-    ) -> Result<Demonstrations> {
+        mut sink: impl FnMut(Trajectory) -> Result<()>,
+    ) -> Result<()> {
         let start = self.initial.as_deref().unwrap_or(mdp.initial());
         let cdf = cumulative(start);
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let mut trajectories = Vec::with_capacity(self.episodes);
         for _ in 0..self.episodes {
-            let mut states = Vec::with_capacity(self.length + 1);
-            let mut actions = Vec::with_capacity(self.length);
+            let mut states = reserved(self.length.saturating_add(1))?;
+            let mut actions = reserved(self.length)?;
             let mut s = draw_cumulative(&cdf, start, rng.random::<f64>());
             states.push(s as u32);
             for t in 0..self.length {
@@ -145,25 +195,37 @@ impl Sampling {
                 states.push(s as u32);
             }
             // Lengths are T + 1 and T, so construction cannot fail.
-            trajectories.push(Trajectory::new(states, actions)?);
+            sink(Trajectory::new(states, actions)?)?;
         }
-        let mut meta = Metadata::new();
-        meta.insert("generator".into(), "apprentice sampling (ChaCha8)".into());
-        meta.insert("episodes".into(), self.episodes.into());
-        meta.insert("length".into(), self.length.into());
-        meta.insert("seed".into(), self.seed.into());
-        meta.insert("policy".into(), kind.into());
-        meta.insert(
-            "initial".into(),
-            if self.initial.is_some() {
-                "given"
-            } else {
-                "model"
-            }
-            .into(),
-        );
-        Ok(Demonstrations::new(trajectories)?.with_metadata(meta))
+        Ok(())
     }
+}
+
+const NON_STATIONARY: &str = "non-stationary";
+
+/// The kind recorded in the metadata for a stationary policy.
+pub fn policy_kind(policy: &Policy) -> &'static str {
+    if policy.is_deterministic() {
+        "deterministic"
+    } else {
+        "stochastic"
+    }
+}
+
+/// An empty vector with room for `n` indices, or an error (not an abort) when the memory is
+/// not available.
+fn reserved(n: usize) -> Result<Vec<u32>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| {
+        Error::setting(
+            "length",
+            format!(
+                "is {n}: an episode needs about {} bytes, which cannot be allocated",
+                n.saturating_mul(4)
+            ),
+        )
+    })?;
+    Ok(v)
 }
 
 /// `cdf[i] = Σ_{j ≤ i} p_j`.

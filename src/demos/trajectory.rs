@@ -6,8 +6,13 @@
 //! (the last state was reached but not acted in), and at least one state (FORMATS.md,
 //! `apprentice.demos/1`). A [`Demonstrations`] value holds at least one trajectory plus free-form
 //! metadata. Both invariants are checked on construction, so a value that exists is well formed;
-//! whether its states and actions exist in a given model is checked by
-//! [`Demonstrations::validate`] (and [`Demonstrations::check_transitions`] for the dynamics).
+//! whether its states and actions exist in a given model, and whether every recorded step
+//! `(s_t, a_t, s_{t+1})` has positive probability under it, is checked by
+//! [`Demonstrations::validate`] — which every library function taking demonstrations calls —
+//! so demonstrations recorded on another model, or a corrupted file, are rejected with the
+//! trajectory, step and states named. For deliberately mismatched experiments,
+//! [`Demonstrations::allowing_impossible_transitions`] marks demonstrations whose steps need
+//! not be possible (then only the index ranges are checked).
 
 use std::collections::BTreeMap;
 
@@ -163,6 +168,9 @@ impl Trajectory {
 pub struct Demonstrations {
     trajectories: Vec<Trajectory>,
     metadata: Metadata,
+    /// Set by [`Demonstrations::allowing_impossible_transitions`]: [`validate`](Self::validate)
+    /// then checks index ranges only.
+    allow_impossible: bool,
 }
 
 impl Demonstrations {
@@ -174,6 +182,7 @@ impl Demonstrations {
         Ok(Demonstrations {
             trajectories,
             metadata: Metadata::new(),
+            allow_impossible: false,
         })
     }
 
@@ -202,6 +211,20 @@ impl Demonstrations {
     pub fn with_metadata(mut self, metadata: Metadata) -> Demonstrations {
         self.metadata = metadata;
         self
+    }
+
+    /// The same demonstrations, marked so that [`validate`](Self::validate) accepts steps of
+    /// probability 0 under the model it is given (for deliberately mismatched experiments, e.g.
+    /// demonstrations recorded on a perturbed model); index ranges are still checked.
+    pub fn allowing_impossible_transitions(mut self) -> Demonstrations {
+        self.allow_impossible = true;
+        self
+    }
+
+    /// True when [`allowing_impossible_transitions`](Self::allowing_impossible_transitions) was
+    /// applied.
+    pub fn allows_impossible_transitions(&self) -> bool {
+        self.allow_impossible
     }
 
     /// The trajectories, in order.
@@ -237,9 +260,37 @@ impl Demonstrations {
         (self.trajectories, self.metadata)
     }
 
-    /// Checks that every state is in `0..S` and every action exists in its state; the first
-    /// offender is reported with its trajectory, step and value. Cost O(total length).
+    /// Checks the demonstrations against `mdp`: every state is in `0..S`, every action exists in
+    /// its state ([`validate_indices`](Self::validate_indices)), and — unless the demonstrations
+    /// were marked [`allowing_impossible_transitions`](Self::allowing_impossible_transitions) —
+    /// every recorded step `(s_t, a_t, s_{t+1})` has positive probability in the model
+    /// ([`check_transitions`](Self::check_transitions)). The first offender is reported with its
+    /// trajectory, step and states. Cost O(total length · log b).
+    ///
+    /// ```
+    /// use apprentice::demos::{DemoError, Demonstrations};
+    /// use apprentice::mdp::{Mdp, Rewards};
+    /// // Two states; every action stays where it is.
+    /// let mdp = Mdp::builder(2, 1)
+    ///     .transition(0, 0, 0, 1.0).transition(1, 0, 1, 1.0)
+    ///     .rewards(Rewards::PerState(vec![0.0; 2])).discount(0.9).build()?;
+    /// let jump = Demonstrations::from_parts(vec![(vec![0, 0], vec![0, 0]), (vec![0, 1], vec![0])])?;
+    /// assert_eq!(jump.validate(&mdp).unwrap_err().to_string(),
+    ///     "trajectory 1, step 0: state 0, action 0 cannot lead to state 1 (probability 0 in the model)");
+    /// jump.allowing_impossible_transitions().validate(&mdp)?;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn validate(&self, mdp: &Mdp) -> Result<(), DemoError> {
+        if self.allow_impossible {
+            self.validate_indices(mdp)
+        } else {
+            self.check_transitions(mdp)
+        }
+    }
+
+    /// Checks only that every state is in `0..S` and every action exists in its state; the
+    /// first offender is reported with its trajectory, step and value. Cost O(total length).
+    pub fn validate_indices(&self, mdp: &Mdp) -> Result<(), DemoError> {
         let n = mdp.n_states();
         for (i, t) in self.trajectories.iter().enumerate() {
             for (step, &s) in t.states.iter().enumerate() {
@@ -267,11 +318,12 @@ impl Demonstrations {
         Ok(())
     }
 
-    /// [`validate`](Self::validate), then checks that every recorded transition
+    /// [`validate_indices`](Self::validate_indices), then checks that every recorded transition
     /// `(s_t, a_t, s_{t+1})` has positive probability in the model (demonstrations from another
-    /// model, or a corrupted file, fail here). Cost O(total length · log b).
+    /// model, or a corrupted file, fail here) whatever the demonstrations' mark. Cost
+    /// O(total length · log b).
     pub fn check_transitions(&self, mdp: &Mdp) -> Result<(), DemoError> {
-        self.validate(mdp)?;
+        self.validate_indices(mdp)?;
         for (i, t) in self.trajectories.iter().enumerate() {
             for (step, (s, a, next)) in t.transitions().enumerate() {
                 let (ns, ps) = mdp.successors(mdp.row(s as usize, a as usize));
@@ -329,7 +381,20 @@ mod tests {
             "trajectory 0, step 1: action 1 does not exist in state 1, which has 1 actions"
         );
         let d = Demonstrations::from_parts(vec![(vec![0, 1], vec![0])]).unwrap();
-        d.validate(&m).unwrap();
+        d.validate_indices(&m).unwrap();
+        // In the chain, action 0 of state 0 stays in 0: the step 0 → 1 is impossible.
+        let impossible = DemoError::ImpossibleTransition {
+            trajectory: 0,
+            step: 0,
+            state: 0,
+            action: 0,
+            next: 1,
+        };
+        assert_eq!(d.validate(&m), Err(impossible.clone()));
+        let allowed = d.clone().allowing_impossible_transitions();
+        assert!(allowed.allows_impossible_transitions());
+        allowed.validate(&m).unwrap();
+        assert_eq!(allowed.check_transitions(&m), Err(impossible));
         assert_eq!(
             d.check_transitions(&m),
             Err(DemoError::ImpossibleTransition {

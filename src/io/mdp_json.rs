@@ -336,6 +336,19 @@ pub fn from_slice(bytes: &[u8]) -> Result<MdpFile> {
     json::parse_document::<RawMdp>(bytes)?.build()
 }
 
+/// Parses an `apprentice.mdp/1` document that may lack `rewards` / `state_rewards` (for
+/// inverse RL, where the true reward only serves the evaluation): a model without them gets
+/// rewards 0 and the flag `false` (`true` when the document has a reward).
+pub fn from_slice_rewards_optional(bytes: &[u8]) -> Result<(MdpFile, bool)> {
+    let mut raw = json::parse_document::<RawMdp>(bytes)?;
+    let given = raw.rewards.is_some() || raw.state_rewards.is_some();
+    if !given {
+        // One zero per transition row actually present in the document.
+        raw.rewards = Some(vec![0.0; raw.transitions.as_ref().map_or(0, Vec::len)]);
+    }
+    Ok((raw.build()?, given))
+}
+
 /// Reads and parses an `apprentice.mdp/1` document.
 pub fn from_reader(mut r: impl Read) -> Result<MdpFile> {
     let mut buf = Vec::new();

@@ -197,6 +197,16 @@ impl Actions {
 
 /// Reads an MDP from an `.npz` archive.
 pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
+    read_with(reader, false).map(|(file, _)| file)
+}
+
+/// Reads an MDP from an `.npz` archive that may lack `rewards` / `state_rewards` (see
+/// [`crate::io::read_mdp_rewards_optional`]): rewards 0 and the flag `false` when absent.
+pub fn read_rewards_optional<R: Read + Seek>(reader: R) -> Result<(MdpFile, bool)> {
+    read_with(reader, true)
+}
+
+fn read_with<R: Read + Seek>(reader: R, rewards_optional: bool) -> Result<(MdpFile, bool)> {
     let zip = ZipArchive::new(reader)
         .map_err(|e| Error::Format(format!("not a readable .npz (zip) archive: {e}")))?;
     let mut present = Vec::new();
@@ -270,12 +280,17 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
                 "give either `rewards` (per row) or `state_rewards` (per state), not both".into(),
             ))
         }
+        // One zero per row present in `indptr`.
+        (false, false) if rewards_optional => {
+            Rewards::PerRow(vec![0.0; indptr.len().saturating_sub(1)])
+        }
         (false, false) => {
             return Err(Error::Format(
                 "missing array `rewards` (or `state_rewards`)".into(),
             ))
         }
     };
+    let rewards_given = ar.has("rewards") || ar.has("state_rewards");
     let discount = ar.scalar_f64("discount")?;
     let horizon = ar.scalar_uint("horizon")?;
     let initial = ar.vector("initial")?;
@@ -373,7 +388,7 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
         action_names,
     };
     file.check_names()?;
-    Ok(file)
+    Ok((file, rewards_given))
 }
 
 /// Writes `file` as an `.npz` archive (uncompressed, readable by `numpy.load`).

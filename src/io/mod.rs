@@ -216,6 +216,23 @@ pub fn read_mdp(path: impl AsRef<Path>) -> Result<MdpFile> {
     }
 }
 
+/// [`read_mdp`] for a model that may lack rewards (inverse RL, where the true reward only serves
+/// the evaluation): without `rewards` / `state_rewards` the model gets rewards 0 and the flag is
+/// `false`; with them, the model is read exactly as by [`read_mdp`] and the flag is `true`.
+pub fn read_mdp_rewards_optional(path: impl AsRef<Path>) -> Result<(MdpFile, bool)> {
+    let path = path.as_ref();
+    match FileKind::of(path)? {
+        FileKind::Json => mdp_json::from_slice_rewards_optional(&read_bytes(path)?),
+        FileKind::Npz => {
+            let f = File::open(path).map_err(|source| Error::Io {
+                context: format!("cannot read {}", path.display()),
+                source,
+            })?;
+            mdp_npz::read_rewards_optional(BufReader::new(f))
+        }
+    }
+}
+
 /// Writes a model to `path` (`.json`, `.npz`, or `-` for JSON on standard output); files are
 /// written atomically.
 pub fn write_mdp(path: impl AsRef<Path>, file: &MdpFile) -> Result<()> {
