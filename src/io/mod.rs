@@ -54,7 +54,7 @@ pub mod solution;
 pub use atomic::{write_atomic, write_output};
 pub use demos::{read_demos, write_demos};
 pub use evaluation::{write_evaluation, EvaluationFile, EVALUATION_FORMAT};
-pub use reward::{write_reward, RewardFile, REWARD_FORMAT};
+pub use reward::{write_reward, MixtureComponent, RewardFile, REWARD_FORMAT};
 pub use solution::{
     read_solution, write_solution, Certificate, PolicyProbs, SolutionFile, SOLUTION_FORMAT,
 };

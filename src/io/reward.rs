@@ -1,12 +1,16 @@
 //! The reward format `apprentice.reward/1` (FORMATS.md): a learned reward as `state_rewards`
 //! (one per state), `rewards` (one per state-action row) or `weights` (one per feature of the
 //! model's feature map), plus the method's diagnostics as further top-level fields and,
-//! optionally, the learned policy as `policy_probs` (one list of action probabilities per state).
+//! optionally, the learned policy as `policy_probs` (one list of action probabilities per state)
+//! and, for the apprenticeship methods that return a per-episode mixture of policies, the
+//! mixture itself as `mixture`: a list of `{"weight": λᵢ, "policy_probs": πᵢ}` whose weights
+//! sum to 1 and whose `policy_probs` is `[S][A]` (stationary) or `[T][S][A]` (one table per step).
 
 use std::io::Write;
 
 use serde_json::{Map, Value};
 
+use super::PolicyProbs;
 use crate::error::{ensure_finite, Error, Result};
 
 /// The format tag.
@@ -25,17 +29,30 @@ pub struct RewardFile {
     pub weights: Option<Vec<f64>>,
     /// The learned (stationary) policy, one distribution per state.
     pub policy_probs: Option<Vec<Vec<f64>>>,
+    /// The learned per-episode mixture (draw component `i` with probability `weight` at the
+    /// start of an episode, then follow it), when the method returns one.
+    pub mixture: Option<Vec<MixtureComponent>>,
     /// Further diagnostics (iterations, per-round margins, mixture weights, EVD, ...).
     pub diagnostics: Map<String, Value>,
 }
 
-const KNOWN: [&str; 6] = [
+/// One component of a per-episode mixture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MixtureComponent {
+    /// Its probability `λᵢ ≥ 0` (the weights sum to 1).
+    pub weight: f64,
+    /// The component policy: one distribution per state, or one table per step.
+    pub policy_probs: PolicyProbs,
+}
+
+const KNOWN: [&str; 7] = [
     "format",
     "method",
     "state_rewards",
     "rewards",
     "weights",
     "policy_probs",
+    "mixture",
 ];
 
 impl RewardFile {
@@ -59,6 +76,9 @@ impl RewardFile {
             for (s, row) in p.iter().enumerate() {
                 ensure_finite(row, &format!("policy_probs[{s}]"))?;
             }
+        }
+        if let Some(mix) = &self.mixture {
+            check_mixture(mix)?;
         }
         if let Some(k) = self
             .diagnostics
@@ -89,6 +109,22 @@ impl RewardFile {
         }
         if let Some(p) = &self.policy_probs {
             m.insert("policy_probs".into(), p.clone().into());
+        }
+        if let Some(mix) = &self.mixture {
+            let list = mix
+                .iter()
+                .map(|c| {
+                    let probs = match &c.policy_probs {
+                        PolicyProbs::Stationary(t) => Value::from(t.clone()),
+                        PolicyProbs::NonStationary(t) => Value::from(t.clone()),
+                    };
+                    let mut o = Map::new();
+                    o.insert("weight".into(), c.weight.into());
+                    o.insert("policy_probs".into(), probs);
+                    Value::Object(o)
+                })
+                .collect();
+            m.insert("mixture".into(), Value::Array(list));
         }
         for (k, v) in &self.diagnostics {
             m.insert(k.clone(), v.clone());
@@ -140,10 +176,94 @@ impl RewardFile {
                 Error::Format(format!("`policy_probs` must be lists of numbers: {e}"))
             })?);
         }
+        if let Some(v) = m.remove("mixture") {
+            f.mixture = Some(parse_mixture(v)?);
+        }
         f.diagnostics = m;
         f.check()?;
         Ok(f)
     }
+}
+
+/// Weights finite, non-negative and summing to 1 (to `1e-9` per component), at least one
+/// component, every probability finite.
+fn check_mixture(mix: &[MixtureComponent]) -> Result<()> {
+    if mix.is_empty() {
+        return Err(Error::Format("`mixture` has no components".into()));
+    }
+    let mut sum = 0.0;
+    for (i, c) in mix.iter().enumerate() {
+        if !(c.weight.is_finite() && c.weight >= 0.0) {
+            return Err(Error::Format(format!(
+                "`mixture`[{i}]: weight {} is not a finite number ≥ 0",
+                c.weight
+            )));
+        }
+        sum += c.weight;
+        let tables: Vec<&Vec<Vec<f64>>> = match &c.policy_probs {
+            PolicyProbs::Stationary(t) => vec![t],
+            PolicyProbs::NonStationary(ts) => ts.iter().collect(),
+        };
+        for t in tables {
+            for (s, row) in t.iter().enumerate() {
+                ensure_finite(row, &format!("mixture[{i}].policy_probs (state {s})"))?;
+            }
+        }
+    }
+    if (sum - 1.0).abs() > 1e-9 * mix.len() as f64 {
+        return Err(Error::Format(format!(
+            "`mixture`: the weights sum to {sum}, not 1"
+        )));
+    }
+    Ok(())
+}
+
+fn parse_mixture(v: Value) -> Result<Vec<MixtureComponent>> {
+    let Value::Array(items) = v else {
+        return Err(Error::Format(
+            "`mixture` must be a list of {\"weight\", \"policy_probs\"} objects".into(),
+        ));
+    };
+    items
+        .into_iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let Value::Object(mut o) = item else {
+                return Err(Error::Format(format!("`mixture`[{i}] must be an object")));
+            };
+            let weight = o
+                .remove("weight")
+                .and_then(|w| w.as_f64())
+                .ok_or_else(|| Error::Format(format!("`mixture`[{i}] needs a numeric `weight`")))?;
+            let probs = o
+                .remove("policy_probs")
+                .ok_or_else(|| Error::Format(format!("`mixture`[{i}] needs `policy_probs`")))?;
+            if let Some(k) = o.keys().next() {
+                return Err(Error::Format(format!(
+                    "`mixture`[{i}]: unknown field `{k}`"
+                )));
+            }
+            // Depth 3 (one table per step) when the first row's first entry is a list.
+            let nested = probs
+                .get(0)
+                .and_then(|t| t.get(0))
+                .is_some_and(Value::is_array);
+            let bad = |e: serde_json::Error| {
+                Error::Format(format!(
+                    "`mixture`[{i}].policy_probs must be [S][A] or [T][S][A] lists of numbers: {e}"
+                ))
+            };
+            let policy_probs = if nested {
+                PolicyProbs::NonStationary(serde_json::from_value(probs).map_err(bad)?)
+            } else {
+                PolicyProbs::Stationary(serde_json::from_value(probs).map_err(bad)?)
+            };
+            Ok(MixtureComponent {
+                weight,
+                policy_probs,
+            })
+        })
+        .collect()
 }
 
 /// Writes the document as pretty JSON.
@@ -177,5 +297,41 @@ mod tests {
         assert!(RewardFile::from_slice(none).is_err());
         f.state_rewards = Some(vec![f64::NAN]);
         assert!(f.to_value().is_err());
+    }
+
+    /// A mixture of a stationary and a non-stationary component survives a round trip; weights
+    /// that do not sum to 1, a negative weight or an unknown component field are errors.
+    #[test]
+    fn mixture_round_trip_and_errors() {
+        let f = RewardFile {
+            method: "projection".into(),
+            weights: Some(vec![1.0]),
+            mixture: Some(vec![
+                MixtureComponent {
+                    weight: 0.25,
+                    policy_probs: PolicyProbs::Stationary(vec![vec![1.0, 0.0]]),
+                },
+                MixtureComponent {
+                    weight: 0.75,
+                    policy_probs: PolicyProbs::NonStationary(vec![
+                        vec![vec![0.5, 0.5]],
+                        vec![vec![0.0, 1.0]],
+                    ]),
+                },
+            ]),
+            ..Default::default()
+        };
+        let mut out = Vec::new();
+        write_reward(&mut out, &f).unwrap();
+        assert_eq!(RewardFile::from_slice(&out).unwrap(), f);
+        let text = String::from_utf8(out).unwrap();
+        for (from, to) in [
+            ("0.75", "0.5"),
+            ("0.25", "-0.25"),
+            ("\"weight\": 0.25", "\"weight\": 0.25, \"extra\": 1"),
+        ] {
+            let bad = text.replacen(from, to, 1);
+            assert!(RewardFile::from_slice(bad.as_bytes()).is_err(), "{bad}");
+        }
     }
 }
