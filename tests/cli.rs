@@ -2124,3 +2124,424 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         &["--demos"],
     );
 }
+
+// ---- issue 11 (apprenticeship IRL, demonstrations, sampling) ----
+
+/// `T`-step feature expectations and return of a stationary policy `probs[s][a]`, by forward
+/// dynamic programming written out here from the definitions (independent of the library's
+/// occupancy code): `d_0 = ρ`, `d_{t+1}(s') = Σ_{s,a} d_t(s) π(a|s) P(s'|s,a)`,
+/// `μ_T = Σ_{t<T} γ^t Σ_s d_t(s) φ(s)`, `J_T = Σ_{t<T} γ^t Σ_{s,a} d_t(s) π(a|s) r(s,a)`.
+fn horizon_features_and_return(mdp: &apprentice::Mdp, probs: &[Vec<f64>]) -> (Vec<f64>, f64) {
+    let phi = mdp.features().expect("features");
+    let (n, k) = (mdp.n_states(), phi.dim());
+    let horizon = mdp.horizon().expect("a horizon");
+    let g = mdp.discount();
+    let mut d = mdp.initial().to_vec();
+    let (mut mu, mut j, mut w) = (vec![0.0; k], 0.0, 1.0);
+    for _ in 0..horizon {
+        let mut next = vec![0.0; n];
+        for s in 0..n {
+            for (i, x) in phi.row(s).iter().enumerate() {
+                mu[i] += w * d[s] * x;
+            }
+            for a in 0..mdp.n_actions(s) {
+                let row = mdp.row(s, a);
+                let mass = d[s] * probs[s][a];
+                j += w * mass * mdp.rewards()[row];
+                let (ns, ps) = mdp.successors(row);
+                for (&t, &p) in ns.iter().zip(ps) {
+                    next[t as usize] += mass * p;
+                }
+            }
+        }
+        d = next;
+        w *= g;
+    }
+    (mu, j)
+}
+
+/// `J*_T = ρᵀV_0` by backward induction `V_T = 0`, `V_t(s) = max_a r(s,a) + γ Σ P V_{t+1}`.
+fn horizon_optimal_return(mdp: &apprentice::Mdp) -> f64 {
+    let n = mdp.n_states();
+    let mut v = vec![0.0; n];
+    for _ in 0..mdp.horizon().unwrap() {
+        v = (0..n)
+            .map(|s| {
+                (0..mdp.n_actions(s))
+                    .map(|a| {
+                        let row = mdp.row(s, a);
+                        let (ns, ps) = mdp.successors(row);
+                        mdp.rewards()[row]
+                            + mdp.discount()
+                                * ns.iter()
+                                    .zip(ps)
+                                    .map(|(&t, p)| p * v[t as usize])
+                                    .sum::<f64>()
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
+    }
+    mdp.initial().iter().zip(&v).map(|(r, x)| r * x).sum()
+}
+
+fn table(v: &serde_json::Value) -> Vec<Vec<f64>> {
+    v.as_array().unwrap().iter().map(floats).collect()
+}
+
+/// Issue 11 item 3: on the 8×8 macro-cell world with its horizon T = 20, `irl projection`,
+/// `max-margin` and `mwal` write the per-episode mixture, and every number describes the
+/// policy it is written beside. Recomputed here by forward DP from the file alone: the
+/// mixture's `μ_T = Σλᵢ μ_T(πᵢ)` gives the reported `distance` (`‖μ_T − μ_E‖₂`, μ_E of the
+/// solved expert by the same DP) or MWAL's `margin` (`min_i (μ_T − μ_E)_i`) to 1e-9, its
+/// return `Σλᵢ J_T(πᵢ)` gives `evd = J*_T − J` (J*_T by backward induction) and
+/// `evd_normalised = evd/(J*_T − J_T(uniform))`; the written stationarised `policy_probs`
+/// gives the numbers under `"stationarised"`. Tolerance 1e-9: the DP and the library's
+/// finite-horizon passes differ only by summation order over 20 steps of ~1e2-sized sums.
+#[test]
+fn irl_mixture_numbers_describe_the_written_mixture() {
+    let dir = scratch("irl-mixture");
+    let mdp_path = dir.join("mg.json");
+    let sol_path = dir.join("sol.json");
+    let m = mdp_path.to_str().unwrap();
+    let s = sol_path.to_str().unwrap();
+    assert_ok(&run(["env", "macro-gridworld", "--size", "8", "--out", m]));
+    assert_ok(&run(["solve", m, "--out", s]));
+    let mdp = io::read_mdp(&mdp_path).unwrap().mdp;
+    assert_eq!(mdp.horizon(), Some(20));
+    let expert = io::read_solution(&sol_path)
+        .unwrap()
+        .to_policy(&mdp)
+        .unwrap();
+    let expert_probs: Vec<Vec<f64>> = (0..mdp.n_states())
+        .map(|s| expert.action_probs(&mdp, s))
+        .collect();
+    let (mu_e, _) = horizon_features_and_return(&mdp, &expert_probs);
+    let uniform: Vec<Vec<f64>> = (0..mdp.n_states())
+        .map(|s| vec![1.0 / mdp.n_actions(s) as f64; mdp.n_actions(s)])
+        .collect();
+    let (_, j_uniform) = horizon_features_and_return(&mdp, &uniform);
+    let j_star = horizon_optimal_return(&mdp);
+    let close = |a: f64, b: f64, what: &str| {
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+            "{what}: {a} vs {b}"
+        );
+    };
+    for method in ["projection", "max-margin", "mwal"] {
+        let o = run([
+            "irl",
+            method,
+            "--mdp",
+            m,
+            "--policy",
+            s,
+            "--epsilon",
+            "0.05",
+            "-q",
+        ]);
+        assert_ok(&o);
+        let r = json(&o);
+        let mixture = r["mixture"].as_array().expect("a mixture");
+        let mut mu = vec![0.0; mu_e.len()];
+        let (mut j, mut total) = (0.0, 0.0);
+        for c in mixture {
+            let w = c["weight"].as_f64().unwrap();
+            let probs = table(&c["policy_probs"]);
+            assert_eq!(probs.len(), 64);
+            let (mu_i, j_i) = horizon_features_and_return(&mdp, &probs);
+            for (o, x) in mu.iter_mut().zip(&mu_i) {
+                *o += w * x;
+            }
+            j += w * j_i;
+            total += w;
+        }
+        close(total, 1.0, "weights");
+        let distance = |mu: &[f64]| {
+            mu.iter()
+                .zip(&mu_e)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let margin = |mu: &[f64]| {
+            mu.iter()
+                .zip(&mu_e)
+                .map(|(a, b)| a - b)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let stat = &r["stationarised"];
+        let (mu_s, j_s) = horizon_features_and_return(&mdp, &table(&r["policy_probs"]));
+        if method == "mwal" {
+            close(r["margin"].as_f64().unwrap(), margin(&mu), "mwal margin");
+            close(
+                stat["margin"].as_f64().unwrap(),
+                margin(&mu_s),
+                "stationarised margin",
+            );
+        } else {
+            let d = r["distance"].as_f64().unwrap();
+            close(d, distance(&mu), method);
+            assert!(d <= 0.05, "{method} converged to ε: {d}");
+            assert_eq!(r["termination"], "converged");
+            close(stat["distance"].as_f64().unwrap(), distance(&mu_s), method);
+        }
+        close(r["evd"].as_f64().unwrap(), j_star - j, "evd");
+        close(
+            r["evd_normalised"].as_f64().unwrap(),
+            (j_star - j) / (j_star - j_uniform),
+            "evd_normalised",
+        );
+        close(
+            stat["evd"].as_f64().unwrap(),
+            j_star - j_s,
+            "stationarised evd",
+        );
+    }
+}
+
+/// Issue 11 item 8: a model without rewards (the `rewards` field removed from the macro-cell
+/// world) is accepted by `irl projection`, `mwal` and `birl`, which then write `"evd": null`
+/// with an `evd_note`; a model whose rewards are all 0 is treated the same (every policy has
+/// the same value, so an EVD of 0 would read as perfect). With the original rewards the EVD is
+/// a number.
+#[test]
+fn irl_without_a_true_reward_writes_no_evd() {
+    let dir = scratch("irl-no-reward");
+    let mdp_path = dir.join("mg.json");
+    let m = mdp_path.to_str().unwrap();
+    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
+    let sol = dir.join("sol.json");
+    assert_ok(&run(["solve", m, "--out", sol.to_str().unwrap()]));
+    let demos = dir.join("d.demos");
+    assert_ok(&run([
+        "sample",
+        m,
+        "--policy",
+        sol.to_str().unwrap(),
+        "--episodes",
+        "8",
+        "--length",
+        "10",
+        "--out",
+        demos.to_str().unwrap(),
+    ]));
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&mdp_path).unwrap()).unwrap();
+    let rows = doc["rewards"].as_array().unwrap().len();
+    doc.as_object_mut().unwrap().remove("rewards");
+    let bare = write(&dir, "bare.json", doc.to_string());
+    doc["rewards"] = serde_json::json!(vec![0.0; rows]);
+    let zero = write(&dir, "zero.json", doc.to_string());
+    let d = demos.to_str().unwrap();
+    for model in [&bare, &zero] {
+        for (method, extra) in [
+            ("projection", vec![]),
+            ("mwal", vec![]),
+            ("birl", vec!["--samples", "200"]),
+        ] {
+            let mut args = vec!["-q", "irl", method, "--mdp", model.to_str().unwrap()];
+            args.extend(["--demos", d]);
+            args.extend(extra);
+            let o = run(&args);
+            assert_ok(&o);
+            let r = json(&o);
+            assert!(r["evd"].is_null(), "{method}: {}", r["evd"]);
+            assert!(r["evd_normalised"].is_null());
+            assert!(r["evd_note"].as_str().unwrap().contains("reward"));
+        }
+    }
+    let o = run(["-q", "irl", "projection", "--mdp", m, "--demos", d]);
+    assert_ok(&o);
+    assert!(json(&o)["evd"].as_f64().is_some());
+}
+
+/// Issue 11 item 8: a demonstration with a step of probability 0 under the model (the
+/// macro-cell world moves at most one cell per step, so state 0 → state 15, the opposite
+/// corner of the 4×4 grid, is impossible) is refused by `irl` with the trajectory, step and
+/// states named; `--allow-impossible` accepts it for deliberately mismatched experiments.
+#[test]
+fn irl_rejects_impossible_demonstrations_unless_allowed() {
+    let dir = scratch("irl-impossible");
+    let mdp_path = dir.join("mg.json");
+    let m = mdp_path.to_str().unwrap();
+    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
+    let mdp = io::read_mdp(&mdp_path).unwrap().mdp;
+    let (ns, _) = mdp.successors(mdp.row(0, 0));
+    assert!(!ns.contains(&15), "the step must be impossible: {ns:?}");
+    let bad = write(
+        &dir,
+        "bad.demos",
+        "{\"states\": [0, 0], \"actions\": [0]}\n{\"states\": [0, 15], \"actions\": [0]}\n",
+    );
+    let b = bad.to_str().unwrap();
+    for method in ["projection", "max-margin", "mwal", "ng-russell", "birl"] {
+        assert_one_line_error(
+            &run(["irl", method, "--mdp", m, "--demos", b]),
+            &[
+                "trajectory 1, step 0",
+                "state 0",
+                "state 15",
+                "probability 0",
+            ],
+        );
+    }
+    let o = run([
+        "-q",
+        "irl",
+        "projection",
+        "--mdp",
+        m,
+        "--demos",
+        b,
+        "--allow-impossible",
+    ]);
+    assert_ok(&o);
+}
+
+/// Issue 11 items 7 and 8: the iteration limit is `--max-iterations` (the old `--iterations`
+/// still works); stopping there short of ε is a warning on stderr, recorded in the file with
+/// `"termination": "max-iterations"`, and an error under `--strict` (no file written); a
+/// request whose per-round storage exceeds the memory budget (10¹² rounds, or 2000 rounds under
+/// a 1 MiB `APPRENTICE_MEMORY_BUDGET`) is refused at once naming `--max-iterations`.
+#[test]
+fn irl_iteration_limits_warn_refuse_and_record() {
+    let dir = scratch("irl-limits");
+    let mdp_path = dir.join("mg.json");
+    let m = mdp_path.to_str().unwrap();
+    assert_ok(&run(["env", "macro-gridworld", "--size", "8", "--out", m]));
+    let sol = dir.join("sol.json");
+    let s = sol.to_str().unwrap();
+    assert_ok(&run(["solve", m, "--out", s]));
+    for flag in ["--max-iterations", "--iterations"] {
+        let o = run([
+            "irl",
+            "projection",
+            "--mdp",
+            m,
+            "--policy",
+            s,
+            flag,
+            "2",
+            "--epsilon",
+            "1e-6",
+        ]);
+        assert_ok(&o);
+        let e = stderr(&o);
+        assert!(
+            e.contains("warning: projection stopped at --max-iterations 2"),
+            "{e}"
+        );
+        let r = json(&o);
+        assert_eq!(r["termination"], "max-iterations");
+        assert_eq!(r["rounds"], 2);
+        assert_eq!(r["warnings"].as_array().unwrap().len(), 1);
+    }
+    let out = dir.join("strict.json");
+    assert_one_line_error(
+        &run([
+            "--strict",
+            "irl",
+            "max-margin",
+            "--mdp",
+            m,
+            "--policy",
+            s,
+            "--max-iterations",
+            "2",
+            "--epsilon",
+            "1e-6",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        &["--max-iterations 2", "--strict"],
+    );
+    assert!(!out.exists());
+    for method in ["projection", "max-margin", "mwal"] {
+        assert_one_line_error(
+            &run([
+                "irl",
+                method,
+                "--mdp",
+                m,
+                "--policy",
+                s,
+                "--max-iterations",
+                "1000000000000",
+            ]),
+            &[
+                "--max-iterations 1000000000000",
+                "budget",
+                "APPRENTICE_MEMORY_BUDGET",
+            ],
+        );
+    }
+    let o = Command::new(BIN)
+        .args(["irl", "mwal", "--mdp", m, "--policy", s])
+        .args(["--max-iterations", "2000"])
+        .env("APPRENTICE_MEMORY_BUDGET", "1M")
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert_one_line_error(&o, &["--max-iterations 2000", "1.0 MiB"]);
+}
+
+/// Issue 11 item 7: `sample` streams its output. 12 000 episodes of 1 000 steps hold 96 MB of
+/// indices if collected (8 bytes per step), but run to completion under a 48 MiB address-space
+/// limit (`ulimit -v`), writing one header plus 12 000 trajectory lines; a single episode
+/// beyond the memory budget (`--length 10¹²`: 8 TB) is refused naming `--length`; and the first
+/// episodes of a longer run are those of a shorter run with the same seed (the documented
+/// stream layout).
+#[test]
+fn sample_streams_with_bounded_memory_and_refuses_huge_episodes() {
+    let dir = scratch("sample-stream");
+    let mdp_path = dir.join("mg.json");
+    let m = mdp_path.to_str().unwrap();
+    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
+    let sol = dir.join("sol.json");
+    let s = sol.to_str().unwrap();
+    assert_ok(&run(["solve", m, "--out", s]));
+    let script = format!(
+        "ulimit -v 49152 && exec '{BIN}' sample '{m}' --policy '{s}' --episodes 12000 --length 1000 --out - | wc -l"
+    );
+    let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).trim(),
+        "12001",
+        "{}",
+        stderr(&o)
+    );
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
+    assert_one_line_error(
+        &run([
+            "sample",
+            m,
+            "--policy",
+            s,
+            "--episodes",
+            "3",
+            "--length",
+            "1000000000000",
+            "--out",
+            "-",
+        ]),
+        &["--length 1000000000000", "budget"],
+    );
+    let lines = |n: &str| -> Vec<String> {
+        let o = run(
+            ["sample", m, "--policy", s, "--episodes", n, "--length", "6"]
+                .into_iter()
+                .chain(["--seed", "9", "--out", "-"]),
+        );
+        assert_ok(&o);
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(String::from)
+            .collect()
+    };
+    let (short, long) = (lines("3"), lines("7"));
+    assert_eq!((short.len(), long.len()), (3, 7));
+    assert_eq!(short[..], long[..3]);
+}

@@ -596,9 +596,10 @@ fn horizon_text(mdp: &Mdp) -> String {
         .unwrap_or_default()
 }
 
-/// Says on stderr what will run (unless `--quiet`).
-fn announce(global: Global, text: &str) {
-    if !global.quiet {
+/// Says on stderr what will run, where progress is shown (on a terminal unless `--quiet`, or
+/// with `--progress`), so that an error stays the only line a script sees.
+pub(super) fn announce(global: Global, text: &str) {
+    if global.progress {
         eprintln!("{text}");
     }
 }

@@ -7,8 +7,8 @@
 //!
 //! The file is written as a stream, one episode at a time, so memory does not grow with the
 //! number of episodes; one episode's memory (8·T bytes) must fit the memory budget
-//! (`APPRENTICE_MEMORY_BUDGET`). The command says on stderr what it will write (unless
-//! `--quiet`), with the approximate size of the output.
+//! (`APPRENTICE_MEMORY_BUDGET`). Where progress is shown (a terminal, or `--progress`) the
+//! command says first what it will write, with the approximate size of the output.
 
 use std::path::PathBuf;
 
@@ -94,7 +94,7 @@ pub fn run(args: SampleArgs, global: Global) -> Result<(), Failure> {
         "policy_file".into(),
         args.policy.display().to_string().into(),
     );
-    if !global.quiet {
+    if global.progress {
         // Each index is at most the number of digits of S, plus ", " between entries.
         let digits = (mdp.n_states().max(mdp.max_actions()) as f64)
             .log10()
