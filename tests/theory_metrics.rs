@@ -1217,7 +1217,14 @@ fn demonstrations_validation_errors_name_trajectory_step_and_value() {
     let (ns, _) = mdp.successors(row);
     let impossible = (0..5u32).find(|x| !ns.contains(x)).unwrap();
     let jump = Demonstrations::from_parts(vec![(vec![0, impossible], vec![0])]).unwrap();
-    jump.validate(&mdp).unwrap();
+    jump.validate_indices(&mdp).unwrap();
+    // `validate` checks the dynamics too (issue 11); demonstrations marked as allowing
+    // impossible steps get the range-only check.
+    assert_eq!(jump.validate(&mdp), jump.check_transitions(&mdp));
+    jump.clone()
+        .allowing_impossible_transitions()
+        .validate(&mdp)
+        .unwrap();
     assert_eq!(
         jump.check_transitions(&mdp),
         Err(DemoError::ImpossibleTransition {
