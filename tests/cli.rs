@@ -2144,9 +2144,9 @@ fn horizon_features_and_return(mdp: &apprentice::Mdp, probs: &[Vec<f64>]) -> (Ve
             for (i, x) in phi.row(s).iter().enumerate() {
                 mu[i] += w * d[s] * x;
             }
-            for a in 0..mdp.n_actions(s) {
+            for (a, pa) in probs[s].iter().enumerate() {
                 let row = mdp.row(s, a);
-                let mass = d[s] * probs[s][a];
+                let mass = d[s] * pa;
                 j += w * mass * mdp.rewards()[row];
                 let (ns, ps) = mdp.successors(row);
                 for (&t, &p) in ns.iter().zip(ps) {
