@@ -227,8 +227,9 @@ impl Mwal {
         let mut log_w = vec![0.0f64; k];
         let mut cum_loss = vec![0.0f64; k];
         let mut cum_expected = 0.0f64;
-        let mut rounds: Vec<MwalRound> = Vec::with_capacity(big_t);
-        let mut policies: Vec<Policy> = Vec::with_capacity(big_t);
+        // Grown as the rounds run (not reserved for `T` up front: a huge `T` must not abort).
+        let mut rounds: Vec<MwalRound> = Vec::new();
+        let mut policies: Vec<Policy> = Vec::new();
         let mut mixed = vec![0.0; mdp.n_rows()];
         let mut value_upper = f64::INFINITY;
         let termination = loop {
