@@ -1035,3 +1035,92 @@ fn macro_cell_16x16_round_cost() {
         proj.rounds.last().unwrap().margin,
     );
 }
+
+/// `μ_T(π) = Σ_{t<T} γ^t Σ_s d_t(s) φ(s)` by forward DP written out here (one-hot φ), with
+/// `d_{t+1}(s') = Σ_{s,a} d_t(s) π(a|s) P(s'|s,a)`.
+fn horizon_features(mdp: &Mdp, p: &Policy, horizon: usize) -> Vec<f64> {
+    let n = mdp.n_states();
+    let mut d = mdp.initial().to_vec();
+    let (mut mu, mut w) = (vec![0.0; n], 1.0);
+    for _ in 0..horizon {
+        let mut next = vec![0.0; n];
+        for s in 0..n {
+            mu[s] += w * d[s];
+            for (a, pa) in p.action_probs(mdp, s).iter().enumerate() {
+                let (ns, ps) = mdp.successors(mdp.row(s, a));
+                for (&t, &q) in ns.iter().zip(ps) {
+                    next[t as usize] += d[s] * pa * q;
+                }
+            }
+        }
+        d = next;
+        w *= mdp.discount();
+    }
+    mu
+}
+
+/// Issue 11 item 3, library side: on a model with a horizon (Garnet(8, 3, 2), T = 6,
+/// γ = 0.9, one-hot features) the per-episode mixture returned by projection, max-margin and
+/// MWAL, learning from an expert that is an even mixture of two deterministic policies, has
+/// `μ_T = Σλᵢ μ_T(πᵢ)` (each component's μ_T by the DP above) and the reported
+/// distance / margin is that mixture's, to 1e-12 (sums of ≤ 6 terms ≤ 1 per feature). The
+/// stationarised policy is a different object over a finite horizon: for projection its μ_T
+/// is not the mixture's here (the gap is far above rounding), which is why the CLI writes the
+/// mixture itself.
+#[test]
+fn finite_horizon_mixture_numbers_are_the_mixtures() {
+    let n = 8;
+    let mdp = Garnet::new(n, 3, 2)
+        .discount(0.9)
+        .seed(5)
+        .build()
+        .unwrap()
+        .with_features(Some(FeatureMap::one_hot_states(n)))
+        .unwrap()
+        .with_horizon(Some(6))
+        .unwrap();
+    // The expert is itself an even per-episode mixture of "always 0" and "always 1", so the
+    // learned mixture must have several components.
+    let (a0, a1) = (
+        horizon_features(&mdp, &Policy::Deterministic(vec![0; n]), 6),
+        horizon_features(&mdp, &Policy::Deterministic(vec![1; n]), 6),
+    );
+    let mu_e: Vec<f64> = a0.iter().zip(&a1).map(|(x, y)| 0.5 * (x + y)).collect();
+    let mixed = |policies: &[Policy], weights: &[f64]| {
+        let mut mu = vec![0.0; n];
+        for (p, w) in policies.iter().zip(weights) {
+            for (o, x) in mu.iter_mut().zip(horizon_features(&mdp, p, 6)) {
+                *o += w * x;
+            }
+        }
+        mu
+    };
+    let dist = |mu: &[f64]| {
+        mu.iter()
+            .zip(&mu_e)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt()
+    };
+    for method in [AbbeelNg::projection(), AbbeelNg::max_margin()] {
+        let out = method.clone().with_epsilon(1e-3).run(&mdp, &mu_e).unwrap();
+        let mu = mixed(&out.mixture.policies, &out.mixture.weights);
+        for (a, b) in out.mixture.feature_expectations.iter().zip(&mu) {
+            assert!((a - b).abs() <= 1e-12, "{a} vs {b}");
+        }
+        assert!((out.distance - dist(&mu)).abs() <= 1e-12);
+        if method.method == AbbeelNgMethod::Projection {
+            let stat = horizon_features(&mdp, &out.mixture.stationary, 6);
+            let gap: f64 = stat.iter().zip(&mu).map(|(a, b)| (a - b).abs()).sum();
+            assert!(gap > 1e-6, "stationarised μ_T equals the mixture's: {gap}");
+        }
+    }
+    let out = Mwal::new(50).run(&mdp, &mu_e).unwrap();
+    let mu = mixed(&out.mixture.policies, &out.mixture.weights);
+    let margin = mu
+        .iter()
+        .zip(&mu_e)
+        .map(|(a, b)| a - b)
+        .fold(f64::INFINITY, f64::min);
+    assert!((out.margin - margin).abs() <= 1e-12);
+}
