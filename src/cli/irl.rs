@@ -221,7 +221,7 @@ fn round_bytes(mdp: &Mdp) -> u64 {
 }
 
 /// `J(π) = ρᵀV^π` under the model's rewards (finite-horizon `V_0` on a model with a horizon).
-fn return_of(mdp: &Mdp, p: &Policy) -> apprentice::Result<f64> {
+pub(super) fn return_of(mdp: &Mdp, p: &Policy) -> apprentice::Result<f64> {
     Ok(policy_values(mdp, p)?.objective(mdp))
 }
 
@@ -454,7 +454,7 @@ fn learn(
                 &format!(
                     "irl {name}: at most {} rounds until ‖μ − μ_E‖₂ ≤ ε = {} ({} states, {} features{})",
                     args.iterations,
-                    args.epsilon,
+                    compact(args.epsilon),
                     mdp.n_states(),
                     mu.len(),
                     horizon_text(mdp)
@@ -480,7 +480,8 @@ fn learn(
             if out.termination == Termination::MaxIterations {
                 warnings.push(format!(
                     "{name} stopped at --max-iterations {n} with distance {:.4e} > ε = {} (raise --max-iterations or --epsilon)",
-                    out.distance, args.epsilon
+                    out.distance,
+                    compact(args.epsilon)
                 ));
             }
             let w = out.reward_weights().to_vec();
@@ -545,7 +546,7 @@ fn learn(
             } else {
                 warnings.push(format!(
                     "mwal ran its --max-iterations {n} rounds with a certified gap {gap:.4e} > ε = {} between its margin and the game value (raise --max-iterations)",
-                    args.epsilon
+                    compact(args.epsilon)
                 ));
                 "max-iterations"
             };
@@ -587,6 +588,15 @@ fn method_name(m: IrlMethod) -> &'static str {
         IrlMethod::Mce => "mce",
         IrlMethod::Mlirl => "mlirl",
         IrlMethod::Birl => "birl",
+    }
+}
+
+/// A number for a message: plain when moderate, `1e-9` style otherwise.
+fn compact(x: f64) -> String {
+    if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 
