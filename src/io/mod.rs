@@ -54,7 +54,7 @@ pub mod solution;
 pub use atomic::{write_atomic, write_output};
 pub use demos::{read_demos, write_demos};
 pub use evaluation::{write_evaluation, EvaluationFile, EVALUATION_FORMAT};
-pub use reward::{write_reward, RewardFile, REWARD_FORMAT};
+pub use reward::{write_reward, MixtureComponent, RewardFile, REWARD_FORMAT};
 pub use solution::{
     read_solution, write_solution, Certificate, PolicyProbs, SolutionFile, SOLUTION_FORMAT,
 };
@@ -212,6 +212,23 @@ pub fn read_mdp(path: impl AsRef<Path>) -> Result<MdpFile> {
                 source,
             })?;
             mdp_npz::read(BufReader::new(f))
+        }
+    }
+}
+
+/// [`read_mdp`] for a model that may lack rewards (inverse RL, where the true reward only serves
+/// the evaluation): without `rewards` / `state_rewards` the model gets rewards 0 and the flag is
+/// `false`; with them, the model is read exactly as by [`read_mdp`] and the flag is `true`.
+pub fn read_mdp_rewards_optional(path: impl AsRef<Path>) -> Result<(MdpFile, bool)> {
+    let path = path.as_ref();
+    match FileKind::of(path)? {
+        FileKind::Json => mdp_json::from_slice_rewards_optional(&read_bytes(path)?),
+        FileKind::Npz => {
+            let f = File::open(path).map_err(|source| Error::Io {
+                context: format!("cannot read {}", path.display()),
+                source,
+            })?;
+            mdp_npz::read_rewards_optional(BufReader::new(f))
         }
     }
 }
