@@ -1120,3 +1120,55 @@ fn measure_solver_accuracy() {
     }
     println!("violation/sc {worst_viol:?}\nobjective rel {worst_obj:?}\nlambda0 rel {worst_l0:?}\nq_gap/sc {worst_rs:?}");
 }
+
+/// Issue 11: on a model with a horizon `T`, Ng–Russell from trajectories compares the
+/// demonstrations' `T`-step estimate with the candidates' `T`-step feature expectations (it
+/// used the infinite-horizon ones, a different quantity). Each returned `μ(π_i)` is checked
+/// against a forward DP written here, `μ_T = Σ_{t<T} γ^t Σ_s d_t(s) φ(s)` with
+/// `d_{t+1}(s') = Σ_s d_t(s) P(s'|s, π_i(s))`, to 1e-12 (sums of at most 4 terms ≤ 1).
+#[test]
+fn trajectory_variant_uses_horizon_feature_expectations() {
+    let n = 6;
+    let mdp = Garnet::new(n, 2, 3)
+        .discount(0.9)
+        .seed(11)
+        .build()
+        .unwrap()
+        .with_features(Some(FeatureMap::one_hot_states(n)))
+        .unwrap()
+        .with_horizon(Some(4))
+        .unwrap();
+    let mu_t = |p: &Policy| -> Vec<f64> {
+        let mut d = mdp.initial().to_vec();
+        let (mut mu, mut w) = (vec![0.0; n], 1.0);
+        for _ in 0..4 {
+            let mut next = vec![0.0; n];
+            for s in 0..n {
+                mu[s] += w * d[s]; // one-hot φ(s)
+                for (a, pa) in p.action_probs(&mdp, s).iter().enumerate() {
+                    let (ns, ps) = mdp.successors(mdp.row(s, a));
+                    for (&t, &q) in ns.iter().zip(ps) {
+                        next[t as usize] += d[s] * pa * q;
+                    }
+                }
+            }
+            d = next;
+            w *= 0.9;
+        }
+        mu
+    };
+    // An expert target: the T-step features of "always action 1".
+    let expert = mu_t(&Policy::Deterministic(vec![1; n]));
+    let out = NgRussellTrajectories::default()
+        .solve(&mdp, &expert)
+        .unwrap();
+    assert_eq!(out.policies.len(), out.feature_expectations.len());
+    for (p, mu) in out.policies.iter().zip(&out.feature_expectations) {
+        for (a, b) in mu.iter().zip(mu_t(p)) {
+            assert!((a - b).abs() <= 1e-12, "{a} vs {b}");
+        }
+    }
+    // T-step features sum to Σ_{t<4} 0.9^t = 3.439, not 1/(1 − 0.9) = 10.
+    let total: f64 = out.feature_expectations[0].iter().sum();
+    assert!((total - 3.439).abs() < 1e-12, "{total}");
+}

@@ -14,7 +14,9 @@
 //! linearised with `z_i ≤ x_i`, `z_i ≤ 2x_i` and objective `Σ z_i`; then adds `π_{k+1}`, an
 //! optimal policy for `w_k` ([`PolicyIteration`], ties → lowest action). The paper estimates
 //! `μ(π_i)` by simulation; here the model is known, so `μ(π_i)` is exact (an
-//! [occupancy solve](crate::measure::occupancy())). It stops after `iterations` rounds, or
+//! [occupancy solve](crate::measure::occupancy()); on a model with a horizon `T` the truncated
+//! `μ_T(π_i) = Σ_{t<T} γ^t E[φ(s_t)]` by forward DP, the quantity `T`-step demonstrations
+//! estimate, [`exact_feature_expectations`](crate::measure::exact_feature_expectations)). It stops after `iterations` rounds, or
 //! when the optimal policy for `w_k` is already in the set (the next LP would be the same).
 //! Every round's `w`, objective and policy are returned; the reward is the last round's `w·φ`,
 //! and [`TrajectoryOutcome::closest_policy`] names the policy whose `μ` is nearest `μ̂_E`.
@@ -50,7 +52,7 @@ use good_lp::{constraint, variable, Expression, ProblemVariables};
 use super::ng_russell::{run_lp, ClarabelControl};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
-use crate::measure::occupancy;
+use crate::measure::metrics::exact_feature_expectations;
 use crate::plan::{LpBackend, PolicyIteration};
 
 /// Settings of the trajectory-based Ng–Russell iteration.
@@ -184,7 +186,7 @@ impl NgRussellTrajectories {
             .clone()
             .unwrap_or_else(|| Policy::uniform(mdp));
         let mut policies = vec![first];
-        let mut mus = vec![occupancy(mdp, &policies[0])?.feature_expectations(phi)?];
+        let mut mus = vec![exact_feature_expectations(mdp, &policies[0])?];
         let mut rounds = Vec::new();
         let control = ClarabelControl {
             tolerance: self.clarabel_tolerance,
@@ -209,7 +211,7 @@ impl NgRussellTrajectories {
             let (index, new_policy) = match known {
                 Some(i) => (i, false),
                 None => {
-                    mus.push(occupancy(mdp, &candidate)?.feature_expectations(phi)?);
+                    mus.push(exact_feature_expectations(mdp, &candidate)?);
                     policies.push(candidate);
                     (policies.len() - 1, true)
                 }
