@@ -773,3 +773,495 @@ fn solutions_match_independent_dense_solve() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 11: Gauss–Seidel stalls, LP scale invariance and ties, and the randomised cross-check
+// against exact rational references.
+
+use apprentice::plan::exact::ExactCertificate;
+use apprentice::plan::finite_horizon::{evaluate_finite_horizon, BackwardInduction};
+use apprentice::plan::Termination;
+use num_rational::BigRational;
+use num_traits::{ToPrimitive, Zero};
+
+/// `V*` exactly (rounded to the nearest `f64`): start from policy iteration's policy and, while
+/// the exact certificate (rational arithmetic, `proofs/exact_certificate.md`) finds a violated
+/// Bellman inequality, switch that state to the violating action — exact policy iteration, so
+/// the reference does not trust any floating-point solver. Models here have dyadic numbers, so
+/// their decimal reading (what the certificate uses) is the stored binary model itself.
+fn exact_v_star(mdp: &Mdp) -> (Vec<f64>, Vec<u32>) {
+    let mut pol = PolicyIteration::default().solve(mdp).unwrap().policy;
+    for _ in 0..10_000 {
+        let out = ExactCertificate::default()
+            .certify(mdp, &Policy::Deterministic(pol.clone()))
+            .unwrap();
+        match out.worst_violation {
+            None => return (out.values, pol),
+            Some(v) => pol[v.state] = v.action as u32,
+        }
+    }
+    panic!("exact policy iteration did not terminate");
+}
+
+/// `V^π` exactly (rounded to `f64`) for any policy, by the exact certificate's rational solve.
+fn exact_value(mdp: &Mdp, policy: &Policy) -> Vec<f64> {
+    ExactCertificate::default()
+        .certify(mdp, policy)
+        .unwrap()
+        .values
+}
+
+/// One unit in the last place of the largest `|x|` (the reference's own rounding).
+fn ulp_of(x: &[f64]) -> f64 {
+    let m = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (m * f64::EPSILON).max(f64::MIN_POSITIVE)
+}
+
+/// A 30-state reflecting random walk (each step ±1 with probability 1/2, clamped at the ends),
+/// two identical actions, reward 1 in the last state, γ = 0.999.
+fn random_walk_30() -> Mdp {
+    let n = 30;
+    let mut b = Mdp::builder(n, 2);
+    for s in 0..n {
+        for a in 0..2 {
+            b = b.transition(s, a, s.saturating_sub(1), 0.5).transition(
+                s,
+                a,
+                (s + 1).min(n - 1),
+                0.5,
+            );
+        }
+    }
+    let mut r = vec![0.0; n];
+    r[n - 1] = 1.0;
+    b.rewards(Rewards::PerState(r))
+        .discount(0.999)
+        .build()
+        .unwrap()
+}
+
+/// Issue 11 item 2 (`proofs/value_iteration_error.md` §"Stalls"): on the slow random walk at
+/// γ = 0.999 Gauss–Seidel used to stop with a false stall at a bound of ≈ 30; it must now
+/// certify 1e-8 (termination `Converged`), and its values must agree with the exact rational
+/// `V*` (exact policy iteration, independent of every float solver) within the certified
+/// bound, both with the span rule and with the sup-norm rule.
+#[test]
+fn gauss_seidel_certifies_slow_random_walk() {
+    let mdp = random_walk_30();
+    let (vstar, _) = exact_v_star(&mdp);
+    for rule in [StoppingRule::Span, StoppingRule::SupNorm] {
+        let sol = ValueIteration::gauss_seidel()
+            .with_stopping(rule)
+            .with_tolerance(1e-8)
+            .solve(&mdp)
+            .unwrap();
+        assert_eq!(sol.termination, Termination::Converged, "{rule:?}");
+        assert!(sol.bound <= 1e-8, "{rule:?}: bound {:e}", sol.bound);
+        let err = max_abs_diff(&sol.values, &vstar);
+        assert!(
+            err <= sol.bound,
+            "{rule:?}: error {err:e} > bound {:e}",
+            sol.bound
+        );
+        for s in 0..30 {
+            assert!(sol.lower[s] <= vstar[s] && vstar[s] <= sol.upper[s]);
+        }
+    }
+}
+
+/// A small model whose rewards are multiplied by `factor` (values scale by the same factor).
+fn scaled(mdp: &Mdp, factor: f64) -> Mdp {
+    mdp.with_rewards(mdp.rewards().iter().map(|r| r * factor).collect())
+        .unwrap()
+}
+
+/// Issue 11 item 4: the LP is scale-invariant. For reward scales 10^k, k = −12..=12, on two
+/// Garnets (γ = 0.9 and 0.99), each backend's values are as accurate as policy iteration's:
+/// both are compared with the dense-LU reference `V*` of `v_star` (an independent solve), the
+/// LP's error must be at most PI's own error plus 1e-12·R_max/(1−γ) (PI's is ≈ 1e-15 relative),
+/// within its certified bound, and its bound at most 1e-9 relative (the old clarabel answer
+/// was 15 % wrong at 1e-9 and failed at 1e9).
+#[test]
+fn lp_is_scale_invariant() {
+    for (seed, g) in [(21u64, 0.9), (22, 0.99)] {
+        let base = Garnet::new(40, 3, 4)
+            .discount(g)
+            .seed(seed)
+            .build()
+            .unwrap();
+        for k in -12..=12 {
+            let mdp = scaled(&base, 10f64.powi(k));
+            let sc = mdp.reward_scale() / (1.0 - g);
+            let reference = v_star(&mdp);
+            let pi = PolicyIteration::default().solve(&mdp).unwrap();
+            let pi_err = max_abs_diff(&pi.values, &reference);
+            for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
+                let out = LinearProgramming::new(backend)
+                    .solve(&mdp)
+                    .unwrap_or_else(|e| panic!("{backend:?} at 1e{k}: {e}"));
+                let err = max_abs_diff(&out.solution.values, &reference);
+                assert!(
+                    err <= pi_err + 1e-12 * sc,
+                    "{backend:?} at 1e{k}: error {err:e}, PI's {pi_err:e}"
+                );
+                assert!(err <= out.solution.bound + pi_err, "{backend:?} at 1e{k}");
+                assert!(out.solution.bound <= 1e-9 * sc, "{backend:?} at 1e{k}");
+                assert_eq!(out.solution.policy, pi.policy, "{backend:?} at 1e{k}");
+            }
+        }
+    }
+}
+
+/// Issue 11 item 9: ties in the LP are broken by the documented rule, the lowest optimal action
+/// index. Model: from state 0, actions 0–2 lead to the absorbing states 1, 2, 3 (equal rewards,
+/// so Q*(0,·) ties exactly among 0..=2) and action 3 to the absorbing, worse state 4; from
+/// states 1–4 every action is the self-loop. Every action of states 1–4 and actions 0–2 of
+/// state 0 are optimal, so the lowest-index rule gives action 0 everywhere (by hand). Checked
+/// for both backends, across reward scales and for a permuted copy where the tied block is
+/// actions 1..=3 (expected action 1 at state 0).
+#[test]
+fn lp_breaks_exact_ties_by_lowest_index() {
+    for shift in [0usize, 1] {
+        let mut b = Mdp::builder(5, 4);
+        for a in 0..4 {
+            // With shift = 1 the bad action is 0 and the tied ones are 1..=3.
+            let target = if shift == 1 {
+                if a == 0 {
+                    4
+                } else {
+                    a
+                }
+            } else if a == 3 {
+                4
+            } else {
+                a + 1
+            };
+            b = b.transition(0, a, target, 1.0);
+            for s in 1..5 {
+                b = b.transition(s, a, s, 1.0);
+            }
+        }
+        let base = b
+            .rewards(Rewards::PerState(vec![0.0, 1.0, 1.0, 1.0, 0.25]))
+            .discount(0.95)
+            .build()
+            .unwrap();
+        for k in [-9, 0, 9] {
+            let mdp = scaled(&base, 10f64.powi(k));
+            for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
+                let out = LinearProgramming::new(backend).solve(&mdp).unwrap();
+                assert_eq!(
+                    out.solution.policy,
+                    vec![shift as u32, 0, 0, 0, 0],
+                    "{backend:?}, scale 1e{k}"
+                );
+            }
+        }
+    }
+}
+
+/// Dyadic discounts (exact in binary and as decimals): 1/2, 15/16, 255/256, 1023/1024.
+const DYADIC_DISCOUNTS: [f64; 4] = [0.5, 0.9375, 0.99609375, 0.9990234375];
+
+/// A random small model for the cross-check: `S ≤ 60`, `A ≤ 5`, probabilities in sixteenths,
+/// rewards `k/64 · unit` (`unit` a power of two from 2⁻²⁰ to 2²⁰), given per state, per row or
+/// per transition `r(s,a,s')`; about a tenth of the states absorbing; each action after the
+/// first copies its predecessor with probability 0.3 (an exact tie); a horizon 1..=20 on about
+/// a third of the models. Every number is dyadic with few bits, so the stored model (including
+/// the reduction of transition rewards to `Σ p r`) is exact and its decimal reading, used by
+/// the rational certificate, is the same model.
+fn random_model(rng: &mut ChaCha8Rng) -> (Mdp, Option<usize>) {
+    let n = if rng.random::<f64>() < 0.2 {
+        rng.random_range(40..=60)
+    } else {
+        rng.random_range(2..=25)
+    };
+    let k = rng.random_range(1..=5);
+    let g = DYADIC_DISCOUNTS[rng.random_range(0..4)];
+    let unit = 2f64.powi(rng.random_range(-20..=20));
+    let kind = rng.random_range(0..3);
+    let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
+    let mut row_rewards: Vec<f64> = Vec::new();
+    let mut trans_rewards: Vec<(usize, usize, usize, f64)> = Vec::new();
+    let mut state_rewards: Vec<f64> = Vec::new();
+    let reward = |rng: &mut ChaCha8Rng| rng.random_range(-64i32..=64) as f64 / 64.0 * unit;
+    for s in 0..n {
+        let absorbing = rng.random::<f64>() < 0.1;
+        state_rewards.push(reward(rng));
+        for a in 0..k {
+            let copy = a > 0 && rng.random::<f64>() < 0.3;
+            let (succ, r, tr) = if absorbing {
+                (vec![(s, 1.0)], reward(rng), vec![(s, reward(rng))])
+            } else if copy {
+                let prev = rows.last().unwrap().clone();
+                let tr: Vec<(usize, f64)> = trans_rewards
+                    .iter()
+                    .filter(|t| t.0 == s && t.1 == a - 1)
+                    .map(|t| (t.2, t.3))
+                    .collect();
+                (prev, *row_rewards.last().unwrap(), tr)
+            } else {
+                let b = rng.random_range(1..=3usize);
+                let mut counts = vec![1u32; b];
+                for _ in b..16 {
+                    counts[rng.random_range(0..b)] += 1;
+                }
+                let mut succ: Vec<(usize, f64)> = Vec::new();
+                for c in counts {
+                    let j = rng.random_range(0..n);
+                    match succ.iter_mut().find(|(x, _)| *x == j) {
+                        Some(e) => e.1 += c as f64 / 16.0,
+                        None => succ.push((j, c as f64 / 16.0)),
+                    }
+                }
+                let tr = succ.iter().map(|&(j, _)| (j, reward(rng))).collect();
+                (succ, reward(rng), tr)
+            };
+            for (j, x) in tr {
+                trans_rewards.push((s, a, j, x));
+            }
+            rows.push(succ);
+            row_rewards.push(r);
+        }
+    }
+    let rewards = match kind {
+        0 => Rewards::PerState(state_rewards),
+        1 => Rewards::PerRow(row_rewards),
+        _ => Rewards::PerTransition(trans_rewards),
+    };
+    let mdp = Mdp::builder(n, k)
+        .transitions_rows(rows)
+        .rewards(rewards)
+        .discount(g)
+        .build()
+        .unwrap();
+    let horizon = (rng.random::<f64>() < 0.35).then(|| rng.random_range(1..=20));
+    (mdp, horizon)
+}
+
+/// Exact finite-horizon backward induction in rational arithmetic: `V_0` of the optimal
+/// `T`-step values (every model number is dyadic, so `BigRational::from_float` is exact).
+fn exact_backward_induction(mdp: &Mdp, horizon: usize) -> Vec<BigRational> {
+    let q = |x: f64| BigRational::from_float(x).unwrap();
+    let g = q(mdp.discount());
+    let n = mdp.n_states();
+    let mut v = vec![BigRational::zero(); n];
+    for _ in 0..horizon {
+        let mut next = Vec::with_capacity(n);
+        for s in 0..n {
+            let mut best: Option<BigRational> = None;
+            for row in mdp.rows_of(s) {
+                let (ns, ps) = mdp.successors(row);
+                let mut e = BigRational::zero();
+                for (&j, &p) in ns.iter().zip(ps) {
+                    e += q(p) * &v[j as usize];
+                }
+                let x = q(mdp.rewards()[row]) + &g * e;
+                if best.as_ref().is_none_or(|b| x > *b) {
+                    best = Some(x);
+                }
+            }
+            next.push(best.unwrap());
+        }
+        v = next;
+    }
+    v
+}
+
+/// Exact `T`-step value `V^π_0` of a deterministic non-stationary policy (rational arithmetic).
+fn exact_finite_value(mdp: &Mdp, actions: &[Vec<u32>]) -> Vec<BigRational> {
+    let q = |x: f64| BigRational::from_float(x).unwrap();
+    let g = q(mdp.discount());
+    let n = mdp.n_states();
+    let mut v = vec![BigRational::zero(); n];
+    for t in (0..actions.len()).rev() {
+        v = (0..n)
+            .map(|s| {
+                let row = mdp.row(s, actions[t][s] as usize);
+                let (ns, ps) = mdp.successors(row);
+                let mut e = BigRational::zero();
+                for (&j, &p) in ns.iter().zip(ps) {
+                    e += q(p) * &v[j as usize];
+                }
+                q(mdp.rewards()[row]) + &g * e
+            })
+            .collect();
+    }
+    v
+}
+
+/// Largest `|x − exact|` with the exact side rounded to `f64` (error ≤ ½ ulp, added by callers).
+fn diff_exact(x: &[f64], exact: &[BigRational]) -> f64 {
+    x.iter()
+        .zip(exact)
+        .map(|(a, b)| (a - b.to_f64().unwrap()).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Issue 11 "Done when": the randomised cross-check. 200 random small models
+/// ([`random_model`]: S ≤ 60, A ≤ 5, γ up to 1023/1024, state / state-action / transition
+/// rewards, exact ties, absorbing states, reward units 2^±20). Every method — VI (span and
+/// sup-norm rules), Gauss–Seidel, MPI, PI, the LP with each backend, exact policy evaluation of
+/// a random stochastic policy, and, where a horizon is drawn, backward induction and the
+/// finite-horizon evaluation of its policy — is checked against an exact rational reference
+/// (exact policy iteration through the rational certificate; rational backward induction):
+/// every certified bound must hold (`‖values − V*‖ ≤ bound`, `lower ≤ V* ≤ upper`, the greedy
+/// policy's loss `≤ policy_loss_bound` by its exact value), and no method may fail or stop
+/// short at the tolerance `1e-8 · R_max/(1−γ)`. The references are rounded to `f64` (½ ulp),
+/// which the comparison allows for with one ulp of the largest value. The largest observed
+/// ratio error/bound is printed (`--nocapture`).
+#[test]
+fn randomised_cross_check_against_exact_references() {
+    let mut rng = ChaCha8Rng::seed_from_u64(20261218);
+    let mut worst_ratio = 0.0f64;
+    let mut worst_what = String::new();
+    let mut note = |ratio: f64, what: String| {
+        if ratio > worst_ratio {
+            worst_ratio = ratio;
+            worst_what = what;
+        }
+    };
+    for case in 0..200 {
+        let (mdp, horizon) = random_model(&mut rng);
+        let g = mdp.discount();
+        let sc = (mdp.reward_scale() / (1.0 - g)).max(f64::MIN_POSITIVE);
+        let tol = 1e-8 * sc;
+        let (vstar, _) = exact_v_star(&mdp);
+        let ulp = ulp_of(&vstar);
+        let tag = |m: &str| {
+            format!(
+                "case {case} (S = {}, A = {}, γ = {g}, unit {:e}): {m}",
+                mdp.n_states(),
+                mdp.n_actions(0),
+                mdp.reward_scale()
+            )
+        };
+        let mut solutions: Vec<(String, Solution)> = vec![
+            (
+                "vi-span".into(),
+                ValueIteration::default()
+                    .with_tolerance(tol)
+                    .solve(&mdp)
+                    .unwrap(),
+            ),
+            (
+                "vi-sup".into(),
+                ValueIteration::default()
+                    .with_tolerance(tol)
+                    .with_stopping(StoppingRule::SupNorm)
+                    .solve(&mdp)
+                    .unwrap(),
+            ),
+            (
+                "gs".into(),
+                ValueIteration::gauss_seidel()
+                    .with_tolerance(tol)
+                    .solve(&mdp)
+                    .unwrap(),
+            ),
+            (
+                "mpi".into(),
+                ModifiedPolicyIteration {
+                    tolerance: tol,
+                    ..Default::default()
+                }
+                .solve(&mdp)
+                .unwrap(),
+            ),
+            ("pi".into(), PolicyIteration::default().solve(&mdp).unwrap()),
+        ];
+        for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
+            let out = LinearProgramming::new(backend)
+                .solve(&mdp)
+                .unwrap_or_else(|e| panic!("{}", tag(&format!("{backend:?}: {e}"))));
+            solutions.push((format!("lp-{backend:?}"), out.solution));
+        }
+        let mut policy_values: std::collections::HashMap<Vec<u32>, Vec<f64>> = Default::default();
+        for (name, sol) in &solutions {
+            let what = tag(name);
+            if name != "pi" && !name.starts_with("lp") {
+                assert_eq!(sol.termination, Termination::Converged, "{what}");
+                assert!(
+                    sol.bound <= tol,
+                    "{what}: bound {:e} > tol {tol:e}",
+                    sol.bound
+                );
+            }
+            let err = max_abs_diff(&sol.values, &vstar);
+            assert!(
+                err <= sol.bound + ulp,
+                "{what}: error {err:e} > bound {:e}",
+                sol.bound
+            );
+            if sol.bound > 0.0 {
+                note(
+                    err / sol.bound,
+                    format!("{what} err {err:e} bound {:e}", sol.bound),
+                );
+            }
+            for s in 0..mdp.n_states() {
+                assert!(sol.lower[s] <= vstar[s] + ulp, "{what}: lower at {s}");
+                assert!(sol.upper[s] >= vstar[s] - ulp, "{what}: upper at {s}");
+            }
+            let vpi = policy_values
+                .entry(sol.policy.clone())
+                .or_insert_with(|| exact_value(&mdp, &Policy::Deterministic(sol.policy.clone())));
+            let loss = vstar
+                .iter()
+                .zip(vpi.iter())
+                .map(|(a, b)| a - b)
+                .fold(0.0, f64::max);
+            assert!(
+                loss <= sol.policy_loss_bound + ulp,
+                "{what}: policy loss {loss:e} > bound {:e}",
+                sol.policy_loss_bound
+            );
+        }
+        // Exact policy evaluation of a random stochastic policy with probabilities in 16ths.
+        let mut probs = Vec::new();
+        for s in 0..mdp.n_states() {
+            let k = mdp.n_actions(s);
+            let mut c = vec![0u32; k];
+            for _ in 0..16 {
+                c[rng.random_range(0..k)] += 1;
+            }
+            probs.extend(c.iter().map(|&x| x as f64 / 16.0));
+        }
+        let policy = Policy::stochastic(&mdp, probs).unwrap();
+        let ev = evaluate_policy(&mdp, &policy).unwrap();
+        let exact = exact_value(&mdp, &policy);
+        let err = max_abs_diff(&ev.values, &exact);
+        assert!(err <= ev.bound + ulp_of(&exact), "{}", tag("evaluation"));
+        if ev.bound > 0.0 {
+            note(err / ev.bound, tag("evaluation"));
+        }
+        // Finite horizon: backward induction and the evaluation of its policy.
+        if let Some(t) = horizon {
+            let fm = mdp.with_horizon(Some(t)).unwrap();
+            let bi = BackwardInduction::new().solve(&fm).unwrap();
+            let exact = exact_backward_induction(&fm, t);
+            let ex64: Vec<f64> = exact.iter().map(|x| x.to_f64().unwrap()).collect();
+            let eps = ulp_of(&ex64);
+            let err = diff_exact(&bi.values[0], &exact);
+            assert!(err <= bi.bound + eps, "{}", tag("backward induction"));
+            if bi.bound > 0.0 {
+                note(err / bi.bound, tag("backward induction"));
+            }
+            let ev = evaluate_finite_horizon(&fm, &bi.policy()).unwrap();
+            let exact = exact_finite_value(&fm, &bi.actions);
+            let err = diff_exact(&ev.values[0], &exact);
+            assert!(
+                err <= ev.bound + eps,
+                "{}",
+                tag("finite-horizon evaluation")
+            );
+            // The policy is optimal: its exact value equals the exact optimum.
+            assert!(exact
+                .iter()
+                .zip(exact_backward_induction(&fm, t))
+                .all(|(a, b)| *a == b));
+        }
+    }
+    eprintln!("randomised cross-check: max error/bound = {worst_ratio:.9} ({worst_what})");
+    assert!(worst_ratio <= 1.0);
+}

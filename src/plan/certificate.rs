@@ -102,3 +102,30 @@ pub fn certify_with_prior(mdp: &Mdp, v: &[f64], prior: Option<(&[f64], &[f64])>)
 pub fn certify(mdp: &Mdp, v: &[f64]) -> Result<Bounds> {
     certify_with_prior(mdp, v, None)
 }
+
+/// The lowest-index policy among the actions that are optimal up to what `v` can resolve:
+/// with `‖v − V*‖∞ ≤ bound`, every action tied in `Q*` has a computed `Q(s,a) = r + γP v`
+/// within `τ = 2(γ·bound + e)` of the computed maximum (`e` = [`backup_error`] of one backup),
+/// so choosing the lowest action index with `Q(s,a) ≥ max_a Q(s,a) − τ` picks the lowest
+/// index among exactly tied optimal actions whenever `v` is accurate, instead of letting the
+/// rounding of `v` decide.
+///
+/// Returns the policy and the extra policy loss it may add to the greedy policy's
+/// `max(U − L)` bound: with `T_π v ≥ T v − (τ + 2e)`, MacQueen's lower bound on `V^π` drops by
+/// at most `(τ + 2e)/(1−γ)` (`proofs/macqueen_bounds.md`, "Near-greedy policies").
+pub fn lowest_index_policy(mdp: &Mdp, v: &[f64], bound: f64) -> (Vec<u32>, f64) {
+    let g = mdp.discount();
+    let q = bellman::q_values(mdp, v);
+    let norm = bellman::sup_norm(v).max(bellman::sup_norm(&q));
+    let e = backup_error(mdp, mdp.max_row_len(), norm);
+    let tau = 2.0 * (g * bound + e);
+    let policy = (0..mdp.n_states())
+        .map(|s| {
+            let rows = mdp.rows_of(s);
+            let qs = &q[rows];
+            let best = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            qs.iter().position(|&x| x >= best - tau).unwrap_or(0) as u32
+        })
+        .collect();
+    (policy, (tau + 2.0 * e) / (1.0 - g))
+}

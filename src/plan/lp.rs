@@ -64,7 +64,8 @@ use good_lp::{
     Solution as _, SolutionWithDual, SolverModel, Variable,
 };
 
-use super::certificate::certify;
+use super::certificate::{certify, lowest_index_policy};
+use super::policy_iteration::PolicyIteration;
 use super::{Solution, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::Mdp;
@@ -111,7 +112,7 @@ impl std::str::FromStr for LpBackend {
 }
 
 /// Settings of the LP planner.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearProgramming {
     /// Solver backend.
     pub backend: LpBackend,
@@ -124,6 +125,35 @@ pub struct LinearProgramming {
     /// Clarabel's gap and feasibility tolerances (`tol_gap_abs`, `tol_gap_rel`, `tol_feas`);
     /// default: clarabel's 1e-8 gap and good_lp's 1e-9 feasibility.
     pub clarabel_tolerance: Option<f64>,
+    /// Polish the LP's values (default on): evaluate the LP's greedy policy exactly and run
+    /// policy-iteration improvement steps from it until no strict improvement remains, so the
+    /// returned values are `V^π` of a stable policy (the accuracy policy iteration reaches)
+    /// rather than the solver's ≈1e-9-relative answer. Off: the solver's values, certified.
+    pub polish: bool,
+}
+
+impl Default for LinearProgramming {
+    fn default() -> Self {
+        LinearProgramming {
+            backend: LpBackend::default(),
+            explicit_dual: false,
+            clarabel_max_iterations: None,
+            clarabel_tolerance: None,
+            polish: true,
+        }
+    }
+}
+
+/// The power of two nearest to `max |r|` (1 when every reward is 0): rewards divided by it lie
+/// in `[−√2, √2]` and the division and the multiplication back are exact (no rounding), so the
+/// LP sees a unit-size problem whatever the units of the rewards.
+pub fn reward_unit(mdp: &Mdp) -> f64 {
+    let m = mdp.reward_scale();
+    if !(m > 0.0 && m.is_finite()) {
+        return 1.0;
+    }
+    let e = m.log2().round().clamp(-1000.0, 1000.0) as i32;
+    2f64.powi(e)
 }
 
 /// The LP answer with its evidence.
@@ -147,6 +177,12 @@ pub struct LpOutcome {
     pub backend: LpBackend,
     /// Raw solver status of the primal (e.g. `"Solved"`, `"Optimal"`).
     pub status: String,
+    /// The power of two the rewards were divided by before the solve ([`reward_unit`]); the
+    /// values were multiplied back by it.
+    pub reward_unit: f64,
+    /// Policy-iteration improvement steps of the polish (`None` when not polished; `Some(0)`
+    /// when the LP's greedy policy was already stable).
+    pub polish_steps: Option<usize>,
     /// Wall time of the solver calls (model building included).
     pub elapsed: Duration,
 }
@@ -181,14 +217,26 @@ impl LinearProgramming {
         }
     }
 
-    /// Solves the primal and the dual LP.
+    /// Solves the primal and the dual LP (on rewards divided by [`reward_unit`]), then polishes
+    /// the values (see [`LinearProgramming::polish`]) and certifies them. The reported policy is
+    /// [`lowest_index_policy`] of the certified values.
     pub fn solve(&self, mdp: &Mdp) -> Result<LpOutcome> {
         self.check(mdp)?;
         let start = Instant::now();
         let method = self.backend.method();
+        let unit = reward_unit(mdp);
+        let scaled;
+        let m = if unit == 1.0 {
+            mdp
+        } else {
+            scaled = mdp
+                .with_rewards(mdp.rewards().iter().map(|r| r / unit).collect())
+                .map_err(Error::from)?;
+            &scaled
+        };
         let (values, duals, iterations, status) = match self.backend {
             LpBackend::Clarabel => {
-                let (v, x, it) = primal_clarabel(mdp, self.clarabel_settings())?;
+                let (v, x, it) = primal_clarabel(m, self.clarabel_settings())?;
                 (
                     v,
                     (!self.explicit_dual).then_some(x),
@@ -196,20 +244,41 @@ impl LinearProgramming {
                     "Solved".to_string(),
                 )
             }
-            LpBackend::Microlp => (primal_microlp(mdp)?, None, 0, "Optimal".to_string()),
+            LpBackend::Microlp => (primal_microlp(m)?, None, 0, "Optimal".to_string()),
         };
         let occupancy = match duals {
             Some(x) => x,
-            None => dual_lp(mdp, self.backend, self.clarabel_settings())?,
+            None => dual_lp(m, self.backend, self.clarabel_settings())?,
         };
-        let elapsed = start.elapsed();
         crate::error::ensure_finite(&values, &format!("{method}: primal values"))?;
         crate::error::ensure_finite(&occupancy, &format!("{method}: occupancy"))?;
+        let mut values: Vec<f64> = values.into_iter().map(|v| v * unit).collect();
+        let polish_steps = if self.polish {
+            let (initial, _, _) = super::bellman::greedy(mdp, &values);
+            let pi = PolicyIteration {
+                initial_policy: Some(initial),
+                ..Default::default()
+            };
+            let polished = pi.solve(mdp)?;
+            let before = certify(mdp, &values)?.bound;
+            if polished.bound <= before {
+                values = polished.values;
+            }
+            Some(polished.iterations)
+        } else {
+            None
+        };
+        let elapsed = start.elapsed();
         let primal_objective = dot(mdp.initial(), &values);
         let dual_objective = dot(&occupancy, mdp.rewards());
         let flow_residual = flow_residual(mdp, &occupancy);
         let min_occupancy = occupancy.iter().copied().fold(f64::INFINITY, f64::min);
-        let bounds = certify(mdp, &values)?;
+        let mut bounds = certify(mdp, &values)?;
+        let (policy, extra) = lowest_index_policy(mdp, &values, bounds.bound);
+        if policy != bounds.policy {
+            bounds.policy = policy;
+            bounds.policy_loss_bound += extra;
+        }
         let solution =
             Solution::from_certificate("lp", values, iterations, Termination::Direct, bounds);
         Ok(LpOutcome {
@@ -221,6 +290,8 @@ impl LinearProgramming {
             min_occupancy,
             backend: self.backend,
             status,
+            reward_unit: unit,
+            polish_steps,
             elapsed,
         })
     }

@@ -34,18 +34,28 @@ pub use value_iteration::{StoppingRule, Sweep, ValueIteration};
 use std::ops::ControlFlow;
 
 /// Why an iterative solver stopped.
+///
+/// Written to files in kebab-case (`"converged"`, `"policy-stable"`, `"direct"`,
+/// `"max-iterations"`, `"stalled"`, `"stopped"`); the snake_case spellings of older files
+/// (`"policy_stable"`, `"max_iterations"`) are still read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "kebab-case")]
 pub enum Termination {
     /// The requested tolerance is certified.
     Converged,
     /// Policy iteration found a policy no strict improvement can change.
+    #[serde(alias = "policy_stable")]
     PolicyStable,
     /// A direct (non-iterative) method finished.
     Direct,
     /// The iteration limit was reached before the tolerance: the bound is still valid but
     /// larger than requested.
+    #[serde(alias = "max_iterations")]
     MaxIterations,
+    /// The bound stopped improving while the residual was already within what floating-point
+    /// rounding alone can sustain (`proofs/value_iteration_error.md` §"Stalls"): the bound is
+    /// valid but larger than requested, and more iterations cannot be proven to reduce it.
+    Stalled,
     /// The observer asked to stop.
     Stopped,
 }
@@ -59,6 +69,20 @@ pub struct Progress {
     pub residual: f64,
     /// Current proven bound on `‖v − V*‖∞` (may be infinite when unknown).
     pub bound: f64,
+}
+
+impl Termination {
+    /// The kebab-case name written to files (`"max-iterations"`, ...).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Termination::Converged => "converged",
+            Termination::PolicyStable => "policy-stable",
+            Termination::Direct => "direct",
+            Termination::MaxIterations => "max-iterations",
+            Termination::Stalled => "stalled",
+            Termination::Stopped => "stopped",
+        }
+    }
 }
 
 /// An observer of long loops: returning `ControlFlow::Break(())` stops the solver early; the

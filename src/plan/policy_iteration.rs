@@ -279,10 +279,14 @@ impl ModifiedPolicyIteration {
                 });
             }
             let slack = rounding_slack(mdp, &u, &w) / (1.0 - g);
+            let (statistic, kappa) = match self.stopping {
+                StoppingRule::Span => (st.span(), 4.0),
+                StoppingRule::SupNorm => (st.sup_norm(), 2.0),
+            };
             let bound = slack
                 + match self.stopping {
-                    StoppingRule::Span => 0.5 * c * st.span(),
-                    StoppingRule::SupNorm => c * st.sup_norm(),
+                    StoppingRule::Span => 0.5 * c * statistic,
+                    StoppingRule::SupNorm => c * statistic,
                 };
             std::mem::swap(&mut u, &mut w);
             let flow = observer(&Progress {
@@ -290,7 +294,9 @@ impl ModifiedPolicyIteration {
                 residual: st.sup_norm(),
                 bound,
             });
-            if let Some(t) = stop.check(k, bound, flow)? {
+            // Each iteration is `sweeps` backups, each adding rounding error: the floor scales.
+            let floor = kappa * self.sweeps as f64 * slack;
+            if let Some(t) = stop.check_floor(k, bound, statistic, floor, flow) {
                 break (t, st);
             }
             for _ in 1..self.sweeps {
