@@ -49,6 +49,10 @@ pub struct CompareArgs {
     /// Certified tolerance for the iterative methods.
     #[arg(long, allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
+    /// Iteration limit of each iterative method [default: none]; a method that hits it shows
+    /// "max-iterations" in the termination column with its (valid, larger) bound.
+    #[arg(long = "max-iterations", alias = "iterations", value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_iterations: Option<u64>,
 }
 
 fn sci(x: Option<f64>) -> String {
@@ -106,7 +110,11 @@ pub fn run(args: CompareArgs, global: Global) -> Result<(), Failure> {
             );
             continue;
         }
-        let req = SolveRequest::new(method, tolerance);
+        let mut req = SolveRequest::new(method, tolerance);
+        req.max_iterations = args.max_iterations.map(|m| m as usize);
+        if !global.quiet {
+            eprintln!("compare: {}", req.describe(&mdp));
+        }
         let mut progress = ProgressLine::new(global);
         match solve_with(&mdp, &req, &mut progress) {
             Ok(s) => {
@@ -153,9 +161,7 @@ pub fn run(args: CompareArgs, global: Global) -> Result<(), Failure> {
 fn row(method: Method, s: &SolutionFile, diff: Option<f64>) -> String {
     let termination = s
         .termination
-        .and_then(|t| serde_json::to_value(t).ok())
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_else(|| "-".into());
+        .map_or_else(|| "-".into(), |t| t.as_str().to_owned());
     format!(
         "{:<7}{:>11}{:>12}{:>16}{:>19}{:>16}  {termination}",
         method.name(),

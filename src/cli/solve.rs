@@ -1,22 +1,37 @@
-//! `apprentice solve MDP [--method vi|gs|pi|mpi|lp|soft] [--tolerance EPS] [--certify] [--out FILE]`
+//! `apprentice solve MDP [--method vi|gs|pi|mpi|lp|soft|backward] [--problem finite-horizon|discounted]
+//! [--tolerance EPS] [--max-iterations N] [--certify] [--out FILE]`
 //!
 //! [`solve_with`] is the one place that maps a method name to a solver; `compare` uses it too.
+//!
+//! **Which problem** (docs/planning.md, "Finite horizons"): a model that declares a horizon is
+//! solved as the `T`-step problem by backward induction unless `--problem discounted` asks for
+//! the stationary infinite-horizon discounted problem; a model without a horizon is solved as
+//! the discounted problem. A stationary method (`vi`, `gs`, `pi`, `mpi`, `lp`) on a horizon
+//! model without `--problem discounted` is refused with an error naming the flag; `soft` follows
+//! the problem (soft backward induction or soft value iteration). The solution file records
+//! `"problem"` (and `"horizon"` for finite-horizon solutions).
+//!
+//! What will run (method, problem, tolerance, iteration limit) is said on stderr at the start
+//! unless `--quiet`; progress goes through the shared [`ProgressLine`]; a run that stops at its
+//! `--max-iterations` or stalls at the floating-point floor writes its (valid, larger) bound with
+//! `"termination"` saying so and a warning (an error under `--strict`).
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use apprentice::io::solution::Problem;
 use apprentice::io::{self, Certificate, PolicyProbs, SolutionFile};
 use apprentice::mdp::policy::argmax;
 use apprentice::plan::exact::ExactCertificate;
 use apprentice::plan::finite_horizon::BackwardInduction;
 use apprentice::plan::lp::{LinearProgramming, LpBackend};
 use apprentice::plan::soft::{SoftFiniteHorizon, SoftSolution, SoftValueIteration};
-use apprentice::plan::{ModifiedPolicyIteration, PolicyIteration, ValueIteration};
+use apprentice::plan::{ModifiedPolicyIteration, PolicyIteration, Termination, ValueIteration};
 use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
 
-use super::output::{self, Failure, ProgressLine};
+use super::output::{self, Failure, ProgressLine, Warnings};
 use super::Global;
 
 /// Largest model solved by policy iteration when no method is given.
@@ -59,12 +74,11 @@ impl Method {
         }
     }
 
-    /// The method used when none is given: backward induction for finite-horizon models with
-    /// discount 1, exact policy iteration for models with at most [`DEFAULT_PI_MAX_STATES`]
-    /// states, modified policy iteration (fewest sweeps per certified digit on large models)
-    /// otherwise.
-    pub fn default_for(mdp: &Mdp) -> Method {
-        if mdp.discount() >= 1.0 {
+    /// The default method for `problem`: backward induction for the finite-horizon problem,
+    /// policy iteration up to [`DEFAULT_PI_MAX_STATES`] states and modified policy iteration
+    /// beyond for the discounted one.
+    pub fn default_for_problem(mdp: &Mdp, problem: Problem) -> Method {
+        if problem == Problem::FiniteHorizon || mdp.discount() >= 1.0 {
             Method::Backward
         } else if mdp.n_states() <= DEFAULT_PI_MAX_STATES {
             Method::Pi
@@ -72,6 +86,56 @@ impl Method {
             Method::Mpi
         }
     }
+}
+
+/// The problem solved when none is asked for: finite-horizon when the model declares a horizon,
+/// discounted otherwise.
+pub fn default_problem(mdp: &Mdp) -> Problem {
+    if mdp.horizon().is_some() {
+        Problem::FiniteHorizon
+    } else {
+        Problem::Discounted
+    }
+}
+
+/// Checks that `method` solves `problem` on `mdp`; the error names the flag that would fix it.
+pub fn check_problem(mdp: &Mdp, method: Method, problem: Problem) -> Result<(), String> {
+    let stationary = !matches!(method, Method::Soft | Method::Backward);
+    match problem {
+        Problem::FiniteHorizon => {
+            let Some(t) = mdp.horizon() else {
+                return Err(
+                    "--problem finite-horizon needs a horizon, and the model declares none".into(),
+                );
+            };
+            if stationary {
+                return Err(if mdp.discount() >= 1.0 {
+                    format!(
+                        "--method {} solves the discounted infinite-horizon problem, which needs a discount below 1; this model has discount {} and horizon {t} (use --method backward, the default for it)",
+                        method.name(),
+                        mdp.discount()
+                    )
+                } else {
+                    format!(
+                        "--method {} solves the discounted infinite-horizon problem, but this model declares horizon {t}: pass --problem discounted to solve that problem, or use --method backward (the default) for the {t}-step problem",
+                        method.name()
+                    )
+                });
+            }
+        }
+        Problem::Discounted => {
+            if method == Method::Backward {
+                return Err("--method backward solves the finite-horizon problem; it does not apply with --problem discounted".into());
+            }
+            if mdp.discount() >= 1.0 {
+                return Err(format!(
+                    "--problem discounted needs a discount below 1; this model has discount {}",
+                    mdp.discount()
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What to solve for.
@@ -87,10 +151,16 @@ pub struct SolveRequest {
     pub temperature: f64,
     /// LP backend of `lp`.
     pub lp_backend: LpBackend,
+    /// The problem to solve (see the module docs).
+    pub problem: Problem,
+    /// Iteration limit of the iterative methods (`None`: until the tolerance is certified or
+    /// the bound stalls at the floating-point floor).
+    pub max_iterations: Option<usize>,
 }
 
 impl SolveRequest {
-    /// A request with the default temperature (1) and LP backend (clarabel).
+    /// A request for the discounted problem with the default temperature (1), LP backend
+    /// (clarabel) and no iteration limit.
     pub fn new(method: Method, tolerance: f64) -> Self {
         SolveRequest {
             method,
@@ -98,8 +168,57 @@ impl SolveRequest {
             certify: false,
             temperature: DEFAULT_TEMPERATURE,
             lp_backend: LpBackend::Clarabel,
+            problem: Problem::Discounted,
+            max_iterations: None,
         }
     }
+
+    /// One line saying what will run, e.g.
+    /// `gs, discounted problem (discount 0.999), tolerance 1e-8, no iteration limit, 30 states`.
+    pub fn describe(&self, mdp: &Mdp) -> String {
+        let problem = match self.problem {
+            Problem::FiniteHorizon => format!(
+                "finite-horizon problem (horizon {})",
+                mdp.horizon().unwrap_or(0)
+            ),
+            Problem::Discounted => format!("discounted problem (discount {})", mdp.discount()),
+        };
+        let iterative = matches!(
+            (self.method, self.problem),
+            (Method::Vi | Method::Gs | Method::Mpi | Method::Pi, _)
+                | (Method::Soft, Problem::Discounted)
+        );
+        let mut text = format!("{}, {problem}", self.method.name());
+        if iterative && self.method != Method::Pi {
+            text.push_str(&format!(", tolerance {:e}", self.tolerance));
+        }
+        if iterative {
+            match self.max_iterations {
+                Some(m) => text.push_str(&format!(", at most {m} iterations")),
+                None => text.push_str(", no iteration limit"),
+            }
+        }
+        if self.method == Method::Lp {
+            text.push_str(&format!(", backend {}", self.lp_backend.name()));
+        }
+        format!("{text}, {} states", mdp.n_states())
+    }
+}
+
+/// Refuses a finite-horizon request whose per-step policy tables (written to the solution
+/// file: horizon × rows × 8 bytes, plus their per-state lists) exceed the memory budget, before
+/// any work is done. The solvers check their own arrays (values, actions) themselves.
+fn check_tables_budget(mdp: &Mdp, horizon: usize) -> apprentice::Result<()> {
+    apprentice::plan::check_budget(
+        &format!(
+            "a solution with per-step policy tables for horizon {horizon} × {} state-action pairs",
+            mdp.n_rows()
+        ),
+        (horizon as u64)
+            .saturating_mul(mdp.n_rows() as u64)
+            .saturating_mul(8)
+            .saturating_add((horizon as u64).saturating_mul(mdp.n_states() as u64 * 24)),
+    )
 }
 
 /// Default temperature of `--method soft`.
@@ -162,6 +281,8 @@ fn finite_horizon_document(
     file.residual = None;
     file.policy_loss_bound = None;
     file.policy_probs = Some(PolicyProbs::NonStationary(steps));
+    file.problem = Some(Problem::FiniteHorizon);
+    file.horizon = file.iterations;
     file
 }
 
@@ -191,42 +312,68 @@ fn certify_exactly(mdp: &Mdp, file: &mut SolutionFile) -> apprentice::Result<()>
     Ok(())
 }
 
-/// Solves `mdp` as requested, timing the solve alone, and returns the solution document.
-///
-/// This is the single dispatch point: a new method is one more arm here (and a variant of
-/// [`Method`]); the exact certificate (`--certify`) is checked before any work is done.
-pub fn solve_with(
-    mdp: &Mdp,
-    req: &SolveRequest,
-    progress: &mut ProgressLine,
-) -> apprentice::Result<SolutionFile> {
+/// Checks a request against the model before any work is done (so that what is refused is
+/// refused with one line before the start line is printed).
+pub fn validate(mdp: &Mdp, req: &SolveRequest) -> apprentice::Result<()> {
+    check_problem(mdp, req.method, req.problem).map_err(Error::Unsupported)?;
     if req.certify && req.method == Method::Soft {
         return Err(Error::Unsupported(
             "--certify proves (hard) optimality; it does not apply to --method soft".into(),
         ));
     }
+    if req.certify && req.method == Method::Backward {
+        return Err(Error::Unsupported(
+            "--certify checks discounted optimality; backward induction is already exact up to its rounding bound".into(),
+        ));
+    }
+    if req.max_iterations == Some(0) {
+        return Err(Error::setting("max_iterations", "must be at least 1"));
+    }
+    if req.problem == Problem::FiniteHorizon {
+        check_tables_budget(mdp, mdp.horizon().unwrap_or(0))?;
+    }
+    Ok(())
+}
+
+/// Solves `mdp` as requested, timing the solve alone, and returns the solution document.
+///
+/// This is the single dispatch point: a new method is one more arm here (and a variant of
+/// [`Method`]); the request is checked by [`validate`] before any work is done.
+pub fn solve_with(
+    mdp: &Mdp,
+    req: &SolveRequest,
+    progress: &mut ProgressLine,
+) -> apprentice::Result<SolutionFile> {
+    validate(mdp, req)?;
     let name = req.method.name();
     let mut report = |p: &apprentice::plan::Progress| {
         progress.update(name, p);
         ControlFlow::Continue(())
     };
     let start = Instant::now();
+    let limit = |vi: ValueIteration| match req.max_iterations {
+        Some(m) => vi.with_max_iterations(m),
+        None => vi,
+    };
     let solution = match req.method {
-        Method::Vi => ValueIteration::default()
-            .with_tolerance(req.tolerance)
+        Method::Vi => limit(ValueIteration::default().with_tolerance(req.tolerance))
             .solve_observed(mdp, &mut report)?,
-        Method::Gs => ValueIteration::gauss_seidel()
-            .with_tolerance(req.tolerance)
+        Method::Gs => limit(ValueIteration::gauss_seidel().with_tolerance(req.tolerance))
             .solve_observed(mdp, &mut report)?,
         // Exact up to rounding: the tolerance does not apply.
-        Method::Pi => PolicyIteration::default().solve(mdp)?,
-        Method::Mpi => ModifiedPolicyIteration {
-            tolerance: req.tolerance,
+        Method::Pi => PolicyIteration {
+            max_iterations: req.max_iterations,
             ..Default::default()
         }
-        .solve(mdp)?,
+        .solve_observed(mdp, &mut report)?,
+        Method::Mpi => ModifiedPolicyIteration {
+            tolerance: req.tolerance,
+            max_iterations: req.max_iterations,
+            ..Default::default()
+        }
+        .solve_observed(mdp, &mut report)?,
         Method::Lp => LinearProgramming::new(req.lp_backend).solve(mdp)?.solution,
-        Method::Soft if mdp.discount() >= 1.0 => {
+        Method::Soft if req.problem == Problem::FiniteHorizon => {
             let soft = SoftFiniteHorizon::new(req.temperature).solve(mdp)?;
             let seconds = start.elapsed().as_secs_f64();
             let steps = &soft.policy.steps;
@@ -252,22 +399,20 @@ pub fn solve_with(
                 fh.bound,
                 steps.iter().map(|p| per_state(mdp, p)).collect(),
             );
-            if req.certify {
-                return Err(Error::Unsupported(
-                    "--certify checks discounted optimality; backward induction is already exact up to its rounding bound".into(),
-                ));
-            }
             file.solve_seconds = Some(seconds);
             return Ok(file);
         }
         Method::Soft => {
-            let soft = SoftValueIteration::new(req.temperature)
-                .with_tolerance(req.tolerance)
-                .solve_observed(mdp, &mut report)?;
+            let mut sv = SoftValueIteration::new(req.temperature).with_tolerance(req.tolerance);
+            if let Some(m) = req.max_iterations {
+                sv = sv.with_max_iterations(m);
+            }
+            let soft = sv.solve_observed(mdp, &mut report)?;
             let seconds = start.elapsed().as_secs_f64();
             progress.finish();
             let mut file = soft_document(mdp, &soft);
             file.solve_seconds = Some(seconds);
+            file.problem = Some(Problem::Discounted);
             return Ok(file);
         }
     };
@@ -278,7 +423,31 @@ pub fn solve_with(
         certify_exactly(mdp, &mut file)?;
     }
     file.solve_seconds = Some(seconds);
+    file.problem = Some(Problem::Discounted);
     Ok(file)
+}
+
+/// The warning for a solution that stopped short of the tolerance, if it did.
+pub fn termination_warning(req: &SolveRequest, file: &SolutionFile) -> Option<String> {
+    let bound = file.bound.unwrap_or(f64::INFINITY);
+    match file.termination? {
+        Termination::MaxIterations => Some(format!(
+            "{} stopped at its iteration limit ({} iterations) with the bound {bound:e}{}; the values and bound written are valid (raise --max-iterations for a smaller bound)",
+            req.method.name(),
+            file.iterations.unwrap_or(0),
+            if req.method == Method::Pi {
+                String::new()
+            } else {
+                format!(" above the tolerance {:e}", req.tolerance)
+            }
+        )),
+        Termination::Stalled => Some(format!(
+            "{}: the bound stalled at {bound:e} above the tolerance {:e}: the residual is at the level floating-point rounding alone can sustain, so more iterations cannot be proven to help; the values and bound written are valid (ask for a tolerance of at least {bound:.1e})",
+            req.method.name(),
+            req.tolerance
+        )),
+        _ => None,
+    }
 }
 
 /// Checks a `--tolerance` value.
@@ -315,6 +484,16 @@ pub struct SolveArgs {
     /// LP backend of --method lp.
     #[arg(long, value_enum, default_value = "clarabel")]
     pub lp_backend: Backend,
+    /// The problem to solve [default: finite-horizon for a model that declares a horizon,
+    /// discounted otherwise]. `discounted` on a horizon model asks for the stationary
+    /// infinite-horizon problem (the horizon is then ignored).
+    #[arg(long, value_enum)]
+    pub problem: Option<ProblemArg>,
+    /// Iteration limit of vi, gs, mpi, pi and soft [default: none — run until the tolerance is
+    /// certified or the bound stalls at the floating-point floor]. A run that hits it writes its
+    /// valid, larger bound with "termination": "max-iterations" and warns.
+    #[arg(long = "max-iterations", alias = "iterations", value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_iterations: Option<u64>,
     /// Output file for the solution (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
@@ -331,8 +510,14 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
             "--temperature must be a positive finite number, got {temperature}"
         )));
     }
+    let problem = args
+        .problem
+        .map(ProblemArg::problem)
+        .unwrap_or_else(|| default_problem(mdp));
     let req = SolveRequest {
-        method: args.method.unwrap_or_else(|| Method::default_for(mdp)),
+        method: args
+            .method
+            .unwrap_or_else(|| Method::default_for_problem(mdp, problem)),
         tolerance,
         certify: args.certify,
         temperature,
@@ -340,11 +525,42 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
             Backend::Clarabel => LpBackend::Clarabel,
             Backend::Microlp => LpBackend::Microlp,
         },
+        problem,
+        max_iterations: args.max_iterations.map(|m| m as usize),
     };
+    validate(mdp, &req).map_err(|e| Failure::reading(&args.mdp, e))?;
+    if !global.quiet {
+        eprintln!("solve: {}", req.describe(mdp));
+    }
+    let mut warnings = Warnings::new(global);
     let mut progress = ProgressLine::new(global);
-    let solution =
+    let mut solution =
         solve_with(mdp, &req, &mut progress).map_err(|e| Failure::reading(&args.mdp, e))?;
+    if let Some(w) = termination_warning(&req, &solution) {
+        warnings.push(w);
+    }
+    warnings.check()?;
+    solution.warnings = Some(warnings.as_slice().to_vec());
     output::write_result(args.out.as_deref(), |w| io::write_solution(w, &solution))
+}
+
+/// `--problem` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProblemArg {
+    /// The T-step problem of the model's horizon (backward induction, non-stationary policy).
+    FiniteHorizon,
+    /// The stationary infinite-horizon discounted problem (needs a discount below 1).
+    Discounted,
+}
+
+impl ProblemArg {
+    /// The problem it names.
+    pub fn problem(self) -> Problem {
+        match self {
+            ProblemArg::FiniteHorizon => Problem::FiniteHorizon,
+            ProblemArg::Discounted => Problem::Discounted,
+        }
+    }
 }
 
 /// LP backends selectable on the command line (both pure Rust).

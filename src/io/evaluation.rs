@@ -3,12 +3,16 @@
 //! Fields: `format`, `policy_kind` (`"deterministic"` or `"stochastic"`), `values` (`V ≈ V^π`
 //! per state), `bound` (proven `‖values − V^π‖∞`), `objective` (`J = ρᵀ values`, with
 //! `|J − ρᵀV^π| ≤ bound` because `ρ` is a distribution), `residual` (`‖T_π V − V‖∞`),
-//! `solver` (`"lu"` or `"krylov"`), `iterations`, and optionally `solve_seconds`.
+//! `solver` (`"lu"` or `"krylov"`, or `"dp"` for a finite-horizon evaluation), `iterations`,
+//! `problem` (`"finite-horizon"`: `values` are the `T`-step values `V^π_0`, with `horizon` `T`;
+//! `"discounted"`: the infinite-horizon discounted `V^π`), and optionally `solve_seconds` and
+//! `warnings`.
 //! This format is an addition to FORMATS.md (a new tag, as its versioning rule allows).
 
 use std::io::Write;
 
 use super::json;
+pub use super::solution::Problem;
 use crate::error::Result;
 use crate::mdp::{Mdp, Policy};
 use crate::plan::Evaluation;
@@ -35,6 +39,12 @@ pub struct EvaluationFile {
     pub iterations: usize,
     /// Wall-clock seconds of the evaluation.
     pub solve_seconds: Option<f64>,
+    /// The problem whose value was computed.
+    pub problem: Problem,
+    /// The horizon `T` of a finite-horizon evaluation.
+    pub horizon: Option<usize>,
+    /// Warnings of the run (written when present).
+    pub warnings: Option<Vec<String>>,
 }
 
 impl EvaluationFile {
@@ -64,6 +74,9 @@ impl EvaluationFile {
             solver,
             iterations: evaluation.iterations,
             solve_seconds: None,
+            problem: Problem::Discounted,
+            horizon: None,
+            warnings: None,
         }
     }
 }
@@ -83,8 +96,23 @@ fn write_doc(w: &mut dyn Write, e: &EvaluationFile) -> std::io::Result<()> {
     json::write_f64(o.key("residual")?, e.residual)?;
     json::write_str(o.key("solver")?, &e.solver)?;
     write!(o.key("iterations")?, "{}", e.iterations)?;
+    json::write_str(o.key("problem")?, e.problem.as_str())?;
+    if let Some(t) = e.horizon {
+        write!(o.key("horizon")?, "{t}")?;
+    }
     if let Some(t) = e.solve_seconds {
         json::write_f64(o.key("solve_seconds")?, t)?;
+    }
+    if let Some(ws) = &e.warnings {
+        let w = o.key("warnings")?;
+        w.write_all(b"[")?;
+        for (i, x) in ws.iter().enumerate() {
+            if i > 0 {
+                w.write_all(b", ")?;
+            }
+            json::write_str(w, x)?;
+        }
+        w.write_all(b"]")?;
     }
     o.end()
 }

@@ -4,8 +4,11 @@
 //! `iterations`, `bound` (proven `‖values − V*‖∞`), `lower` / `upper` (proven bounds on `V*`),
 //! `certificate` (`"exact"`, `"bound"` or `null`), and the optional additions `policy_probs`
 //! (rows of per-action probabilities, or one such list per time step for a non-stationary
-//! policy), `termination`, `residual` (`‖T values − values‖∞`), `policy_loss_bound` (proven
-//! `‖V* − V^policy‖∞`), `solve_seconds`.
+//! policy), `termination` (kebab-case: `converged`, `policy-stable`, `direct`,
+//! `max-iterations`, `stalled`, `stopped`), `residual` (`‖T values − values‖∞`),
+//! `policy_loss_bound` (proven `‖V* − V^policy‖∞`), `solve_seconds`, `problem`
+//! (`"finite-horizon"` or `"discounted"`), `horizon` (finite-horizon solutions) and `warnings`
+//! (a list of strings).
 //!
 //! The writer always emits `format`, and `certificate` (possibly `null`); every other field is
 //! written when present. The reader requires `format` and at least one of `policy` /
@@ -41,6 +44,34 @@ impl Certificate {
         match self {
             Certificate::Exact => "exact",
             Certificate::Bound => "bound",
+        }
+    }
+}
+
+/// Which problem a solution or evaluation is about (`"problem"` in the files).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Problem {
+    /// The `T`-step problem of a model with a horizon: backward induction, non-stationary
+    /// policies, values `V_0`.
+    FiniteHorizon,
+    /// The infinite-horizon discounted problem (stationary policies, `V*` or `V^π`).
+    Discounted,
+}
+
+impl Problem {
+    /// The JSON spelling (`"finite-horizon"`, `"discounted"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Problem::FiniteHorizon => "finite-horizon",
+            Problem::Discounted => "discounted",
+        }
+    }
+    /// Reads the JSON spelling.
+    pub fn parse(s: &str) -> Option<Problem> {
+        match s {
+            "finite-horizon" => Some(Problem::FiniteHorizon),
+            "discounted" => Some(Problem::Discounted),
+            _ => None,
         }
     }
 }
@@ -87,6 +118,12 @@ pub struct SolutionFile {
     /// Temperature α of an entropy-regularised (`soft`) solution; its `values` and `bound`
     /// then refer to the soft optimum `V_α`, not the hard `V*`.
     pub temperature: Option<f64>,
+    /// The problem solved: finite-horizon (`values` are `V_0`) or discounted.
+    pub problem: Option<Problem>,
+    /// The horizon `T` of a finite-horizon solution.
+    pub horizon: Option<u64>,
+    /// Warnings of the run that wrote the file (e.g. the iteration limit was reached).
+    pub warnings: Option<Vec<String>>,
 }
 
 impl SolutionFile {
@@ -108,6 +145,9 @@ impl SolutionFile {
             policy_loss_bound: Some(s.policy_loss_bound),
             solve_seconds: None,
             temperature: None,
+            problem: None,
+            horizon: None,
+            warnings: None,
         }
     }
 
@@ -284,6 +324,9 @@ impl Document for SolutionFile {
         "policy_loss_bound",
         "solve_seconds",
         "temperature",
+        "problem",
+        "horizon",
+        "warnings",
     ];
 
     fn read_field<'de, A: MapAccess<'de>>(
@@ -332,6 +375,21 @@ impl Document for SolutionFile {
             "policy_loss_bound" => self.policy_loss_bound = map.next_value_seed(number())?,
             "solve_seconds" => self.solve_seconds = map.next_value_seed(number())?,
             "temperature" => self.temperature = map.next_value_seed(number())?,
+            "horizon" => self.horizon = map.next_value_seed(Nullable(UInt::new(ctx, "horizon")))?,
+            "warnings" => {
+                self.warnings =
+                    map.next_value_seed(Nullable(List::new(ctx, Plain::<String>::new())))?
+            }
+            "problem" => {
+                self.problem = match map.next_value_seed(Nullable(Plain::<String>::new()))? {
+                    None => None,
+                    Some(s) => Some(Problem::parse(&s).ok_or_else(|| {
+                        ctx.fail(format_args!(
+                            "is \"{s}\", expected \"finite-horizon\" or \"discounted\""
+                        ))
+                    })?),
+                };
+            }
             "certificate" => {
                 self.certificate = match map.next_value_seed(Nullable(Plain::<String>::new()))? {
                     None => None,
@@ -433,8 +491,14 @@ fn write_doc(w: &mut dyn Write, s: &SolutionFile) -> std::io::Result<()> {
         Some(c) => json::write_str(o.key("certificate")?, c.as_str())?,
         None => o.key("certificate")?.write_all(b"null")?,
     }
+    if let Some(p) = s.problem {
+        json::write_str(o.key("problem")?, p.as_str())?;
+    }
+    if let Some(t) = s.horizon {
+        write!(o.key("horizon")?, "{t}")?;
+    }
     if let Some(t) = s.termination {
-        serde_json::to_writer(o.key("termination")?, &t).map_err(std::io::Error::other)?;
+        json::write_str(o.key("termination")?, t.as_str())?;
     }
     for (name, x) in [
         ("residual", s.residual),
@@ -445,6 +509,17 @@ fn write_doc(w: &mut dyn Write, s: &SolutionFile) -> std::io::Result<()> {
         if let Some(x) = x {
             json::write_f64(o.key(name)?, x)?;
         }
+    }
+    if let Some(ws) = &s.warnings {
+        let w = o.key("warnings")?;
+        w.write_all(b"[")?;
+        for (i, x) in ws.iter().enumerate() {
+            if i > 0 {
+                w.write_all(b", ")?;
+            }
+            json::write_str(w, x)?;
+        }
+        w.write_all(b"]")?;
     }
     o.end()
 }
@@ -478,6 +553,9 @@ mod tests {
             policy_loss_bound: Some(2e-12),
             solve_seconds: Some(0.25),
             temperature: None,
+            problem: Some(Problem::Discounted),
+            horizon: None,
+            warnings: Some(vec!["a \"quoted\" warning".into()]),
         };
         let mut out = Vec::new();
         write_solution(&mut out, &s).unwrap();

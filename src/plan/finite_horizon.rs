@@ -16,7 +16,10 @@
 //! Both are exact up to floating-point rounding; the reported `bound` is a proven allowance for
 //! that rounding (`Σ_t γ^t · slack_t`, with the per-backup slack of
 //! [`rounding_slack`]). Cost: O(T · nnz) time, O(T · S)
-//! memory for the values (plus O(T · rows) if Q-values are stored).
+//! memory for the values (plus O(T · rows) if Q-values are stored). That memory is estimated
+//! before anything is allocated and a request above the memory budget
+//! ([`check_budget`](super::check_budget): `APPRENTICE_MEMORY_BUDGET`, default 4 GiB) is refused
+//! with one line naming the horizon, the estimate and the budget.
 //!
 //! ```
 //! use apprentice::mdp::{Mdp, Rewards};
@@ -113,6 +116,18 @@ impl BackwardInduction {
     pub fn solve(&self, mdp: &Mdp) -> Result<FiniteHorizonSolution> {
         let horizon = self.check(mdp)?;
         let n = mdp.n_states();
+        // Values (T+1)·S·8 bytes, actions T·S·4, stored Q-values T·rows·8.
+        let q = if self.store_q_values {
+            super::bytes3(horizon, mdp.n_rows(), 8)
+        } else {
+            0
+        };
+        super::check_budget(
+            &format!("backward induction over horizon {horizon} × {n} states"),
+            super::bytes3(horizon.saturating_add(1), n, 8)
+                .saturating_add(super::bytes3(horizon, n, 4))
+                .saturating_add(q),
+        )?;
         let g = mdp.discount();
         let mut values = vec![vec![0.0; n]; horizon + 1];
         let mut actions = vec![vec![0u32; n]; horizon];
@@ -205,6 +220,10 @@ fn evaluate_steps<'a>(
 ) -> Result<FiniteHorizonEvaluation> {
     let n = mdp.n_states();
     let g = mdp.discount();
+    super::check_budget(
+        &format!("finite-horizon evaluation over horizon {horizon} × {n} states"),
+        super::bytes3(horizon.saturating_add(1), n, 8),
+    )?;
     let mut values = vec![vec![0.0; n]; horizon + 1];
     let mut err = 0.0f64;
     for t in (0..horizon).rev() {
@@ -285,6 +304,33 @@ mod tests {
         assert_eq!(s.actions[3], vec![0, 0]);
         assert_eq!(s.q_values.as_ref().unwrap().len(), 4);
         assert!(s.bound > 0.0 && s.bound < 1e-13);
+    }
+
+    /// A horizon of 10⁹ on a 2-state model needs ≈ 24 GB for the values and actions (by hand:
+    /// (10⁹+1)·2·8 + 10⁹·2·4 bytes), above the default 4 GiB budget: refused before allocating,
+    /// with the horizon and the budget named; the evaluation likewise (16 GB of values).
+    #[test]
+    fn huge_horizons_are_refused_before_allocating() {
+        if std::env::var_os("APPRENTICE_MEMORY_BUDGET").is_some() {
+            return; // the test is about the default budget
+        }
+        let m = chain(Some(1_000_000_000), 1.0);
+        let e = BackwardInduction::default()
+            .solve(&m)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("horizon 1000000000") && e.contains("memory budget of 4.0 GiB"),
+            "{e}"
+        );
+        assert!(e.contains("22.4 GiB"), "{e}");
+        let e = evaluate_stationary_finite_horizon(&m, &Policy::Deterministic(vec![0, 0]), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("horizon 1000000000") && e.contains("APPRENTICE_MEMORY_BUDGET"),
+            "{e}"
+        );
     }
 
     #[test]

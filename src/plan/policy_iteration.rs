@@ -94,6 +94,13 @@ pub fn improve(mdp: &Mdp, values: &[f64], policy: &mut [u32], threshold: f64) ->
 }
 
 impl PolicyIteration {
+    /// Sets a limit on improvement steps (reported as
+    /// [`Termination::MaxIterations`] when hit, with the certified bound of the last policy).
+    pub fn with_max_iterations(mut self, n: usize) -> Self {
+        self.max_iterations = Some(n);
+        self
+    }
+
     /// Checks the settings against the model.
     pub fn check(&self, mdp: &Mdp) -> Result<()> {
         super::require_discounted(mdp, "policy iteration")?;
@@ -110,6 +117,9 @@ impl PolicyIteration {
         if let Some(p) = &self.initial_policy {
             Policy::Deterministic(p.clone()).check(mdp)?;
         }
+        if self.max_iterations == Some(0) {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
+        }
         Ok(())
     }
 
@@ -118,11 +128,26 @@ impl PolicyIteration {
         Ok(self.solve_traced(mdp, &mut super::no_observer())?.0)
     }
 
+    /// Runs policy iteration, reporting each improvement step to `observer` (its `bound` is
+    /// infinite until the final certificate); keeps no trace.
+    pub fn solve_observed(&self, mdp: &Mdp, observer: Observer<'_>) -> Result<Solution> {
+        Ok(self.run(mdp, observer, false)?.0)
+    }
+
     /// Runs policy iteration and also returns every policy and value function visited.
     pub fn solve_traced(
         &self,
         mdp: &Mdp,
         observer: Observer<'_>,
+    ) -> Result<(Solution, PolicyIterationTrace)> {
+        self.run(mdp, observer, true)
+    }
+
+    fn run(
+        &self,
+        mdp: &Mdp,
+        observer: Observer<'_>,
+        record: bool,
     ) -> Result<(Solution, PolicyIterationTrace)> {
         self.check(mdp)?;
         let g = mdp.discount();
@@ -133,17 +158,23 @@ impl PolicyIteration {
             .unwrap_or_else(|| myopic_policy(mdp));
         let mut trace = PolicyIterationTrace::default();
         let mut k = 0;
+        let mut last = Vec::new();
         let termination = loop {
             let ev = self
                 .evaluation
                 .evaluate(mdp, &Policy::Deterministic(policy.clone()))?;
-            trace.policies.push(policy.clone());
-            trace.values.push(ev.values.clone());
+            if record {
+                trace.policies.push(policy.clone());
+                trace.values.push(ev.values.clone());
+            }
             let switched = improve(mdp, &ev.values, &mut policy, threshold);
             if switched == 0 {
+                last = ev.values;
                 break Termination::PolicyStable;
             }
-            trace.switched.push(switched);
+            if record {
+                trace.switched.push(switched);
+            }
             k += 1;
             let flow = observer(&Progress {
                 iteration: k,
@@ -158,13 +189,15 @@ impl PolicyIteration {
             }
         };
         let values = if termination == Termination::PolicyStable {
-            trace.values.last().unwrap().clone()
+            last
         } else {
             let ev = self
                 .evaluation
                 .evaluate(mdp, &Policy::Deterministic(policy.clone()))?;
-            trace.policies.push(policy.clone());
-            trace.values.push(ev.values.clone());
+            if record {
+                trace.policies.push(policy.clone());
+                trace.values.push(ev.values.clone());
+            }
             ev.values
         };
         let bounds = certify(mdp, &values)?;
@@ -212,12 +245,26 @@ pub struct MpiTrace {
 }
 
 impl ModifiedPolicyIteration {
+    /// Sets the tolerance.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+    /// Sets an iteration limit (reported as [`Termination::MaxIterations`] when hit).
+    pub fn with_max_iterations(mut self, n: usize) -> Self {
+        self.max_iterations = Some(n);
+        self
+    }
+
     /// Checks the settings against the model.
     pub fn check(&self, mdp: &Mdp) -> Result<()> {
         super::require_discounted(mdp, "modified policy iteration")?;
         super::check_tolerance("tolerance", self.tolerance)?;
         if self.sweeps == 0 {
             return Err(Error::setting("sweeps", "must be at least 1"));
+        }
+        if self.max_iterations == Some(0) {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
         }
         if let Some(v) = &self.initial_values {
             if v.len() != mdp.n_states() {
@@ -238,6 +285,11 @@ impl ModifiedPolicyIteration {
     /// Runs modified policy iteration.
     pub fn solve(&self, mdp: &Mdp) -> Result<Solution> {
         Ok(self.run(mdp, &mut super::no_observer(), false)?.0)
+    }
+
+    /// Runs modified policy iteration, reporting each iteration to `observer` (no trace).
+    pub fn solve_observed(&self, mdp: &Mdp, observer: Observer<'_>) -> Result<Solution> {
+        Ok(self.run(mdp, observer, false)?.0)
     }
 
     /// Runs modified policy iteration, recording every iterate.

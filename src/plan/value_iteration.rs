@@ -12,11 +12,12 @@
 //!   where the sup-norm rule needs thousands.
 //! - [`StoppingRule::SupNorm`]: the a posteriori bound `‖V_{k+1} − V*‖ ≤ c‖V_{k+1} − V_k‖ ≤ ε`.
 //!   For Gauss–Seidel with the span rule, the MacQueen bounds of one Jacobi sweep at the
-//!   Gauss–Seidel iterate are computed every 4th sweep; when their half-width is the smaller
-//!   bound, the loop stops on it and returns their midpoint (as Jacobi does). Measured on a
-//!   30-state reflecting random walk at γ = 0.999 (tolerance 1e-8): 4 004 Gauss–Seidel sweeps
-//!   (was: a false stall at a bound of 30), and on random rewards over the same walk
-//!   GSWALK_RAND sweeps (was 13 352).
+//!   Gauss–Seidel iterate are computed every 4th sweep: the loop stops on their half-width when
+//!   it is the smaller bound (returning their midpoint, as Jacobi does), and otherwise goes on
+//!   from that midpoint, which removes the constant part of the error that Gauss–Seidel sweeps
+//!   alone remove slowly. Measured sweeps to 1e-8 (`proofs/value_iteration_error.md`): a
+//!   30-state random walk at γ = 0.999, 1 636 (before: a false stall at a bound of 30);
+//!   Garnet(2000, 4, 5) at γ = 0.99, 56 (before: 1 108).
 //!
 //! Whatever the rule, the returned bound comes from [`certify`] at the returned
 //! values (intersected with the last sweep's bounds). Iterations are never capped silently:
@@ -247,16 +248,31 @@ impl ValueIteration {
                     bound = mid;
                     statistic = st.span();
                     floor = 4.0 * js;
-                    macqueen = Some((tv, st, js));
                 }
+                macqueen = Some((tv, st, js));
             }
             let flow = observer(&Progress {
                 iteration: k,
                 residual: change,
                 bound,
             });
-            if let Some(t) = stop.check_floor(k, bound, statistic, floor, flow) {
+            let stopped = stop.check_floor(k, bound, statistic, floor, flow);
+            if let Some(t) = stopped {
+                if macqueen.as_ref().is_some_and(|m| {
+                    0.5 * c * m.1.span() + m.2
+                        > c * change + gs_slack(mdp, &v, prev_norm) / (1.0 - g)
+                }) {
+                    macqueen = None; // the Gauss–Seidel bound is the better one
+                }
                 break t;
+            }
+            // Go on from the midpoint of MacQueen's bounds: one Jacobi step plus the shift
+            // that removes the constant part of the error (any start is valid for the sweeps).
+            if let Some((tv, st, _)) = macqueen.take() {
+                let shift = 0.5 * c * (st.max_delta + st.min_delta);
+                for (x, t) in v.iter_mut().zip(&tv) {
+                    *x = t + shift;
+                }
             }
         };
         let (v, lower, upper) = match macqueen {
