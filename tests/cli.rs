@@ -1547,9 +1547,13 @@ fn irl_methods_write_rewards_and_reject_bad_inputs() {
         OsStr::new("--out"),
         &p(&mdp),
     ]));
+    // The expert is the stationary discounted optimum (the world declares a horizon, which
+    // `solve` would otherwise solve by backward induction).
     assert_ok(&run([
         OsStr::new("solve"),
         &p(&mdp),
+        OsStr::new("--problem"),
+        OsStr::new("discounted"),
         OsStr::new("--out"),
         &p(&sol),
     ]));
@@ -2019,9 +2023,13 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         OsStr::new("--out"),
         &p(&mdp),
     ]));
+    // The expert is the stationary discounted optimum (the world declares a horizon, which
+    // `solve` would otherwise solve by backward induction).
     assert_ok(&run([
         OsStr::new("solve"),
         &p(&mdp),
+        OsStr::new("--problem"),
+        OsStr::new("discounted"),
         OsStr::new("--out"),
         &p(&sol),
     ]));

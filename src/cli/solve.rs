@@ -12,7 +12,7 @@
 //! `"problem"` (and `"horizon"` for finite-horizon solutions).
 //!
 //! What will run (method, problem, tolerance, iteration limit) is said on stderr at the start
-//! unless `--quiet`; progress goes through the shared [`ProgressLine`]; a run that stops at its
+//! of the iterative methods (vi, gs, mpi, discounted soft) unless `--quiet`; progress goes through the shared [`ProgressLine`]; a run that stops at its
 //! `--max-iterations` or stalls at the floating-point floor writes its (valid, larger) bound with
 //! `"termination"` saying so and a warning (an error under `--strict`).
 
@@ -529,7 +529,11 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
         max_iterations: args.max_iterations.map(|m| m as usize),
     };
     validate(mdp, &req).map_err(|e| Failure::reading(&args.mdp, e))?;
-    if !global.quiet {
+    // Said for the methods whose run time depends on the tolerance and the discount (the
+    // others are direct or finish in a few improvement steps).
+    let iterative = matches!(req.method, Method::Vi | Method::Gs | Method::Mpi)
+        || (req.method == Method::Soft && req.problem == Problem::Discounted);
+    if iterative && !global.quiet {
         eprintln!("solve: {}", req.describe(mdp));
     }
     let mut warnings = Warnings::new(global);
