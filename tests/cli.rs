@@ -2132,3 +2132,352 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         &["--demos"],
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 11 (planning): finite-horizon semantics, iteration limits, memory budget.
+
+/// TWO_STATE with a horizon: state 0 can stay (reward 0) or move to the absorbing state 1
+/// (reward 1 per step), γ = 0.9.
+fn two_state_with_horizon(t: usize) -> String {
+    TWO_STATE.replace(
+        "\"discount\": 0.9",
+        &format!("\"discount\": 0.9, \"horizon\": {t}"),
+    )
+}
+
+/// Issue 11 item 5: one rule for models with a horizon. On TWO_STATE with horizon 3 (by hand:
+/// V_2 = (0, 1), V_1 = (0.9, 1.9), V_0 = (1.71, 2.71); at the last step both actions of state 0
+/// give 0, so the lowest index 0 is chosen) `solve` runs backward induction by default and
+/// records `"problem": "finite-horizon"`, `"horizon": 3`; a stationary method is refused with
+/// one line naming `--problem discounted`; with that flag the discounted optimum (closed form
+/// V* = (0.9/(1−0.9), 1/(1−0.9)) = (9, 10)) is written with `"problem": "discounted"`.
+/// `evaluate` follows the same rule (T-step value by DP unless `--problem discounted`), and a
+/// non-stationary policy on a model without a horizon is refused unless `--problem
+/// finite-horizon` asks for its T-step value explicitly (then the same V_0).
+#[test]
+fn finite_horizon_models_follow_one_rule() {
+    let dir = scratch("fh-rule");
+    let m = write(&dir, "h.json", two_state_with_horizon(3));
+    let plain = write(&dir, "plain.json", TWO_STATE);
+    let o = run([OsStr::new("solve"), m.as_os_str()]);
+    assert_ok(&o);
+    let s = json(&o);
+    assert_eq!(s["method"], "backward");
+    assert_eq!(s["problem"], "finite-horizon");
+    assert_eq!(s["horizon"], 3);
+    let v = floats(&s["values"]);
+    assert!(
+        (v[0] - 1.71).abs() < 1e-12 && (v[1] - 2.71).abs() < 1e-12,
+        "{v:?}"
+    );
+    assert_eq!(s["policy_probs"][0][0], serde_json::json!([0.0, 1.0]));
+    assert_eq!(s["policy_probs"][2][0], serde_json::json!([1.0, 0.0]));
+    let fh_sol = write(&dir, "fh-sol.json", &o.stdout);
+    for method in ["vi", "gs", "pi", "mpi", "lp"] {
+        assert_one_line_error(
+            &run([
+                OsStr::new("solve"),
+                m.as_os_str(),
+                OsStr::new("--method"),
+                OsStr::new(method),
+            ]),
+            &["h.json", "horizon 3", "--problem discounted"],
+        );
+    }
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("--problem"),
+        OsStr::new("discounted"),
+    ]);
+    assert_ok(&o);
+    let s = json(&o);
+    assert_eq!(s["problem"], "discounted");
+    assert_eq!(s["method"], "pi");
+    let v = floats(&s["values"]);
+    assert!(
+        (v[0] - 9.0).abs() < 1e-12 && (v[1] - 10.0).abs() < 1e-12,
+        "{v:?}"
+    );
+    let disc_sol = write(&dir, "disc-sol.json", &o.stdout);
+    // --problem finite-horizon needs a horizon; backward induction needs the finite problem.
+    assert_one_line_error(
+        &run([
+            OsStr::new("solve"),
+            plain.as_os_str(),
+            OsStr::new("--problem"),
+            OsStr::new("finite-horizon"),
+        ]),
+        &["--problem finite-horizon", "declares none"],
+    );
+    assert_one_line_error(
+        &run([
+            OsStr::new("solve"),
+            m.as_os_str(),
+            OsStr::new("--problem"),
+            OsStr::new("discounted"),
+            OsStr::new("--method"),
+            OsStr::new("backward"),
+        ]),
+        &["--method backward", "--problem discounted"],
+    );
+    // evaluate: the stationary optimum of the discounted problem, over the horizon by default.
+    let eval = |model: &Path, policy: &Path, extra: &[&str]| {
+        let mut args = vec![
+            OsStr::new("evaluate"),
+            model.as_os_str(),
+            OsStr::new("--policy"),
+            policy.as_os_str(),
+        ];
+        args.extend(extra.iter().map(OsStr::new));
+        run(args)
+    };
+    let o = eval(&m, &disc_sol, &[]);
+    assert_ok(&o);
+    let e = json(&o);
+    assert_eq!(
+        (e["problem"].as_str(), e["solver"].as_str()),
+        (Some("finite-horizon"), Some("dp"))
+    );
+    assert_eq!(e["horizon"], 3);
+    let v = floats(&e["values"]);
+    assert!(
+        (v[0] - 1.71).abs() < 1e-12 && (v[1] - 2.71).abs() < 1e-12,
+        "{v:?}"
+    );
+    let o = eval(&m, &disc_sol, &["--problem", "discounted"]);
+    assert_ok(&o);
+    let e = json(&o);
+    assert_eq!(e["problem"], "discounted");
+    assert!(e.get("horizon").is_none());
+    let v = floats(&e["values"]);
+    assert!(
+        (v[0] - 9.0).abs() < 1e-12 && (v[1] - 10.0).abs() < 1e-12,
+        "{v:?}"
+    );
+    // A discounted model: discounted evaluation, recorded as such.
+    let o = eval(&plain, &disc_sol, &[]);
+    assert_ok(&o);
+    assert_eq!(json(&o)["problem"], "discounted");
+    // Non-stationary policy (3 tables) on the model without a horizon: refused unless explicit.
+    assert_one_line_error(
+        &eval(&plain, &fh_sol, &[]),
+        &["3 per-step tables", "--problem finite-horizon"],
+    );
+    assert_one_line_error(
+        &eval(&plain, &fh_sol, &["--problem", "discounted"]),
+        &["non-stationary", "stationary policy"],
+    );
+    let o = eval(&plain, &fh_sol, &["--problem", "finite-horizon"]);
+    assert_ok(&o);
+    let e = json(&o);
+    assert_eq!(
+        (e["problem"].as_str(), e["horizon"].as_u64()),
+        (Some("finite-horizon"), Some(3))
+    );
+    let v = floats(&e["values"]);
+    assert!(
+        (v[0] - 1.71).abs() < 1e-12 && (v[1] - 2.71).abs() < 1e-12,
+        "{v:?}"
+    );
+    // Older spellings of `termination` are still read.
+    let old = write(
+        &dir,
+        "old.json",
+        r#"{"format": "apprentice.solution/1", "policy": [1, 0], "termination": "policy_stable"}"#,
+    );
+    assert_ok(&eval(&plain, &old, &[]));
+}
+
+/// Issue 11 item 7: a model with horizon 10⁹ (discount 1) is refused before allocating, by
+/// `solve` and by `evaluate`, with one line naming the horizon and the memory budget (by hand:
+/// ≥ 10⁹·2·8 bytes of values alone, above the default 4 GiB); a budget set through
+/// `APPRENTICE_MEMORY_BUDGET` is obeyed (100 bytes refuse even horizon 3 on two states, whose
+/// per-step tables alone take 3·4·8 = 96 bytes plus their per-state lists).
+#[test]
+fn huge_horizons_are_refused_with_the_budget_named() {
+    let dir = scratch("fh-budget");
+    let huge = write(
+        &dir,
+        "huge.json",
+        TWO_STATE.replace(
+            "\"discount\": 0.9",
+            "\"discount\": 1.0, \"horizon\": 1000000000",
+        ),
+    );
+    let policy = write(
+        &dir,
+        "p.json",
+        r#"{"format": "apprentice.solution/1", "policy": [1, 0]}"#,
+    );
+    let o = Command::new(BIN)
+        .args([OsStr::new("solve"), huge.as_os_str()])
+        .env_remove("APPRENTICE_MEMORY_BUDGET")
+        .output()
+        .unwrap();
+    assert_one_line_error(
+        &o,
+        &[
+            "huge.json",
+            "horizon 1000000000",
+            "memory budget of 4.0 GiB",
+            "APPRENTICE_MEMORY_BUDGET",
+        ],
+    );
+    let o = Command::new(BIN)
+        .args([
+            OsStr::new("evaluate"),
+            huge.as_os_str(),
+            OsStr::new("--policy"),
+            policy.as_os_str(),
+        ])
+        .env_remove("APPRENTICE_MEMORY_BUDGET")
+        .output()
+        .unwrap();
+    assert_one_line_error(&o, &["horizon 1000000000", "memory budget"]);
+    let small = write(&dir, "small.json", two_state_with_horizon(3));
+    let o = Command::new(BIN)
+        .args([OsStr::new("solve"), small.as_os_str()])
+        .env("APPRENTICE_MEMORY_BUDGET", "100")
+        .output()
+        .unwrap();
+    assert_one_line_error(&o, &["horizon 3", "memory budget"]);
+    let o = Command::new(BIN)
+        .args([OsStr::new("solve"), small.as_os_str()])
+        .env("APPRENTICE_MEMORY_BUDGET", "1M")
+        .output()
+        .unwrap();
+    assert_ok(&o);
+}
+
+/// A 30-state reflecting random walk (±1 with probability 1/2, clamped), two identical actions,
+/// reward 1 in the last state, γ = 0.999 — the issue's slow chain.
+fn random_walk_json() -> String {
+    let n = 30;
+    let mut rows = Vec::new();
+    for s in 0..n {
+        let (l, r) = (s.max(1) - 1, (s + 1).min(n - 1));
+        let row = format!("[[{l}, 0.5], [{r}, 0.5]]");
+        rows.push(row.clone());
+        rows.push(row);
+    }
+    let mut rewards = vec!["0"; n];
+    rewards[n - 1] = "1";
+    format!(
+        r#"{{"format": "apprentice.mdp/1", "states": {n}, "actions": 2, "discount": 0.999, "transitions": [{}], "state_rewards": [{}]}}"#,
+        rows.join(", "),
+        rewards.join(", ")
+    )
+}
+
+/// Issue 11 items 2 and 7 on the command line: `solve --method gs` on the slow random walk
+/// certifies 1e-8 (it used to stop with a false stall at a bound of 30) and agrees with policy
+/// iteration (a second method) within the two certified bounds; `--max-iterations` stops every
+/// iterative method at its limit with `"termination": "max-iterations"`, a warning on stderr
+/// and in the file, and the start line saying the limit; `--strict` turns the warning into exit
+/// 1 with no file written.
+#[test]
+fn iteration_limits_and_gauss_seidel_on_a_slow_chain() {
+    let dir = scratch("limits");
+    let m = write(&dir, "walk.json", random_walk_json());
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("--method"),
+        OsStr::new("gs"),
+    ]);
+    assert_ok(&o);
+    let gs = json(&o);
+    assert_eq!(gs["termination"], "converged");
+    assert!(gs["bound"].as_f64().unwrap() <= 1e-8);
+    assert!(
+        stderr(&o).starts_with(
+            "solve: gs, discounted problem (discount 0.999), tolerance 1e-8, no iteration limit"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("--method"),
+        OsStr::new("pi"),
+    ]);
+    assert_ok(&o);
+    let pi = json(&o);
+    let (a, b) = (floats(&gs["values"]), floats(&pi["values"]));
+    let allowed = gs["bound"].as_f64().unwrap() + pi["bound"].as_f64().unwrap();
+    for s in 0..30 {
+        assert!(
+            (a[s] - b[s]).abs() <= allowed,
+            "state {s}: {} vs {}",
+            a[s],
+            b[s]
+        );
+    }
+    for method in ["vi", "gs", "mpi", "soft"] {
+        let out = dir.join(format!("{method}.json"));
+        let o = run([
+            OsStr::new("solve"),
+            m.as_os_str(),
+            OsStr::new("--method"),
+            OsStr::new(method),
+            OsStr::new("--max-iterations"),
+            OsStr::new("10"),
+            OsStr::new("--out"),
+            out.as_os_str(),
+        ]);
+        assert_ok(&o);
+        let e = stderr(&o);
+        assert!(
+            e.contains("at most 10 iterations")
+                && e.contains("warning: ")
+                && e.contains("iteration limit"),
+            "{method}: {e}"
+        );
+        let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+        assert_eq!(s["termination"], "max-iterations", "{method}");
+        assert_eq!(s["iterations"], 10, "{method}");
+        assert_eq!(s["warnings"].as_array().unwrap().len(), 1, "{method}");
+        let strict = dir.join(format!("{method}-strict.json"));
+        let o = run([
+            OsStr::new("--strict"),
+            OsStr::new("solve"),
+            m.as_os_str(),
+            OsStr::new("--method"),
+            OsStr::new(method),
+            OsStr::new("--max-iterations"),
+            OsStr::new("10"),
+            OsStr::new("--out"),
+            strict.as_os_str(),
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{method}");
+        assert!(stderr(&o).contains("[--strict]"), "{method}");
+        assert!(!strict.exists(), "{method}");
+    }
+    // Policy iteration on TWO_STATE: the myopic start (action 0 at state 0) needs one
+    // improvement step; a limit of 1 stops right there, after evaluating the improved policy.
+    let two = write(&dir, "two.json", TWO_STATE);
+    let o = run([
+        OsStr::new("--quiet"),
+        OsStr::new("solve"),
+        two.as_os_str(),
+        OsStr::new("--method"),
+        OsStr::new("pi"),
+        OsStr::new("--max-iterations"),
+        OsStr::new("1"),
+    ]);
+    assert_ok(&o);
+    assert!(stderr(&o).is_empty());
+    let s = json(&o);
+    assert_eq!(s["termination"], "max-iterations");
+    assert_eq!(s["policy"], serde_json::json!([1, 0]));
+    // Zero is not a limit.
+    let o = run([
+        OsStr::new("solve"),
+        two.as_os_str(),
+        OsStr::new("--max-iterations"),
+        OsStr::new("0"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -125,7 +125,11 @@ pub fn check_problem(mdp: &Mdp, method: Method, problem: Problem) -> Result<(), 
         }
         Problem::Discounted => {
             if method == Method::Backward {
-                return Err("--method backward solves the finite-horizon problem; it does not apply with --problem discounted".into());
+                return Err(if mdp.horizon().is_none() {
+                    "--method backward solves the finite-horizon problem and needs a horizon; the model declares none".into()
+                } else {
+                    "--method backward solves the finite-horizon problem; it does not apply with --problem discounted".into()
+                });
             }
             if mdp.discount() >= 1.0 {
                 return Err(format!(
