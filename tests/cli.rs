@@ -2472,6 +2472,18 @@ fn iteration_limits_and_gauss_seidel_on_a_slow_chain() {
     let s = json(&o);
     assert_eq!(s["termination"], "max-iterations");
     assert_eq!(s["policy"], serde_json::json!([1, 0]));
+    // A limit on a direct method is refused rather than ignored.
+    assert_one_line_error(
+        &run([
+            OsStr::new("solve"),
+            two.as_os_str(),
+            OsStr::new("--method"),
+            OsStr::new("lp"),
+            OsStr::new("--max-iterations"),
+            OsStr::new("5"),
+        ]),
+        &["--max-iterations does not apply", "lp"],
+    );
     // Zero is not a limit.
     let o = run([
         OsStr::new("solve"),

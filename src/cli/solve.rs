@@ -333,6 +333,16 @@ pub fn validate(mdp: &Mdp, req: &SolveRequest) -> apprentice::Result<()> {
     if req.max_iterations == Some(0) {
         return Err(Error::setting("max_iterations", "must be at least 1"));
     }
+    let direct = req.method == Method::Lp
+        || req.method == Method::Backward
+        || (req.method == Method::Soft && req.problem == Problem::FiniteHorizon);
+    if direct && req.max_iterations.is_some() {
+        return Err(Error::Unsupported(format!(
+            "--max-iterations does not apply to --method {} on the {} problem (it is not iterative)",
+            req.method.name(),
+            req.problem.as_str()
+        )));
+    }
     if req.problem == Problem::FiniteHorizon {
         check_tables_budget(mdp, mdp.horizon().unwrap_or(0))?;
     }

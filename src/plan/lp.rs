@@ -24,6 +24,15 @@
 //! - [`LpBackend::Microlp`]: simplex, no duals, so the dual LP is solved as a second problem.
 //!   Accuracy ≈ 1e-12 relative, but slow beyond a few thousand rows.
 //!
+//! **Scale and polish** (`proofs/lp_duality.md` items 7–9): the solvers' tolerances are
+//! absolute, so the LP is solved on rewards divided by [`reward_unit`] (the power of two
+//! nearest `max|r|`; exact) and the values are multiplied back; then, with
+//! [`polish`](LinearProgramming::polish) (default), the LP's greedy policy is evaluated exactly
+//! and improved by policy iteration until stable, so the returned values have policy
+//! iteration's accuracy at any reward scale (before: 15 % off at rewards ×1e-9, solver failures
+//! at ×1e9). The reported policy breaks exact ties by the lowest action index
+//! ([`lowest_index_policy`]).
+//!
 //! Whatever the backend, the reported bound never comes from the solver's tolerance: the
 //! returned `V` goes through [`certify`] (MacQueen bounds of one Bellman sweep),
 //! and the flow residual and the most negative entry of `x` are computed by us.
