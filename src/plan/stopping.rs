@@ -2,7 +2,7 @@
 //! the tolerance, the observer asked to stop, the iteration limit was hit (reported, never
 //! silent), or the bound stalled above the tolerance.
 //!
-//! **Stalls** ([`StopControl::check_floor`], used by value iteration, Gauss–Seidel and modified
+//! **Stalls** (`StopControl::check_floor`, used by value iteration, Gauss–Seidel and modified
 //! policy iteration): a stall is declared only when (a) the bound has not improved for
 //! [`STALL_ITERATIONS`] iterations *and* (b) the residual statistic the bound is built from is
 //! at or below the level that floating-point rounding alone can sustain, `F = κ·e/(1−γ)` with
@@ -12,7 +12,7 @@
 //! Gauss–Seidel's sup-norm change on slow chains — is never read as a floor. A stall is
 //! reported as [`Termination::Stalled`] with the (valid, larger) bound, not as an error.
 //!
-//! [`StopControl::check`] keeps the older rule (a stall after [`STALL_ITERATIONS`] iterations
+//! `StopControl::check` keeps the older rule (a stall after [`STALL_ITERATIONS`] iterations
 //! without improvement is an error); only the soft solver still uses it.
 
 use std::ops::ControlFlow;

@@ -19,7 +19,7 @@
 //!   30-state random walk at γ = 0.999, 1 636 (before: a false stall at a bound of 30);
 //!   Garnet(2000, 4, 5) at γ = 0.99, 56 (before: 1 108).
 //!
-//! Whatever the rule, the returned bound comes from [`certify`] at the returned
+//! Whatever the rule, the returned bound comes from [`certify`](super::certify) at the returned
 //! values (intersected with the last sweep's bounds). Iterations are never capped silently:
 //! with `max_iterations` set, an early stop says [`Termination::MaxIterations`](super::Termination::MaxIterations) and reports the
 //! (valid, larger) bound. Cost: O(nnz) per sweep; Jacobi sweeps run in parallel for large models.
