@@ -350,13 +350,7 @@ fn distinct(policies: &[Policy], weights: &[f64]) -> Vec<(Policy, f64)> {
 }
 
 fn termination_name(t: Termination) -> &'static str {
-    match t {
-        Termination::Converged => "converged",
-        Termination::PolicyStable => "policy-stable",
-        Termination::Direct => "direct",
-        Termination::MaxIterations => "max-iterations",
-        Termination::Stopped => "stopped",
-    }
+    t.as_str()
 }
 
 /// What [`learn`] returns: the reward document (without the evaluation against the true

@@ -4,9 +4,11 @@
 //! `iterations`, `bound` (proven `‖values − V*‖∞`), `lower` / `upper` (proven bounds on `V*`),
 //! `certificate` (`"exact"`, `"bound"` or `null`), and the optional additions `policy_probs`
 //! (rows of per-action probabilities, or one such list per time step for a non-stationary
-//! policy), `termination`, `residual` (`‖T values − values‖∞`), `policy_loss_bound` (proven
-//! `‖V* − V^policy‖∞`), `solve_seconds`, `imitation` (an object: the metrics of an
-//! `apprentice imitate` run) and `warnings` (a list of strings).
+//! policy), `termination` (kebab-case: `converged`, `policy-stable`, `direct`,
+//! `max-iterations`, `stalled`, `stopped`), `residual` (`‖T values − values‖∞`),
+//! `policy_loss_bound` (proven `‖V* − V^policy‖∞`), `solve_seconds`, `problem`
+//! (`"finite-horizon"` or `"discounted"`), `horizon` (finite-horizon solutions), `imitation`
+//! (an object: the metrics of an `apprentice imitate` run) and `warnings` (a list of strings).
 //!
 //! The writer always emits `format`, and `certificate` (possibly `null`); every other field is
 //! written when present. The reader requires `format` and at least one of `policy` /
@@ -42,6 +44,34 @@ impl Certificate {
         match self {
             Certificate::Exact => "exact",
             Certificate::Bound => "bound",
+        }
+    }
+}
+
+/// Which problem a solution or evaluation is about (`"problem"` in the files).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Problem {
+    /// The `T`-step problem of a model with a horizon: backward induction, non-stationary
+    /// policies, values `V_0`.
+    FiniteHorizon,
+    /// The infinite-horizon discounted problem (stationary policies, `V*` or `V^π`).
+    Discounted,
+}
+
+impl Problem {
+    /// The JSON spelling (`"finite-horizon"`, `"discounted"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Problem::FiniteHorizon => "finite-horizon",
+            Problem::Discounted => "discounted",
+        }
+    }
+    /// Reads the JSON spelling.
+    pub fn parse(s: &str) -> Option<Problem> {
+        match s {
+            "finite-horizon" => Some(Problem::FiniteHorizon),
+            "discounted" => Some(Problem::Discounted),
+            _ => None,
         }
     }
 }
@@ -91,6 +121,10 @@ pub struct SolutionFile {
     /// The metrics of an `apprentice imitate` run (`J`, `J(π*)`, the bound's terms, expert
     /// queries, rounds, termination; docs/formats.md), an object.
     pub imitation: Option<serde_json::Map<String, serde_json::Value>>,
+    /// The problem solved: finite-horizon (`values` are `V_0`) or discounted.
+    pub problem: Option<Problem>,
+    /// The horizon `T` of a finite-horizon solution.
+    pub horizon: Option<u64>,
     /// Warnings of the run that wrote the file (strings; empty when there were none).
     pub warnings: Option<Vec<String>>,
 }
@@ -115,6 +149,8 @@ impl SolutionFile {
             solve_seconds: None,
             temperature: None,
             imitation: None,
+            problem: None,
+            horizon: None,
             warnings: None,
         }
     }
@@ -293,6 +329,8 @@ impl Document for SolutionFile {
         "solve_seconds",
         "temperature",
         "imitation",
+        "problem",
+        "horizon",
         "warnings",
     ];
 
@@ -347,8 +385,20 @@ impl Document for SolutionFile {
                     serde_json::Map<String, serde_json::Value>,
                 >::new()))?
             }
+            "horizon" => self.horizon = map.next_value_seed(Nullable(UInt::new(ctx, "horizon")))?,
             "warnings" => {
-                self.warnings = map.next_value_seed(Nullable(Plain::<Vec<String>>::new()))?
+                self.warnings =
+                    map.next_value_seed(Nullable(List::new(ctx, Plain::<String>::new())))?
+            }
+            "problem" => {
+                self.problem = match map.next_value_seed(Nullable(Plain::<String>::new()))? {
+                    None => None,
+                    Some(s) => Some(Problem::parse(&s).ok_or_else(|| {
+                        ctx.fail(format_args!(
+                            "is \"{s}\", expected \"finite-horizon\" or \"discounted\""
+                        ))
+                    })?),
+                };
             }
             "certificate" => {
                 self.certificate = match map.next_value_seed(Nullable(Plain::<String>::new()))? {
@@ -451,8 +501,14 @@ fn write_doc(w: &mut dyn Write, s: &SolutionFile) -> std::io::Result<()> {
         Some(c) => json::write_str(o.key("certificate")?, c.as_str())?,
         None => o.key("certificate")?.write_all(b"null")?,
     }
+    if let Some(p) = s.problem {
+        json::write_str(o.key("problem")?, p.as_str())?;
+    }
+    if let Some(t) = s.horizon {
+        write!(o.key("horizon")?, "{t}")?;
+    }
     if let Some(t) = s.termination {
-        serde_json::to_writer(o.key("termination")?, &t).map_err(std::io::Error::other)?;
+        json::write_str(o.key("termination")?, t.as_str())?;
     }
     for (name, x) in [
         ("residual", s.residual),
@@ -508,7 +564,9 @@ mod tests {
                     .unwrap()
                     .clone(),
             ),
-            warnings: Some(vec!["a warning".into()]),
+            problem: Some(Problem::Discounted),
+            horizon: None,
+            warnings: Some(vec!["a \"quoted\" warning".into()]),
         };
         let mut out = Vec::new();
         write_solution(&mut out, &s).unwrap();

@@ -11,10 +11,15 @@
 //!   the loop stops when the half-width `c·sp(Δ)/2 ≤ ε`. At γ = 0.99 this needs tens of sweeps
 //!   where the sup-norm rule needs thousands.
 //! - [`StoppingRule::SupNorm`]: the a posteriori bound `‖V_{k+1} − V*‖ ≤ c‖V_{k+1} − V_k‖ ≤ ε`.
-//!   For Gauss–Seidel with the span rule, the MacQueen bounds of one Jacobi sweep are checked
-//!   every few Gauss–Seidel sweeps.
+//!   For Gauss–Seidel with the span rule, the MacQueen bounds of one Jacobi sweep at the
+//!   Gauss–Seidel iterate are computed every 4th sweep: the loop stops on their half-width when
+//!   it is the smaller bound (returning their midpoint, as Jacobi does), and otherwise goes on
+//!   from that midpoint, which removes the constant part of the error that Gauss–Seidel sweeps
+//!   alone remove slowly. Measured sweeps to 1e-8 (`proofs/value_iteration_error.md`): a
+//!   30-state random walk at γ = 0.999, 1 636 (before: a false stall at a bound of 30);
+//!   Garnet(2000, 4, 5) at γ = 0.99, 56 (before: 1 108).
 //!
-//! Whatever the rule, the returned bound comes from [`certify`] at the returned
+//! Whatever the rule, the returned bound comes from [`certify`](super::certify) at the returned
 //! values (intersected with the last sweep's bounds). Iterations are never capped silently:
 //! with `max_iterations` set, an early stop says [`Termination::MaxIterations`](super::Termination::MaxIterations) and reports the
 //! (valid, larger) bound. Cost: O(nnz) per sweep; Jacobi sweeps run in parallel for large models.
@@ -30,8 +35,8 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
-use super::bellman::{gauss_seidel_sweep, sweep};
-use super::certificate::{certify, certify_with_prior, rounding_slack};
+use super::bellman::{gauss_seidel_sweep, greedy, sweep, SweepStats};
+use super::certificate::{certify_with_prior, rounding_slack};
 use super::stopping::StopControl;
 use super::{Observer, Progress, Solution};
 use crate::error::{Error, Result};
@@ -166,10 +171,14 @@ impl ValueIteration {
                 });
             }
             let slack = rounding_slack(mdp, &v, &w) / (1.0 - g);
+            let (statistic, kappa) = match self.stopping {
+                StoppingRule::Span => (st.span(), 4.0),
+                StoppingRule::SupNorm => (st.sup_norm(), 2.0),
+            };
             let bound = slack
                 + match self.stopping {
-                    StoppingRule::Span => 0.5 * c * st.span(),
-                    StoppingRule::SupNorm => c * st.sup_norm(),
+                    StoppingRule::Span => 0.5 * c * statistic,
+                    StoppingRule::SupNorm => c * statistic,
                 };
             std::mem::swap(&mut v, &mut w); // v = T v_old, w = v_old
             let flow = observer(&Progress {
@@ -177,7 +186,7 @@ impl ValueIteration {
                 residual: st.sup_norm(),
                 bound,
             });
-            if let Some(t) = stop.check(k, bound, flow)? {
+            if let Some(t) = stop.check_floor(k, bound, statistic, kappa * slack, flow) {
                 break (t, st);
             }
         };
@@ -209,6 +218,8 @@ impl ValueIteration {
         );
         let mut change;
         let mut prev_norm;
+        // The last MacQueen check when it gave the better bound: (T v, Δ stats, slack).
+        let mut macqueen: Option<(Vec<f64>, SweepStats, f64)>;
         let termination = loop {
             prev_norm = crate::plan::bellman::sup_norm(&v);
             change = gauss_seidel_sweep(mdp, &mut v, &mut pol);
@@ -220,21 +231,65 @@ impl ValueIteration {
             }
             let slack = gs_slack(mdp, &v, prev_norm) / (1.0 - g);
             let mut bound = c * change + slack;
+            let (mut statistic, mut floor) = (change, 2.0 * slack);
+            macqueen = None;
             if self.stopping == StoppingRule::Span && k % GS_CHECK_EVERY == 0 {
-                bound = bound.min(certify(mdp, &v)?.bound);
+                // One Jacobi sweep at the Gauss–Seidel iterate: MacQueen's bounds put V* in
+                // [T v + c·min Δ, T v + c·max Δ]; their midpoint is within c·sp(Δ)/2.
+                let (_, tv, st) = greedy(mdp, &v);
+                if !st.is_finite() {
+                    return Err(Error::NonFinite {
+                        context: format!("Gauss–Seidel value iteration, check at sweep {k}"),
+                    });
+                }
+                let js = rounding_slack(mdp, &v, &tv) / (1.0 - g);
+                let mid = 0.5 * c * st.span() + js;
+                if mid < bound {
+                    bound = mid;
+                    statistic = st.span();
+                    floor = 4.0 * js;
+                }
+                macqueen = Some((tv, st, js));
             }
             let flow = observer(&Progress {
                 iteration: k,
                 residual: change,
                 bound,
             });
-            if let Some(t) = stop.check(k, bound, flow)? {
+            let stopped = stop.check_floor(k, bound, statistic, floor, flow);
+            if let Some(t) = stopped {
+                if macqueen.as_ref().is_some_and(|m| {
+                    0.5 * c * m.1.span() + m.2
+                        > c * change + gs_slack(mdp, &v, prev_norm) / (1.0 - g)
+                }) {
+                    macqueen = None; // the Gauss–Seidel bound is the better one
+                }
                 break t;
             }
+            // Go on from the midpoint of MacQueen's bounds: one Jacobi step plus the shift
+            // that removes the constant part of the error (any start is valid for the sweeps).
+            if let Some((tv, st, _)) = macqueen.take() {
+                let shift = 0.5 * c * (st.max_delta + st.min_delta);
+                for (x, t) in v.iter_mut().zip(&tv) {
+                    *x = t + shift;
+                }
+            }
         };
-        let slack = gs_slack(mdp, &v, prev_norm) / (1.0 - g);
-        let lower: Vec<f64> = v.iter().map(|x| x - c * change - slack).collect();
-        let upper: Vec<f64> = v.iter().map(|x| x + c * change + slack).collect();
+        let (v, lower, upper) = match macqueen {
+            Some((tv, st, js)) => {
+                let lower: Vec<f64> = tv.iter().map(|x| x + c * st.min_delta - js).collect();
+                let upper: Vec<f64> = tv.iter().map(|x| x + c * st.max_delta + js).collect();
+                let shift = 0.5 * c * (st.max_delta + st.min_delta);
+                let mid: Vec<f64> = tv.iter().map(|x| x + shift).collect();
+                (mid, lower, upper)
+            }
+            None => {
+                let slack = gs_slack(mdp, &v, prev_norm) / (1.0 - g);
+                let lower: Vec<f64> = v.iter().map(|x| x - c * change - slack).collect();
+                let upper: Vec<f64> = v.iter().map(|x| x + c * change + slack).collect();
+                (v, lower, upper)
+            }
+        };
         let bounds = certify_with_prior(mdp, &v, Some((&lower, &upper)))?;
         Ok(Solution::from_certificate("gs", v, k, termination, bounds))
     }
