@@ -2573,7 +2573,7 @@ fn irl_mixture_numbers_describe_the_written_mixture() {
     let m = mdp_path.to_str().unwrap();
     let s = sol_path.to_str().unwrap();
     assert_ok(&run(["env", "macro-gridworld", "--size", "8", "--out", m]));
-    assert_ok(&run(["solve", m, "--out", s]));
+    assert_ok(&run(["solve", m, "--problem", "discounted", "--out", s]));
     let mdp = io::read_mdp(&mdp_path).unwrap().mdp;
     assert_eq!(mdp.horizon(), Some(20));
     let expert = io::read_solution(&sol_path)
@@ -2779,7 +2779,7 @@ fn irl_iteration_limits_warn_refuse_and_record() {
     assert_ok(&run(["env", "macro-gridworld", "--size", "8", "--out", m]));
     let sol = dir.join("sol.json");
     let s = sol.to_str().unwrap();
-    assert_ok(&run(["solve", m, "--out", s]));
+    assert_ok(&run(["solve", m, "--problem", "discounted", "--out", s]));
     for flag in ["--max-iterations", "--iterations"] {
         let o = run([
             "irl",
@@ -2867,7 +2867,7 @@ fn sample_streams_with_bounded_memory_and_refuses_huge_episodes() {
     assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
     let sol = dir.join("sol.json");
     let s = sol.to_str().unwrap();
-    assert_ok(&run(["solve", m, "--out", s]));
+    assert_ok(&run(["solve", m, "--problem", "discounted", "--out", s]));
     let script = format!(
         "ulimit -v 49152 && exec '{BIN}' sample '{m}' --policy '{s}' --episodes 12000 --length 1000 --out - | wc -l"
     );

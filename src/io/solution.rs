@@ -163,7 +163,7 @@ impl SolutionFile {
                 Ok(Policy::from_state_distributions(mdp, rows)?)
             }
             (Some(PolicyProbs::NonStationary(_)), _) => Err(Error::Unsupported(
-                "`policy_probs` holds a non-stationary policy (one table per time step), which stationary policy evaluation cannot use".into(),
+                "`policy_probs` holds a non-stationary policy (one table per time step) where a stationary one is needed; for a model with a horizon, `apprentice solve --problem discounted` writes the stationary discounted optimum".into(),
             )),
             (None, Some(p)) => Ok(Policy::deterministic(mdp, p.clone())?),
             (None, None) => Err(Error::Format(
