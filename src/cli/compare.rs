@@ -112,8 +112,8 @@ pub fn run(args: CompareArgs, global: Global) -> Result<(), Failure> {
         }
         let mut req = SolveRequest::new(method, tolerance);
         req.max_iterations = args.max_iterations.map(|m| m as usize);
-        if !global.quiet && matches!(method, Method::Vi | Method::Gs | Method::Mpi) {
-            eprintln!("compare: {}", req.describe(&mdp));
+        if matches!(method, Method::Vi | Method::Gs | Method::Mpi) {
+            super::output::announce(global, &format!("compare: {}", req.describe(&mdp)));
         }
         let mut progress = ProgressLine::new(global);
         match solve_with(&mdp, &req, &mut progress) {

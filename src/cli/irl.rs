@@ -397,7 +397,7 @@ fn learn(
         }
         (IrlMethod::NgRussell, Expert::Demos(_)) => {
             let (mu, learn_mdp) = expert_features(mdp, expert)?;
-            announce(
+            output::announce(
                 global,
                 &format!(
                     "irl ng-russell: at most {} LP rounds on {} states",
@@ -443,7 +443,7 @@ fn learn(
                 &format!("--max-iterations {}", args.iterations),
                 round_bytes(mdp).saturating_mul(args.iterations as u64 + 1),
             )?;
-            announce(
+            output::announce(
                 global,
                 &format!(
                     "irl {name}: at most {} rounds until ‖μ − μ_E‖₂ ≤ ε = {} ({} states, {} features{})",
@@ -504,7 +504,7 @@ fn learn(
                 &format!("--max-iterations {}", args.iterations),
                 round_bytes(mdp).saturating_mul(args.iterations as u64),
             )?;
-            announce(
+            output::announce(
                 global,
                 &format!(
                     "irl mwal: {} rounds ({} states, {} features{})",
@@ -598,14 +598,6 @@ fn horizon_text(mdp: &Mdp) -> String {
     mdp.horizon()
         .map(|h| format!(", horizon {h}"))
         .unwrap_or_default()
-}
-
-/// Says on stderr what will run, where progress is shown (on a terminal unless `--quiet`, or
-/// with `--progress`), so that an error stays the only line a script sees.
-pub(super) fn announce(global: Global, text: &str) {
-    if global.progress {
-        eprintln!("{text}");
-    }
 }
 
 /// Runs `apprentice irl`.

@@ -231,6 +231,15 @@ impl Warnings {
     }
 }
 
+/// Says on stderr what a long command will run (method, limits, sizes), where progress is shown
+/// (on a terminal unless `--quiet`, or with `--progress`), so that off a terminal an error stays
+/// the only line a script sees.
+pub fn announce(global: super::Global, text: &str) {
+    if global.progress {
+        eprintln!("{text}");
+    }
+}
+
 /// Writes a JSON result to `out` (standard output when absent or `-`), atomically for files.
 pub fn write_result(
     out: Option<&Path>,

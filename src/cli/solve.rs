@@ -547,8 +547,8 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
     // others are direct or finish in a few improvement steps).
     let iterative = matches!(req.method, Method::Vi | Method::Gs | Method::Mpi)
         || (req.method == Method::Soft && req.problem == Problem::Discounted);
-    if iterative && !global.quiet {
-        eprintln!("solve: {}", req.describe(mdp));
+    if iterative {
+        output::announce(global, &format!("solve: {}", req.describe(mdp)));
     }
     let mut warnings = Warnings::new(global);
     let mut progress = ProgressLine::new(global);
