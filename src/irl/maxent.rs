@@ -257,7 +257,18 @@ impl MaxEnt {
             return Err(Error::setting("max_iterations", "must be at least 1"));
         }
         self.reward.dim(mdp)?;
-        crate::plan::finite_horizon::resolve_horizon(mdp, self.horizon)
+        let t = crate::plan::finite_horizon::resolve_horizon(mdp, self.horizon)?;
+        // log Z^t_a and π_t per row and step, log Z^t per state and step (f64), checked
+        // before anything is allocated.
+        let (rows, states) = (mdp.n_rows() as u64, mdp.n_states() as u64);
+        super::soft_passes::check_budget(
+            &format!(
+                "MaxEnt IRL with horizon {t} ({t} steps × ({} state-action rows × 2 + {} states))",
+                rows, states
+            ),
+            super::soft_passes::bytes_of(t as u64, 8 * (2 * rows + states)),
+        )?;
+        Ok(t)
     }
 
     /// The path distribution of `θ` on `mdp` from the model's `ρ` (module docs).
@@ -280,12 +291,14 @@ impl MaxEnt {
             passes.maxent_forward(&rewards, &log_z, &log_za, mdp.initial(), reweight)?;
         let expected_features = self.reward.expected_features(mdp, &visitation)?;
         ensure_finite(&expected_features, "expected path features")?;
-        let mut policies = Vec::with_capacity(horizon * mdp.n_rows());
-        for (t, za) in log_za.iter().enumerate() {
-            for (s, lz) in log_z[t].iter().enumerate() {
-                for row in mdp.rows_of(s) {
-                    policies.push((za[row] - lz).exp());
-                }
+        // π_t(a|s) = Z^t_a(s)/Z^t(s), normalised in log space (max subtraction, then division
+        // by the sum), so each state's probabilities sum to 1 within a few roundings
+        // whatever the size of log Z.
+        let mut policies = vec![0.0; horizon * mdp.n_rows()];
+        for (za, pol) in log_za.iter().zip(policies.chunks_mut(mdp.n_rows().max(1))) {
+            for s in 0..mdp.n_states() {
+                let rows = mdp.rows_of(s);
+                crate::plan::soft::soft_max_into(&za[rows.clone()], 1.0, &mut pol[rows]);
             }
         }
         let log_partition = dot(mdp.initial(), &log_z[0]);

@@ -10,8 +10,12 @@
 //! - *discounted* (no horizon): `V` is the fixed point of the γ-contraction
 //!   `V(s) = log Σ_a exp(r_θ(s,a) + γ P V(s,a))`, found by
 //!   [`SoftValueIteration`] with its contraction-based stopping rule
-//!   (`γ/(1−γ)‖V_{k+1} − V_k‖∞ ≤ tolerance`) at tolerance
-//!   `value_tolerance · max(1, max|r_θ|/(1−γ))`, and `π = exp(Q − V)`.
+//!   (`γ/(1−γ)‖V_{k+1} − V_k‖∞ ≤ tolerance`) at the tolerance
+//!   [`MaxCausalEntropy::inner_tolerance`]: `value_tolerance · max(1, M)` with `M` the size of
+//!   the soft values *including their entropy part*, `max |r_θ + log A|/(1−γ)`, and never
+//!   below the f64-attainable [`attainable_tolerance`] (`≈ 8(R_len + 2A + 6)·ε·M/(1−γ)`: the
+//!   rounding allowance of one sweep, divided by `1−γ` in the a-posteriori bound); and
+//!   `π = softmax(Q)` normalised in log space.
 //!
 //! **Dual.** `g(θ) = θ·f̃ − Σ_s ρ(s) V_0(s; θ)` (discounted: `V`), concave in `θ` (`V_0` is built
 //! from log-sum-exp, expectations and affine maps). Its gradient is
@@ -66,14 +70,24 @@
 
 use super::penalty::{check_l2, log_linear_dual};
 use super::reward_model::RewardModel;
-use super::soft_passes::Passes;
+use super::soft_passes::{bytes_of, check_budget, Passes};
 use crate::demos::{empirical_initial, Demonstrations};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::measure::{LearnerPolicy, OccupancyMeasure};
 use crate::numeric::dot;
 use crate::optim::{Lbfgs, OptimTermination};
-use crate::plan::soft::SoftValueIteration;
+use crate::plan::soft::{attainable_tolerance, soft_value_range, SoftValueIteration};
+use crate::plan::Termination;
+
+/// The inner soft value iteration's sweep limit at discount `γ`: ten times the
+/// `ln ε_mach / ln γ` sweeps in which a γ-contraction shrinks any error by `ε_mach`
+/// (plus 1000), far more than a certified tolerance needs from a warm start; reaching it is
+/// an error of the gradient, never a silent approximation.
+fn inner_sweep_limit(g: f64) -> usize {
+    let per_epsilon = (f64::EPSILON.ln() / g.ln()).ceil();
+    (10.0 * per_epsilon).min(1e12) as usize + 1000
+}
 
 /// Settings of maximum-causal-entropy IRL (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +99,8 @@ pub struct MaxCausalEntropy {
     /// L2 regularisation `λ ≥ 0` of the fit: maximises `g(θ) − (λ/2)‖θ‖²` (default 0).
     pub l2: f64,
     /// Discounted only: soft value iteration's certified tolerance relative to
-    /// `max(1, max|r_θ|/(1−γ))` (default 1e-12).
+    /// `max(1, M)`, `M` the a priori size of the soft values `(r_θ + log A)/(1−γ)`, and never
+    /// below what f64 can certify ([`MaxCausalEntropy::inner_tolerance`]; default 1e-12).
     pub value_tolerance: f64,
     /// Stop the fit when `‖∇‖₂ ≤ gradient_tolerance` (default 1e-6).
     pub gradient_tolerance: f64,
@@ -357,7 +372,17 @@ impl MaxCausalEntropy {
         self.reward.dim(mdp)?;
         match self.horizon.or(mdp.horizon()) {
             Some(0) => Err(Error::setting("horizon", "must be at least 1")),
-            Some(t) => Ok(Some(t)),
+            Some(t) => {
+                // The per-step policies (T · rows f64), checked before anything is allocated.
+                check_budget(
+                    &format!(
+                        "maximum causal entropy IRL with horizon {t} ({t} steps × {} state-action rows)",
+                        mdp.n_rows()
+                    ),
+                    bytes_of(t as u64, 8 * mdp.n_rows() as u64),
+                )?;
+                Ok(Some(t))
+            }
             None if mdp.discount() < 1.0 => Ok(None),
             None => Err(Error::Unsupported(
                 "maximum causal entropy IRL needs a horizon or a discount below 1".into(),
@@ -419,17 +444,23 @@ impl MaxCausalEntropy {
             }
             None => {
                 let learned = mdp.with_rewards(rewards)?;
-                let scale = (learned.reward_scale() / (1.0 - g)).max(1.0);
-                if !scale.is_finite() {
-                    return Err(Error::NonFinite {
-                        context: "soft values: max|r_θ|/(1−γ) overflows".into(),
-                    });
-                }
+                let tolerance = self.inner_tolerance(&learned)?;
                 let sol = SoftValueIteration {
                     initial_values: warm,
-                    ..SoftValueIteration::new(1.0).with_tolerance(self.value_tolerance * scale)
+                    ..SoftValueIteration::new(1.0)
+                        .with_tolerance(tolerance)
+                        .with_max_iterations(inner_sweep_limit(g))
                 }
                 .solve(&learned)?;
+                if sol.termination != Termination::Converged {
+                    return Err(Error::Solver {
+                        method: "maximum causal entropy IRL",
+                        reason: format!(
+                            "soft value iteration did not certify {tolerance:.3e} in {} sweeps                              (bound {:.3e})",
+                            sol.iterations, sol.bound
+                        ),
+                    });
+                }
                 let occ = OccupancyMeasure::default().compute(&learned, &sol.policy)?;
                 let pol = match sol.policy {
                     Policy::Stochastic(p) => p,
@@ -455,6 +486,24 @@ impl MaxCausalEntropy {
             expected_features,
             sweeps,
         })
+    }
+
+    /// The certified tolerance of the inner soft value iteration for the model with the
+    /// rewards `r_θ` (discounted only): `value_tolerance · max(1, M)` with
+    /// `M = max(|L|, |U|)` the a priori size of the soft values
+    /// ([`soft_value_range`]: `(r + log A)/(1−γ)`, the entropy part included), and never
+    /// below the f64-attainable [`attainable_tolerance`] (`≈ 8(R_len + 2A + 6)·ε·M/(1−γ)`),
+    /// so that the inner solve can always certify it (`proofs/mce_irl.md`, item 8).
+    pub fn inner_tolerance(&self, learned: &Mdp) -> Result<f64> {
+        let (lo, hi) = soft_value_range(learned, 1.0);
+        let size = lo.abs().max(hi.abs());
+        let floor = attainable_tolerance(learned, 1.0);
+        if !(size.is_finite() && floor.is_finite()) {
+            return Err(Error::NonFinite {
+                context: "soft values: (max|r_θ| + log A)/(1−γ) overflows".into(),
+            });
+        }
+        Ok((self.value_tolerance * size.max(1.0)).max(floor))
     }
 
     fn check_target(&self, mdp: &Mdp, target: &[f64]) -> Result<()> {

@@ -38,9 +38,8 @@
 use rayon::prelude::*;
 
 use super::bellman::{sup_norm, PARALLEL_MIN_STATES};
-use super::certificate::rounding_slack;
+use super::certificate::backup_error;
 use super::finite_horizon::resolve_horizon;
-use super::stopping::StopControl;
 use super::{Observer, Progress, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
@@ -104,17 +103,44 @@ pub fn soft_bellman(mdp: &Mdp, alpha: f64, v: &[f64], out: &mut [f64]) {
     }
 }
 
-/// `Q = r + γPv` per row, `T_α v` per state and the soft-greedy policy `exp((Q − T_α v)/α)`.
+/// The softmax `p_i = exp((q_i − m)/α) / Σ_j exp((q_j − m)/α)` (`m = max_j q_j`) into `p`, and
+/// `m + α log Σ_j exp((q_j − m)/α) = α lse(q/α)` returned. Normalised in log space: every
+/// exponent is `≤ 0` and the largest is exactly 0, so the sum is in `[1, len]` and the
+/// probabilities sum to 1 within `len + 1` roundings whatever the size of `q` (forming
+/// `exp((q_i − α lse)/α)` instead loses `ε·|q_i|/α` per entry, `1.8·10⁻⁹` at `|q| = 10⁷`). NaN in,
+/// NaN out; a non-finite maximum gives that maximum and a NaN policy.
+pub fn soft_max_into(q: &[f64], alpha: f64, p: &mut [f64]) -> f64 {
+    debug_assert_eq!(q.len(), p.len());
+    let m = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if q.iter().any(|x| x.is_nan()) || !m.is_finite() {
+        p.fill(f64::NAN);
+        return if q.iter().any(|x| x.is_nan()) {
+            f64::NAN
+        } else {
+            m
+        };
+    }
+    let mut sum = 0.0;
+    for (pi, &qi) in p.iter_mut().zip(q) {
+        *pi = ((qi - m) / alpha).exp();
+        sum += *pi;
+    }
+    let inv = 1.0 / sum;
+    for pi in p.iter_mut() {
+        *pi *= inv;
+    }
+    m + alpha * sum.ln()
+}
+
+/// `Q = r + γPv` per row, `T_α v` per state and the soft-greedy policy `exp((Q − T_α v)/α)`,
+/// normalised in log space ([`soft_max_into`]).
 fn soft_greedy(mdp: &Mdp, alpha: f64, v: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let q = super::bellman::q_values(mdp, v);
     let mut tv = vec![0.0; mdp.n_states()];
     let mut pi = vec![0.0; mdp.n_rows()];
     for (s, t) in tv.iter_mut().enumerate() {
         let rows = mdp.rows_of(s);
-        *t = log_sum_exp(&q[rows.clone()], alpha);
-        for row in rows {
-            pi[row] = ((q[row] - *t) / alpha).exp();
-        }
+        *t = soft_max_into(&q[rows.clone()], alpha, &mut pi[rows]);
     }
     (q, tv, pi)
 }
@@ -122,11 +148,41 @@ fn soft_greedy(mdp: &Mdp, alpha: f64, v: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64
 /// Rounding allowance of one soft backup: the hard-backup slack plus the log-sum-exp's own
 /// rounding (a few ulps of `|m| + α log A`).
 fn soft_slack(mdp: &Mdp, alpha: f64, v: &[f64], tv: &[f64]) -> f64 {
+    soft_slack_at(mdp, alpha, sup_norm(v).max(sup_norm(tv)))
+}
+
+/// [`soft_slack`] for a sweep whose input and output have sup norm at most `norm`
+/// (non-decreasing in `norm`): `backup_error(norm) + 8(A + 2)ε(R + norm + α log A)`.
+fn soft_slack_at(mdp: &Mdp, alpha: f64, norm: f64) -> f64 {
     let a = mdp.max_actions() as f64;
-    let norm = sup_norm(v).max(sup_norm(tv));
-    rounding_slack(mdp, v, tv)
+    backup_error(mdp, mdp.max_row_len(), norm)
         + 8.0 * f64::EPSILON * (a + 2.0) * (mdp.reward_scale() + norm + alpha * a.ln())
 }
+
+/// A priori bounds `L ≤ V_α(s) ≤ U` on every state's soft value:
+/// `L = (min r + α log A_min)/(1−γ)` (the uniform policy earns the entropy `α log A(s)` at
+/// every step, and `V_α` is the best policy's reward plus entropy) and
+/// `U = (max r + α log A_max)/(1−γ)` (`lse ≤ max + α log A`), with `r` the per-row expected
+/// rewards. For a discounted model (`γ < 1`).
+pub fn soft_value_range(mdp: &Mdp, alpha: f64) -> (f64, f64) {
+    let g = mdp.discount();
+    let (rmin, rmax) = mdp
+        .rewards()
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &r| {
+            (lo.min(r), hi.max(r))
+        });
+    let (amin, amax) = (0..mdp.n_states()).fold((usize::MAX, 0), |(lo, hi), s| {
+        (lo.min(mdp.n_actions(s)), hi.max(mdp.n_actions(s)))
+    });
+    let lo = (rmin + alpha * (amin as f64).ln()) / (1.0 - g);
+    let hi = (rmax + alpha * (amax as f64).ln()) / (1.0 - g);
+    (lo, hi)
+}
+
+/// Sweeps without a decrease of the best bound before the exact-cycle test begins (a cheap
+/// filter: while the bound still decreases the iterates are not periodic).
+const CYCLE_WATCH_AFTER: usize = 8;
 
 /// Settings of discounted soft value iteration.
 #[derive(Debug, Clone, PartialEq)]
@@ -222,17 +278,62 @@ impl SoftValueIteration {
     }
 
     /// Runs soft value iteration, reporting each sweep to `observer`.
+    ///
+    /// Stops when the certified bound is at most the tolerance ([`Termination::Converged`]),
+    /// when the observer asks ([`Termination::Stopped`]) or at `max_iterations`
+    /// ([`Termination::MaxIterations`], with a valid bound). A *stall* is an error, declared
+    /// only when the tolerance provably cannot be certified in f64
+    /// (`proofs/soft_value_iteration.md`, "Reachable tolerances"):
+    /// - **floor**: every bound this loop reports is at least `slack(‖v‖)/(1−γ)`, the rounding
+    ///   allowance of one sweep at the size of the values, and a bound `≤ tol` needs
+    ///   `‖v‖ ≥ ‖V_α‖ − tol ≥ N − tol`, where `N ≤ ‖V_α‖∞` comes from [`soft_value_range`] and
+    ///   from each iterate (`‖v_k‖ − bound_k`). So `slack(N − tol)/(1−γ) > tol` proves the
+    ///   tolerance unreachable (checked before the first sweep and after each);
+    /// - **exact cycle**: the sweep is a deterministic function of `v`, so once an iterate
+    ///   repeats bit for bit the sequence is periodic and no later bound is new. After the
+    ///   best bound has not decreased for a few sweeps, Brent's cycle search runs on a 64-bit
+    ///   hash of each iterate; a hash match at period `p` is confirmed by keeping that iterate
+    ///   and comparing it bitwise with the one `p` sweeps later (O(S) extra memory).
+    ///
+    /// Near `V_α` iterates typically settle within a few ulps, so any tolerance of at least
+    /// [`attainable_tolerance`] is reached; between the floor and that value the loop ends by
+    /// convergence, a proven cycle, or `max_iterations` (set one when a run must be bounded).
     pub fn solve_observed(&self, mdp: &Mdp, observer: Observer<'_>) -> Result<SoftSolution> {
         self.check(mdp)?;
         let alpha = self.temperature;
         let n = mdp.n_states();
         let g = mdp.discount();
         let c = g / (1.0 - g);
+        let tol = self.tolerance;
+        let floor_at = |norm: f64| soft_slack_at(mdp, alpha, norm.max(0.0)) / (1.0 - g);
+        let (lo, hi) = soft_value_range(mdp, alpha);
+        // A lower bound N on ‖V_α‖∞.
+        let mut norm_lo = if lo > 0.0 {
+            lo
+        } else if hi < 0.0 {
+            -hi
+        } else {
+            0.0
+        };
+        let unreachable = |norm_lo: f64| -> Option<Error> {
+            let floor = floor_at(norm_lo - tol);
+            (floor > tol).then(|| Error::Solver {
+                method: "soft value iteration",
+                reason: format!(
+                    "the tolerance {tol:e} cannot be certified in f64: ‖V‖∞ ≥ {norm_lo:.6e}, so                      every bound includes the rounding allowance {floor:.3e} of one sweep (÷ (1−γ));                      ask for at least {:.3e}",
+                    attainable_tolerance(mdp, alpha)
+                ),
+            })
+        };
+        if let Some(e) = unreachable(norm_lo) {
+            return Err(e);
+        }
         let mut v = self.initial_values.clone().unwrap_or_else(|| vec![0.0; n]);
         let mut w = vec![0.0; n];
         let mut k = 0;
-        let mut stop =
-            StopControl::new("soft value iteration", self.tolerance, self.max_iterations);
+        let mut best = f64::INFINITY;
+        let mut since_best = 0;
+        let mut cycle = CycleSearch::default();
         let (termination, last_change) = loop {
             soft_bellman(mdp, alpha, &v, &mut w);
             k += 1;
@@ -249,8 +350,38 @@ impl SoftValueIteration {
                 residual: change,
                 bound,
             });
-            if let Some(t) = stop.check(k, bound, flow)? {
-                break (t, change);
+            if bound <= tol {
+                break (Termination::Converged, change);
+            }
+            if flow.is_break() {
+                break (Termination::Stopped, change);
+            }
+            if self.max_iterations.is_some_and(|m| k >= m) {
+                break (Termination::MaxIterations, change);
+            }
+            norm_lo = norm_lo.max(sup_norm(&v) - bound);
+            if let Some(e) = unreachable(norm_lo) {
+                return Err(e);
+            }
+            if bound < best {
+                best = bound;
+                since_best = 0;
+                // The search needs consecutive iterates: start it afresh.
+                cycle = CycleSearch::default();
+            } else {
+                since_best += 1;
+            }
+            if since_best >= CYCLE_WATCH_AFTER {
+                if let Some((period, low)) = cycle.step(&v, bound) {
+                    return Err(Error::Solver {
+                        method: "soft value iteration",
+                        reason: format!(
+                            "the iterates repeat exactly with period {period} from sweep {}                              (a floating-point cycle), so the bound cannot go below {low:.3e},                              above the tolerance {tol:e}; ask for at least {:.3e}",
+                            k - period,
+                            attainable_tolerance(mdp, alpha).max(low)
+                        ),
+                    });
+                }
             }
         };
         let (q, tv, pi) = soft_greedy(mdp, alpha, &v);
@@ -273,6 +404,92 @@ impl SoftValueIteration {
             termination,
         })
     }
+}
+
+/// How much the smallest attainable tolerance exceeds the rounding floor (see
+/// [`attainable_tolerance`]).
+pub const ATTAINABLE_FACTOR: f64 = 4.0;
+
+/// A tolerance soft value iteration at temperature `alpha` reaches on `mdp` in f64:
+/// `4·slack(M)/(1−γ)`, with `M = max(|L|, |U|)` from [`soft_value_range`] and `slack(M)` the
+/// rounding allowance of one sweep at values of size `M`,
+/// `4(R_len + 2)ε(R + M) + γ·defect·M + 8(A + 2)ε(R + M + α log A)`
+/// (`R` = max |r|, `R_len` the longest transition row, `A` the most actions). So it is
+/// `≈ c·ε·(max|r| + α log A)/(1−γ)²` with `c ≈ 8(R_len + 2A + 6)`: one factor `1/(1−γ)` is
+/// the size of the values, the other the a-posteriori bound's. A bound certifies `tol` once
+/// `γ/(1−γ)‖V_{k+1} − V_k‖ ≤ tol − slack/(1−γ)`, and this leaves `3·slack/(1−γ)` for it, i.e.
+/// a last change of `3(1−γ)/γ·slack/(1−γ) ≥ 24(A + 2)` ulps of `M` — far above the
+/// last-bit wobble of a contraction's iterates (`proofs/soft_value_iteration.md`, "Reachable
+/// tolerances"). Tolerances below `slack(N)/(1−γ)` (`N` a lower bound on `‖V_α‖∞`) are
+/// refused by [`SoftValueIteration::solve`] as provably unreachable.
+pub fn attainable_tolerance(mdp: &Mdp, alpha: f64) -> f64 {
+    let (lo, hi) = soft_value_range(mdp, alpha);
+    let m = lo.abs().max(hi.abs());
+    ATTAINABLE_FACTOR * soft_slack_at(mdp, alpha, m) / (1.0 - mdp.discount())
+}
+
+/// Brent's cycle search over the iterates' hashes, with bitwise confirmation.
+#[derive(Default)]
+struct CycleSearch {
+    started: bool,
+    saved: u64,
+    power: usize,
+    lam: usize,
+    /// A candidate: the iterate, its period, sweeps left until the comparison, and the
+    /// smallest bound seen since.
+    confirm: Option<(Vec<f64>, usize, usize, f64)>,
+}
+
+impl CycleSearch {
+    /// Feeds the next iterate and its bound; `Some((period, smallest bound))` once a cycle is
+    /// proven.
+    fn step(&mut self, v: &[f64], bound: f64) -> Option<(usize, f64)> {
+        if let Some((saved, period, left, low)) = &mut self.confirm {
+            *low = low.min(bound);
+            *left -= 1;
+            if *left > 0 {
+                return None;
+            }
+            let same = saved.iter().zip(v).all(|(a, b)| a.to_bits() == b.to_bits());
+            let found = (*period, *low);
+            self.confirm = None;
+            if same {
+                return Some(found);
+            }
+            // A hash collision: restart the search from here.
+            self.started = false;
+        }
+        let h = hash_bits(v);
+        if !self.started {
+            *self = CycleSearch {
+                started: true,
+                saved: h,
+                power: 1,
+                lam: 0,
+                confirm: None,
+            };
+            return None;
+        }
+        self.lam += 1;
+        if h == self.saved {
+            self.confirm = Some((v.to_vec(), self.lam, self.lam, f64::INFINITY));
+            self.started = false;
+        } else if self.lam == self.power {
+            self.saved = h;
+            self.power *= 2;
+            self.lam = 0;
+        }
+        None
+    }
+}
+
+fn hash_bits(v: &[f64]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for x in v {
+        x.to_bits().hash(&mut h);
+    }
+    h.finish()
 }
 
 /// Settings of finite-horizon soft value iteration (soft backward induction).
