@@ -23,13 +23,17 @@ use apprentice::irl::mce::MaxCausalEntropy;
 use apprentice::irl::mce_selection::{select_l2, L2_GRID};
 use apprentice::irl::reward_model::RewardModel;
 use apprentice::mdp::NonStationaryPolicy;
-use apprentice::measure::{evd_of_policy, expected_value_difference, PolicyRef};
+use apprentice::measure::{
+    demonstrations_feasibility_gap, evd_of_policy, expected_value_difference, normalised_evd,
+    PolicyRef,
+};
+use apprentice::optim::OptimTermination;
 use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Map};
 
 use super::irl::IrlArgs;
-use super::output::{self, Failure};
+use super::output::{self, Failure, Warnings};
 use super::Global;
 
 /// The two entropy methods.
@@ -62,7 +66,11 @@ pub struct EntropyArgs {
     #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     pub tolerance: f64,
     /// mce only: choose λ by K-fold cross-validation of the held-out likelihood among
-    /// 1e-4, 1e-3, 1e-2, 0.1, 1 instead of taking --l2 (`irl::mce_selection`).
+    /// 1e-4, 1e-3, 1e-2, 0.1, 1 instead of taking --l2 (`irl::mce_selection`). This is also
+    /// the default of `irl mce` when neither --l2 nor --l2-folds is given, with
+    /// K = min(5, trajectories) (empirical counts are usually not the occupancy of any
+    /// policy, and then the unregularised fit diverges); give `--l2 0` for the unregularised
+    /// fit.
     #[arg(long, value_name = "K")]
     pub l2_folds: Option<usize>,
 }
@@ -87,11 +95,50 @@ fn first_step(mdp: &Mdp, p: &NonStationaryPolicy) -> Vec<Vec<f64>> {
     per_state(mdp, &p.steps[0])
 }
 
+/// Whether `--l2` was given on the command line: `IrlArgs::l2` has the default 0, so its
+/// parsed value cannot tell an explicit `--l2 0` from nothing.
+fn l2_given() -> bool {
+    std::env::args_os()
+        .skip(1)
+        .take_while(|a| a != "--")
+        .any(|a| {
+            let a = a.to_string_lossy();
+            a == "--l2" || a.starts_with("--l2=")
+        })
+}
+
+/// The folds of the cross-validated λ: `--l2-folds K`, or by default (mce, neither `--l2`
+/// nor `--l2-folds`) `min(5, trajectories)` — `None` when there are fewer than 2 trajectories
+/// (then λ = 0 with a warning).
+fn folds(
+    method: EntropyMethod,
+    args: &IrlArgs,
+    demos: &apprentice::demos::Demonstrations,
+    w: &mut Warnings,
+) -> Option<usize> {
+    if let Some(k) = args.entropy.l2_folds {
+        return Some(k);
+    }
+    if method != EntropyMethod::Mce || l2_given() {
+        return None;
+    }
+    let n = demos.n_trajectories();
+    if n < 2 {
+        w.push(format!(
+            "λ is not cross-validated: {n} trajectory (2 are needed); fitting with λ = 0, \
+             which diverges when the counts are not achievable (give --l2)"
+        ));
+        return None;
+    }
+    Some(n.min(5))
+}
+
 fn fit(
     method: EntropyMethod,
     mdp: &Mdp,
     demos: &apprentice::demos::Demonstrations,
     args: &IrlArgs,
+    w: &mut Warnings,
 ) -> apprentice::Result<Fitted> {
     let e = &args.entropy;
     let reward = match e.reward {
@@ -109,9 +156,17 @@ fn fit(
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
             s.horizon = args.horizon;
-            let out = match e.l2_folds {
+            let out = match folds(method, args, demos, w) {
                 Some(folds) => {
                     let sel = select_l2(&s, mdp, demos, &L2_GRID, folds)?;
+                    let (first, last) = (L2_GRID[0], L2_GRID[L2_GRID.len() - 1]);
+                    if sel.l2 == first || sel.l2 == last {
+                        w.push(format!(
+                            "the cross-validated λ = {} is at the edge of the grid {first}..{last}; \
+                             a better λ may lie outside it (give --l2)",
+                            sel.l2
+                        ));
+                    }
                     // −∞ (a held-out action of probability 0) is written as null.
                     let held: Vec<Option<f64>> = sel
                         .held_out
@@ -121,12 +176,18 @@ fn fit(
                     diag.insert(
                         "l2_selection".into(),
                         json!({"folds": folds, "candidates": sel.candidates,
-                               "held_out_log_likelihood": held, "chosen": sel.l2}),
+                               "held_out_log_likelihood": held, "chosen": sel.l2,
+                               "default": args.entropy.l2_folds.is_none()}),
                     );
+                    diag.insert("l2".into(), json!(sel.l2));
                     sel.fit
                 }
-                None => s.fit(mdp, demos)?,
+                None => {
+                    diag.insert("l2".into(), json!(args.l2));
+                    s.fit(mdp, demos)?
+                }
             };
+            limit_warning(w, "mce", out.termination, out.iterations, out.gradient_norm);
             diag.insert("horizon".into(), json!(out.model.horizon));
             diag.insert("iterations".into(), json!(out.iterations));
             diag.insert("evaluations".into(), json!(out.evaluations));
@@ -161,6 +222,14 @@ fn fit(
                 .with_max_iterations(args.iterations);
             s.horizon = args.horizon;
             let out = s.fit(mdp, demos)?;
+            diag.insert("l2".into(), json!(args.l2));
+            limit_warning(
+                w,
+                "maxent",
+                out.termination,
+                out.iterations,
+                out.gradient_norm,
+            );
             diag.insert("horizon".into(), json!(out.model.horizon));
             diag.insert("path_model".into(), json!(PathModel::of(mdp).name()));
             diag.insert("iterations".into(), json!(out.iterations));
@@ -184,8 +253,32 @@ fn fit(
     })
 }
 
+/// Warns when the optimiser stopped before the gradient tolerance.
+fn limit_warning(
+    w: &mut Warnings,
+    method: &str,
+    termination: OptimTermination,
+    iterations: usize,
+    gradient_norm: f64,
+) {
+    match termination {
+        OptimTermination::GradientTolerance => {}
+        OptimTermination::MaxIterations | OptimTermination::MaxEvaluations => w.push(format!(
+            "{method}: the fit stopped at its iteration limit ({iterations} iterations, \
+             {}) with gradient norm {gradient_norm:.3e} above the tolerance: the reward is not \
+             the optimum (raise --max-iterations, or regularise with --l2)",
+            termination.as_str()
+        )),
+        OptimTermination::NoProgress => w.push(format!(
+            "{method}: the fit made no progress after {iterations} iterations with gradient norm \
+             {gradient_norm:.3e} above the tolerance (the objective is flat to rounding there; \
+             a larger --tolerance or --l2 may be needed)"
+        )),
+    }
+}
+
 /// Runs `apprentice irl maxent|mce` (the common arguments were parsed by `irl`).
-pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(), Failure> {
+pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), Failure> {
     let e = &args.entropy;
     if args.horizon == Some(0) {
         return Err(Failure::msg("--horizon must be at least 1"));
@@ -231,8 +324,9 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(),
     demos
         .validate(mdp)
         .map_err(|e| Failure::reading(demos_path, e.into()))?;
+    let mut w = Warnings::new(global);
     let start = Instant::now();
-    let out = fit(method, mdp, &demos, args).map_err(|e| Failure::reading(&args.mdp, e))?;
+    let out = fit(method, mdp, &demos, args, &mut w).map_err(|e| Failure::reading(&args.mdp, e))?;
     let seconds = start.elapsed().as_secs_f64();
     let mut doc = RewardFile {
         method: match method {
@@ -257,15 +351,41 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, _global: Global) -> Result<(),
         Some(t) => mdp.with_horizon(Some(t as usize)).ok(),
         None => Some(mdp.clone()),
     };
-    if let Some(eval) = eval {
-        if let Ok(evd) = expected_value_difference(&eval, &out.rewards) {
+    if let Some(eval) = &eval {
+        if let Ok(evd) = expected_value_difference(eval, &out.rewards) {
             doc.diagnostics.insert("evd".into(), json!(evd));
+            // EVD / (J* − J^unif): omitted when every policy is as good as uniform.
+            if let Ok(n) = normalised_evd(eval, evd) {
+                doc.diagnostics
+                    .insert("evd_normalised".into(), json!(n.value));
+            }
         }
+    }
+    // How far the demonstrations' counts are from every achievable occupancy (on the model
+    // as learned: the demonstrations' start distribution, the fit's horizon).
+    let horizon = doc
+        .diagnostics
+        .get("horizon")
+        .and_then(|h| h.as_u64())
+        .map(|t| t as usize);
+    match demonstrations_feasibility_gap(mdp, &demos, horizon) {
+        Ok(gap) => {
+            doc.diagnostics
+                .insert("feasibility_gap".into(), json!(gap.gap));
+            doc.diagnostics
+                .insert("counts_mass".into(), json!(gap.counts_mass));
+        }
+        Err(e) => w.push(format!(
+            "the feasibility gap was not computed: {}",
+            output::describe(&e)
+        )),
     }
     if let Some(v) = out.soft_evd {
         doc.diagnostics.insert("evd_soft_policy".into(), json!(v));
     }
     doc.diagnostics.insert("seconds".into(), json!(seconds));
+    w.check()?;
+    doc.diagnostics.insert("warnings".into(), w.to_json());
     output::write_result(args.out.as_deref(), |w| {
         io::write_reward(w, &doc).map_err(|e| Error::Io {
             context: "writing the reward".into(),

@@ -7,14 +7,20 @@
 //!
 //! Metrics of learned rewards and policies, exact given the model: [`metrics`] (EVD, normalised
 //! performance, feature-expectation distance, misprediction rate, policy ℓ₁ and reward ℓ₂
-//! distances), [`epic`] (the EPIC pseudometric) and [`shaping`] (potential-based shaping).
+//! distances), [`evd_normalised`] (EVD as a fraction of the optimal-over-uniform value),
+//! [`feasibility`] (the distance from counts to the occupancy measures), [`epic`] (the EPIC
+//! pseudometric) and [`shaping`] (potential-based shaping).
 
 pub mod epic;
+pub mod evd_normalised;
+pub mod feasibility;
 pub mod metrics;
 pub mod occupancy;
 pub mod shaping;
 
 pub use epic::{epic_distance, CanonicalReward, Epic, EpicDistance, TransitionReward};
+pub use evd_normalised::{normalised_evd, NormalisedEvd};
+pub use feasibility::{demonstrations_feasibility_gap, feasibility_gap, FeasibilityGap};
 pub use metrics::{
     evd_of_policy, exact_feature_expectations, expected_value_difference,
     feature_expectation_distance, linear_rewards, misprediction_rate, normalise,
