@@ -860,3 +860,400 @@ fn l2_selection_is_k_fold_held_out_likelihood() {
         assert!(matches!(e, Error::Setting { .. }), "{e:?}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 11: discounted MCE at high discounts, log-space soft policies, memory budget,
+// feasibility gap and normalised EVD
+// ---------------------------------------------------------------------------------------------
+
+/// The soft-optimal (α = 1) policy of per-row rewards `r` on a discounted model, by plain soft
+/// value iteration written here (log-sum-exp with max subtraction, 20 000 sweeps — far more
+/// than the `ln ε / ln γ ≈ 3 600` sweeps a 0.99-contraction needs to reach rounding level),
+/// independent of `plan::soft`.
+fn reference_soft_policy(mdp: &Mdp, r: &[f64]) -> Vec<f64> {
+    let g = mdp.discount();
+    let mut v = vec![0.0; mdp.n_states()];
+    let q = |v: &[f64], row: usize| {
+        let (ns, ps) = mdp.successors(row);
+        r[row]
+            + g * ns
+                .iter()
+                .zip(ps)
+                .map(|(&j, &p)| p * v[j as usize])
+                .sum::<f64>()
+    };
+    for _ in 0..20_000 {
+        v = (0..mdp.n_states())
+            .map(|s| {
+                let qs: Vec<f64> = mdp.rows_of(s).map(|row| q(&v, row)).collect();
+                let m = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                m + qs.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+            })
+            .collect();
+    }
+    let mut pi = vec![0.0; mdp.n_rows()];
+    for s in 0..mdp.n_states() {
+        let qs: Vec<f64> = mdp.rows_of(s).map(|row| q(&v, row)).collect();
+        let m = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let z: f64 = qs.iter().map(|x| (x - m).exp()).sum();
+        for (row, x) in mdp.rows_of(s).zip(&qs) {
+            pi[row] = (x - m).exp() / z;
+        }
+    }
+    pi
+}
+
+/// `x = ρ (I − γ P_π)^{-1}` per state by dense Gaussian elimination with partial pivoting
+/// (written here), then `x(s)` summed over actions: the discounted state visitation.
+fn reference_state_visitation(mdp: &Mdp, rho: &[f64], pi: &[f64]) -> Vec<f64> {
+    let n = mdp.n_states();
+    let g = mdp.discount();
+    // Solve (I − γ P_πᵀ) x = ρ.
+    let mut a = vec![vec![0.0; n + 1]; n];
+    for s in 0..n {
+        a[s][s] += 1.0;
+        a[s][n] = rho[s];
+    }
+    for s in 0..n {
+        for row in mdp.rows_of(s) {
+            let (ns, ps) = mdp.successors(row);
+            for (&j, &p) in ns.iter().zip(ps) {
+                a[j as usize][s] -= g * p * pi[row];
+            }
+        }
+    }
+    for c in 0..n {
+        let piv = (c..n)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap();
+        a.swap(c, piv);
+        for i in 0..n {
+            if i != c {
+                let f = a[i][c] / a[c][c];
+                for k in c..=n {
+                    a[i][k] -= f * a[c][k];
+                }
+            }
+        }
+    }
+    (0..n).map(|s| a[s][n] / a[s][s]).collect()
+}
+
+/// Demonstrations of the optimal policy (policy iteration) sampled with a fixed seed.
+fn expert_demos(mdp: &Mdp, episodes: usize, length: usize, seed: u64) -> Demonstrations {
+    let expert = apprentice::plan::PolicyIteration::default()
+        .solve(mdp)
+        .unwrap();
+    let expert = Policy::Deterministic(expert.policy);
+    apprentice::demos::Sampling::new(episodes, length)
+        .seed(seed)
+        .sample(mdp, &expert)
+        .unwrap()
+}
+
+/// Issue 11 item 1: discounted MCE on the 6×6 slippery gridworld at γ = 0.9 and 0.99 and on a
+/// 16-state Garnet at γ = 0.9 (which used to fail with "the bound stalled" before the first
+/// gradient) runs to the gradient tolerance, and its optimum satisfies the regularised
+/// first-order condition `f̃ − μ_θ = λθ` where every term is computed here independently:
+/// `f̃` by a direct loop over the demonstrations (discounted counts of every recorded state,
+/// averaged), `ρ` the
+/// empirical start, the soft policy of `r_θ` by [`reference_soft_policy`] and `μ_θ` by a dense
+/// linear solve ([`reference_state_visitation`]). Tolerance `1e-5 + ‖∇‖₂` in the sup norm,
+/// `‖∇‖₂` as reported by the fit (≤ 1e-6 when it converges, required ≤ 1e-3); the inner soft values are certified to ≲ 1e-9 relative (their
+/// effect on `μ_θ` is of that order times `1/(1−γ)`), and the dense solve is accurate to
+/// ≈ 1e-12 at these sizes.
+#[test]
+fn discounted_mce_runs_at_high_discounts_and_meets_the_first_order_condition() {
+    let models: Vec<(&str, Mdp)> = vec![
+        (
+            "slippery 6×6 γ=0.9",
+            apprentice::envs::SlipperyGridworld::new(6)
+                .discount(0.9)
+                .build()
+                .unwrap(),
+        ),
+        (
+            "slippery 6×6 γ=0.99",
+            apprentice::envs::SlipperyGridworld::new(6)
+                .discount(0.99)
+                .build()
+                .unwrap(),
+        ),
+        (
+            "garnet 16 γ=0.9",
+            Garnet::new(16, 4, 3).seed(5).discount(0.9).build().unwrap(),
+        ),
+    ];
+    let l2 = 0.01;
+    for (name, mdp) in models {
+        let demos = expert_demos(&mdp, 20, 60, 1);
+        let fit = MaxCausalEntropy::new()
+            .with_l2(l2)
+            .fit(&mdp, &demos)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // At γ = 0.99 the dual is ill-conditioned (curvature up to ~1/(1−γ)² against λ = 0.01)
+        // and L-BFGS may stop with `NoProgress` once the objective's rounding hides the
+        // remaining increase; the run must still end near the optimum.
+        assert!(
+            matches!(
+                fit.termination,
+                OptimTermination::GradientTolerance | OptimTermination::NoProgress
+            ),
+            "{name}: {:?}",
+            fit.termination
+        );
+        assert!(
+            fit.gradient_norm <= 1e-3,
+            "{name}: ‖∇‖ = {:e}",
+            fit.gradient_norm
+        );
+        let g = mdp.discount();
+        let n = mdp.n_states();
+        let m = demos.n_trajectories() as f64;
+        let mut target = vec![0.0; n];
+        let mut rho = vec![0.0; n];
+        for t in demos.trajectories() {
+            rho[t.states()[0] as usize] += 1.0 / m;
+            let mut w = 1.0;
+            // Every recorded state, the last one (after the last action) included, as
+            // `RewardModel::empirical` documents for state rewards without a horizon.
+            for &s in t.states() {
+                target[s as usize] += w / m;
+                w *= g;
+            }
+        }
+        let r: Vec<f64> = (0..n)
+            .flat_map(|s| mdp.rows_of(s).map(move |_| s))
+            .map(|s| fit.theta[s])
+            .collect();
+        let pi = reference_soft_policy(&mdp, &r);
+        let mu = reference_state_visitation(&mdp, &rho, &pi);
+        // The independent residual is the gradient: at most the reported ‖∇‖₂ (plus 1e-5 for
+        // the inner tolerances and the two solves).
+        let allowed = 1e-5 + fit.gradient_norm;
+        for s in 0..n {
+            let residual = target[s] - mu[s] - l2 * fit.theta[s];
+            assert!(
+                residual.abs() < allowed,
+                "{name}: state {s}: f̃ − μ − λθ = {residual:e} (allowed {allowed:e})"
+            );
+        }
+    }
+}
+
+/// Issue 11 item 9: on a one-state model whose soft values are of size 10⁹ (rewards ~10⁷,
+/// γ = 0.99) the soft policies are normalised in log space: each sums to 1 within 8 ε (was
+/// 1.8e-9 off, rejected as a policy), in soft value iteration, discounted MCE and MaxEnt.
+/// Expected probabilities: the softmax of the rewards `(0, 1, 0.5)` shifted by 10⁷ (the state
+/// has one successor, so `Q(a) = r(a) + γV` differs from `r(a)` by a constant), computed here.
+#[test]
+fn soft_policies_of_huge_values_sum_to_one() {
+    let big = 1e7;
+    let r = [big, big + 1.0, big + 0.5];
+    let mdp = Mdp::builder(1, 3)
+        .transition(0, 0, 0, 1.0)
+        .transition(0, 1, 0, 1.0)
+        .transition(0, 2, 0, 1.0)
+        .rewards(Rewards::PerRow(r.to_vec()))
+        .discount(0.99)
+        .features(FeatureMap::states(1, 2, vec![1.0, 2.0]).unwrap())
+        .build()
+        .unwrap();
+    let z: f64 = [0.0f64, 1.0, 0.5].iter().map(|x| x.exp()).sum();
+    let expected: Vec<f64> = [0.0f64, 1.0, 0.5].iter().map(|x| x.exp() / z).collect();
+    let check = |p: &[f64], what: &str| {
+        let sum: f64 = p.iter().sum();
+        assert!((sum - 1.0).abs() <= 8.0 * f64::EPSILON, "{what}: sum {sum}");
+        for (a, b) in p.iter().zip(&expected) {
+            // Q − max Q loses ε·10⁹ ≈ 2e-7 absolute to rounding of the values.
+            assert!((a - b).abs() < 1e-6, "{what}: {a} vs {b}");
+        }
+    };
+    let sol = apprentice::plan::soft::SoftValueIteration::new(1.0)
+        .with_tolerance(apprentice::plan::soft::attainable_tolerance(&mdp, 1.0))
+        .solve(&mdp)
+        .unwrap();
+    match &sol.policy {
+        Policy::Stochastic(p) => check(p, "soft value iteration"),
+        _ => unreachable!(),
+    }
+    sol.policy.check(&mdp).unwrap();
+    // MCE at θ giving the same per-row rewards.
+    let mce = MaxCausalEntropy::new().with_reward(RewardModel::StateActions);
+    let model = mce.evaluate(&mdp, &r).unwrap();
+    let p = model.stationary_policy().unwrap();
+    p.check(&mdp).unwrap();
+    match &p {
+        Policy::Stochastic(p) => check(p, "mce"),
+        _ => unreachable!(),
+    }
+    // MaxEnt over 5 steps: the last step's policy is the softmax of r alone.
+    let fh = mdp.with_horizon(Some(5)).unwrap();
+    let me = MaxEnt::new().with_reward(RewardModel::StateActions);
+    let model = me.evaluate(&fh, &r).unwrap();
+    let pol = model.local_policy();
+    for step in &pol.steps {
+        step.check(&fh).unwrap();
+    }
+    match &pol.steps[4] {
+        Policy::Stochastic(p) => check(p, "maxent"),
+        _ => unreachable!(),
+    }
+}
+
+/// Issue 11 item 7: a horizon whose per-step tables exceed the memory budget is refused by the
+/// library fit (a typed error naming the horizon and the budget) before allocating: 10⁹ steps
+/// × 16 rows × 8 bytes = 119 GiB > the default 4 GiB.
+#[test]
+fn huge_horizons_are_refused_before_allocating() {
+    let mdp = apprentice::envs::SlipperyGridworld::new(2)
+        .discount(0.9)
+        .build()
+        .unwrap();
+    let demos = expert_demos(&mdp, 2, 5, 1);
+    for e in [
+        MaxCausalEntropy::new()
+            .with_horizon(1_000_000_000)
+            .fit(&mdp, &demos)
+            .unwrap_err(),
+        MaxEnt::new()
+            .with_horizon(1_000_000_000)
+            .fit(&mdp, &demos)
+            .unwrap_err(),
+    ] {
+        let text = e.to_string();
+        assert!(
+            text.contains("horizon 1000000000") && text.contains("memory budget"),
+            "{text}"
+        );
+    }
+}
+
+/// Issue 11 item 1 (soft value iteration): a tolerance below the f64 floor of the values is
+/// refused at once as provably unreachable (one state, reward 0, two actions, γ = 0.999999:
+/// `V = ln 2/(1−γ) ≈ 6.9·10⁵`, and one sweep's rounding allowance ÷ (1−γ) is ≳ 1e-3, so
+/// 1e-8 is unreachable), while `attainable_tolerance` is reached and certified against the
+/// closed form `ln 2/(1−γ)`.
+#[test]
+fn soft_value_iteration_refuses_unreachable_tolerances_and_reaches_attainable_ones() {
+    use apprentice::plan::soft::{attainable_tolerance, SoftValueIteration};
+    let g = 0.999999;
+    let mdp = Mdp::builder(1, 2)
+        .transition(0, 0, 0, 1.0)
+        .transition(0, 1, 0, 1.0)
+        .rewards(Rewards::PerRow(vec![0.0, 0.0]))
+        .discount(g)
+        .build()
+        .unwrap();
+    let e = SoftValueIteration::new(1.0)
+        .with_tolerance(1e-8)
+        .solve(&mdp)
+        .unwrap_err();
+    assert!(e.to_string().contains("cannot be certified"), "{e}");
+    let tol = attainable_tolerance(&mdp, 1.0);
+    assert!(tol < 1.0, "attainable tolerance {tol}");
+    let sol = SoftValueIteration::new(1.0)
+        .with_tolerance(tol)
+        .with_max_iterations(100_000_000)
+        .solve(&mdp)
+        .unwrap();
+    assert_eq!(sol.termination, apprentice::plan::Termination::Converged);
+    let exact = 2f64.ln() / (1.0 - g);
+    assert!((sol.values[0] - exact).abs() <= sol.bound + 1e-6 * exact);
+    // A sweep limit ends the run with a valid bound.
+    let capped = SoftValueIteration::new(1.0)
+        .with_tolerance(tol)
+        .with_max_iterations(10)
+        .solve(&mdp)
+        .unwrap();
+    assert_eq!(
+        capped.termination,
+        apprentice::plan::Termination::MaxIterations
+    );
+    assert!((capped.values[0] - exact).abs() <= capped.bound);
+}
+
+/// Feasibility gap, zero case: the exact discounted occupancy of a random stochastic policy on
+/// a random Garnet (by `measure::occupancy`, a sparse solve) is achievable, so its gap is 0 up
+/// to the LP's accuracy (≈ 1e-8 of the mass 1/(1−γ) = 10; tolerance 1e-5) — and the same
+/// for the finite-horizon aggregate `Σ_t γ^t d_t` of a random non-stationary policy
+/// (`measure::finite_horizon_occupancy`).
+#[test]
+fn feasibility_gap_is_zero_for_achievable_counts() {
+    use apprentice::measure::feasibility_gap;
+    let mut r = rng(7);
+    let mdp = garnet(7, 12, 3, 3, None, 0.9);
+    let pi = random_policy(&mdp, &mut r);
+    let x = occupancy(&mdp, &pi).unwrap().unnormalised_state_action();
+    let gap = feasibility_gap(&mdp, &x, None).unwrap();
+    assert!(gap.gap < 1e-5 && gap.lp_value.abs() < 1e-5, "{gap:?}");
+    let fh = garnet(8, 10, 3, 2, Some(6), 0.95);
+    let ns = random_non_stationary(&fh, 6, &mut r);
+    let x = discounted_rows(&fh, &ns, 0.95);
+    let gap = feasibility_gap(&fh, &x, Some(6)).unwrap();
+    assert!(gap.gap < 1e-5, "{gap:?}");
+    // Perturbing one row's count by δ moves it off the set by at most δ (and here by more
+    // than 0, as the flow constraints pin every row's total): a positive gap ≤ δ.
+    let mut y = occupancy(&mdp, &pi).unwrap().unnormalised_state_action();
+    y[0] += 0.3;
+    let gap = feasibility_gap(&mdp, &y, None).unwrap();
+    assert!(gap.gap > 1e-3 && gap.gap <= 0.3 + 1e-5, "{gap:?}");
+}
+
+/// Feasibility gap, a hand-derived positive case (`proofs/feasibility_gap.md`, example):
+/// state 0 with action 0 staying and action 1 moving to the absorbing state 1, start in 0.
+/// Discounted, γ = 1/2: occupancies `(p, q, z)` satisfy `p/2 + q = 1`, `z = q`, so the counts
+/// `(0, 1, 0, 0)` are at distance `p + |q − 1| + z = 1 + p`, minimal 1 at `p = 0`. Horizon 2,
+/// γ = 1: the aggregate is `(p + pu, (1 − p) + p(1 − u), 1 − p)` (u = step-1 probability of
+/// staying) and the distance `1 + 2pu`, minimal 1.
+#[test]
+fn feasibility_gap_of_impossible_counts_is_the_hand_derived_distance() {
+    use apprentice::measure::feasibility_gap;
+    let mdp = Mdp::builder(2, 2)
+        .transition(0, 0, 0, 1.0)
+        .transition(0, 1, 1, 1.0)
+        .transition(1, 0, 1, 1.0)
+        .transition(1, 1, 1, 1.0)
+        .rewards(Rewards::PerState(vec![0.0, 0.0]))
+        .discount(0.5)
+        .initial(vec![1.0, 0.0])
+        .build()
+        .unwrap();
+    let gap = feasibility_gap(&mdp, &[0.0, 1.0, 0.0, 0.0], None).unwrap();
+    assert!((gap.gap - 1.0).abs() < 1e-6, "{gap:?}");
+    assert!((gap.lp_value - 1.0).abs() < 1e-6, "{gap:?}");
+    let fh = mdp
+        .with_horizon(Some(2))
+        .unwrap()
+        .with_discount(1.0)
+        .unwrap();
+    let gap = feasibility_gap(&fh, &[0.0, 1.0, 0.0, 0.0], Some(2)).unwrap();
+    assert!((gap.gap - 1.0).abs() < 1e-6, "{gap:?}");
+}
+
+/// Normalised EVD on a model computed by hand: two states, γ = 1/2, ρ = (1, 0); in state 0
+/// action 0 stays (reward 0) and action 1 moves to the absorbing state 1 (reward 1 on both of
+/// its self-loops). `V*(1) = 1/(1−γ) = 2`, `V*(0) = max(γV*(0), γV*(1)) = 1` (moving
+/// earns `0 + γ·2 = 1`, staying for ever 0), so `J* = 1`. Uniform: `V(1) = 2`,
+/// `V(0) = ½(γV(0)) + ½(γ·2)` → `V(0)(1 − 1/4) = 1/2`, `V(0) = 2/3`. So an EVD of 1/6 is
+/// `(1/6)/(1 − 2/3) = 1/2`.
+#[test]
+fn normalised_evd_matches_the_hand_computation() {
+    let mdp = Mdp::builder(2, 2)
+        .transition(0, 0, 0, 1.0)
+        .transition(0, 1, 1, 1.0)
+        .transition(1, 0, 1, 1.0)
+        .transition(1, 1, 1, 1.0)
+        .rewards(Rewards::PerState(vec![0.0, 1.0]))
+        .discount(0.5)
+        .initial(vec![1.0, 0.0])
+        .build()
+        .unwrap();
+    let n = apprentice::measure::normalised_evd(&mdp, 1.0 / 6.0).unwrap();
+    assert!((n.optimal - 1.0).abs() < 1e-12, "{n:?}");
+    assert!((n.uniform - 2.0 / 3.0).abs() < 1e-12, "{n:?}");
+    assert!((n.value - 0.5).abs() < 1e-12, "{n:?}");
+    // All-zero rewards: every policy is as good as uniform, the ratio is undefined.
+    let flat = mdp.with_rewards(vec![0.0; 4]).unwrap();
+    assert!(apprentice::measure::normalised_evd(&flat, 0.0).is_err());
+}

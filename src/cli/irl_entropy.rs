@@ -373,6 +373,8 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), 
             doc.diagnostics
                 .insert("feasibility_gap".into(), json!(gap.gap));
             doc.diagnostics
+                .insert("feasibility_gap_lp".into(), json!(gap.lp_value));
+            doc.diagnostics
                 .insert("counts_mass".into(), json!(gap.counts_mass));
         }
         Err(e) => w.push(format!(

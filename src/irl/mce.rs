@@ -89,6 +89,36 @@ fn inner_sweep_limit(g: f64) -> usize {
     (10.0 * per_epsilon).min(1e12) as usize + 1000
 }
 
+/// Soft Bellman sweeps (α = 1) from `v` until the sup-norm change is 0 or has not decreased
+/// for 3 sweeps (at most `limit`): the iterates then wobble at rounding level around the
+/// floating-point fixed point.
+fn polish(mdp: &Mdp, mut v: Vec<f64>, limit: usize) -> Vec<f64> {
+    let mut w = vec![0.0; v.len()];
+    let mut best = f64::INFINITY;
+    let mut stale = 0;
+    for _ in 0..limit {
+        crate::plan::soft::soft_bellman(mdp, 1.0, &v, &mut w);
+        let change = v
+            .iter()
+            .zip(&w)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        std::mem::swap(&mut v, &mut w);
+        if !change.is_finite() || change == 0.0 {
+            break;
+        }
+        if change < best {
+            best = change;
+            stale = 0;
+        } else {
+            stale += 1;
+            if stale >= 3 {
+                break;
+            }
+        }
+    }
+    v
+}
+
 /// Settings of maximum-causal-entropy IRL (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaxCausalEntropy {
@@ -445,18 +475,41 @@ impl MaxCausalEntropy {
             None => {
                 let learned = mdp.with_rewards(rewards)?;
                 let tolerance = self.inner_tolerance(&learned)?;
-                let sol = SoftValueIteration {
+                let limit = inner_sweep_limit(g);
+                let first = SoftValueIteration {
                     initial_values: warm,
                     ..SoftValueIteration::new(1.0)
                         .with_tolerance(tolerance)
-                        .with_max_iterations(inner_sweep_limit(g))
+                        .with_max_iterations(limit)
                 }
                 .solve(&learned)?;
-                if sol.termination != Termination::Converged {
+                if first.termination != Termination::Converged {
                     return Err(Error::Solver {
                         method: "maximum causal entropy IRL",
                         reason: format!(
-                            "soft value iteration did not certify {tolerance:.3e} in {} sweeps                              (bound {:.3e})",
+                            "soft value iteration did not certify {tolerance:.3e} in {} sweeps (bound {:.3e})",
+                            first.iterations, first.bound
+                        ),
+                    });
+                }
+                // Polish: the certified tolerance rests on the worst-case rounding of a sweep,
+                // but the iterates keep contracting until they settle within a few ulps of the
+                // floating-point fixed point (error ≈ ε‖V‖/(1−γ), far below the certificate at
+                // high γ). The dual objective's noise is what limits L-BFGS, so sweep on until
+                // the change stops decreasing (or is 0), then certify once more.
+                let polished = polish(&learned, first.values, limit);
+                let sol = SoftValueIteration {
+                    initial_values: Some(polished),
+                    ..SoftValueIteration::new(1.0)
+                        .with_tolerance(tolerance)
+                        .with_max_iterations(1)
+                }
+                .solve(&learned)?;
+                if sol.bound > tolerance {
+                    return Err(Error::Solver {
+                        method: "maximum causal entropy IRL",
+                        reason: format!(
+                            "soft value iteration did not certify {tolerance:.3e} in {} sweeps (bound {:.3e})",
                             sol.iterations, sol.bound
                         ),
                     });

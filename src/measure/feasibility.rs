@@ -82,7 +82,7 @@ pub struct FeasibilityGap {
 ///
 /// Errors: counts of the wrong length, negative or non-finite; a horizon of 0; an
 /// undiscounted model without a horizon; an LP too large for the memory budget; a solver
-/// status other than `Solved`.
+/// status other than `Solved` or `AlmostSolved`.
 pub fn feasibility_gap(
     mdp: &Mdp,
     counts: &[f64],
@@ -203,11 +203,18 @@ pub fn feasibility_gap(
         reason: e.to_string(),
     })?;
     let raw = sol.inner();
-    if raw.status != ::clarabel::solver::SolverStatus::Solved {
+    // `AlmostSolved` (clarabel's reduced accuracy) is accepted: the reported gap does not rest
+    // on the solver's accuracy (it is the distance of an explicit policy's exact occupancy),
+    // and `lp_value` is reported beside it.
+    use ::clarabel::solver::SolverStatus;
+    if !matches!(
+        raw.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
         return Err(Error::Solver {
             method: "feasibility gap (clarabel)",
             reason: format!(
-                "solver status {:?} after {} iterations (only Solved is accepted)",
+                "solver status {:?} after {} iterations (only Solved and AlmostSolved are accepted)",
                 raw.status, raw.iterations
             ),
         });

@@ -320,7 +320,7 @@ impl SoftValueIteration {
             (floor > tol).then(|| Error::Solver {
                 method: "soft value iteration",
                 reason: format!(
-                    "the tolerance {tol:e} cannot be certified in f64: ‖V‖∞ ≥ {norm_lo:.6e}, so                      every bound includes the rounding allowance {floor:.3e} of one sweep (÷ (1−γ));                      ask for at least {:.3e}",
+                    "the tolerance {tol:e} cannot be certified in f64: ‖V‖∞ ≥ {norm_lo:.6e}, so every bound includes the rounding allowance {floor:.3e} of one sweep (÷ (1−γ)); ask for at least {:.3e}",
                     attainable_tolerance(mdp, alpha)
                 ),
             })
@@ -376,7 +376,7 @@ impl SoftValueIteration {
                     return Err(Error::Solver {
                         method: "soft value iteration",
                         reason: format!(
-                            "the iterates repeat exactly with period {period} from sweep {}                              (a floating-point cycle), so the bound cannot go below {low:.3e},                              above the tolerance {tol:e}; ask for at least {:.3e}",
+                            "the iterates repeat exactly with period {period} from sweep {} (a floating-point cycle), so the bound cannot go below {low:.3e}, above the tolerance {tol:e}; ask for at least {:.3e}",
                             k - period,
                             attainable_tolerance(mdp, alpha).max(low)
                         ),
