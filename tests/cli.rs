@@ -2124,3 +2124,232 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         &["--demos"],
     );
 }
+
+/// Issue 11 item 1, the reported reproduction: discounted MCE on the 2×2 slippery world at
+/// γ = 0.9 with `--l2 0.01` used to refuse to start ("soft value iteration: the bound stalled
+/// at 2.35e-12 above the tolerance 1e-12"); it now fits to the gradient tolerance. Expected:
+/// `termination = gradient-tolerance` and `‖∇‖ ≤ 1e-6` (the default tolerance), finite
+/// rewards, no warnings; the optimum's first-order condition is checked independently by the
+/// library test `discounted_mce_runs_at_high_discounts_and_meets_the_first_order_condition`.
+#[test]
+fn mce_discounted_reproduction_of_issue_11_item_1_runs() {
+    let dir = scratch("mce-issue11-item1");
+    let (w, we, d) = (dir.join("w.json"), dir.join("we.json"), dir.join("d.demos"));
+    let p = |x: &Path| x.to_str().unwrap().to_string();
+    assert_ok(&run([
+        "env",
+        "slippery-gridworld",
+        "--size",
+        "2",
+        "--discount",
+        "0.9",
+        "--out",
+        &p(&w),
+    ]));
+    assert_ok(&run(["solve", &p(&w), "--out", &p(&we)]));
+    assert_ok(&run([
+        "sample",
+        &p(&w),
+        "--policy",
+        &p(&we),
+        "--episodes",
+        "20",
+        "--length",
+        "20",
+        "--seed",
+        "1",
+        "--out",
+        &p(&d),
+    ]));
+    let o = run([
+        "irl",
+        "mce",
+        "--mdp",
+        &p(&w),
+        "--demos",
+        &p(&d),
+        "--l2",
+        "0.01",
+    ]);
+    assert_ok(&o);
+    let r = json(&o);
+    assert_eq!(r["termination"], "gradient-tolerance");
+    assert!(r["gradient_norm"].as_f64().unwrap() <= 1e-6);
+    assert_eq!(r["l2"].as_f64(), Some(0.01));
+    assert!(floats(&r["state_rewards"]).iter().all(|x| x.is_finite()));
+    assert_eq!(r["warnings"].as_array().map(Vec::len), Some(0));
+    // EVD normalised by J* − J^unif: both ≥ 0 and zero together (the value itself is checked
+    // by the library test `normalised_evd_matches_the_hand_computation`).
+    let evd = r["evd"].as_f64().unwrap();
+    let n = r["evd_normalised"].as_f64().unwrap();
+    assert!(
+        evd >= -1e-9 && n >= -1e-9 && (evd == 0.0) == (n == 0.0),
+        "{evd} {n}"
+    );
+    // Length-20 episodes at γ = 0.9 carry the counts' mass Σ_{t≤20} 0.9^t (21 recorded states
+    // per episode, state rewards), so the feasibility gap is at least the missing tail
+    // 10 − mass of an infinite occupancy.
+    let mass = r["counts_mass"].as_f64().unwrap();
+    let gap = r["feasibility_gap"].as_f64().unwrap();
+    assert!(gap >= 10.0 - mass - 1e-6, "gap {gap}, mass {mass}");
+}
+
+/// Issue 11 item 6: without `--l2` or `--l2-folds`, `irl mce` on demonstrations chooses λ by
+/// 5-fold cross-validation (recorded with `"default": true`), and the file records `l2`,
+/// `termination`, `warnings`, `evd_normalised` and `feasibility_gap`; `--l2 0` still fits the
+/// unregularised dual. An iteration limit of 1 stops the fit early: a warning on stderr and in
+/// the file, and under `--strict` exit 1 with that warning as the one error line and no file.
+#[test]
+fn mce_default_lambda_is_cross_validated_and_limits_warn() {
+    let dir = scratch("mce-issue11-item6");
+    let (w, we, d) = (dir.join("w.json"), dir.join("we.json"), dir.join("d.demos"));
+    let p = |x: &Path| x.to_str().unwrap().to_string();
+    assert_ok(&run([
+        "env",
+        "slippery-gridworld",
+        "--size",
+        "3",
+        "--horizon",
+        "8",
+        "--out",
+        &p(&w),
+    ]));
+    assert_ok(&run(["solve", &p(&w), "--out", &p(&we)]));
+    assert_ok(&run([
+        "sample",
+        &p(&w),
+        "--policy",
+        &p(&we),
+        "--episodes",
+        "10",
+        "--length",
+        "8",
+        "--seed",
+        "2",
+        "--out",
+        &p(&d),
+    ]));
+    let o = run(["irl", "mce", "--mdp", &p(&w), "--demos", &p(&d)]);
+    assert_ok(&o);
+    let r = json(&o);
+    let sel = &r["l2_selection"];
+    assert_eq!(sel["default"], true);
+    assert_eq!(sel["folds"], 5);
+    assert_eq!(r["l2"], sel["chosen"]);
+    for key in [
+        "termination",
+        "warnings",
+        "evd_normalised",
+        "feasibility_gap",
+    ] {
+        assert!(r.get(key).is_some(), "{key} missing");
+    }
+    let explicit = json(&run([
+        "irl",
+        "mce",
+        "--mdp",
+        &p(&w),
+        "--demos",
+        &p(&d),
+        "--l2",
+        "0",
+    ]));
+    assert!(explicit.get("l2_selection").is_none());
+    assert_eq!(explicit["l2"].as_f64(), Some(0.0));
+    // The iteration limit.
+    let limited = run([
+        "irl",
+        "mce",
+        "--mdp",
+        &p(&w),
+        "--demos",
+        &p(&d),
+        "--l2",
+        "0.01",
+        "--iterations",
+        "1",
+    ]);
+    assert_ok(&limited);
+    assert!(
+        stderr(&limited).contains("iteration limit"),
+        "{}",
+        stderr(&limited)
+    );
+    let r = json(&limited);
+    assert_eq!(r["termination"], "max-iterations");
+    assert!(r["warnings"][0]
+        .as_str()
+        .unwrap()
+        .contains("iteration limit"));
+    let out = dir.join("strict.json");
+    let strict = run([
+        "--strict",
+        "irl",
+        "mce",
+        "--mdp",
+        &p(&w),
+        "--demos",
+        &p(&d),
+        "--l2",
+        "0.01",
+        "--iterations",
+        "1",
+        "--out",
+        &p(&out),
+    ]);
+    assert_one_line_error(&strict, &["iteration limit"]);
+    assert!(!out.exists());
+}
+
+/// Issue 11 item 7: `--horizon 10⁹` in `irl maxent|mce` is refused before allocating, with
+/// one line naming the horizon, the estimate and the budget (10⁹ × 16 rows × 8 bytes ≈ 119 GiB
+/// for MCE, more for MaxEnt, against the default 4 GiB).
+#[test]
+fn entropy_irl_refuses_horizons_over_the_memory_budget() {
+    let dir = scratch("mce-issue11-item7");
+    let (w, we, d) = (dir.join("w.json"), dir.join("we.json"), dir.join("d.demos"));
+    let p = |x: &Path| x.to_str().unwrap().to_string();
+    assert_ok(&run([
+        "env",
+        "slippery-gridworld",
+        "--size",
+        "2",
+        "--out",
+        &p(&w),
+    ]));
+    assert_ok(&run(["solve", &p(&w), "--out", &p(&we)]));
+    assert_ok(&run([
+        "sample",
+        &p(&w),
+        "--policy",
+        &p(&we),
+        "--episodes",
+        "2",
+        "--length",
+        "4",
+        "--out",
+        &p(&d),
+    ]));
+    for method in ["mce", "maxent"] {
+        let o = run([
+            "irl",
+            method,
+            "--mdp",
+            &p(&w),
+            "--demos",
+            &p(&d),
+            "--l2",
+            "0.1",
+            "--horizon",
+            "1000000000",
+        ]);
+        assert_one_line_error(
+            &o,
+            &[
+                "horizon 1000000000",
+                "memory budget",
+                "APPRENTICE_MEMORY_BUDGET",
+            ],
+        );
+    }
+}
