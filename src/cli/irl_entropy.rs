@@ -11,9 +11,15 @@
 //! horizon), and the diagnostics `iterations`, `evaluations`, `gradient_norm`, `objective`,
 //! `termination`, `horizon`, `reward_model` (MaxEnt also `path_model`), `seconds`, and, under the
 //! model's own reward, `evd` (the optimal policy of the learned reward, Levine et al. 2011) and
-//! `evd_soft_policy` (the learned soft policy itself). With `--l2-folds K` (mce) λ is chosen
-//! by K-fold cross-validation (`irl::mce_selection::select_l2`) and `l2_selection` records the
-//! candidates, their held-out log-likelihoods (null for −∞) and the choice.
+//! `evd_soft_policy` (the learned soft policy itself), `evd_normalised` (EVD / (J* − J^unif),
+//! `measure::normalised_evd`), and for the demonstrations `feasibility_gap`,
+//! `feasibility_gap_lp` and `counts_mass` (`measure::feasibility`). With `--l2-folds K` (mce) —
+//! and by default for mce when neither `--l2` nor `--l2-folds` is given, with
+//! K = min(5, trajectories) — λ is chosen by K-fold cross-validation
+//! (`irl::mce_selection::select_l2`) and `l2_selection` records the candidates, their held-out
+//! log-likelihoods (null for −∞), the choice and whether it was the default; `l2` is the λ
+//! used. A fit that stops before the gradient tolerance and a λ at the edge of the grid are
+//! warnings (`warnings`; `--strict` makes them errors).
 
 use std::time::Instant;
 

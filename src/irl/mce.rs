@@ -546,7 +546,7 @@ impl MaxCausalEntropy {
     /// `M = max(|L|, |U|)` the a priori size of the soft values
     /// ([`soft_value_range`]: `(r + log A)/(1−γ)`, the entropy part included), and never
     /// below the f64-attainable [`attainable_tolerance`] (`≈ 8(R_len + 2A + 6)·ε·M/(1−γ)`),
-    /// so that the inner solve can always certify it (`proofs/mce_irl.md`, item 8).
+    /// so that the inner solve can always certify it (`proofs/mce_irl.md`, item 9).
     pub fn inner_tolerance(&self, learned: &Mdp) -> Result<f64> {
         let (lo, hi) = soft_value_range(learned, 1.0);
         let size = lo.abs().max(hi.abs());
