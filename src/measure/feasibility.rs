@@ -155,16 +155,13 @@ pub fn feasibility_gap(
         for s in 0..n {
             for row in mdp.rows_of(s) {
                 flow[s].add_mul(1.0, x[t][row]);
-                let (ns, ps) = mdp.successors(row);
-                match horizon {
-                    // Discounted: Σ_a d(s',a) − γ Σ P d = (1−γ) μ₀(s'), d = (1−γ) x.
-                    None => {
-                        for (&j, &p) in ns.iter().zip(ps) {
-                            flow[j as usize].add_mul(-g * p, x[t][row]);
-                        }
+                // Discounted: Σ_a d(s',a) − γ Σ P d = (1−γ) μ₀(s'), d = (1−γ) x. With a
+                // horizon, step t + 1's flow receives step t's mass (added below).
+                if horizon.is_none() {
+                    let (ns, ps) = mdp.successors(row);
+                    for (&j, &p) in ns.iter().zip(ps) {
+                        flow[j as usize].add_mul(-g * p, x[t][row]);
                     }
-                    // Step t+1's flow receives step t's mass (added below).
-                    Some(_) => {}
                 }
             }
         }
