@@ -307,6 +307,12 @@ impl SoftValueIteration {
         let tol = self.tolerance;
         let floor_at = |norm: f64| soft_slack_at(mdp, alpha, norm.max(0.0)) / (1.0 - g);
         let (lo, hi) = soft_value_range(mdp, alpha);
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::NonFinite {
+                context: "soft value iteration: the soft values (r + α log A)/(1−γ) overflow"
+                    .into(),
+            });
+        }
         // A lower bound N on ‖V_α‖∞.
         let mut norm_lo = if lo > 0.0 {
             lo
