@@ -45,7 +45,8 @@
 //! let mdp = Mdp::builder(2, 2)
 //!     .transition(0, 0, 0, 1.0).transition(0, 1, 1, 1.0)
 //!     .transition(1, 0, 1, 1.0).transition(1, 1, 1, 1.0)
-//!     .rewards(Rewards::PerState(vec![0.0, 0.0])).discount(0.5).build()?;
+//!     .rewards(Rewards::PerState(vec![0.0, 0.0])).discount(0.5).initial(vec![1.0, 0.0])
+//!     .build()?;
 //! let gap = feasibility_gap(&mdp, &[0.0, 1.0, 0.0, 0.0], None)?;
 //! assert!((gap.gap - 1.0).abs() < 1e-6);
 //! # Ok::<(), apprentice::Error>(())
