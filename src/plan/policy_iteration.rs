@@ -311,11 +311,7 @@ impl ModifiedPolicyIteration {
         let mut pol = vec![0u32; n];
         let mut trace = MpiTrace::default();
         let mut k = 0;
-        let mut stop = StopControl::new(
-            "modified policy iteration",
-            self.tolerance,
-            self.max_iterations,
-        );
+        let mut stop = StopControl::new(self.tolerance, self.max_iterations);
         let (termination, st) = loop {
             if record {
                 trace.values.push(u.clone());

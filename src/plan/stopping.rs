@@ -12,21 +12,19 @@
 //! Gauss–Seidel's sup-norm change on slow chains — is never read as a floor. A stall is
 //! reported as [`Termination::Stalled`] with the (valid, larger) bound, not as an error.
 //!
-//! `StopControl::check` keeps the older rule (a stall after [`STALL_ITERATIONS`] iterations
-//! without improvement is an error); only the soft solver still uses it.
+//! The soft solver (`plan::soft`) has its own provable stall tests (an a-priori floor and an
+//! exact cycle of iterates; `proofs/soft_value_iteration.md`).
 
 use std::ops::ControlFlow;
 
 use super::Termination;
-use crate::error::{Error, Result};
 
 /// Iterations without any decrease of the bound after which a solver reports a stall.
 pub const STALL_ITERATIONS: usize = 200;
 
-/// Tracks one solver run; call [`StopControl::check`] once per iteration.
+/// Tracks one solver run; call [`StopControl::check_floor`] once per iteration.
 #[derive(Debug, Clone)]
 pub(crate) struct StopControl {
-    method: &'static str,
     tolerance: f64,
     max_iterations: Option<usize>,
     best: f64,
@@ -34,9 +32,8 @@ pub(crate) struct StopControl {
 }
 
 impl StopControl {
-    pub(crate) fn new(method: &'static str, tolerance: f64, max_iterations: Option<usize>) -> Self {
+    pub(crate) fn new(tolerance: f64, max_iterations: Option<usize>) -> Self {
         StopControl {
-            method,
             tolerance,
             max_iterations,
             best: f64::INFINITY,
@@ -77,70 +74,31 @@ impl StopControl {
         }
         None
     }
-
-    /// After iteration `k` with certified `bound` and the observer's answer `flow`: why to stop,
-    /// `None` to go on, or an error when the bound has not improved for [`STALL_ITERATIONS`]
-    /// iterations (the older rule; see the module docs).
-    pub(crate) fn check(
-        &mut self,
-        k: usize,
-        bound: f64,
-        flow: ControlFlow<()>,
-    ) -> Result<Option<Termination>> {
-        if bound <= self.tolerance {
-            return Ok(Some(Termination::Converged));
-        }
-        if flow.is_break() {
-            return Ok(Some(Termination::Stopped));
-        }
-        if self.max_iterations.is_some_and(|m| k >= m) {
-            return Ok(Some(Termination::MaxIterations));
-        }
-        if bound < self.best {
-            self.best = bound;
-            self.since_best = 0;
-        } else {
-            self.since_best += 1;
-            if self.since_best >= STALL_ITERATIONS {
-                return Err(Error::Solver {
-                    method: self.method,
-                    reason: format!(
-                        "the bound stalled at {:e} above the tolerance {:e} (below floating-point precision for this model)",
-                        self.best, self.tolerance
-                    ),
-                });
-            }
-        }
-        Ok(None)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Each reason is reported in priority order, and a bound that never improves for
-    /// `STALL_ITERATIONS` iterations is an error naming the method.
+    /// Each reason is reported in priority order: tolerance reached, observer stop, iteration
+    /// limit (checked in this order whatever the residual).
     #[test]
-    fn reasons_and_stall() {
+    fn reasons_in_priority_order() {
         let go = ControlFlow::Continue(());
-        let mut s = StopControl::new("x", 1e-3, Some(5));
-        assert_eq!(s.check(1, 1e-4, go).unwrap(), Some(Termination::Converged));
+        let mut s = StopControl::new(1e-3, Some(5));
         assert_eq!(
-            s.check(1, 1.0, ControlFlow::Break(())).unwrap(),
+            s.check_floor(5, 1e-4, 1.0, 1.0, ControlFlow::Break(())),
+            Some(Termination::Converged)
+        );
+        assert_eq!(
+            s.check_floor(5, 1.0, 1.0, 1.0, ControlFlow::Break(())),
             Some(Termination::Stopped)
         );
         assert_eq!(
-            s.check(5, 1.0, go).unwrap(),
+            s.check_floor(5, 1.0, 1.0, 1.0, go),
             Some(Termination::MaxIterations)
         );
-        let mut s = StopControl::new("solver-name", 1e-3, None);
-        assert_eq!(s.check(1, 1.0, go).unwrap(), None);
-        for k in 2..=STALL_ITERATIONS {
-            assert_eq!(s.check(k, 1.0, go).unwrap(), None);
-        }
-        let err = s.check(STALL_ITERATIONS + 1, 1.0, go).unwrap_err();
-        assert!(err.to_string().contains("solver-name"));
+        assert_eq!(s.check_floor(4, 1.0, 1.0, 1.0, go), None);
     }
 
     /// With the floor rule, a bound that does not improve is a stall only once the residual is
@@ -148,7 +106,7 @@ mod tests {
     #[test]
     fn stall_needs_the_residual_at_the_floor() {
         let go = ControlFlow::Continue(());
-        let mut s = StopControl::new("x", 1e-3, None);
+        let mut s = StopControl::new(1e-3, None);
         for k in 1..=10 * STALL_ITERATIONS {
             // residual 1.0 far above floor 1e-9: never a stall.
             assert_eq!(s.check_floor(k, 1.0, 1.0, 1e-9, go), None);
@@ -159,7 +117,7 @@ mod tests {
             Some(Termination::Stalled)
         );
         // An improving bound resets the count even at the floor.
-        let mut s = StopControl::new("x", 1e-3, None);
+        let mut s = StopControl::new(1e-3, None);
         for k in 1..=STALL_ITERATIONS + 5 {
             let b = 1.0 / k as f64 + 0.01;
             assert_eq!(s.check_floor(k, b, 0.0, 1.0, go), None);

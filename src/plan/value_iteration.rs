@@ -161,7 +161,7 @@ impl ValueIteration {
         let mut w = vec![0.0; n];
         let mut pol = vec![0u32; n];
         let mut k = 0;
-        let mut stop = StopControl::new("value iteration", self.tolerance, self.max_iterations);
+        let mut stop = StopControl::new(self.tolerance, self.max_iterations);
         let (termination, st) = loop {
             let st = sweep(mdp, &v, &mut w, &mut pol);
             k += 1;
@@ -211,11 +211,7 @@ impl ValueIteration {
         let mut v = self.initial_values.clone().unwrap_or_else(|| vec![0.0; n]);
         let mut pol = vec![0u32; n];
         let mut k = 0;
-        let mut stop = StopControl::new(
-            "Gauss–Seidel value iteration",
-            self.tolerance,
-            self.max_iterations,
-        );
+        let mut stop = StopControl::new(self.tolerance, self.max_iterations);
         let mut change;
         let mut prev_norm;
         // The last MacQueen check when it gave the better bound: (T v, Δ stats, slack).
