@@ -3160,7 +3160,9 @@ fn random_walk_json() -> String {
 fn iteration_limits_and_gauss_seidel_on_a_slow_chain() {
     let dir = scratch("limits");
     let m = write(&dir, "walk.json", random_walk_json());
+    // The start line is printed where progress is shown: with `--progress` off a terminal.
     let o = run([
+        OsStr::new("--progress"),
         OsStr::new("solve"),
         m.as_os_str(),
         OsStr::new("--method"),
@@ -3198,6 +3200,7 @@ fn iteration_limits_and_gauss_seidel_on_a_slow_chain() {
     for method in ["vi", "gs", "mpi", "soft"] {
         let out = dir.join(format!("{method}.json"));
         let o = run([
+            OsStr::new("--progress"),
             OsStr::new("solve"),
             m.as_os_str(),
             OsStr::new("--method"),
