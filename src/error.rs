@@ -130,6 +130,9 @@ pub enum Error {
         expected: usize,
         found: usize,
     },
+    /// A request whose estimated memory exceeds the budget (see [`crate::io::budget`]).
+    #[error("{0}")]
+    Budget(#[from] crate::io::budget::BudgetError),
     #[error("{context}: {source}")]
     Io {
         context: String,

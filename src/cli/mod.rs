@@ -107,6 +107,11 @@ pub fn run() -> i32 {
         panic!("panic requested by APPRENTICE_TEST_PANIC");
     }
     let cli = Cli::parse();
+    // An unparsable memory budget is refused at once rather than replaced by the default.
+    if let Err(e) = apprentice::io::budget::try_memory_budget() {
+        eprintln!("error: {}", output::one_line(&output::describe(&e)));
+        return 1;
+    }
     let terminal = output::stderr_is_terminal();
     let global = Global {
         progress: cli.progress || (!cli.quiet && terminal),

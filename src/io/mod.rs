@@ -42,6 +42,7 @@
 //! ```
 
 pub mod atomic;
+pub mod budget;
 pub mod demos;
 pub mod evaluation;
 pub(crate) mod json;
@@ -52,6 +53,7 @@ pub mod reward;
 pub mod solution;
 
 pub use atomic::{write_atomic, write_output};
+pub use budget::{check_budget, memory_budget, BudgetError};
 pub use demos::{read_demos, write_demos};
 pub use evaluation::{write_evaluation, EvaluationFile, EVALUATION_FORMAT};
 pub use reward::{write_reward, RewardFile, REWARD_FORMAT};
