@@ -1,6 +1,37 @@
 //! Typed errors. Every error names what is wrong and where (state, action, row, field).
 
+use std::fmt;
+
 use thiserror::Error;
+
+/// A number formatted compactly for messages: the shortest text that reads back to the same
+/// `f64`, as a plain decimal when `1e-5 ≤ |x| < 1e16` (or `x = 0`), else in exponent form, so a
+/// subnormal prints as `5e-324` instead of 300 zeros. Every error message formats its numbers
+/// through this (`{}` of an `f64` is the full decimal expansion).
+///
+/// ```
+/// use apprentice::error::Num;
+/// assert_eq!(Num(0.9).to_string(), "0.9");
+/// assert_eq!(Num(1.000000001820636).to_string(), "1.000000001820636");
+/// assert_eq!(Num(5e-324).to_string(), "5e-324");
+/// assert_eq!(Num(-2.5e20).to_string(), "-2.5e20");
+/// assert_eq!(Num(f64::NAN).to_string(), "NaN");
+/// assert_eq!(Num(f64::NEG_INFINITY).to_string(), "-inf");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        let a = x.abs();
+        if !x.is_finite() || x == 0.0 || (1e-5..1e16).contains(&a) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
 
 /// Result alias used across the crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
@@ -26,7 +57,7 @@ pub enum ModelError {
         next: u64,
         n_states: usize,
     },
-    #[error("row {row} (state {state}, action {action}): probability of next state {next} is {value}, not a finite number in [0, 1]")]
+    #[error("row {row} (state {state}, action {action}): probability of next state {next} is {}, not a finite number in [0, 1]", Num(*value))]
     BadProbability {
         row: usize,
         state: usize,
@@ -34,7 +65,7 @@ pub enum ModelError {
         next: usize,
         value: f64,
     },
-    #[error("row {row} (state {state}, action {action}): probabilities sum to {sum}, not 1 (tolerance {tolerance:e})")]
+    #[error("row {row} (state {state}, action {action}): probabilities sum to {}, not 1 (tolerance {tolerance:e})", Num(*sum))]
     RowSum {
         row: usize,
         state: usize,
@@ -42,14 +73,14 @@ pub enum ModelError {
         sum: f64,
         tolerance: f64,
     },
-    #[error("row {row} (state {state}, action {action}): reward {value} is not finite")]
+    #[error("row {row} (state {state}, action {action}): reward {} is not finite", Num(*value))]
     BadReward {
         row: usize,
         state: usize,
         action: usize,
         value: f64,
     },
-    #[error("discount {value} is not in [0, 1) (a discount of 1 needs a finite horizon)")]
+    #[error("discount {} is not in [0, 1) (a discount of 1 needs a finite horizon)", Num(*value))]
     BadDiscount { value: f64 },
     #[error("horizon must be a positive integer, got {value}")]
     BadHorizon { value: usize },
@@ -156,7 +187,7 @@ pub fn ensure_finite(values: &[f64], context: &str) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(Error::NonFinite {
-            context: format!("{context} (index {i}: {})", values[i]),
+            context: format!("{context} (index {i}: {})", Num(values[i])),
         }),
     }
 }

@@ -3,7 +3,9 @@
 //! Fields: `format` (required, `"apprentice.mdp/1"`), `states` (required), exactly one of
 //! `actions` / `actions_per_state`, `transitions` (required; one list of `[next_state,
 //! probability]` per row, rows state-major), exactly one of `rewards` (per row) /
-//! `state_rewards` (per state), `discount` (required unless `horizon` is given, when it
+//! `state_rewards` (per state) / `transition_rewards` (per transition: one list per row,
+//! aligned with that row's `transitions` entries; a next state may appear once per row, and
+//! the model's reward of the row is `Σ p · r` over its entries), `discount` (required unless `horizon` is given, when it
 //! defaults to 1), and the optional `horizon`, `initial`, `features` (`S` rows of `k`
 //! numbers), `state_names`, `action_names` (a list shared by all states, or one list per
 //! state). Optional fields may be `null`. Any other top-level field is rejected.
@@ -17,7 +19,7 @@ use std::io::{Read, Write};
 use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
 
 use super::json::{self, Context, Document, List, Nullable, Plain, UInt};
-use super::{ActionNames, MdpFile, MDP_FORMAT};
+use super::{ActionNames, Actions, MdpFile, TransitionRewardReducer, MDP_FORMAT};
 use crate::error::{Error, ModelError, Result};
 use crate::mdp::{FeatureMap, Mdp, Rewards};
 
@@ -32,6 +34,7 @@ struct RawMdp {
     transitions: Option<Vec<Vec<(usize, f64)>>>,
     rewards: Option<Vec<f64>>,
     state_rewards: Option<Vec<f64>>,
+    transition_rewards: Option<Vec<Vec<f64>>>,
     initial: Option<Vec<f64>>,
     features: Option<Vec<Vec<f64>>>,
     state_names: Option<Vec<String>>,
@@ -187,6 +190,7 @@ impl Document for RawMdp {
         "transitions",
         "rewards",
         "state_rewards",
+        "transition_rewards",
         "initial",
         "features",
         "state_names",
@@ -215,6 +219,9 @@ impl Document for RawMdp {
             }
             "rewards" => self.rewards = Some(map.next_value_seed(floats())?),
             "state_rewards" => self.state_rewards = Some(map.next_value_seed(floats())?),
+            "transition_rewards" => {
+                self.transition_rewards = Some(map.next_value_seed(List::new(ctx, floats()))?)
+            }
             "initial" => self.initial = map.next_value_seed(Nullable(floats()))?,
             "features" => {
                 self.features = map.next_value_seed(Nullable(List::new(ctx, floats())))?
@@ -242,6 +249,11 @@ impl RawMdp {
         let found = transitions.len();
         // Checked before the builder allocates per-state arrays of the claimed size: every
         // state has at least one row, so more states than rows cannot be right.
+        let layout = match (self.actions, &self.actions_per_state) {
+            (Some(a), _) => Actions::Uniform(a),
+            (None, Some(c)) => Actions::PerState(c.clone()),
+            (None, None) => Actions::Uniform(0),
+        };
         let builder = match (self.actions, self.actions_per_state) {
             (Some(a), None) => {
                 // Also keeps the builder's row offsets from overflowing.
@@ -293,18 +305,48 @@ impl RawMdp {
                 ))
             }
         };
-        let rewards = match (self.rewards, self.state_rewards) {
-            (Some(r), None) => Rewards::PerRow(r),
-            (None, Some(r)) => Rewards::PerState(r),
-            (Some(_), Some(_)) => {
+        let mut aligned = None;
+        let rewards = match (self.rewards, self.state_rewards, self.transition_rewards) {
+            (Some(r), None, None) => Rewards::PerRow(r),
+            (None, Some(r), None) => Rewards::PerState(r),
+            (None, None, Some(tr)) => {
+                if tr.len() != transitions.len() {
+                    return Err(ModelError::Length {
+                        field: "transition_rewards",
+                        expected: transitions.len(),
+                        found: tr.len(),
+                    }
+                    .into());
+                }
+                let mut red = TransitionRewardReducer::default();
+                for (row, (entries, rs)) in transitions.iter().zip(&tr).enumerate() {
+                    if entries.len() != rs.len() {
+                        return Err(Error::Format(format!(
+                            "`transition_rewards`[{row}] has {} rewards, `transitions`[{row}] \
+                             has {} entries",
+                            rs.len(),
+                            entries.len()
+                        )));
+                    }
+                    red.row(
+                        row,
+                        layout.state_action(row),
+                        entries.iter().zip(rs).map(|(&(c, p), &r)| (c as u64, p, r)),
+                    )?;
+                }
+                aligned = Some(red.aligned);
+                Rewards::PerRow(red.expected)
+            }
+            (None, None, None) => {
                 return Err(Error::Format(
-                    "give either `rewards` (per row) or `state_rewards` (per state), not both"
-                        .into(),
+                    "missing field `rewards` (or `state_rewards`, or `transition_rewards`)".into(),
                 ))
             }
-            (None, None) => {
+            _ => {
                 return Err(Error::Format(
-                    "missing field `rewards` (or `state_rewards`)".into(),
+                    "give one of `rewards` (per row), `state_rewards` (per state) and \
+                     `transition_rewards` (per transition), not both"
+                        .into(),
                 ))
             }
         };
@@ -325,8 +367,10 @@ impl RawMdp {
             mdp: builder.build()?,
             state_names: self.state_names,
             action_names: self.action_names,
+            transition_rewards: aligned,
         };
         file.check_names()?;
+        file.check_transition_rewards()?;
         Ok(file)
     }
 }
@@ -349,6 +393,7 @@ pub fn from_reader(mut r: impl Read) -> Result<MdpFile> {
 /// Writes `file` as an `apprentice.mdp/1` document.
 pub fn to_writer(mut w: impl Write, file: &MdpFile) -> Result<()> {
     file.check_names()?;
+    file.check_transition_rewards()?;
     write_doc(&mut w, file).map_err(|e| json::write_error("the model", e))
 }
 
@@ -385,7 +430,20 @@ fn write_doc(w: &mut dyn Write, file: &MdpFile) -> std::io::Result<()> {
         w.write_all(b"]")?;
     }
     w.write_all(b"\n  ]")?;
-    json::write_f64s(o.key("rewards")?, mdp.rewards())?;
+    match &file.transition_rewards {
+        None => json::write_f64s(o.key("rewards")?, mdp.rewards())?,
+        Some(tr) => {
+            // One list per row, aligned with the entries of `transitions`.
+            let (row_ptr, _, _) = mdp.csr();
+            let w = o.key("transition_rewards")?;
+            w.write_all(b"[")?;
+            for row in 0..mdp.n_rows() {
+                w.write_all(if row == 0 { b"\n    " } else { b",\n    " })?;
+                json::write_f64s(w, &tr[row_ptr[row] as usize..row_ptr[row + 1] as usize])?;
+            }
+            w.write_all(b"\n  ]")?;
+        }
+    }
     json::write_f64s(o.key("initial")?, mdp.initial())?;
     if let Some(f) = mdp.features() {
         let w = o.key("features")?;

@@ -7,7 +7,7 @@
 //! | `indptr` | integer | rows + 1 | required |
 //! | `indices` | integer | nnz | required |
 //! | `data` | float64 | nnz | required |
-//! | `rewards` / `state_rewards` | float64 | rows / S | exactly one |
+//! | `rewards` / `state_rewards` / `transition_rewards` | float64 | rows / S / nnz | exactly one |
 //! | `n_states` | integer | scalar | required |
 //! | `n_actions` / `actions_per_state` | integer | scalar / S | exactly one |
 //! | `discount` | float64 | scalar | required unless `horizon` (then default 1) |
@@ -24,16 +24,25 @@
 //! (`numpy.savez_compressed`) members are read; Fortran-ordered `features` are transposed. Any
 //! other member is rejected. Scalars must be 0-d arrays.
 //!
+//! `transition_rewards[k]` is `r(s, a, s')` of the entry `k` of `indices`/`data` (its row gives
+//! `s, a`, `indices[k]` gives `s'`); the model's reward of a row is `Σ_k data[k] ·
+//! transition_rewards[k]` over the row, and a next state may appear only once in a row.
+//!
+//! Lengths are checked from each member's header before its data are read, sizes against the
+//! memory budget ([`crate::io::budget`]), and two members of the same name are refused.
+//!
 //! The writer stores (uncompressed) `format`, `n_states`, `n_actions` or `actions_per_state`,
-//! `indptr` and `indices` (int32 when the values fit, else int64), `data`, per-row `rewards`,
+//! `indptr` and `indices` (int32 when the values fit, else int64), `data`, per-row `rewards`
+//! (or `transition_rewards` when the file has them),
 //! `discount`, `horizon` (if any), `initial`, and `features` / names when present.
 
 use std::io::{Read, Seek, Write};
 
 use zip::ZipArchive;
 
+use super::budget::check_budget;
 use super::npy::{self, NpzWriter};
-use super::{ActionNames, MdpFile, MDP_FORMAT};
+use super::{ActionNames, Actions, MdpFile, TransitionRewardReducer, MDP_FORMAT};
 use crate::error::{Error, ModelError, Result};
 use crate::mdp::{FeatureMap, Mdp, Rewards};
 
@@ -47,6 +56,7 @@ const KNOWN: &[&str] = &[
     "data",
     "rewards",
     "state_rewards",
+    "transition_rewards",
     "discount",
     "horizon",
     "initial",
@@ -64,28 +74,47 @@ fn missing(name: &str) -> Error {
     Error::Format(format!("missing array `{name}`"))
 }
 
+/// Requires `expected` entries in `a` (from its header, before any data are read).
+fn check_len<R: Read>(a: &npy::Array<'_, R>, name: &'static str, expected: usize) -> Result<()> {
+    if a.len != expected {
+        return Err(ModelError::Length {
+            field: name,
+            expected,
+            found: a.len,
+        }
+        .into());
+    }
+    Ok(())
+}
+
 impl<R: Read + Seek> Archive<R> {
     fn has(&self, name: &str) -> bool {
         self.present.contains(&name)
     }
 
+    /// A float64 array of `ndim` dimensions; with `expected`, its length is checked from the
+    /// header before the data are read.
     fn f64s(
         &mut self,
         name: &'static str,
         ndim: usize,
         what: &str,
+        expected: Option<usize>,
     ) -> Result<Option<(Vec<f64>, Vec<u64>)>> {
         if !self.has(name) {
             return Ok(None);
         }
         let a = npy::open(&mut self.zip, name)?;
         a.expect_ndim(ndim, what)?;
+        if let Some(e) = expected {
+            check_len(&a, name, e)?;
+        }
         let shape = a.shape.clone();
         Ok(Some((a.f64s()?, shape)))
     }
 
-    fn vector(&mut self, name: &'static str) -> Result<Option<Vec<f64>>> {
-        Ok(self.f64s(name, 1, "1-D")?.map(|(v, _)| v))
+    fn vector(&mut self, name: &'static str, expected: usize) -> Result<Option<Vec<f64>>> {
+        Ok(self.f64s(name, 1, "1-D", Some(expected))?.map(|(v, _)| v))
     }
 
     fn uints(
@@ -93,6 +122,7 @@ impl<R: Read + Seek> Archive<R> {
         name: &'static str,
         ndim: usize,
         what: &str,
+        expected: usize,
         negative: impl Fn(usize, i64) -> Error,
     ) -> Result<Option<Vec<u64>>> {
         if !self.has(name) {
@@ -100,17 +130,18 @@ impl<R: Read + Seek> Archive<R> {
         }
         let a = npy::open(&mut self.zip, name)?;
         a.expect_ndim(ndim, what)?;
+        check_len(&a, name, expected)?;
         Ok(Some(a.uints(negative)?))
     }
 
-    fn uint_vector(&mut self, name: &'static str) -> Result<Option<Vec<u64>>> {
-        self.uints(name, 1, "1-D", |k, v| {
+    fn uint_vector(&mut self, name: &'static str, expected: usize) -> Result<Option<Vec<u64>>> {
+        self.uints(name, 1, "1-D", expected, |k, v| {
             Error::Format(format!("`{name}`[{k}] is {v}, which is negative"))
         })
     }
 
     fn scalar_uint(&mut self, name: &'static str) -> Result<Option<usize>> {
-        let v = self.uints(name, 0, "a scalar (a 0-d array)", |_, v| {
+        let v = self.uints(name, 0, "a scalar (a 0-d array)", 1, |_, v| {
             Error::Format(format!("`{name}` is {v}, which is negative"))
         })?;
         match v {
@@ -125,7 +156,7 @@ impl<R: Read + Seek> Archive<R> {
     }
 
     fn scalar_f64(&mut self, name: &'static str) -> Result<Option<f64>> {
-        match self.f64s(name, 0, "a scalar (a 0-d array)")? {
+        match self.f64s(name, 0, "a scalar (a 0-d array)", Some(1))? {
             None => Ok(None),
             Some((v, _)) => v
                 .first()
@@ -135,19 +166,84 @@ impl<R: Read + Seek> Archive<R> {
         }
     }
 
+    /// A string array whose length must be one of `allowed` (checked before reading).
     fn strings(
         &mut self,
         name: &'static str,
         ndim: usize,
         what: &str,
+        allowed: &[usize],
     ) -> Result<Option<Vec<String>>> {
         if !self.has(name) {
             return Ok(None);
         }
         let a = npy::open(&mut self.zip, name)?;
         a.expect_ndim(ndim, what)?;
+        if !allowed.contains(&a.len) {
+            return Err(ModelError::Length {
+                field: name,
+                expected: allowed[0],
+                found: a.len,
+            }
+            .into());
+        }
         Ok(Some(a.strings()?))
     }
+}
+
+/// Opens the archive and lists its member names; two members of the same name are an error
+/// (the zip reader keeps only the last one, silently). The names are checked on the central
+/// directory itself, walked entry by entry.
+fn open_archive<R: Read + Seek>(reader: R) -> Result<(ZipArchive<R>, Vec<String>)> {
+    let unreadable = |e: &dyn std::fmt::Display| {
+        Error::Format(format!("not a readable .npz (zip) archive: {e}"))
+    };
+    let zip = ZipArchive::new(reader).map_err(|e| unreadable(&e))?;
+    let names: Vec<String> = zip.file_names().map(str::to_owned).collect();
+    let start = zip.central_directory_start();
+    let mut reader = zip.into_inner();
+    let raw = central_directory_names(&mut reader, start, names.len())
+        .map_err(|e| unreadable(&format_args!("cannot read the central directory: {e}")))?;
+    let mut seen: Vec<&str> = Vec::with_capacity(raw.len());
+    for n in &raw {
+        if seen.contains(&n.as_str()) {
+            let array = npyz::npz::array_name_from_file_name(n).unwrap_or(n);
+            return Err(Error::Format(format!(
+                "the archive has two members named `{n}`: which `{array}` is meant is ambiguous"
+            )));
+        }
+        seen.push(n);
+    }
+    reader.rewind().map_err(|e| unreadable(&e))?;
+    let zip = ZipArchive::new(reader).map_err(|e| unreadable(&e))?;
+    Ok((zip, names))
+}
+
+/// Walks the central directory from `start` and returns the raw member names (lossy UTF-8),
+/// stopping after `limit + 1` entries (the zip reader found `limit` distinct names; one more
+/// proves a duplicate) or at the first record that is not a central directory header.
+fn central_directory_names<R: Read + Seek>(
+    r: &mut R,
+    start: u64,
+    limit: usize,
+) -> std::io::Result<Vec<String>> {
+    use std::io::SeekFrom;
+    r.seek(SeekFrom::Start(start))?;
+    let mut names = Vec::new();
+    while names.len() <= limit {
+        let mut fixed = [0u8; 46];
+        if r.read_exact(&mut fixed).is_err() || fixed[..4] != [b'P', b'K', 1, 2] {
+            break;
+        }
+        let name_len = usize::from(u16::from_le_bytes([fixed[28], fixed[29]]));
+        let extra = i64::from(u16::from_le_bytes([fixed[30], fixed[31]]));
+        let comment = i64::from(u16::from_le_bytes([fixed[32], fixed[33]]));
+        let mut name = vec![0u8; name_len];
+        r.read_exact(&mut name)?;
+        r.seek(SeekFrom::Current(extra + comment))?;
+        names.push(String::from_utf8_lossy(&name).into_owned());
+    }
+    Ok(names)
 }
 
 fn to_usizes(v: Vec<u64>, name: &str) -> Result<Vec<usize>> {
@@ -171,36 +267,17 @@ fn locate(k: usize, indptr: &[usize], actions: &Actions) -> String {
     }
 }
 
-enum Actions {
-    Uniform(usize),
-    PerState(Vec<usize>),
-}
-
-impl Actions {
-    fn state_action(&self, row: usize) -> Option<(usize, usize)> {
-        match self {
-            Actions::Uniform(0) => None,
-            Actions::Uniform(a) => Some((row / a, row % a)),
-            Actions::PerState(counts) => {
-                let mut start = 0usize;
-                for (s, &c) in counts.iter().enumerate() {
-                    if row < start.checked_add(c)? {
-                        return Some((s, row - start));
-                    }
-                    start += c;
-                }
-                None
-            }
-        }
-    }
-}
-
 /// Reads an MDP from an `.npz` archive.
+///
+/// Every array's length is checked from its header against what the arrays read before it
+/// imply (`indptr` against `n_states` and the action counts, `indices`, `data` and
+/// `transition_rewards` against the last `indptr` entry, per-state arrays against `n_states`)
+/// and its size against the memory budget before its data are read, so a header declaring
+/// more than the archive or the model can hold is refused without inflating or allocating it.
 pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
-    let zip = ZipArchive::new(reader)
-        .map_err(|e| Error::Format(format!("not a readable .npz (zip) archive: {e}")))?;
+    let (zip, names) = open_archive(reader)?;
     let mut present = Vec::new();
-    for member in zip.file_names() {
+    for member in &names {
         match npyz::npz::array_name_from_file_name(member) {
             Some(name) => match KNOWN.iter().find(|k| **k == name) {
                 Some(k) => present.push(*k),
@@ -220,7 +297,7 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
     }
     let mut ar = Archive { zip, present };
 
-    if let Some(tags) = ar.strings("format", 0, "a scalar string")? {
+    if let Some(tags) = ar.strings("format", 0, "a scalar string", &[1])? {
         let tag = tags.first().map(String::as_str).unwrap_or("");
         if tag != MDP_FORMAT {
             return Err(Error::Format(format!(
@@ -233,7 +310,7 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
         .ok_or_else(|| missing("n_states"))?;
     let actions = match (ar.scalar_uint("n_actions")?, ar.has("actions_per_state")) {
         (Some(a), false) => Actions::Uniform(a),
-        (None, true) => match ar.uint_vector("actions_per_state")? {
+        (None, true) => match ar.uint_vector("actions_per_state", n)? {
             Some(v) => Actions::PerState(to_usizes(v, "actions_per_state")?),
             None => return Err(missing("actions_per_state")),
         },
@@ -248,93 +325,129 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
             ))
         }
     };
-    let indptr = ar.uint_vector("indptr")?.ok_or_else(|| missing("indptr"))?;
+    // The number of rows the action counts imply: `indptr` must have one more entry.
+    let rows = match &actions {
+        Actions::Uniform(a) => n.checked_mul(*a).ok_or_else(|| {
+            Error::Format(format!("`n_states` × `n_actions` = {n} × {a} overflows"))
+        })?,
+        Actions::PerState(counts) => counts
+            .iter()
+            .try_fold(0usize, |acc, &c| acc.checked_add(c))
+            .ok_or_else(|| {
+                Error::Format(
+                    "`actions_per_state`: the action counts sum to more than the largest index"
+                        .into(),
+                )
+            })?,
+    };
+    if n == 0 {
+        return Err(ModelError::NoStates.into());
+    }
+    if let Actions::Uniform(0) = actions {
+        return Err(ModelError::NoActions { state: 0 }.into());
+    }
+    let expected_ptr = rows.checked_add(1).ok_or_else(|| {
+        Error::Format(format!("`n_states` × `n_actions` = {rows} rows overflows"))
+    })?;
+    let indptr = ar
+        .uint_vector("indptr", expected_ptr)?
+        .ok_or_else(|| missing("indptr"))?;
     let indptr = to_usizes(indptr, "indptr")?;
+    // The builder checks the pointers; the length of the entry arrays is the last one.
+    let nnz = indptr.last().copied().unwrap_or(0);
+    check_budget(
+        &format!("the transitions ({nnz} entries, from the last `indptr` entry)"),
+        (nnz as u64).saturating_mul(28),
+    )?;
     let indices = ar
-        .uints("indices", 1, "1-D", |k, v| {
+        .uints("indices", 1, "1-D", nnz, |k, v| {
             Error::Format(format!(
                 "`indices`[{k}] is {v}: next states must be non-negative{}",
                 locate(k, &indptr, &actions)
             ))
         })?
         .ok_or_else(|| missing("indices"))?;
-    let data = ar.vector("data")?.ok_or_else(|| missing("data"))?;
-    let rewards = match (ar.has("rewards"), ar.has("state_rewards")) {
-        (true, false) => Rewards::PerRow(ar.vector("rewards")?.ok_or_else(|| missing("rewards"))?),
-        (false, true) => Rewards::PerState(
-            ar.vector("state_rewards")?
+    let data = ar.vector("data", nnz)?.ok_or_else(|| missing("data"))?;
+    let given = [
+        ar.has("rewards"),
+        ar.has("state_rewards"),
+        ar.has("transition_rewards"),
+    ];
+    let mut transition_rewards = None;
+    let rewards = match given {
+        [true, false, false] => Rewards::PerRow(
+            ar.vector("rewards", rows)?
+                .ok_or_else(|| missing("rewards"))?,
+        ),
+        [false, true, false] => Rewards::PerState(
+            ar.vector("state_rewards", n)?
                 .ok_or_else(|| missing("state_rewards"))?,
         ),
-        (true, true) => {
+        [false, false, true] => {
+            let tr = ar
+                .vector("transition_rewards", nnz)?
+                .ok_or_else(|| missing("transition_rewards"))?;
+            let mut red = TransitionRewardReducer::default();
+            for row in 0..rows {
+                let (lo, hi) = (indptr[row], indptr[row + 1]);
+                if lo > hi || hi > nnz {
+                    // Bad pointers: the builder names the row.
+                    red = TransitionRewardReducer::default();
+                    break;
+                }
+                red.row(
+                    row,
+                    actions.state_action(row),
+                    (lo..hi).map(|k| (indices[k], data[k], tr[k])),
+                )?;
+            }
+            if red.expected.len() != rows {
+                red.expected = vec![0.0; rows];
+            }
+            transition_rewards = Some(red.aligned);
+            Rewards::PerRow(red.expected)
+        }
+        [false, false, false] => {
             return Err(Error::Format(
-                "give either `rewards` (per row) or `state_rewards` (per state), not both".into(),
+                "missing array `rewards` (or `state_rewards`, or `transition_rewards`)".into(),
             ))
         }
-        (false, false) => {
+        _ => {
             return Err(Error::Format(
-                "missing array `rewards` (or `state_rewards`)".into(),
+                "give one of `rewards` (per row), `state_rewards` (per state) and \
+                 `transition_rewards` (per transition), not both"
+                    .into(),
             ))
         }
     };
     let discount = ar.scalar_f64("discount")?;
     let horizon = ar.scalar_uint("horizon")?;
-    let initial = ar.vector("initial")?;
-    let features = match ar.f64s("features", 2, "2-D (states × features)")? {
-        None => None,
-        Some((v, shape)) => {
-            let (rows, k) = (shape[0] as usize, shape[1] as usize);
-            Some(FeatureMap::states(rows, k, v)?)
+    let initial = ar.vector("initial", n)?;
+    let features = if ar.has("features") {
+        let a = npy::open(&mut ar.zip, "features")?;
+        a.expect_ndim(2, "2-D (states × features)")?;
+        let (rows_f, k) = (a.shape[0], a.shape[1]);
+        if rows_f != n as u64 {
+            return Err(ModelError::BadFeatures {
+                reason: format!("`features` has {rows_f} rows, expected {n} (one per state)"),
+            }
+            .into());
         }
+        let v = a.f64s()?;
+        Some(FeatureMap::states(n, k as usize, v)?)
+    } else {
+        None
     };
-    let state_names = ar.strings("state_names", 1, "1-D")?;
-    let action_names = ar.strings("action_names", 1, "1-D")?;
+    let state_names = ar.strings("state_names", 1, "1-D", &[n])?;
+    let max_actions = match &actions {
+        Actions::Uniform(a) => *a,
+        Actions::PerState(c) => c.iter().copied().max().unwrap_or(0),
+    };
+    let action_names = ar.strings("action_names", 1, "1-D", &[max_actions, rows])?;
 
-    // Checked before the builder allocates per-state arrays of the claimed size: every state
-    // has at least one row, so more states than `indptr` holds rows cannot be right.
-    let rows_found = indptr.len().saturating_sub(1);
     let builder = match actions {
-        Actions::Uniform(a) => {
-            // Also keeps the builder's row offsets from overflowing.
-            let expected = n
-                .checked_mul(a)
-                .and_then(|r| r.checked_add(1))
-                .ok_or_else(|| {
-                    Error::Format(format!("`n_states` × `n_actions` = {n} × {a} overflows"))
-                })?;
-            if n > rows_found && a > 0 {
-                return Err(ModelError::Length {
-                    field: "indptr",
-                    expected,
-                    found: indptr.len(),
-                }
-                .into());
-            }
-            if n > rows_found {
-                return Err(ModelError::NoActions { state: 0 }.into());
-            }
-            Mdp::builder(n, a)
-        }
-        Actions::PerState(counts) => {
-            if counts.len() != n {
-                return Err(ModelError::Length {
-                    field: "actions_per_state",
-                    expected: n,
-                    found: counts.len(),
-                }
-                .into());
-            }
-            if counts
-                .iter()
-                .try_fold(0usize, |acc, &c| acc.checked_add(c))
-                .is_none()
-            {
-                return Err(Error::Format(
-                    "`actions_per_state`: the action counts sum to more than the largest index"
-                        .into(),
-                ));
-            }
-            Mdp::builder_per_state(counts)
-        }
+        Actions::Uniform(a) => Mdp::builder(n, a),
+        Actions::PerState(counts) => Mdp::builder_per_state(counts),
     };
     let mut builder = builder
         .transitions_csr(indptr, indices, data)
@@ -371,14 +484,17 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
         mdp,
         state_names,
         action_names,
+        transition_rewards,
     };
     file.check_names()?;
+    file.check_transition_rewards()?;
     Ok(file)
 }
 
 /// Writes `file` as an `.npz` archive (uncompressed, readable by `numpy.load`).
 pub fn write<W: Write + Seek>(w: W, file: &MdpFile) -> Result<()> {
     file.check_names()?;
+    file.check_transition_rewards()?;
     let mdp = &file.mdp;
     let n = mdp.n_states();
     let rows = mdp.n_rows() as u64;
@@ -426,7 +542,15 @@ pub fn write<W: Write + Seek>(w: W, file: &MdpFile) -> Result<()> {
         )?;
     }
     z.array("data", "<f8", &[prob.len() as u64], prob.iter().copied())?;
-    z.array("rewards", "<f8", &[rows], mdp.rewards().iter().copied())?;
+    match &file.transition_rewards {
+        Some(tr) => z.array(
+            "transition_rewards",
+            "<f8",
+            &[tr.len() as u64],
+            tr.iter().copied(),
+        )?,
+        None => z.array("rewards", "<f8", &[rows], mdp.rewards().iter().copied())?,
+    }
     z.array("discount", "<f8", &[], [mdp.discount()])?;
     if let Some(h) = mdp.horizon() {
         z.array("horizon", "<i8", &[], [h as i64])?;

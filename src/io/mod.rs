@@ -80,8 +80,8 @@ pub enum ActionNames {
     PerState(Vec<Vec<String>>),
 }
 
-/// A model as stored in a file: the validated [`Mdp`] plus the optional names, which the
-/// model itself does not carry.
+/// A model as stored in a file: the validated [`Mdp`] plus what the model itself does not
+/// carry: the optional names, and per-transition rewards when the file gave them.
 #[derive(Debug, Clone)]
 pub struct MdpFile {
     /// The model.
@@ -90,6 +90,12 @@ pub struct MdpFile {
     pub state_names: Option<Vec<String>>,
     /// Action names.
     pub action_names: Option<ActionNames>,
+    /// Per-transition rewards `r(s, a, s')`, one per stored transition entry, aligned with the
+    /// model's CSR arrays ([`Mdp::csr`]: entry `k` is the transition to `next[k]` in the row
+    /// holding `k`). The model's rewards are their expectations,
+    /// `r(s, a) = Σ_{s'} P(s'|s, a) r(s, a, s')` ([`MdpFile::check_transition_rewards`]); when
+    /// present, the writers store them instead of `rewards`.
+    pub transition_rewards: Option<Vec<f64>>,
 }
 
 impl From<Mdp> for MdpFile {
@@ -98,11 +104,63 @@ impl From<Mdp> for MdpFile {
             mdp,
             state_names: None,
             action_names: None,
+            transition_rewards: None,
         }
     }
 }
 
 impl MdpFile {
+    /// Checks that the per-transition rewards (if any) fit the model: one finite value per
+    /// stored transition, and their expectation in each row equal to the model's reward of
+    /// that row (to 1e-12 of the row's `Σ |P r|`, so a model whose rewards were replaced
+    /// without updating them is refused rather than written inconsistently).
+    pub fn check_transition_rewards(&self) -> Result<()> {
+        let Some(tr) = &self.transition_rewards else {
+            return Ok(());
+        };
+        let mdp = &self.mdp;
+        if tr.len() != mdp.nnz() {
+            return Err(ModelError::Length {
+                field: "transition_rewards",
+                expected: mdp.nnz(),
+                found: tr.len(),
+            }
+            .into());
+        }
+        let (row_ptr, _, prob) = mdp.csr();
+        for row in 0..mdp.n_rows() {
+            let (lo, hi) = (row_ptr[row] as usize, row_ptr[row + 1] as usize);
+            let (mut sum, mut scale) = (0.0, 0.0);
+            for k in lo..hi {
+                let r = tr[k];
+                let s = mdp.state_of_row(row);
+                if !r.is_finite() {
+                    return Err(ModelError::BadReward {
+                        row,
+                        state: s,
+                        action: row - mdp.offsets()[s],
+                        value: r,
+                    }
+                    .into());
+                }
+                sum += prob[k] * r;
+                scale += (prob[k] * r).abs();
+            }
+            let want = mdp.rewards()[row];
+            if (sum - want).abs() > 1e-12 * (scale + want.abs()) {
+                let s = mdp.state_of_row(row);
+                return Err(Error::Format(format!(
+                    "`transition_rewards` of row {row} (state {s}, action {}) average to {}, \
+                     but the model's reward is {}",
+                    row - mdp.offsets()[s],
+                    crate::error::Num(sum),
+                    crate::error::Num(want)
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks that the names fit the model (one per state; one per action of each state, or a
     /// shared list as long as the largest action count).
     pub fn check_names(&self) -> Result<()> {
@@ -148,6 +206,87 @@ impl MdpFile {
                 }
             }
         }
+        Ok(())
+    }
+}
+
+/// How the rows of a file's model are laid out: the same action count in every state, or one
+/// count per state (used to name the state and action of a row in messages).
+pub(crate) enum Actions {
+    Uniform(usize),
+    PerState(Vec<usize>),
+}
+
+impl Actions {
+    /// The state and action of `row` (`None` when the row is out of range).
+    pub(crate) fn state_action(&self, row: usize) -> Option<(usize, usize)> {
+        match self {
+            Actions::Uniform(0) => None,
+            Actions::Uniform(a) => Some((row / a, row % a)),
+            Actions::PerState(counts) => {
+                let mut start = 0usize;
+                for (s, &c) in counts.iter().enumerate() {
+                    if row < start.checked_add(c)? {
+                        return Some((s, row - start));
+                    }
+                    start += c;
+                }
+                None
+            }
+        }
+    }
+}
+
+/// Reduces a file's per-transition rewards to the model's per-row rewards, row by row:
+/// `r(s, a) = Σ_k p_k r_k` over the row's entries, and keeps the rewards of the entries the
+/// model stores (probability ≠ 0), sorted by next state like the model's CSR rows, so that
+/// they can be written again. A next state listed twice in a row is an error (its two rewards
+/// would be ambiguous once the builder merges the entries).
+#[derive(Default)]
+pub(crate) struct TransitionRewardReducer {
+    pub expected: Vec<f64>,
+    pub aligned: Vec<f64>,
+    scratch: Vec<(u64, f64, f64)>,
+}
+
+impl TransitionRewardReducer {
+    /// Adds row `row` with its entries `(next state, probability, reward)`.
+    pub(crate) fn row(
+        &mut self,
+        row: usize,
+        place: Option<(usize, usize)>,
+        entries: impl Iterator<Item = (u64, f64, f64)>,
+    ) -> Result<()> {
+        let (state, action) = place.unwrap_or((0, 0));
+        self.scratch.clear();
+        self.scratch.extend(entries);
+        for &(_, _, r) in &self.scratch {
+            if !r.is_finite() {
+                return Err(ModelError::BadReward {
+                    row,
+                    state,
+                    action,
+                    value: r,
+                }
+                .into());
+            }
+        }
+        self.scratch.sort_by_key(|e| e.0);
+        if let Some(w) = self.scratch.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(Error::Format(format!(
+                "`transition_rewards`: row {row} (state {state}, action {action}) lists next \
+                 state {} twice; with per-transition rewards give each next state once",
+                w[0].0
+            )));
+        }
+        let mut sum = 0.0;
+        for &(_, p, r) in &self.scratch {
+            if p != 0.0 {
+                sum += p * r;
+                self.aligned.push(r);
+            }
+        }
+        self.expected.push(sum);
         Ok(())
     }
 }
@@ -223,6 +362,7 @@ pub fn read_mdp(path: impl AsRef<Path>) -> Result<MdpFile> {
 pub fn write_mdp(path: impl AsRef<Path>, file: &MdpFile) -> Result<()> {
     let path = path.as_ref();
     file.check_names()?;
+    file.check_transition_rewards()?;
     match FileKind::of(path)? {
         FileKind::Json => write_output(path, |w| mdp_json::to_writer(w, file)),
         // `-` is always JSON, so an archive always goes to a real file.

@@ -1,21 +1,34 @@
 //! NumPy `.npy` arrays inside a zip archive: typed reading with clear dtype/shape messages,
 //! and numpy-compatible writing.
 //!
-//! The header is parsed by `npyz`; the data are converted in 64 KiB chunks straight into the
-//! output vector (one pass, no per-element reader calls), so reading 2·10⁷ entries costs one
-//! allocation of the result. The declared length is never trusted for allocation beyond what
-//! the archive member can hold, and a member holding more or fewer bytes than its shape says
-//! is an error.
+//! Reading trusts nothing the file declares before the data back it:
+//!
+//! - the header length is capped at [`MAX_HEADER`] bytes (numpy writes a few hundred) before
+//!   anything is allocated for it, and the header (a Python dict literal) is parsed here: it
+//!   must have exactly the keys `descr`, `fortran_order` and `shape`, each once (a duplicate or
+//!   unknown key is an error naming it, never "the last one wins");
+//! - the length the shape declares is checked by the caller against what the model needs
+//!   (`mdp_npz`) and here against the memory budget ([`crate::io::budget`]) before any
+//!   data are read;
+//! - the data are read in 64 KiB chunks into a vector that grows with what was actually read,
+//!   so memory follows the bytes that really are in the member; inflation stops at the length
+//!   the shape declares (one more byte is read to detect a member holding more than its shape
+//!   says), whatever sizes the zip headers declare.
 
 use std::io::{self, Read, Seek, Write};
 
-use npyz::{DType, Endianness, NpyHeader, Order, TypeChar, TypeStr, WriteOptions, WriterBuilder};
+use npyz::{DType, Endianness, Order, TypeChar, TypeStr, WriteOptions, WriterBuilder};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipArchive, ZipWriter};
 
+use super::budget::check_budget;
 use crate::error::{Error, Result};
 
 const CHUNK: usize = 1 << 16;
+
+/// The largest `.npy` header accepted, in bytes (numpy's own loader refuses headers above
+/// 10 000 bytes by default; 64 KiB leaves room for long shapes).
+pub(crate) const MAX_HEADER: usize = 1 << 16;
 
 /// An array member opened for reading: its header and a reader positioned at the data.
 pub(crate) struct Array<'a, R: Read> {
@@ -24,8 +37,6 @@ pub(crate) struct Array<'a, R: Read> {
     pub shape: Vec<u64>,
     pub order: Order,
     pub len: usize,
-    /// Bytes the archive says the member holds (a bound for allocations).
-    member_size: u64,
     reader: R,
 }
 
@@ -46,7 +57,7 @@ fn fmt_shape(shape: &[u64]) -> String {
 
 /// A readable name for a numpy type string, e.g. `float32 ('<f4')`.
 fn dtype_name(ty: &TypeStr) -> String {
-    let bits = ty.size_field() * 8;
+    let bits = ty.size_field().saturating_mul(8);
     let kind = match ty.type_char() {
         TypeChar::Int => format!("int{bits}"),
         TypeChar::Uint => format!("uint{bits}"),
@@ -60,28 +71,275 @@ fn dtype_name(ty: &TypeStr) -> String {
     format!("{kind} ('{ty}')")
 }
 
+/// A value of the header's Python literal (only what `.npy` headers use).
+#[derive(Debug, Clone, PartialEq)]
+enum Literal {
+    Str(String),
+    Int(u64),
+    Bool(bool),
+    /// A tuple (`(...)`) or list (`[...]`): `true` for a list.
+    Seq(Vec<Literal>, bool),
+    None,
+}
+
+/// The parsed header of an `.npy` array.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Header {
+    pub descr: String,
+    pub fortran_order: bool,
+    pub shape: Vec<u64>,
+}
+
+struct LiteralParser<'t> {
+    text: &'t [u8],
+    pos: usize,
+}
+
+/// Nesting allowed in a header literal (structured dtypes nest a few levels).
+const MAX_DEPTH: usize = 16;
+
+impl LiteralParser<'_> {
+    fn skip_ws(&mut self) {
+        while self.pos < self.text.len() && self.text[self.pos].is_ascii_whitespace() {
+            self.pos += 1;
+        }
+    }
+
+    fn peek(&mut self) -> Option<u8> {
+        self.skip_ws();
+        self.text.get(self.pos).copied()
+    }
+
+    fn expect(&mut self, c: u8) -> std::result::Result<(), String> {
+        match self.peek() {
+            Some(x) if x == c => {
+                self.pos += 1;
+                Ok(())
+            }
+            Some(x) => Err(format!(
+                "expected `{}` at byte {}, found `{}`",
+                c as char, self.pos, x as char
+            )),
+            None => Err(format!("expected `{}`, the header ends", c as char)),
+        }
+    }
+
+    fn string(&mut self) -> std::result::Result<String, String> {
+        let quote = self.text[self.pos];
+        self.pos += 1;
+        let start = self.pos;
+        while self.pos < self.text.len() && self.text[self.pos] != quote {
+            if self.text[self.pos] == b'\\' {
+                return Err("escape sequences are not supported in header strings".into());
+            }
+            self.pos += 1;
+        }
+        if self.pos >= self.text.len() {
+            return Err("unterminated string".into());
+        }
+        let s = String::from_utf8_lossy(&self.text[start..self.pos]).into_owned();
+        self.pos += 1;
+        Ok(s)
+    }
+
+    fn value(&mut self, depth: usize) -> std::result::Result<Literal, String> {
+        if depth > MAX_DEPTH {
+            return Err("nested too deeply".into());
+        }
+        match self.peek() {
+            Some(b'\'' | b'"') => self.string().map(Literal::Str),
+            Some(open @ (b'(' | b'[')) => {
+                let close = if open == b'(' { b')' } else { b']' };
+                self.pos += 1;
+                let mut items = Vec::new();
+                loop {
+                    if self.peek() == Some(close) {
+                        self.pos += 1;
+                        break;
+                    }
+                    items.push(self.value(depth + 1)?);
+                    match self.peek() {
+                        Some(b',') => self.pos += 1,
+                        Some(c) if c == close => {}
+                        _ => return Err(format!("expected `,` or `{}`", close as char)),
+                    }
+                }
+                Ok(Literal::Seq(items, open == b'['))
+            }
+            Some(c) if c.is_ascii_digit() => {
+                let start = self.pos;
+                while self.pos < self.text.len() && self.text[self.pos].is_ascii_digit() {
+                    self.pos += 1;
+                }
+                let digits = std::str::from_utf8(&self.text[start..self.pos]).unwrap_or("");
+                let v = digits
+                    .parse::<u64>()
+                    .map_err(|_| format!("the integer {digits} is too large"))?;
+                if self.text.get(self.pos) == Some(&b'L') {
+                    self.pos += 1;
+                }
+                Ok(Literal::Int(v))
+            }
+            Some(c) if c.is_ascii_alphabetic() => {
+                let start = self.pos;
+                while self.pos < self.text.len() && self.text[self.pos].is_ascii_alphanumeric() {
+                    self.pos += 1;
+                }
+                match &self.text[start..self.pos] {
+                    b"True" => Ok(Literal::Bool(true)),
+                    b"False" => Ok(Literal::Bool(false)),
+                    b"None" => Ok(Literal::None),
+                    other => Err(format!(
+                        "unexpected word `{}`",
+                        String::from_utf8_lossy(other)
+                    )),
+                }
+            }
+            Some(c) => Err(format!(
+                "unexpected character `{}` at byte {}",
+                c as char, self.pos
+            )),
+            None => Err("the header ends early".into()),
+        }
+    }
+}
+
+/// Parses an `.npy` header dict: exactly `descr`, `fortran_order`, `shape`, each once.
+pub(crate) fn parse_header(text: &[u8]) -> std::result::Result<Header, String> {
+    let mut p = LiteralParser { text, pos: 0 };
+    p.expect(b'{')?;
+    let (mut descr, mut fortran, mut shape) = (None, None, None);
+    loop {
+        match p.peek() {
+            Some(b'}') => {
+                p.pos += 1;
+                break;
+            }
+            Some(b'\'' | b'"') => {}
+            Some(c) => return Err(format!("expected a quoted key, found `{}`", c as char)),
+            None => return Err("the header ends inside the dict".into()),
+        }
+        let key = p.string()?;
+        p.expect(b':')?;
+        let value = p.value(0)?;
+        let slot: &mut Option<Literal> = match key.as_str() {
+            "descr" => &mut descr,
+            "fortran_order" => &mut fortran,
+            "shape" => &mut shape,
+            other => {
+                return Err(format!(
+                    "unknown key `{other}` (an .npy header has descr, fortran_order, shape)"
+                ))
+            }
+        };
+        if slot.is_some() {
+            return Err(format!("the key `{key}` appears twice"));
+        }
+        *slot = Some(value);
+        match p.peek() {
+            Some(b',') => p.pos += 1,
+            Some(b'}') => {}
+            _ => return Err("expected `,` or `}` after a value".into()),
+        }
+    }
+    if let Some(c) = p.peek() {
+        return Err(format!("unexpected `{}` after the dict", c as char));
+    }
+    let descr = match descr {
+        Some(Literal::Str(s)) => s,
+        Some(Literal::Seq(..)) => {
+            return Err(
+                "a structured dtype (a list `descr`); expected a plain numeric array".into(),
+            )
+        }
+        Some(_) => return Err("`descr` must be a string".into()),
+        None => return Err("the key `descr` is missing".into()),
+    };
+    let fortran_order = match fortran {
+        Some(Literal::Bool(b)) => b,
+        Some(_) => return Err("`fortran_order` must be True or False".into()),
+        None => return Err("the key `fortran_order` is missing".into()),
+    };
+    let shape = match shape {
+        Some(Literal::Seq(items, false)) => items
+            .into_iter()
+            .map(|x| match x {
+                Literal::Int(v) => Ok(v),
+                _ => Err("`shape` must be a tuple of non-negative integers".to_string()),
+            })
+            .collect::<std::result::Result<Vec<u64>, String>>()?,
+        Some(_) => return Err("`shape` must be a tuple of non-negative integers".into()),
+        None => return Err("the key `shape` is missing".into()),
+    };
+    Ok(Header {
+        descr,
+        fortran_order,
+        shape,
+    })
+}
+
+/// Reads and parses the `.npy` preamble and header from `r` (bounded by [`MAX_HEADER`]).
+pub(crate) fn read_header(r: &mut impl Read) -> std::result::Result<Header, String> {
+    let mut pre = [0u8; 8];
+    let got = read_full(r, &mut pre).map_err(|e| e.to_string())?;
+    if got < 8 || &pre[..6] != b"\x93NUMPY" {
+        return Err("not an .npy array (no \\x93NUMPY magic)".into());
+    }
+    let major = pre[6];
+    let len = match major {
+        1 => {
+            let mut b = [0u8; 2];
+            if read_full(r, &mut b).map_err(|e| e.to_string())? < 2 {
+                return Err("the header is truncated".into());
+            }
+            u64::from(u16::from_le_bytes(b))
+        }
+        2 | 3 => {
+            let mut b = [0u8; 4];
+            if read_full(r, &mut b).map_err(|e| e.to_string())? < 4 {
+                return Err("the header is truncated".into());
+            }
+            u64::from(u32::from_le_bytes(b))
+        }
+        v => return Err(format!("unsupported .npy format version {v}.{}", pre[7])),
+    };
+    if len > MAX_HEADER as u64 {
+        return Err(format!(
+            "the header declares {len} bytes, more than the limit of {MAX_HEADER}"
+        ));
+    }
+    let mut text = vec![0u8; len as usize];
+    if read_full(r, &mut text).map_err(|e| e.to_string())? < text.len() {
+        return Err(format!("the header is truncated (declared {len} bytes)"));
+    }
+    if major < 3 {
+        // Latin-1: only ASCII can occur in a valid header; anything else fails to parse below.
+        if let Some(i) = text.iter().position(|b| !b.is_ascii()) {
+            return Err(format!("the header has a non-ASCII byte at {i}"));
+        }
+    } else if std::str::from_utf8(&text).is_err() {
+        return Err("the header is not valid UTF-8".into());
+    }
+    parse_header(&text)
+}
+
 /// Opens member `NAME.npy` and parses its header.
 pub(crate) fn open<'a, 'z, R: Read + Seek>(
     zip: &'z mut ZipArchive<R>,
     name: &'a str,
 ) -> Result<Array<'a, zip::read::ZipFile<'z, R>>> {
-    let member = zip
+    let mut reader = zip
         .by_name(&npyz::npz::file_name_from_array_name(name))
         .map_err(|e| Error::Format(format!("`{name}`: cannot open the archive member: {e}")))?;
-    let member_size = member.size();
-    let mut reader = member;
-    let header = NpyHeader::from_reader(&mut reader)
+    let header = read_header(&mut reader)
         .map_err(|e| Error::Format(format!("`{name}`: not a readable .npy array: {e}")))?;
-    let ty = match header.dtype() {
-        DType::Plain(ty) => ty,
-        other => {
-            return Err(Error::Format(format!(
-                "`{name}` has a structured dtype {}, expected a plain numeric array",
-                other.descr()
-            )))
-        }
-    };
-    let shape = header.shape().to_vec();
+    let ty: TypeStr = header.descr.parse().map_err(|e| {
+        Error::Format(format!(
+            "`{name}`: not a readable .npy array: dtype '{}': {e}",
+            header.descr
+        ))
+    })?;
+    let shape = header.shape;
     let len = shape
         .iter()
         .try_fold(1usize, |acc, &d| acc.checked_mul(usize::try_from(d).ok()?))
@@ -95,9 +353,12 @@ pub(crate) fn open<'a, 'z, R: Read + Seek>(
         name,
         ty,
         shape,
-        order: header.order(),
+        order: if header.fortran_order {
+            Order::Fortran
+        } else {
+            Order::C
+        },
         len,
-        member_size,
         reader,
     })
 }
@@ -145,15 +406,33 @@ impl<R: Read> Array<'_, R> {
         !matches!(self.ty.endianness(), Endianness::Big)
     }
 
+    /// Errors unless the member ends here (it must not hold more than its shape says).
+    fn expect_end(&mut self) -> Result<()> {
+        let mut extra = [0u8; 1];
+        if read_full(&mut self.reader, &mut extra).map_err(|e| self.read_error(e))? > 0 {
+            return Err(Error::Format(format!(
+                "`{}`: the member holds more data than its shape {} says",
+                self.name,
+                fmt_shape(&self.shape)
+            )));
+        }
+        Ok(())
+    }
+
     /// Converts the data in chunks of `N`-byte items; `conv(index, bytes)` makes one value.
     fn convert<T, const N: usize>(
         mut self,
         mut conv: impl FnMut(usize, [u8; N]) -> Result<T>,
     ) -> Result<Vec<T>> {
         let len = self.len;
+        check_budget(
+            &format!("the array `{}` ({len} entries)", self.name),
+            (len as u64).saturating_mul(std::mem::size_of::<T>().max(N) as u64),
+        )?;
+        // Grows with the data actually read: a header declaring more than the member holds
+        // costs no more than what is there.
         let mut out = Vec::new();
-        let hint = len.min(usize::try_from(self.member_size / N as u64).unwrap_or(usize::MAX));
-        out.try_reserve_exact(hint).map_err(|_| {
+        out.try_reserve_exact(len.min(CHUNK)).map_err(|_| {
             Error::Format(format!(
                 "`{}`: {len} elements do not fit in memory",
                 self.name
@@ -179,14 +458,7 @@ impl<R: Read> Array<'_, R> {
                 done += 1;
             }
         }
-        let mut extra = [0u8; 1];
-        if read_full(&mut self.reader, &mut extra).map_err(|e| self.read_error(e))? > 0 {
-            return Err(Error::Format(format!(
-                "`{}`: the member holds more data than its shape {} says",
-                self.name,
-                fmt_shape(&self.shape)
-            )));
-        }
+        self.expect_end()?;
         Ok(out)
     }
 
@@ -248,43 +520,44 @@ impl<R: Read> Array<'_, R> {
 
     /// The data as strings (`str` / `U` or `bytes` / `S` dtypes, trailing NULs removed).
     pub(crate) fn strings(mut self) -> Result<Vec<String>> {
-        let size = usize::try_from(self.ty.size_field()).unwrap_or(usize::MAX);
         let (unit, utf32) = match self.ty.type_char() {
-            TypeChar::UnicodeStr => (4usize, true),
-            TypeChar::ByteStr => (1usize, false),
+            TypeChar::UnicodeStr => (4u64, true),
+            TypeChar::ByteStr => (1u64, false),
             _ => return Err(self.wrong_dtype("a string dtype")),
         };
-        let item = size
-            .checked_mul(unit)
-            .filter(|&b| (b as u64).saturating_mul(self.len as u64) <= self.member_size)
-            .ok_or_else(|| {
-                Error::Format(format!(
-                    "`{}`: the string data are larger than the archive member",
-                    self.name
-                ))
-            })?;
-        let mut bytes = vec![0u8; item * self.len];
-        let got = read_full(&mut self.reader, &mut bytes).map_err(|e| self.read_error(e))?;
-        if got < bytes.len() {
-            return Err(Error::Format(format!(
-                "`{}`: the data end early (truncated archive?)",
-                self.name
-            )));
-        }
-        let mut extra = [0u8; 1];
-        if read_full(&mut self.reader, &mut extra).map_err(|e| self.read_error(e))? > 0 {
-            return Err(Error::Format(format!(
-                "`{}`: the member holds more data than its shape {} says",
-                self.name,
-                fmt_shape(&self.shape)
-            )));
-        }
+        let item = self.ty.size_field().saturating_mul(unit);
+        check_budget(
+            &format!(
+                "the string array `{}` ({} entries of {item} bytes)",
+                self.name, self.len
+            ),
+            item.saturating_mul(self.len as u64),
+        )?;
+        let item = usize::try_from(item).map_err(|_| {
+            Error::Format(format!("`{}`: the string width is too large", self.name))
+        })?;
         let le = self.little_endian();
-        let mut out = Vec::with_capacity(self.len);
-        for (i, chunk) in bytes.chunks(item.max(1)).take(self.len).enumerate() {
+        let mut out = Vec::with_capacity(self.len.min(CHUNK));
+        let mut bytes = Vec::new();
+        let mut chunk = vec![0u8; CHUNK.min(item.max(1))];
+        for i in 0..self.len {
+            // One item, read in chunks: its buffer grows only with data that are present.
+            bytes.clear();
+            while bytes.len() < item {
+                let want = (item - bytes.len()).min(chunk.len());
+                let got = read_full(&mut self.reader, &mut chunk[..want])
+                    .map_err(|e| self.read_error(e))?;
+                bytes.extend_from_slice(&chunk[..got]);
+                if got < want {
+                    return Err(Error::Format(format!(
+                        "`{}`: the data end inside entry {i} (truncated archive?)",
+                        self.name
+                    )));
+                }
+            }
             let s = if utf32 {
                 let mut s = String::new();
-                for c in chunk.chunks_exact(4) {
+                for c in bytes.chunks_exact(4) {
                     let b = [c[0], c[1], c[2], c[3]];
                     let u = if le {
                         u32::from_le_bytes(b)
@@ -300,11 +573,12 @@ impl<R: Read> Array<'_, R> {
                 }
                 s
             } else {
-                String::from_utf8(chunk.to_vec())
+                String::from_utf8(bytes.clone())
                     .map_err(|_| Error::Format(format!("`{}`[{i}]: not valid UTF-8", self.name)))?
             };
             out.push(s.trim_end_matches('\0').to_owned());
         }
+        self.expect_end()?;
         Ok(out)
     }
 }
@@ -497,6 +771,117 @@ mod tests {
         );
         let mut z = archive(&npy("|S4", "()", b"csr\0"));
         assert_eq!(open(&mut z, "x").unwrap().strings().unwrap(), vec!["csr"]);
+    }
+
+    /// An .npy preamble (version `major`) with a raw header text, unpadded.
+    fn raw_npy(major: u8, header: &[u8], declared: Option<u32>) -> Vec<u8> {
+        let mut out = vec![0x93, b'N', b'U', b'M', b'P', b'Y', major, 0];
+        let len = declared.unwrap_or(header.len() as u32);
+        if major == 1 {
+            out.extend_from_slice(&(len as u16).to_le_bytes());
+        } else {
+            out.extend_from_slice(&len.to_le_bytes());
+        }
+        out.extend_from_slice(header);
+        out
+    }
+
+    /// The header dict must have exactly descr, fortran_order and shape, each once: a
+    /// duplicate or unknown key is named, never resolved by "last one wins".
+    #[test]
+    fn header_keys_are_exact() {
+        let ok =
+            parse_header(b"{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }").unwrap();
+        assert_eq!(
+            ok,
+            Header {
+                descr: "<f8".into(),
+                fortran_order: false,
+                shape: vec![2, 3]
+            }
+        );
+        assert_eq!(
+            parse_header(b"{\"descr\": \"|u1\", \"shape\": (), \"fortran_order\": True}  \n")
+                .unwrap()
+                .shape,
+            Vec::<u64>::new()
+        );
+        let dup = parse_header(
+            b"{'descr': '<f8', 'fortran_order': False, 'shape': (6,), 'shape': (1000,)}",
+        )
+        .unwrap_err();
+        assert_eq!(dup, "the key `shape` appears twice");
+        let unknown =
+            parse_header(b"{'descr': '<f8', 'fortran_order': False, 'shape': (6,), 'x': 1}")
+                .unwrap_err();
+        assert!(unknown.starts_with("unknown key `x`"), "{unknown}");
+        let missing = parse_header(b"{'descr': '<f8', 'shape': (6,)}").unwrap_err();
+        assert_eq!(missing, "the key `fortran_order` is missing");
+        let structured =
+            parse_header(b"{'descr': [('a', '<f8')], 'fortran_order': False, 'shape': (6,)}")
+                .unwrap_err();
+        assert!(structured.contains("structured dtype"), "{structured}");
+        let deep = format!(
+            "{{'descr': {}'<f8'{}, 'fortran_order': False, 'shape': (1,)}}",
+            "[".repeat(1000),
+            "]".repeat(1000)
+        );
+        assert_eq!(
+            parse_header(deep.as_bytes()).unwrap_err(),
+            "nested too deeply"
+        );
+        let huge = parse_header(
+            b"{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999,)}",
+        )
+        .unwrap_err();
+        assert!(huge.contains("too large"), "{huge}");
+    }
+
+    /// A header length above MAX_HEADER is refused from the 4-byte length field alone (the
+    /// archive holds 12 bytes, so nothing of the declared 4 GB could be read); an archive
+    /// member with a duplicated key is refused with the key named.
+    #[test]
+    fn header_length_is_capped() {
+        let mut z = archive(&raw_npy(2, b"", Some(u32::MAX)));
+        let e = open(&mut z, "x").err().unwrap().to_string();
+        assert!(
+            e.contains("the header declares 4294967295 bytes, more than the limit of 65536"),
+            "{e}"
+        );
+        let mut z = archive(&raw_npy(3, b"{'descr': '<f8'", Some(100)));
+        let e = open(&mut z, "x").err().unwrap().to_string();
+        assert!(
+            e.contains("the header is truncated (declared 100 bytes)"),
+            "{e}"
+        );
+        let h = b"{'descr': '<f8', 'descr': '<i8', 'fortran_order': False, 'shape': (0,)}";
+        let mut z = archive(&raw_npy(1, h, None));
+        let e = open(&mut z, "x").err().unwrap().to_string();
+        assert!(e.contains("the key `descr` appears twice"), "{e}");
+    }
+
+    /// A string array declaring 10 GB of entries (`<U1000000000` × 10, within no budget the
+    /// test sets) is refused before reading; one declaring more than it holds reads only what
+    /// is there and reports where the data end.
+    #[test]
+    fn string_arrays_are_bounded() {
+        let mut z = archive(&npy("<U1000000000", "(10,)", b"abcd"));
+        let e = open(&mut z, "x")
+            .unwrap()
+            .strings()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("needs about 37.3 GiB, more than the memory budget"),
+            "{e}"
+        );
+        let mut z = archive(&npy("|S100000", "(2,)", b"abcd"));
+        let e = open(&mut z, "x")
+            .unwrap()
+            .strings()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("the data end inside entry 0"), "{e}");
     }
 
     /// Data longer or shorter than the shape claims, and non-numeric headers, are errors.
