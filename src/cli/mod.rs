@@ -18,7 +18,7 @@ mod report;
 mod sample;
 mod solve;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use output::Failure;
 
@@ -79,6 +79,64 @@ pub struct Global {
     pub strict: bool,
 }
 
+/// Whether standard output was closed when the process started. The Rust runtime reopens a
+/// closed standard descriptor on `/dev/null` before `main` (so output would vanish with
+/// success); this probe runs earlier, from the ELF `.init_array` like any C constructor.
+#[cfg(target_os = "linux")]
+mod stdout_probe {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    pub static CLOSED: AtomicBool = AtomicBool::new(false);
+
+    extern "C" fn probe() {
+        // SAFETY: fcntl(1, F_GETFD) only queries the descriptor flags of descriptor 1 (an
+        // integer; -1 with EBADF when it is closed) and touches no memory of this process. It
+        // runs once, before main, while the process has a single thread.
+        if unsafe { libc::fcntl(1, libc::F_GETFD) } == -1 {
+            CLOSED.store(true, Ordering::SeqCst);
+        }
+    }
+
+    #[used]
+    #[link_section = ".init_array"]
+    static PROBE: extern "C" fn() = probe;
+}
+
+/// Lets every single-valued numeric option of every (sub)command take a value starting with
+/// `-` (`--tolerance -inf`, `--fail -0.1`, `--seed -1`): clap would otherwise read it as a flag
+/// and report a usage error, whereas the command's own range check gives the precise one-line
+/// error (exit 1). Options with several values per occurrence are left alone (a hyphen value
+/// there would swallow the next flag).
+fn negative_numbers_are_values(cmd: clap::Command) -> clap::Command {
+    use std::any::TypeId;
+    let numeric = [
+        TypeId::of::<f64>(),
+        TypeId::of::<f32>(),
+        TypeId::of::<i64>(),
+        TypeId::of::<i32>(),
+        TypeId::of::<isize>(),
+        TypeId::of::<u64>(),
+        TypeId::of::<u32>(),
+        TypeId::of::<u16>(),
+        TypeId::of::<u8>(),
+        TypeId::of::<usize>(),
+    ];
+    cmd.mut_args(|a| {
+        let t = a.get_value_parser().type_id();
+        let single = a.get_num_args().is_none_or(|r| r.max_values() <= 1);
+        if !a.is_positional()
+            && a.get_action().takes_values()
+            && single
+            && numeric.iter().any(|id| t == *id)
+        {
+            a.allow_hyphen_values(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(negative_numbers_are_values)
+}
+
 fn install_panic_hook() {
     std::panic::set_hook(Box::new(|info| {
         let payload = info.payload();
@@ -106,7 +164,14 @@ pub fn run() -> i32 {
         // Test hook: proves that the safety net turns a panic into one line and status 1.
         panic!("panic requested by APPRENTICE_TEST_PANIC");
     }
-    let cli = Cli::parse();
+    let matches = negative_numbers_are_values(Cli::command()).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    #[cfg(target_os = "linux")]
+    if stdout_probe::CLOSED.load(std::sync::atomic::Ordering::SeqCst) {
+        apprentice::io::atomic::standard_output_was_closed();
+    }
+    // A run stopped by SIGINT/SIGTERM/SIGHUP removes the temporary of a write in progress.
+    apprentice::io::atomic::remove_temporaries_on_signals();
     // An unparsable memory budget is refused at once rather than replaced by the default.
     if let Err(e) = apprentice::io::budget::try_memory_budget() {
         eprintln!("error: {}", output::one_line(&output::describe(&e)));
@@ -147,5 +212,6 @@ mod tests {
     fn command_line_definition_is_consistent() {
         use clap::CommandFactory;
         super::Cli::command().debug_assert();
+        super::negative_numbers_are_values(super::Cli::command()).debug_assert();
     }
 }

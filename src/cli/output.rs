@@ -243,5 +243,18 @@ pub fn write_result(
             Error::Format("this result is a JSON document: use a .json extension or -".into()),
         ));
     }
-    apprentice::io::write_output(path, write).map_err(|e| Failure::writing(path, e))
+    // Test hook: pause after the result is written but before the file is renamed into
+    // place, so that tests can interrupt a write in progress (tests/cli.rs).
+    let pause = std::env::var("APPRENTICE_TEST_WRITE_PAUSE_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok());
+    apprentice::io::write_output(path, |w| {
+        write(w)?;
+        if let Some(ms) = pause {
+            let _ = w.flush();
+            std::thread::sleep(Duration::from_millis(ms));
+        }
+        Ok(())
+    })
+    .map_err(|e| Failure::writing(path, e))
 }

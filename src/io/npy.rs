@@ -15,7 +15,9 @@
 //!   the shape declares (one more byte is read to detect a member holding more than its shape
 //!   says), whatever sizes the zip headers declare.
 
+use std::cell::Cell;
 use std::io::{self, Read, Seek, Write};
+use std::rc::Rc;
 
 use npyz::{DType, Endianness, Order, TypeChar, TypeStr, WriteOptions, WriterBuilder};
 use zip::write::SimpleFileOptions;
@@ -598,9 +600,43 @@ fn to_c_order(v: Vec<f64>, shape: &[u64], order: Order) -> Vec<f64> {
     out
 }
 
+/// The archive's sink: passes everything to `inner` until the writer failed, then discards
+/// (so that the zip writer's own clean-up on drop, which would try to finish the archive on a
+/// failed device and print its debug text on stderr, does nothing; the output is discarded
+/// anyway).
+struct Guard<W> {
+    inner: W,
+    dead: Rc<Cell<bool>>,
+}
+
+impl<W: Write> Write for Guard<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if self.dead.get() {
+            return Ok(buf.len());
+        }
+        self.inner.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        if self.dead.get() {
+            return Ok(());
+        }
+        self.inner.flush()
+    }
+}
+
+impl<W: Seek> Seek for Guard<W> {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        if self.dead.get() {
+            return Ok(0);
+        }
+        self.inner.seek(pos)
+    }
+}
+
 /// Writes `.npy` members into a zip archive, uncompressed (like `numpy.savez`).
 pub(crate) struct NpzWriter<W: Write + Seek> {
-    zip: ZipWriter<W>,
+    zip: ZipWriter<Guard<W>>,
+    dead: Rc<Cell<bool>>,
 }
 
 fn zip_error(name: &str, e: zip::result::ZipError) -> Error {
@@ -622,9 +658,22 @@ fn io_error(name: &str) -> impl Fn(io::Error) -> Error + '_ {
 
 impl<W: Write + Seek> NpzWriter<W> {
     pub(crate) fn new(w: W) -> Self {
+        let dead = Rc::new(Cell::new(false));
         NpzWriter {
-            zip: ZipWriter::new(w),
+            zip: ZipWriter::new(Guard {
+                inner: w,
+                dead: dead.clone(),
+            }),
+            dead,
         }
+    }
+
+    /// Marks the writer failed when `r` is an error (see [`Guard`]).
+    fn guard<T>(&self, r: Result<T>) -> Result<T> {
+        if r.is_err() {
+            self.dead.set(true);
+        }
+        r
     }
 
     /// Writes one array of `T` values (`dtype` e.g. `"<f8"`) with the given shape.
@@ -635,7 +684,8 @@ impl<W: Write + Seek> NpzWriter<W> {
         shape: &[u64],
         items: impl IntoIterator<Item = T>,
     ) -> Result<()> {
-        self.write_with(name, dtype, shape, |w| w.extend(items))
+        let r = self.write_with(name, dtype, shape, |w| w.extend(items));
+        self.guard(r)
     }
 
     /// Writes a 1-D or 0-d array of strings as numpy `str` (`<U`), sized to the longest.
@@ -647,12 +697,13 @@ impl<W: Write + Seek> NpzWriter<W> {
             .unwrap_or(0)
             .max(1);
         let dtype = format!("<U{width}");
-        self.write_with::<str>(name, &dtype, shape, |w| {
+        let r = self.write_with::<str>(name, &dtype, shape, |w| {
             for s in items {
                 w.push(s.as_str())?;
             }
             Ok(())
-        })
+        });
+        self.guard(r)
     }
 
     fn write_with<T: npyz::Serialize + ?Sized>(
@@ -660,7 +711,9 @@ impl<W: Write + Seek> NpzWriter<W> {
         name: &str,
         dtype: &str,
         shape: &[u64],
-        body: impl FnOnce(&mut npyz::NpyWriter<T, io::BufWriter<&mut ZipWriter<W>>>) -> io::Result<()>,
+        body: impl FnOnce(
+            &mut npyz::NpyWriter<T, io::BufWriter<&mut ZipWriter<Guard<W>>>>,
+        ) -> io::Result<()>,
     ) -> Result<()> {
         let ty: TypeStr = dtype
             .parse()
@@ -687,9 +740,14 @@ impl<W: Write + Seek> NpzWriter<W> {
 
     /// Finishes the archive (writes the central directory).
     pub(crate) fn finish(self) -> Result<W> {
-        self.zip
-            .finish()
-            .map_err(|e| zip_error("(central directory)", e))
+        let dead = self.dead.clone();
+        match self.zip.finish() {
+            Ok(g) => Ok(g.inner),
+            Err(e) => {
+                dead.set(true);
+                Err(zip_error("(central directory)", e))
+            }
+        }
     }
 }
 
