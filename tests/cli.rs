@@ -2124,3 +2124,596 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         &["--demos"],
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Hostile input, output targets and interrupted writes (issue 11, items 7–9: readers)
+
+/// Runs the binary under an address-space limit of `limit_kb` KiB (`ulimit -v`), so that an
+/// allocation of what a header merely declares would abort instead of succeeding lazily.
+fn run_capped(limit_kb: u64, args: &[&OsStr]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {limit_kb} && exec \"$0\" \"$@\""))
+        .arg(BIN)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("sh runs")
+}
+
+/// An .npy member with a hand-written header (version 1.0, padded like numpy's) and raw data.
+fn raw_npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
+    let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    out.extend_from_slice(h.as_bytes());
+    out.extend_from_slice(data);
+    out
+}
+
+/// Sets the uncompressed size of member `name` in the central directory of a zip archive to
+/// `size` (a lie; the local header keeps the true size, which the reader ignores).
+fn lie_about_size(zip: &mut [u8], name: &str, size: u32) {
+    let mut i = 0;
+    while i + 46 <= zip.len() {
+        if zip[i..i + 4] == [b'P', b'K', 1, 2] {
+            let n = u16::from_le_bytes([zip[i + 28], zip[i + 29]]) as usize;
+            if &zip[i + 46..i + 46 + n] == name.as_bytes() {
+                zip[i + 24..i + 28].copy_from_slice(&size.to_le_bytes());
+                return;
+            }
+        }
+        i += 1;
+    }
+    panic!("no central directory entry {name}");
+}
+
+/// Renames every occurrence of the member name `from` (local headers and central directory)
+/// to `to` of the same length: the zip writer refuses duplicate names, so a duplicate is made
+/// by renaming.
+fn rename_member(zip: &mut [u8], from: &str, to: &str) {
+    assert_eq!(from.len(), to.len());
+    let (f, t) = (from.as_bytes(), to.as_bytes());
+    let mut i = 0;
+    while i + f.len() <= zip.len() {
+        if &zip[i..i + f.len()] == f {
+            zip[i..i + f.len()].copy_from_slice(t);
+        }
+        i += 1;
+    }
+}
+
+/// Sizes declared by a file are checked against the model and the memory budget before the
+/// data are inflated or allocated. Each archive is a few KB; each run is capped at 2 GiB of
+/// address space, far below what the headers declare (6 GB of `data`, 4 GB of uint8 `indices`,
+/// a 4 GB `.npy` header, 11 GiB of state names, 28 TiB of transitions), so any allocation of a
+/// declared size would abort: every case must end in one clean line. Expected lengths are
+/// those of the FORMATS.md example (8 entries, 6 rows); sizes by hand: 3 × 10⁹ UTF-32
+/// characters × 4 bytes = 1.2·10¹⁰ B = 11.2 GiB; 2⁴⁰ entries × 28 B = 28 TiB.
+#[test]
+fn hostile_npz_declared_sizes_are_refused_before_allocating() {
+    let dir = scratch("hostile-npz");
+    let with = |name: &str, bytes: Vec<u8>| {
+        let mut m = example_members();
+        set(&mut m, name, bytes);
+        zip_bytes(&m, CompressionMethod::Deflated)
+    };
+    let data_bytes: Vec<u8> = EX_DATA.iter().flat_map(|x| x.to_le_bytes()).collect();
+    // A v2 header whose 4-byte length says 4 GB.
+    let mut v2 = b"\x93NUMPY\x02\x00".to_vec();
+    v2.extend_from_slice(&u32::MAX.to_le_bytes());
+    v2.extend_from_slice(b"{'descr': '<f8'");
+    // 64 MB of zeros after a correct 8-entry header, while the central directory says the
+    // member holds 200 bytes: reading stops one byte after the 8 entries.
+    let mut bomb_data = raw_npy("<f8", "(8,)", &data_bytes);
+    bomb_data.resize(bomb_data.len() + (64 << 20), 0);
+    let mut bomb = with("data", bomb_data);
+    lie_about_size(&mut bomb, "data.npy", 200);
+    let huge_ptr = npy(&[7], [0i64, 2, 3, 4, 5, 6, 1 << 40]);
+    let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
+        (
+            "data declares 750000000 entries",
+            with("data", raw_npy("<f8", "(750000000,)", &data_bytes)),
+            vec!["`data` has length 750000000, expected 8"],
+        ),
+        (
+            "uint8 indices declare 4e9 entries",
+            with("indices", raw_npy("|u1", "(4000000000,)", &[1, 2, 0, 1, 2, 2, 0, 2])),
+            vec!["`indices` has length 4000000000, expected 8"],
+        ),
+        (
+            "v2 header of 4 GB",
+            with("rewards", v2),
+            vec![
+                "`rewards`: not a readable .npy array",
+                "the header declares 4294967295 bytes, more than the limit of 65536",
+            ],
+        ),
+        (
+            "state names of 11 GiB",
+            with("state_names", raw_npy("<U1000000000", "(3,)", b"abcd")),
+            vec![
+                "the string array `state_names` (3 entries of 4000000000 bytes) needs about 11.2 GiB",
+                "APPRENTICE_MEMORY_BUDGET",
+            ],
+        ),
+        (
+            "deflate bomb with a lying size",
+            bomb,
+            vec!["`data`: the member holds more data than its shape (8,) says"],
+        ),
+        (
+            "indptr claims 2^40 entries",
+            with("indptr", huge_ptr),
+            vec!["the transitions (1099511627776 entries", "needs about 28.0 TiB"],
+        ),
+    ];
+    for (what, bytes, needles) in cases {
+        assert!(bytes.len() < 1 << 20, "{what}: the archive is small");
+        let p = write(&dir, "bad.npz", &bytes);
+        let o = run_capped(2 << 20, &[OsStr::new("solve"), p.as_os_str()]);
+        eprintln!("case: {what}");
+        let mut all = vec!["bad.npz: "];
+        all.extend(needles);
+        assert_one_line_error(&o, &all);
+    }
+    // The budget itself: a valid model over a budget of 1 KiB is refused naming the budget;
+    // an unparsable budget is an error, not the default.
+    let p = write(&dir, "ok.npz", stored(&example_members()));
+    let o = Command::new(BIN)
+        .args([OsStr::new("solve"), p.as_os_str()])
+        .env("APPRENTICE_MEMORY_BUDGET", "100")
+        .output()
+        .unwrap();
+    assert_one_line_error(&o, &["more than the memory budget of 100 bytes"]);
+    let o = Command::new(BIN)
+        .args([OsStr::new("solve"), p.as_os_str()])
+        .env("APPRENTICE_MEMORY_BUDGET", "lots")
+        .output()
+        .unwrap();
+    assert_one_line_error(&o, &["APPRENTICE_MEMORY_BUDGET", "cannot read \"lots\""]);
+}
+
+/// Ambiguous archives are refused naming the member or key: two members `rewards.npy` (the
+/// second would have won), and `.npy` headers with a duplicate or an unknown key.
+#[test]
+fn hostile_npz_duplicate_members_and_header_keys() {
+    let dir = scratch("hostile-dup");
+    let mut m = example_members();
+    m.push(("rewardz".into(), f64s(&[1000.0; 6])));
+    let mut dup = stored(&m);
+    rename_member(&mut dup, "rewardz.npy", "rewards.npy");
+    let p = write(&dir, "dup.npz", &dup);
+    assert_one_line_error(
+        &run([OsStr::new("solve"), p.as_os_str()]),
+        &["dup.npz: ", "two members named `rewards.npy`"],
+    );
+    let header_cases = [
+        (
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (), 'shape': (6,)}",
+            "the key `shape` appears twice",
+        ),
+        (
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (), 'units': 'm'}",
+            "unknown key `units`",
+        ),
+    ];
+    for (header, needle) in header_cases {
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        bytes.extend_from_slice(header.as_bytes());
+        bytes.extend_from_slice(&0.9f64.to_le_bytes());
+        let mut m = example_members();
+        set(&mut m, "discount", bytes);
+        let p = write(&dir, "key.npz", stored(&m));
+        assert_one_line_error(
+            &run([OsStr::new("solve"), p.as_os_str()]),
+            &["key.npz: ", "`discount`: not a readable .npy array", needle],
+        );
+    }
+}
+
+/// Demonstrations: a duplicate key is refused naming it, and a 65 MiB line (above the
+/// documented 64 MiB limit) is refused naming the line, under a 2 GiB address-space cap.
+#[test]
+fn hostile_demos_duplicate_key_and_long_line() {
+    let dir = scratch("hostile-demos");
+    let m = write(&dir, "m.json", TWO_STATE);
+    let d = write(
+        &dir,
+        "dup.demos",
+        "{\"states\": [0, 1], \"actions\": [1], \"actions\": [0]}\n",
+    );
+    let o = run([
+        OsStr::new("irl"),
+        OsStr::new("projection"),
+        OsStr::new("--mdp"),
+        m.as_os_str(),
+        OsStr::new("--demos"),
+        d.as_os_str(),
+    ]);
+    assert_one_line_error(&o, &["line 1: duplicate key `actions`"]);
+    let mut long = b"{\"states\": [0], \"actions\": [1]}\n{\"states\": [".to_vec();
+    while long.len() < 65 << 20 {
+        long.extend_from_slice(b"0, ");
+    }
+    long.extend_from_slice(b"0], \"actions\": []}\n");
+    let d = write(&dir, "long.demos", &long);
+    let o = run_capped(
+        2 << 20,
+        &[
+            OsStr::new("irl"),
+            OsStr::new("projection"),
+            OsStr::new("--mdp"),
+            m.as_os_str(),
+            OsStr::new("--demos"),
+            d.as_os_str(),
+        ],
+    );
+    assert_one_line_error(&o, &["line 2: the line is longer than 64 MiB"]);
+}
+
+/// A model with per-transition rewards r(s, a, s'): the rewards are the expectations
+/// computed by hand, r(0,0) = 0.5·2 + 0.5·4 = 3, r(0,1) = 10, r(1,0) = 1,
+/// r(1,1) = 0.25·(−4) + 0.75·8 = 5 (row 3 is given out of order; the stored order is by next
+/// state). JSON → .npz → JSON keeps the transition rewards exactly, and `solve` gives the
+/// values of the same model written with those r(s, a) (to 1e-9, the solver's tolerance
+/// scale). A next state listed twice in a row is refused.
+#[test]
+fn transition_rewards_round_trip_json_and_npz() {
+    let dir = scratch("transition-rewards");
+    let text = r#"{"format": "apprentice.mdp/1", "states": 2, "actions": 2, "discount": 0.9,
+      "transitions": [[[0, 0.5], [1, 0.5]], [[1, 1]], [[1, 1]], [[1, 0.75], [0, 0.25]]],
+      "transition_rewards": [[2, 4], [10], [1], [8, -4]]}"#;
+    let p = write(&dir, "tr.json", text);
+    let f = io::read_mdp(&p).unwrap();
+    assert_eq!(f.mdp.rewards(), &[3.0, 10.0, 1.0, 5.0]);
+    assert_eq!(
+        f.transition_rewards.as_deref(),
+        Some(&[2.0, 4.0, 10.0, 1.0, -4.0, 8.0][..])
+    );
+    let npz = dir.join("tr.npz");
+    io::write_mdp(&npz, &f).unwrap();
+    let g = io::read_mdp(&npz).unwrap();
+    assert_eq!(g.transition_rewards, f.transition_rewards);
+    assert_eq!(g.mdp.rewards(), f.mdp.rewards());
+    let back = dir.join("back.json");
+    io::write_mdp(&back, &g).unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&back).unwrap()).unwrap();
+    assert_eq!(
+        doc["transition_rewards"],
+        serde_json::json!([[2.0, 4.0], [10.0], [1.0], [-4.0, 8.0]])
+    );
+    assert!(doc.get("rewards").is_none());
+    assert_eq!(
+        io::read_mdp(&back).unwrap().transition_rewards,
+        f.transition_rewards
+    );
+
+    let plain = write(
+        &dir,
+        "plain.json",
+        r#"{"format": "apprentice.mdp/1", "states": 2, "actions": 2, "discount": 0.9,
+      "transitions": [[[0, 0.5], [1, 0.5]], [[1, 1]], [[1, 1]], [[0, 0.25], [1, 0.75]]],
+      "rewards": [3, 10, 1, 5]}"#,
+    );
+    let a = run([OsStr::new("solve"), npz.as_os_str()]);
+    let b = run([OsStr::new("solve"), plain.as_os_str()]);
+    assert_ok(&a);
+    assert_ok(&b);
+    for (x, y) in floats(&json(&a)["values"])
+        .iter()
+        .zip(floats(&json(&b)["values"]))
+    {
+        assert!((x - y).abs() <= 1e-9, "{x} vs {y}");
+    }
+
+    let dup = text.replace("[[1, 0.75], [0, 0.25]]", "[[1, 0.75], [1, 0.25]]");
+    let p = write(&dir, "dup.json", dup);
+    assert_one_line_error(
+        &run([OsStr::new("solve"), p.as_os_str()]),
+        &["row 3 (state 1, action 1) lists next state 1 twice"],
+    );
+    let short = text.replace("[8, -4]", "[8]");
+    let p = write(&dir, "short.json", short);
+    assert_one_line_error(
+        &run([OsStr::new("solve"), p.as_os_str()]),
+        &["`transition_rewards`[3] has 1 rewards, `transitions`[3] has 2 entries"],
+    );
+}
+
+/// Writing to a closed standard output, or to a pipe whose reader has gone, is exit 1 with
+/// one line (the output was lost); before, the first exited 0.
+#[test]
+fn output_to_closed_stdout_or_pipe_fails() {
+    let dir = scratch("closed-stdout");
+    let m = write(&dir, "m.json", TWO_STATE);
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("exec \"$0\" solve \"$1\" --out - >&-")
+        .arg(BIN)
+        .arg(&m)
+        .output()
+        .unwrap();
+    assert_one_line_error(&o, &["cannot write to standard output", "closed"]);
+    // A model large enough that its solution (~1 MB) cannot fit in a pipe buffer.
+    let big = dir.join("big.json");
+    assert_ok(&run([
+        OsStr::new("env"),
+        OsStr::new("garnet"),
+        OsStr::new("--states"),
+        OsStr::new("40000"),
+        OsStr::new("--actions"),
+        OsStr::new("2"),
+        OsStr::new("--branching"),
+        OsStr::new("2"),
+        OsStr::new("--out"),
+        big.as_os_str(),
+    ]));
+    let mut child = Command::new(BIN)
+        .args([
+            OsStr::new("solve"),
+            big.as_os_str(),
+            OsStr::new("--out"),
+            OsStr::new("-"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_one_line_error(&o, &["cannot write to standard output", "Broken pipe"]);
+}
+
+/// `--out` writes through what the path is: a character device made with mknod (the same
+/// device as /dev/null) stays a device; a FIFO is written in place (a reader receives the
+/// document); /dev/stdout is the standard output; a symlink stays a symlink and its target is
+/// replaced. Before, each of these was replaced by a regular file.
+#[cfg(unix)]
+#[test]
+fn output_through_device_fifo_stdout_and_symlink() {
+    use std::os::unix::fs::{FileTypeExt, MetadataExt};
+    let dir = scratch("out-targets");
+    let m = write(&dir, "m.json", TWO_STATE);
+    let dev = dir.join("null");
+    let made = Command::new("mknod")
+        .arg(&dev)
+        .args(["c", "1", "3"])
+        .status()
+        .unwrap();
+    assert!(made.success(), "mknod needs root");
+    assert_ok(&run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("-o"),
+        dev.as_os_str(),
+    ]));
+    let meta = std::fs::symlink_metadata(&dev).unwrap();
+    assert!(meta.file_type().is_char_device());
+    // Linux encodes device (1, 3) as (1 << 8) | 3.
+    assert_eq!(meta.rdev(), (1 << 8) | 3);
+
+    let fifo = dir.join("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    assert_ok(&run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("-o"),
+        fifo.as_os_str(),
+    ]));
+    let got: serde_json::Value = serde_json::from_slice(&reader.join().unwrap()).unwrap();
+    assert_eq!(got["format"], "apprentice.solution/1");
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("-o"),
+        OsStr::new("/dev/stdout"),
+    ]);
+    assert_ok(&o);
+    // V* = (9, 10) by the Bellman equation of TWO_STATE.
+    let v = floats(&json(&o)["values"]);
+    assert!(
+        (v[0] - 9.0).abs() < 1e-6 && (v[1] - 10.0).abs() < 1e-6,
+        "{v:?}"
+    );
+
+    let real = write(&dir, "real.json", "old");
+    std::os::unix::fs::symlink("real.json", dir.join("link.json")).unwrap();
+    let link = dir.join("link.json");
+    assert_ok(&run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("-o"),
+        link.as_os_str(),
+    ]));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&real).unwrap()).unwrap();
+    assert_eq!(doc["format"], "apprentice.solution/1");
+}
+
+/// A write interrupted by SIGTERM or SIGINT leaves neither the target nor a temporary; one
+/// killed by SIGKILL leaves its temporary, which the next write to the same target removes
+/// (its process is gone). The test hook APPRENTICE_TEST_WRITE_PAUSE_MS holds the write open
+/// after the document is in the temporary and before the rename.
+#[cfg(unix)]
+#[test]
+fn interrupted_write_leaves_no_temporary() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = scratch("interrupted");
+    let m = write(&dir, "m.json", TWO_STATE);
+    let out = dir.join("out.json");
+    let temporaries = || -> Vec<String> {
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".tmp"))
+            .collect()
+    };
+    for (signal, number) in [("TERM", 15), ("INT", 2), ("KILL", 9)] {
+        let mut child = Command::new(BIN)
+            .args([
+                OsStr::new("solve"),
+                m.as_os_str(),
+                OsStr::new("-o"),
+                out.as_os_str(),
+            ])
+            .env("APPRENTICE_TEST_WRITE_PAUSE_MS", "20000")
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut waited = 0;
+        while temporaries().is_empty() {
+            assert!(waited < 20_000, "no temporary appeared");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            waited += 5;
+        }
+        let pid = child.id().to_string();
+        assert!(Command::new("kill")
+            .args([&format!("-{signal}"), pid.as_str()])
+            .status()
+            .unwrap()
+            .success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.signal(), Some(number), "{signal}");
+        assert!(!out.exists(), "{signal}");
+        if signal == "KILL" {
+            assert_eq!(temporaries().len(), 1, "SIGKILL cannot be handled");
+        } else {
+            assert!(temporaries().is_empty(), "{signal}: {:?}", temporaries());
+        }
+    }
+    assert_ok(&run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("-o"),
+        out.as_os_str(),
+    ]));
+    assert!(out.exists());
+    assert!(temporaries().is_empty(), "{:?}", temporaries());
+}
+
+/// Negative values of numeric options are values, not flags: each reaches the option's own
+/// range check and exits 1 with one line (before, clap exited 2 reading `-inf` as a flag).
+#[test]
+fn negative_numeric_values_get_range_errors() {
+    let dir = scratch("negative-values");
+    let m = write(&dir, "m.json", TWO_STATE);
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("--tolerance"),
+        OsStr::new("-inf"),
+    ]);
+    assert_one_line_error(
+        &o,
+        &["--tolerance must be a positive finite number, got -inf"],
+    );
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("--tolerance"),
+        OsStr::new("-0.1"),
+    ]);
+    assert_one_line_error(&o, &["got -0.1"]);
+    let out = dir.join("w.json");
+    let o = run([
+        OsStr::new("env"),
+        OsStr::new("macro-gridworld"),
+        OsStr::new("--fail"),
+        OsStr::new("-0.1"),
+        OsStr::new("--out"),
+        out.as_os_str(),
+    ]);
+    assert_one_line_error(&o, &["`fail`", "[0, 1]", "-0.1"]);
+    // A missing value is still a usage error.
+    let o = run([
+        OsStr::new("solve"),
+        m.as_os_str(),
+        OsStr::new("--tolerance"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// Numbers in error messages are compact: a row whose probabilities sum to the smallest
+/// subnormal 5e-324 is reported as `5e-324` (the full decimal is 751 characters), so the
+/// line stays short.
+#[test]
+fn subnormal_numbers_in_errors_are_compact() {
+    let dir = scratch("subnormal");
+    let text = TWO_STATE.replace(
+        "[[0, 1]], [[1, 1]], [[1, 1]]",
+        "[[0, 5e-324]], [[1, 1]], [[1, 1]]",
+    );
+    let p = write(&dir, "m.json", text);
+    let o = run([OsStr::new("solve"), p.as_os_str()]);
+    assert_one_line_error(
+        &o,
+        &["row 0 (state 0, action 0): probabilities sum to 5e-324, not 1"],
+    );
+    assert!(stderr(&o).len() < 200, "{}", stderr(&o));
+}
+
+/// A full device (/dev/full, through a symlink with the right extension) gives one clean
+/// line naming the output, for JSON and .npz alike (before, the .npz case had the zip crate's
+/// debug text glued to it).
+#[cfg(unix)]
+#[test]
+fn full_disk_error_is_one_clean_line() {
+    let dir = scratch("full-disk");
+    let m = write(&dir, "m.json", TWO_STATE);
+    for name in ["full.json", "full.npz"] {
+        let link = dir.join(name);
+        std::os::unix::fs::symlink("/dev/full", &link).unwrap();
+        let args: Vec<&OsStr> = if name.ends_with("npz") {
+            vec![
+                OsStr::new("env"),
+                OsStr::new("garnet"),
+                OsStr::new("--states"),
+                OsStr::new("5"),
+                OsStr::new("--actions"),
+                OsStr::new("2"),
+                OsStr::new("--branching"),
+                OsStr::new("2"),
+                OsStr::new("--out"),
+                link.as_os_str(),
+            ]
+        } else {
+            vec![
+                OsStr::new("solve"),
+                m.as_os_str(),
+                OsStr::new("--out"),
+                link.as_os_str(),
+            ]
+        };
+        let o = run(args);
+        assert_one_line_error(
+            &o,
+            &[
+                &format!("cannot write {}", link.display()),
+                "No space left on device",
+            ],
+        );
+        assert!(!stderr(&o).contains("ZipWriter"), "{}", stderr(&o));
+    }
+}

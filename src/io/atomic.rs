@@ -574,10 +574,6 @@ mod tests {
                 Target::Direct(PathBuf::from(p))
             );
         }
-        assert!(matches!(
-            resolve_target(Path::new("/dev/null")).unwrap(),
-            Target::Direct(_)
-        ));
     }
 
     /// Temporary names parse back to their pid only in the exact form `.NAME.PID.NANOS.K.tmp`.

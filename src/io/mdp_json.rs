@@ -339,7 +339,7 @@ impl RawMdp {
             }
             (None, None, None) => {
                 return Err(Error::Format(
-                    "missing field `rewards` (or `state_rewards`, or `transition_rewards`)".into(),
+                    "missing field `rewards` (or `state_rewards`), or `transition_rewards`".into(),
                 ))
             }
             _ => {

@@ -409,7 +409,7 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<MdpFile> {
         }
         [false, false, false] => {
             return Err(Error::Format(
-                "missing array `rewards` (or `state_rewards`, or `transition_rewards`)".into(),
+                "missing array `rewards` (or `state_rewards`), or `transition_rewards`".into(),
             ))
         }
         _ => {
