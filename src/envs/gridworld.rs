@@ -152,7 +152,10 @@ pub(crate) fn check_probability(name: &'static str, value: f64) -> Result<()> {
     if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
         return Err(Error::setting(
             name,
-            format!("must be a probability in [0, 1], got {value}"),
+            format!(
+                "must be a probability in [0, 1], got {}",
+                crate::error::Num(value)
+            ),
         ));
     }
     Ok(())

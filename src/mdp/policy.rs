@@ -106,14 +106,17 @@ impl Policy {
                     if let Some(a) = ps.iter().position(|x| !x.is_finite() || *x < 0.0) {
                         return Err(PolicyError::BadDistribution {
                             state: s,
-                            reason: format!("give action {a} probability {}", ps[a]),
+                            reason: format!(
+                                "give action {a} probability {}",
+                                crate::error::Num(ps[a])
+                            ),
                         });
                     }
                     let sum: f64 = ps.iter().sum();
                     if (sum - 1.0).abs() > POLICY_SUM_TOLERANCE {
                         return Err(PolicyError::BadDistribution {
                             state: s,
-                            reason: format!("sum to {sum}, not 1"),
+                            reason: format!("sum to {}, not 1", crate::error::Num(sum)),
                         });
                     }
                 }

@@ -121,7 +121,10 @@ pub(crate) fn check_tolerance(name: &'static str, tol: f64) -> crate::Result<()>
     if !(tol.is_finite() && tol > 0.0) {
         return Err(crate::Error::setting(
             name,
-            format!("must be a positive finite number, got {tol}"),
+            format!(
+                "must be a positive finite number, got {}",
+                crate::error::Num(tol)
+            ),
         ));
     }
     Ok(())

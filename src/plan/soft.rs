@@ -52,7 +52,10 @@ pub fn check_temperature(alpha: f64) -> Result<()> {
     if !(alpha.is_finite() && alpha > 0.0) {
         return Err(Error::setting(
             "temperature",
-            format!("must be a positive finite number, got {alpha}"),
+            format!(
+                "must be a positive finite number, got {}",
+                crate::error::Num(alpha)
+            ),
         ));
     }
     Ok(())
