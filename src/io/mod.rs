@@ -13,7 +13,11 @@
 //! - Unknown fields are **rejected**, in JSON documents and in `.npz` archives: a field this
 //!   version does not know could change the meaning of the model, and silently ignoring it
 //!   would give wrong answers. Optional fields may be `null` in JSON, meaning absent.
-//! - Every file written with a path (not `-`) is written atomically ([`atomic`]).
+//! - Ambiguous input is refused: a duplicate JSON field, `.npz` member or `.npy` header key.
+//! - Sizes declared by a file are checked against the model and the shared memory budget
+//!   ([`budget`]) before anything of that size is allocated or inflated.
+//! - A regular file written with a path (not `-`) is replaced atomically; symbolic links are
+//!   written through, devices and FIFOs directly ([`atomic`]).
 //!
 //! ```
 //! use apprentice::io::{mdp_json, MdpFile};
