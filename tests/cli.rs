@@ -2214,6 +2214,12 @@ fn hostile_npz_declared_sizes_are_refused_before_allocating() {
     let mut bomb = with("data", bomb_data);
     lie_about_size(&mut bomb, "data.npy", 200);
     let huge_ptr = npy(&[7], [0i64, 2, 3, 4, 5, 6, 1 << 40]);
+    // The end-of-central-directory record claims 65000 members (the zip reader would reserve
+    // room for all of them before reading the first).
+    let mut many = stored(&example_members());
+    let eocd = many.len() - 22;
+    assert_eq!(many[eocd..eocd + 4], [b'P', b'K', 5, 6]);
+    many[eocd + 8..eocd + 12].copy_from_slice(&[0xe8, 0xfd, 0xe8, 0xfd]);
     let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
         (
             "data declares 750000000 entries",
@@ -2245,6 +2251,11 @@ fn hostile_npz_declared_sizes_are_refused_before_allocating() {
             "deflate bomb with a lying size",
             bomb,
             vec!["`data`: the member holds more data than its shape (8,) says"],
+        ),
+        (
+            "65000 members declared",
+            many,
+            vec!["the archive declares 65000 members; an MDP archive has at most 64"],
         ),
         (
             "indptr claims 2^40 entries",

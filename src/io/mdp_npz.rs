@@ -198,6 +198,8 @@ fn open_archive<R: Read + Seek>(reader: R) -> Result<(ZipArchive<R>, Vec<String>
     let unreadable = |e: &dyn std::fmt::Display| {
         Error::Format(format!("not a readable .npz (zip) archive: {e}"))
     };
+    let mut reader = reader;
+    check_member_count(&mut reader).map_err(|e| unreadable(&e))?;
     let zip = ZipArchive::new(reader).map_err(|e| unreadable(&e))?;
     let names: Vec<String> = zip.file_names().map(str::to_owned).collect();
     let start = zip.central_directory_start();
@@ -217,6 +219,57 @@ fn open_archive<R: Read + Seek>(reader: R) -> Result<(ZipArchive<R>, Vec<String>
     reader.rewind().map_err(|e| unreadable(&e))?;
     let zip = ZipArchive::new(reader).map_err(|e| unreadable(&e))?;
     Ok((zip, names))
+}
+
+/// The most members an MDP archive can have (one per known array) plus slack.
+const MAX_MEMBERS: u64 = 64;
+
+/// Refuses an archive whose end-of-central-directory record (or its zip64 form) declares more
+/// than [`MAX_MEMBERS`] members, before the zip reader reserves memory for that many entries
+/// (it would reserve up to a few hundred bytes per declared entry). Every record candidate in
+/// the archive's last 64 KiB is checked, as the zip reader may try each of them.
+fn check_member_count<R: Read + Seek>(r: &mut R) -> std::result::Result<(), String> {
+    use std::io::SeekFrom;
+    let len = r.seek(SeekFrom::End(0)).map_err(|e| e.to_string())?;
+    let tail_len = len.min(65_535 + 22);
+    r.seek(SeekFrom::Start(len - tail_len))
+        .map_err(|e| e.to_string())?;
+    let mut tail = vec![0u8; tail_len as usize];
+    r.read_exact(&mut tail).map_err(|e| e.to_string())?;
+    let base = len - tail_len;
+    let too_many = |n: u64| {
+        format!("the archive declares {n} members; an MDP archive has at most {MAX_MEMBERS}")
+    };
+    for i in (0..tail.len().saturating_sub(21)).rev() {
+        if tail[i..i + 4] != [b'P', b'K', 5, 6] {
+            continue;
+        }
+        let entries = u64::from(u16::from_le_bytes([tail[i + 10], tail[i + 11]]));
+        if entries != 0xFFFF && entries > MAX_MEMBERS {
+            return Err(too_many(entries));
+        }
+        // A zip64 locator just before the record points at the zip64 record.
+        if i >= 20 && tail[i - 20..i - 16] == [b'P', b'K', 6, 7] {
+            let mut off = [0u8; 8];
+            off.copy_from_slice(&tail[i - 16..i - 8]);
+            let at = u64::from_le_bytes(off);
+            let mut rec = [0u8; 40];
+            if at.checked_add(40).is_some_and(|end| end <= base + i as u64)
+                && r.seek(SeekFrom::Start(at)).is_ok()
+                && r.read_exact(&mut rec).is_ok()
+                && rec[..4] == [b'P', b'K', 6, 6]
+            {
+                let mut n = [0u8; 8];
+                n.copy_from_slice(&rec[32..40]);
+                let entries = u64::from_le_bytes(n);
+                if entries > MAX_MEMBERS {
+                    return Err(too_many(entries));
+                }
+            }
+        }
+    }
+    r.seek(SeekFrom::Start(0)).map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Walks the central directory from `start` and returns the raw member names (lossy UTF-8),
