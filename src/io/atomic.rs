@@ -186,13 +186,9 @@ pub fn remove_stale_temporaries(path: &Path) -> usize {
         let Some(entry) = file_name.to_str() else {
             continue;
         };
-        match temporary_pid(entry, name) {
-            Some(pid) if pid != me && process_is_gone(pid) => {
-                if e.file_type().is_ok_and(|t| t.is_file()) && fs::remove_file(e.path()).is_ok() {
-                    removed += 1;
-                }
-            }
-            _ => {}
+        let stale = temporary_pid(entry, name).is_some_and(|pid| pid != me && process_is_gone(pid));
+        if stale && e.file_type().is_ok_and(|t| t.is_file()) && fs::remove_file(e.path()).is_ok() {
+            removed += 1;
         }
     }
     removed
