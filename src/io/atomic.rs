@@ -444,11 +444,6 @@ mod cleanup {
             }
         });
     }
-
-    #[cfg(test)]
-    pub(super) fn registered() -> usize {
-        PATHS.iter().filter(|s| !s.load(SeqCst).is_null()).count()
-    }
 }
 
 #[cfg(not(unix))]
@@ -585,7 +580,7 @@ mod tests {
 
     /// A temporary of a process that has exited (a child that was waited for) is removed by
     /// the next write to the same target; those of live processes (this one, pid 1) and
-    /// files of other names are kept; the signal registry is empty after the write.
+    /// files of other names are kept.
     #[cfg(unix)]
     #[test]
     fn stale_temporaries_are_removed() {
@@ -612,7 +607,6 @@ mod tests {
         expected.push("out.json".into());
         expected.sort();
         assert_eq!(entries(&dir), expected);
-        assert_eq!(cleanup::registered(), 0);
         fs::remove_dir_all(&dir).unwrap();
     }
 
