@@ -161,9 +161,9 @@ pub enum Error {
         expected: usize,
         found: usize,
     },
-    /// A request whose estimated memory exceeds the budget (see [`crate::io::budget`]).
+    /// A request whose estimated memory exceeds the budget (see [`crate::budget`]).
     #[error("{0}")]
-    Budget(#[from] crate::io::budget::BudgetError),
+    Budget(#[from] crate::budget::BudgetError),
     #[error("{context}: {source}")]
     Io {
         context: String,

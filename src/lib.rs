@@ -24,6 +24,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+pub mod budget;
 pub mod demos;
 pub mod envs;
 pub mod error;

@@ -2367,7 +2367,8 @@ fn mlirl_names_objectives_apart_warns_at_limits_and_bounds_memory() {
             .output()
             .unwrap()
     };
-    assert_one_line_error(&budget("1K"), &["1024 bytes"]);
+    // 1K = 1024 bytes, printed in the shared compact form (one decimal of the largest binary unit).
+    assert_one_line_error(&budget("1K"), &["1.0 KiB"]);
     assert_one_line_error(&budget("lots"), &["APPRENTICE_MEMORY_BUDGET", "lots"]);
     assert_ok(&budget("1G"));
 }

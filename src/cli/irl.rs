@@ -137,74 +137,7 @@ fn per_state(mdp: &Mdp, p: &Policy) -> Vec<Vec<f64>> {
         .collect()
 }
 
-// TODO(lead): merge with io::budget (`apprentice::io::memory_budget` / `check_budget`).
-const DEFAULT_MEMORY_BUDGET: u64 = 4 << 30;
-
-/// `APPRENTICE_MEMORY_BUDGET` (bytes, optional suffix K, M or G in powers of 1024), default
-/// 4 GiB; an unreadable value is an error naming it.
-fn budget_setting() -> apprentice::Result<u64> {
-    let Ok(text) = std::env::var("APPRENTICE_MEMORY_BUDGET") else {
-        return Ok(DEFAULT_MEMORY_BUDGET);
-    };
-    let t = text.trim();
-    let (digits, unit) = match t.char_indices().last() {
-        Some((i, c)) if c.is_ascii_alphabetic() => {
-            let unit = match c.to_ascii_uppercase() {
-                'K' => 1u64 << 10,
-                'M' => 1 << 20,
-                'G' => 1 << 30,
-                _ => 0,
-            };
-            (&t[..i], unit)
-        }
-        _ => (t, 1),
-    };
-    digits
-        .parse::<u64>()
-        .ok()
-        .filter(|_| unit > 0)
-        .and_then(|n| n.checked_mul(unit))
-        .ok_or_else(|| {
-            Error::Unsupported(format!(
-                "APPRENTICE_MEMORY_BUDGET is {text:?}: expected a number of bytes with an optional suffix K, M or G"
-            ))
-        })
-}
-
-/// The memory budget in bytes (see [`budget_setting`]; the default when unreadable).
-#[allow(dead_code)] // the signature the shared io::budget will have
-pub(super) fn memory_budget() -> u64 {
-    budget_setting().unwrap_or(DEFAULT_MEMORY_BUDGET)
-}
-
-/// Refuses a request whose estimated memory `bytes` exceeds the budget, with a message naming
-/// `what`, the estimate, the budget and how to raise it.
-pub(super) fn check_budget(what: &str, bytes: u64) -> apprentice::Result<()> {
-    let budget = budget_setting()?;
-    if bytes > budget {
-        return Err(Error::Unsupported(format!(
-            "{what} needs about {} of memory, more than the budget of {} (raise it with APPRENTICE_MEMORY_BUDGET, in bytes with an optional suffix K, M or G)",
-            human_bytes(bytes),
-            human_bytes(budget)
-        )));
-    }
-    Ok(())
-}
-
-/// `1536` → `1.5 KiB`.
-pub(super) fn human_bytes(bytes: u64) -> String {
-    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    if bytes < 1024 {
-        return format!("{bytes} bytes");
-    }
-    let mut x = bytes as f64 / 1024.0;
-    let mut unit = 0;
-    while x >= 1024.0 && unit + 1 < UNITS.len() {
-        x /= 1024.0;
-        unit += 1;
-    }
-    format!("{x:.1} {}", UNITS[unit])
-}
+pub(super) use apprentice::budget::{check_budget, fmt_bytes as human_bytes};
 
 /// Estimated memory of one round of projection, max-margin or MWAL: the round's policy (one
 /// index per state), its normalised occupancy (one number per row, kept by projection and
@@ -287,8 +220,8 @@ impl TrueReward {
 
 /// `EVD/(V* − V^uniform)` (both as returns `ρᵀV`): 0 for an optimal policy, 1 for one no better
 /// than uniform; `None` when the uniform policy is optimal (to 1e-9 relative), where it is
-/// undefined.
-// TODO(lead): use measure::… (the normalised EVD the mce helper adds to apprentice::measure).
+/// undefined. The same ratio as `apprentice::measure::normalised_evd`, from the returns this
+/// command has already computed on the model as learned (its horizon included).
 fn normalised_evd(evd: f64, optimal: f64, uniform: f64) -> Option<f64> {
     let den = optimal - uniform;
     (den > 1e-9 * optimal.abs().max(uniform.abs())).then(|| evd / den)

@@ -173,7 +173,7 @@ pub fn run() -> i32 {
     // A run stopped by SIGINT/SIGTERM/SIGHUP removes the temporary of a write in progress.
     apprentice::io::atomic::remove_temporaries_on_signals();
     // An unparsable memory budget is refused at once rather than replaced by the default.
-    if let Err(e) = apprentice::io::budget::try_memory_budget() {
+    if let Err(e) = apprentice::budget::try_memory_budget() {
         eprintln!("error: {}", output::one_line(&output::describe(&e)));
         return 1;
     }

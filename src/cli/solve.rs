@@ -213,7 +213,7 @@ impl SolveRequest {
 /// file: horizon × rows × 8 bytes, plus their per-state lists) exceed the memory budget, before
 /// any work is done. The solvers check their own arrays (values, actions) themselves.
 fn check_tables_budget(mdp: &Mdp, horizon: usize) -> apprentice::Result<()> {
-    apprentice::plan::check_budget(
+    apprentice::budget::check_budget(
         &format!(
             "a solution with per-step policy tables for horizon {horizon} × {} state-action pairs",
             mdp.n_rows()

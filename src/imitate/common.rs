@@ -38,78 +38,7 @@ impl Data {
     }
 }
 
-// TODO(lead): merge with io::budget (the readers helper's `memory_budget` / `check_budget`,
-// same signatures and rule); these copies exist only until that lands.
-
-/// The default memory budget: 4 GiB.
-pub const DEFAULT_MEMORY_BUDGET: u64 = 4 << 30;
-
-fn parse_budget(text: &str) -> Option<u64> {
-    let t = text.trim();
-    let (digits, shift) = match t.chars().last()?.to_ascii_uppercase() {
-        'K' => (&t[..t.len() - 1], 10),
-        'M' => (&t[..t.len() - 1], 20),
-        'G' => (&t[..t.len() - 1], 30),
-        _ => (t, 0),
-    };
-    digits
-        .trim()
-        .parse::<u64>()
-        .ok()?
-        .checked_mul(1u64 << shift)
-}
-
-/// The memory budget of one request in bytes: the environment variable
-/// `APPRENTICE_MEMORY_BUDGET` (bytes, with an optional suffix `K`, `M` or `G` for binary
-/// multiples), else [`DEFAULT_MEMORY_BUDGET`] (also when the variable cannot be read as such a
-/// number; [`check_budget`] then says so).
-pub fn memory_budget() -> u64 {
-    std::env::var("APPRENTICE_MEMORY_BUDGET")
-        .ok()
-        .and_then(|v| parse_budget(&v))
-        .unwrap_or(DEFAULT_MEMORY_BUDGET)
-}
-
-fn human(bytes: u64) -> String {
-    let b = bytes as f64;
-    if b >= (1u64 << 30) as f64 {
-        format!("{:.1} GiB", b / (1u64 << 30) as f64)
-    } else if b >= (1u64 << 20) as f64 {
-        format!("{:.1} MiB", b / (1u64 << 20) as f64)
-    } else {
-        format!("{bytes} bytes")
-    }
-}
-
-/// Refuses a request whose estimated memory `bytes` exceeds [`memory_budget`], before anything
-/// is allocated. `what` names the parameter(s) and the estimate (e.g. `"--horizon 1000000000
-/// (T·(2·rows + 2·states)·8 bytes of per-step tables)"`). The error is one line naming `what`,
-/// the estimate and the budget, and says how to raise it.
-pub fn check_budget(what: &str, bytes: u64) -> Result<()> {
-    if let Ok(v) = std::env::var("APPRENTICE_MEMORY_BUDGET") {
-        if parse_budget(&v).is_none() {
-            return Err(Error::Unsupported(format!(
-                "APPRENTICE_MEMORY_BUDGET = `{v}` is not a number of bytes (optionally with suffix K, M or G)"
-            )));
-        }
-    }
-    let budget = memory_budget();
-    if bytes > budget {
-        return Err(Error::Unsupported(format!(
-            "{what} needs about {} of memory, above the memory budget of {} (raise it with the environment variable APPRENTICE_MEMORY_BUDGET, in bytes with optional suffix K, M or G)",
-            human(bytes),
-            human(budget)
-        )));
-    }
-    Ok(())
-}
-
-/// `a·b·c·…` in bytes, saturating (an estimate that overflows `u64` is over every budget).
-pub fn bytes_of(factors: &[usize]) -> u64 {
-    factors
-        .iter()
-        .fold(1u64, |acc, &f| acc.saturating_mul(f as u64))
-}
+pub use crate::budget::{check_budget, memory_budget, product as bytes_of};
 
 /// How a label budget charges expert queries (BC's and DAgger's `label_budget`).
 ///

@@ -46,7 +46,7 @@
 //! ```
 
 pub mod atomic;
-pub mod budget;
+pub use crate::budget;
 pub mod demos;
 pub mod evaluation;
 pub(crate) mod json;
@@ -56,8 +56,8 @@ pub(crate) mod npy;
 pub mod reward;
 pub mod solution;
 
+pub use crate::budget::{check_budget, memory_budget, BudgetError};
 pub use atomic::{write_atomic, write_output};
-pub use budget::{check_budget, memory_budget, BudgetError};
 pub use demos::{read_demos, write_demos};
 pub use evaluation::{write_evaluation, EvaluationFile, EVALUATION_FORMAT};
 pub use reward::{write_reward, MixtureComponent, RewardFile, REWARD_FORMAT};

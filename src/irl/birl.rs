@@ -473,16 +473,16 @@ impl PolicyWalk {
     }
 
     /// Refuses chains whose stored draws would exceed the memory budget
-    /// ([`crate::imitate::common::check_budget`]): `chains·⌈samples/thin⌉` vectors of `n`
+    /// ([`crate::budget::check_budget`]): `chains·⌈samples/thin⌉` vectors of `n`
     /// rewards.
     fn check_memory(&self, n: usize, chains: usize) -> Result<()> {
         let kept = self.samples.div_ceil(self.thin.max(1));
-        crate::imitate::common::check_budget(
+        crate::budget::check_budget(
             &format!(
                 "BIRL with {chains} chain(s) of {} samples (thin {}) on {n} states (chains·samples·(8·states + 24) bytes of stored draws)",
                 self.samples, self.thin
             ),
-            crate::imitate::common::bytes_of(&[chains, kept, 8 * n + 24]),
+            crate::budget::product(&[chains, kept, 8 * n + 24]),
         )
     }
 

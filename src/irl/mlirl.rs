@@ -744,13 +744,13 @@ impl Mlirl {
         };
         check_visits(mdp, visits, horizon)?;
         let steps = horizon.unwrap_or(1);
-        crate::imitate::common::check_budget(
+        crate::budget::check_budget(
             &format!(
                 "MLIRL with horizon {steps} on {} states and {} state-action rows (horizon·(3·rows + states)·8 bytes of Q_t, log π_t, V_t and visit weights per evaluation)",
                 mdp.n_states(),
                 mdp.n_rows()
             ),
-            crate::imitate::common::bytes_of(&[steps, 3 * mdp.n_rows() + mdp.n_states(), 8]),
+            crate::budget::product(&[steps, 3 * mdp.n_rows() + mdp.n_states(), 8]),
         )?;
         let (phi, k) = row_features(mdp, self.features.as_ref())?;
         if let Some(init) = &self.initial {
@@ -777,12 +777,12 @@ impl Mlirl {
     /// Refuses a number of restarts whose starting points and results (`restarts·(2k·8 + 128)`
     /// bytes) exceed the memory budget.
     pub fn check_restarts_memory(&self, k: usize) -> Result<()> {
-        crate::imitate::common::check_budget(
+        crate::budget::check_budget(
             &format!(
                 "MLIRL --restarts {} with {k} reward parameters (restarts·(16·parameters + 128) bytes of starting points and results)",
                 self.restarts
             ),
-            crate::imitate::common::bytes_of(&[self.restarts, 16 * k + 128]),
+            crate::budget::product(&[self.restarts, 16 * k + 128]),
         )
     }
 
@@ -805,7 +805,7 @@ impl Mlirl {
     /// objective; `log_likelihood` (of the runs and of the outcome) is `L` itself.
     ///
     /// Memory: refuses `restarts` whose runs would exceed the memory budget
-    /// ([`crate::imitate::common::check_budget`]) before any run.
+    /// ([`crate::budget::check_budget`]) before any run.
     pub fn fit(&self, mdp: &Mdp, visits: &[Visit]) -> Result<MlirlOutcome> {
         let problem = self.problem(mdp, visits)?;
         self.check_restarts_memory(problem.k)?;

@@ -165,12 +165,12 @@ impl MlirlEm {
     /// restarts beyond the memory budget is refused before the first.
     pub fn fit(&self, mdp: &Mdp, trajectories: &[Vec<Visit>]) -> Result<MlirlEmOutcome> {
         self.check()?;
-        crate::imitate::common::check_budget(
+        crate::budget::check_budget(
             &format!(
                 "MLIRL EM --restarts {} (8 bytes of final objective per restart)",
                 self.restarts
             ),
-            crate::imitate::common::bytes_of(&[self.restarts, 8]),
+            crate::budget::product(&[self.restarts, 8]),
         )?;
         let mut best: Option<MlirlEmOutcome> = None;
         let mut finals = Vec::new();

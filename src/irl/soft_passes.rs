@@ -44,55 +44,7 @@ use crate::mdp::{dot_gather, Mdp};
 /// `(log Z^t per state for t = 0..=T, log Z^t_a per row for t = 0..T)`.
 pub(crate) type LogPartitions = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
-/// The memory budget in bytes: the environment variable `APPRENTICE_MEMORY_BUDGET` (bytes with
-/// an optional binary suffix K, M, G, T), default 4 GiB. An unreadable value is an error.
-// TODO(lead): merge with io::budget (identical signatures: memory_budget, check_budget).
-pub(crate) fn memory_budget() -> Result<u64> {
-    const VAR: &str = "APPRENTICE_MEMORY_BUDGET";
-    let text = match std::env::var(VAR) {
-        Ok(t) if !t.trim().is_empty() => t,
-        _ => return Ok(4 << 30),
-    };
-    let t = text.trim().to_ascii_lowercase();
-    let t = t.trim_end_matches("ib").trim_end_matches('b');
-    let (number, shift) = match t.chars().last() {
-        Some('k') => (&t[..t.len() - 1], 10),
-        Some('m') => (&t[..t.len() - 1], 20),
-        Some('g') => (&t[..t.len() - 1], 30),
-        Some('t') => (&t[..t.len() - 1], 40),
-        _ => (t, 0),
-    };
-    match number.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok((x * (1u64 << shift) as f64).min(u64::MAX as f64) as u64),
-        _ => Err(Error::setting(
-            "APPRENTICE_MEMORY_BUDGET",
-            format!("cannot read {text:?} as a memory size (bytes with an optional suffix K, M, G or T)"),
-        )),
-    }
-}
-
-/// Refuses a request of `bytes` (estimated before allocating) above [`memory_budget`], with
-/// one line naming `what`, the estimate, the budget and how to raise it.
-// TODO(lead): merge with io::budget.
-pub(crate) fn check_budget(what: &str, bytes: u64) -> Result<()> {
-    let budget = memory_budget()?;
-    if bytes <= budget {
-        return Ok(());
-    }
-    let gib = |b: u64| format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64);
-    let suggest = bytes.saturating_mul(2).div_ceil(1 << 30).max(1);
-    Err(Error::Unsupported(format!(
-        "{what} needs about {}, more than the memory budget of {} (raise it with the \
-         environment variable APPRENTICE_MEMORY_BUDGET, e.g. APPRENTICE_MEMORY_BUDGET={suggest}G)",
-        gib(bytes),
-        gib(budget)
-    )))
-}
-
-/// `count · item` bytes, saturating.
-pub(crate) fn bytes_of(count: u64, item: u64) -> u64 {
-    count.saturating_mul(item)
-}
+pub(crate) use crate::budget::{bytes_of, check_budget};
 
 /// States per parallel task (a multiple of the lane width, so that tasks split at lane
 /// blocks; small enough that a 32 × 32 gridworld's 1024 states make two tasks).

@@ -119,7 +119,7 @@ pub fn feasibility_gap(
     // Unknowns (x per step, e⁺, e⁻) and their constraint entries: ~200 bytes each in the
     // solver's KKT system, checked before anything is built.
     let unknowns = (steps as u64 + 2).saturating_mul(rows as u64);
-    crate::irl::soft_passes::check_budget(
+    crate::budget::check_budget(
         &format!("the feasibility-gap LP ({steps} step(s) × {rows} state-action rows)"),
         unknowns.saturating_mul(256),
     )?;

@@ -165,56 +165,7 @@ pub(crate) fn require_discounted(mdp: &crate::Mdp, method: &'static str) -> crat
     Ok(())
 }
 
-// TODO(lead): merge with io::budget (the readers helper's `apprentice::io::check_budget`, same
-// signature and message); this stand-in exists only so the planners can refuse before
-// allocating while that module is on another branch.
-/// The memory budget in bytes: the environment variable `APPRENTICE_MEMORY_BUDGET` (bytes
-/// with an optional suffix K, M, G or T, powers of 1024), default 4 GiB.
-pub fn memory_budget() -> Result<u64, crate::Error> {
-    const DEFAULT: u64 = 4 << 30;
-    let text = match std::env::var("APPRENTICE_MEMORY_BUDGET") {
-        Ok(t) if !t.trim().is_empty() => t,
-        _ => return Ok(DEFAULT),
-    };
-    let t = text.trim();
-    let split = t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len());
-    let (number, suffix) = t.split_at(split);
-    let shift = match suffix.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 0,
-        "k" | "kb" | "kib" => 10,
-        "m" | "mb" | "mib" => 20,
-        "g" | "gb" | "gib" => 30,
-        "t" | "tb" | "tib" => 40,
-        _ => u32::MAX,
-    };
-    number
-        .parse::<u64>()
-        .ok()
-        .filter(|_| shift != u32::MAX)
-        .and_then(|x| x.checked_mul(1u64 << shift.min(40)))
-        .ok_or_else(|| {
-            crate::Error::setting(
-                "APPRENTICE_MEMORY_BUDGET",
-                format!("cannot read {text:?} as a memory size (bytes with an optional suffix K, M, G or T, e.g. 8G)"),
-            )
-        })
-}
-
-/// Refuses `bytes` for `what` when it exceeds [`memory_budget`], with one line naming the
-/// request, the estimate, the budget and how to raise it.
-pub fn check_budget(what: &str, bytes: u64) -> Result<(), crate::Error> {
-    let budget = memory_budget()?;
-    if bytes <= budget {
-        return Ok(());
-    }
-    let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
-    let suggest = bytes.saturating_mul(2).div_ceil(1 << 30).max(1);
-    Err(crate::Error::Unsupported(format!(
-        "{what} needs about {:.1} GiB, more than the memory budget of {:.1} GiB (raise it with the environment variable APPRENTICE_MEMORY_BUDGET, e.g. APPRENTICE_MEMORY_BUDGET={suggest}G)",
-        gib(bytes),
-        gib(budget)
-    )))
-}
+pub use crate::budget::check_budget;
 
 /// `a × b × c` bytes, saturating (for budget estimates).
 pub(crate) fn bytes3(a: usize, b: usize, c: usize) -> u64 {

@@ -1,4 +1,5 @@
-//! One memory budget shared by every reader and every command.
+//! One memory budget shared by every reader, solver, learner and command (a leaf module: it
+//! imports only the error type, so every layer may use it).
 //!
 //! When the memory a request needs can be estimated from its parameters before anything is
 //! allocated (the arrays a file header declares, horizon × states, episodes × length, ...), the
@@ -14,7 +15,7 @@
 //! silently replaced by the default.
 //!
 //! ```
-//! use apprentice::io::budget::{check_budget_against, parse_budget};
+//! use apprentice::budget::{check_budget_against, parse_budget};
 //! assert_eq!(parse_budget("512M")?, 512 << 20);
 //! assert_eq!(parse_budget("1.5G")?, 3 << 29);
 //! assert!(check_budget_against("the transitions", 1 << 20, 1 << 30).is_ok());
@@ -173,6 +174,13 @@ pub fn check_budget_against(what: &str, bytes: u64, budget: u64) -> Result<()> {
 /// `count` items of `item` bytes each, saturating at `u64::MAX` (for budget estimates).
 pub fn bytes_of(count: u64, item: u64) -> u64 {
     count.saturating_mul(item)
+}
+
+/// `a·b·c·…` (bytes), saturating: an estimate that overflows `u64` is over every budget.
+pub fn product(factors: &[usize]) -> u64 {
+    factors
+        .iter()
+        .fold(1u64, |acc, &f| acc.saturating_mul(f as u64))
 }
 
 #[cfg(test)]
