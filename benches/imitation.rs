@@ -3,7 +3,7 @@
 //!
 //! `cargo bench --bench imitation -- navigation` prints instead the navigation tables of
 //! `docs/navigation.md`: shortest path, behaviour cloning and DAgger on the mazes of
-//! ENVIRONMENTS.md §5 at equal numbers of expert queries (`label_budget`: one query per visited
+//! docs/environments.md §5 at equal numbers of expert queries (`label_budget`: one query per visited
 //! state, episodes ending at the goal, a provable cycle or 1000 steps), mean ± standard error
 //! over data seeds (exact `J` and exact success probabilities; only the training data are
 //! sampled); `-- navigation sensitivity` adds the other DAgger rules of the doc, and

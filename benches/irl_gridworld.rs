@@ -1,4 +1,4 @@
-//! The apprenticeship-learning experiment of ENVIRONMENTS.md §1 (Abbeel & Ng 2004, the seed
+//! The apprenticeship-learning experiment of docs/environments.md §1 (Abbeel & Ng 2004, the seed
 //! report's Fig. 4.2) on the 16×16 macro-cell gridworld: expert demonstrations (N trajectories
 //! of 20 steps from uniform starts) → projection, max-margin, MWAL and behaviour cloning →
 //! normalised performance (expert = 1, uniform random = 0), mean ± standard error over seeds.

@@ -1,4 +1,4 @@
-//! Maximum-causal-entropy IRL on the slippery gridworld (ENVIRONMENTS.md §3): `n × n`,
+//! Maximum-causal-entropy IRL on the slippery gridworld (docs/environments.md §3): `n × n`,
 //! `w = 0.3`, `γ = 0.9`, finite horizon `3n`, one-hot state rewards, 64 demonstrations of `3n`
 //! steps from state 0. Times one MCE gradient (the minimum of several runs at `θ = 0` on one
 //! [`MceProblem`](apprentice::irl::mce::MceProblem), whose buffers persist as they do across the

@@ -1,5 +1,5 @@
 //! The `apprentice` command-line tool: parses flags, calls the library, reports one line on
-//! failure. See `src/cli/` and FORMATS.md ("Command line").
+//! failure. See `src/cli/` and docs/formats.md ("Command line").
 
 mod cli;
 

@@ -1,4 +1,4 @@
-//! End-to-end tests of the `apprentice` binary and the file formats (FORMATS.md): round trips,
+//! End-to-end tests of the `apprentice` binary and the file formats (docs/formats.md): round trips,
 //! rejection of every kind of bad input with exit status 1 and exactly one stderr line, the
 //! agreement of `solve` with `evaluate` within the reported bounds, reproducible generation,
 //! and the exit-status policy. `.npz` fixtures are built here with the `zip` and `npyz`
@@ -17,7 +17,7 @@ use zip::CompressionMethod;
 
 const BIN: &str = env!("CARGO_BIN_EXE_apprentice");
 
-/// The example model of FORMATS.md, verbatim.
+/// The example model of docs/formats.md, verbatim.
 const EXAMPLE: &str = r#"{
   "format": "apprentice.mdp/1",
   "states": 3,
@@ -207,7 +207,7 @@ fn assert_is_example(f: &MdpFile) {
 // ---------------------------------------------------------------------------------------------
 // Round trips
 
-/// The FORMATS.md JSON example reads to the CSR arrays written by hand from its text, and so
+/// The docs/formats.md JSON example reads to the CSR arrays written by hand from its text, and so
 /// do the same arrays in `.npz` archives: stored and deflated, int32 and int64 indices.
 #[test]
 fn formats_example_reads_identically_from_json_and_npz() {
@@ -1465,7 +1465,7 @@ fn panic_hook_prints_one_line() {
 }
 
 /// Every world of `apprentice env` generates a model that reads back and solves; on RiskyPath
-/// (ENVIRONMENTS.md §7: safe path 0→1→2, state 2 pays 1, state 3 pays −100, horizon 5, rewards
+/// (docs/environments.md §7: safe path 0→1→2, state 2 pays 1, state 3 pays −100, horizon 5, rewards
 /// on the state a step starts in) the default method is backward induction and the values are,
 /// by hand, V_0 = (0+0+1+1+1, 0+1+1+1+1, 5·1, 5·(−100)) = (3, 4, 5, −500).
 #[test]
@@ -3574,7 +3574,7 @@ fn rename_member(zip: &mut [u8], from: &str, to: &str) {
 /// address space, far below what the headers declare (6 GB of `data`, 4 GB of uint8 `indices`,
 /// a 4 GB `.npy` header, 11 GiB of state names, 28 TiB of transitions), so any allocation of a
 /// declared size would abort: every case must end in one clean line. Expected lengths are
-/// those of the FORMATS.md example (8 entries, 6 rows); sizes by hand: 3 × 10⁹ UTF-32
+/// those of the docs/formats.md example (8 entries, 6 rows); sizes by hand: 3 × 10⁹ UTF-32
 /// characters × 4 bytes = 1.2·10¹⁰ B = 11.2 GiB; 2⁴⁰ entries × 28 B = 28 TiB.
 #[test]
 fn hostile_npz_declared_sizes_are_refused_before_allocating() {

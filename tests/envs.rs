@@ -1,4 +1,4 @@
-//! Checks of the benchmark worlds (ENVIRONMENTS.md §1–§3, §5, §7) against facts derived by hand
+//! Checks of the benchmark worlds (docs/environments.md §1–§3, §5, §7) against facts derived by hand
 //! from the specification: exact transition probabilities at corners, edges and interior cells,
 //! feature dimensions and values, rewards at specific cells, seeded reproducibility, maze
 //! connectivity and the shortest-path expert, and typed errors for bad parameters. Expected
@@ -69,7 +69,7 @@ type Case = (usize, usize, &'static [(usize, f64)]);
 // ---------------------------------------------------------------------------------------------
 // Noise conventions.
 
-/// "slip w" (ENVIRONMENTS §3) on a 3 × 3 grid with w = 0.3, actions {+x, +y, −x, −y}; states
+/// "slip w" (docs/environments.md §3) on a 3 × 3 grid with w = 0.3, actions {+x, +y, −x, −y}; states
 /// `s = 3y + x`. By hand: the intended neighbour gets 1 − w + w/4 = 0.775, each other compass
 /// neighbour w/4 = 0.075, off-grid mass stays.
 /// * corner 0, +x: 1 ← 0.775, 3 ← 0.075, stay ← −x and −y off-grid = 0.15;
@@ -97,7 +97,7 @@ fn slip_probabilities_at_corners_edges_and_centre() {
     }
 }
 
-/// "determinism p" (ENVIRONMENTS §2) on a 4 × 4 Levine gridworld with p = 0.7, actions
+/// "determinism p" (docs/environments.md §2) on a 4 × 4 Levine gridworld with p = 0.7, actions
 /// {stay, +y, +x, −y, −x}; `s = 4y + x`. By hand, the intended move gets 0.7 and each of the
 /// other four moves 0.3/4 = 0.075; off-grid targets are the current cell, masses summed:
 /// * corner 0, stay: 0 ← 0.7 + 0.075 (−y) + 0.075 (−x) = 0.85; 4 (+y) and 1 (+x) ← 0.075;
@@ -173,9 +173,9 @@ fn grid_indexing_and_clamping() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §1 Macro-cell gridworld.
+// docs/environments.md §1 Macro-cell gridworld.
 
-/// Macro gridworld defaults (ENVIRONMENTS §1): 256 states, 4 actions, 64 one-hot macro-cell
+/// Macro gridworld defaults (docs/environments.md §1): 256 states, 4 actions, 64 one-hot macro-cell
 /// features with `m(s) = (y/2)·8 + x/2` (so (3, 5) = state 83 is in macro-cell 2·8 + 1 = 17),
 /// `R*(s) = w*_{m(s)}`, uniform initial 1/256, horizon 20, γ = 0.99. The weights are recomputed
 /// from the documented draw (u_i = ChaCha8 `random::<f64>()`, w_i = u_i^8, normalised), so
@@ -222,7 +222,7 @@ fn macro_gridworld_reproducible_by_seed() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2 Levine gridworld and objectworld.
+// docs/environments.md §2 Levine gridworld and objectworld.
 
 /// Threshold features (n = 32): 2(n − 1) = 62 features, `[x + 1 ≤ j]` then `[y + 1 ≤ j]`,
 /// j = 1..31. At (0, 0) all 62 are 1; at (31, 31) all are 0; at (4, 0): x-feature j − 1 is
@@ -323,7 +323,7 @@ fn objectworld_reward_rule_on_hand_placed_objects() {
     }
 }
 
-/// A colour without objects has d_c = n√2 (ENVIRONMENTS §2): with only an outer-0 object on an
+/// A colour without objects has d_c = n√2 (docs/environments.md §2): with only an outer-0 object on an
 /// 8 × 8 grid, outer colour 1 is at 8√2 everywhere, so no `[d < d']` feature (d' ≤ 7) of that
 /// colour is set, and the +5 case never occurs.
 #[test]
@@ -401,7 +401,7 @@ fn objectworld_placement_and_rule_on_generated_worlds() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §3 Slippery gridworld.
+// docs/environments.md §3 Slippery gridworld.
 
 /// Slippery gridworld (n = 16): reward 1 only at (15, 15) = 255, all initial mass on 0, γ = 0.9,
 /// `finite_horizon` sets 3n = 48, one-hot features (k = 256).
@@ -446,7 +446,7 @@ fn slippery_128_builds_csr_direct() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §7 Diagnostic MDPs.
+// docs/environments.md §7 Diagnostic MDPs.
 
 /// Finite-horizon optimal value `V_0` by plain backward induction (independent of the library's
 /// planners): `V_T = 0`, `V_t(s) = max_a [r(s,a) + γ Σ P V_{t+1}]`.
@@ -586,7 +586,7 @@ fn cliff_world_layout_and_wind() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §5 Navigation.
+// docs/environments.md §5 Navigation.
 
 /// Generated mazes (several seeds, sizes and opening rates) are connected: a BFS over open walls
 /// written here reaches every cell. A perfect maze (no extra openings) is a spanning tree of the

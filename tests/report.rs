@@ -41,7 +41,7 @@ fn svg_links(md: &str) -> Vec<String> {
 }
 
 /// The whole quick report: files, links, XML well-formedness, sections, and numbers that have
-/// closed forms (THEORY §2.1 and §2.2, evaluated here from the formulas, not from the library).
+/// closed forms (docs/theory.md §2.1 and §2.2, evaluated here from the formulas, not from the library).
 #[test]
 fn quick_report_is_complete_and_well_formed() {
     let dir = temp_dir("quick");
@@ -81,8 +81,8 @@ fn quick_report_is_complete_and_well_formed() {
             "index.md lacks {key}"
         );
     }
-    // Compounding: Forward Training on IL3 costs exactly Tε (THEORY §2.2, u = 1); BC on IL2
-    // costs T − (1−ε)(1 − (1−ε)^T)/ε (THEORY §2.1). Both at ε = 1e-4.
+    // Compounding: Forward Training on IL3 costs exactly Tε (docs/theory.md §2.2, u = 1); BC on IL2
+    // costs T − (1−ε)(1 − (1−ε)^T)/ε (docs/theory.md §2.1). Both at ε = 1e-4.
     let s = &json["sections"]["compounding"];
     let ts: Vec<f64> = s["horizons"]
         .as_array()
@@ -191,8 +191,11 @@ const SECTIONED: [(&str, char); 3] = [
     ("docs/formats.md", 'f'),
 ];
 /// Authors and works whose own sections may be cited (`Puterman 1994 §6.9`).
-const EXTERNAL: [&str; 12] = [
+const EXTERNAL: [&str; 15] = [
     "Puterman",
+    "Vehtari",
+    "Gelman",
+    "BDA3",
     "Nocedal",
     "Wright",
     "Higham",

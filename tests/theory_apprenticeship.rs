@@ -1,16 +1,16 @@
 //! Theory checks for apprenticeship learning by feature matching: Abbeel & Ng (2004) max-margin
 //! and projection, MWAL (Syed & Schapire) and its LP form LPAL (Syed, Bowling & Schapire 2008)
-//! (THEORY §4.2, §4.3, with the used parts of §1.8 and §3.1; `proofs/abbeel_ng.md`,
+//! (docs/theory.md §4.2, §4.3, with the used parts of §1.8 and §3.1; `proofs/abbeel_ng.md`,
 //! `proofs/mwal.md`, `proofs/occupancy_identities.md`).
 //!
-//! Models: Garnet(n, A, 3) (THEORY family P3) with random state features, an 8×8 macro-cell
-//! gridworld (THEORY §4.2 "for unit tests"), the k-way choice star (the tight family of
-//! `proofs/abbeel_ng.md`) and the goal/mud corridor (THEORY §4.3), the last three built inline
+//! Models: Garnet(n, A, 3) (docs/theory.md family P3) with random state features, an 8×8 macro-cell
+//! gridworld (docs/theory.md §4.2 "for unit tests"), the k-way choice star (the tight family of
+//! `proofs/abbeel_ng.md`) and the goal/mud corridor (docs/theory.md §4.3), the last three built inline
 //! below. Experts are random stochastic policies (so μ_E is achievable) or optimal policies for
 //! a true reward; μ_E is always computed exactly by an occupancy solve or in closed form.
 //! Every expected value comes from a closed form, a certificate (a bound that holds whatever
 //! the solver's accuracy) or a second method, never from the output under test. Tolerances:
-//! THEORY §0's 1e-9 relative on values of exact solves; clarabel's conic solves (gap and
+//! docs/theory.md §0's 1e-9 relative on values of exact solves; clarabel's conic solves (gap and
 //! feasibility 1e-9 in scaled units) are checked through certificates, and where a raw solver
 //! accuracy enters, the tolerance is stated at the test relative to the natural scale (D, D²
 //! or 1/(1−γ)), at least 100× the worst case measured over 200 proptest cases.
@@ -116,7 +116,7 @@ fn optimal_for(mdp: &Mdp, w: &[f64]) -> Policy {
     Policy::Deterministic(PolicyIteration::default().solve(&m).unwrap().policy)
 }
 
-/// ENVIRONMENTS.md §1 macro-cell gridworld, built inline: `n × n` cells `s = y·n + x`, one-hot
+/// docs/environments.md §1 macro-cell gridworld, built inline: `n × n` cells `s = y·n + x`, one-hot
 /// features of the `(n/b)²` macro-cells of `b × b` cells, 4 actions (up, down, left, right);
 /// with probability `fail` the move goes in a uniformly random one of the 4 directions instead
 /// (so the intended one gets `1 − fail + fail/4`); moves off the grid stay; uniform start.
@@ -193,7 +193,7 @@ fn choice_star(k: usize, g: f64) -> Mdp {
         .unwrap()
 }
 
-/// THEORY §4.3's goal/mud corridor, built inline: cells `0..len` in a row; action 0 "left",
+/// docs/theory.md §4.3's goal/mud corridor, built inline: cells `0..len` in a row; action 0 "left",
 /// action 1 "right", each moving the intended way with probability `1 − slip` and the other way
 /// with `slip` (walls at both ends: a move off the corridor stays). Cells `0` and `1` are mud
 /// (φ₂ = −1), the last cell is the goal (φ₁ = +1), the start is cell 2 (ρ = δ₂). Features lie
@@ -229,7 +229,7 @@ fn goal_mud_corridor(len: usize, slip: f64, g: f64) -> Mdp {
         .unwrap()
 }
 
-/// THEORY §4.3's goal/mud family as a grid with a trade-off, built inline: `n × n` cells
+/// docs/theory.md §4.3's goal/mud family as a grid with a trade-off, built inline: `n × n` cells
 /// `s = y·n + x`, 4 actions (up, down, left, right) each slipping with probability `slip` to a
 /// uniformly random direction, walls stay; start (0, 0) (ρ = δ₀), goal (n−1, 0) (φ₁ = +1),
 /// mud (φ₂ = −1) on the columns `x ∈ {n/2 − 1, n/2}` for `y < mud_top`. The short way to the
@@ -285,13 +285,13 @@ fn apprenticeship_params() -> impl Strategy<Value = (usize, usize, f64, usize, u
     )
 }
 
-/// The mixture identities shared by both Abbeel–Ng variants and MWAL (THEORY §1.8,
+/// The mixture identities shared by both Abbeel–Ng variants and MWAL (docs/theory.md §1.8,
 /// `proofs/occupancy_identities.md`): λ is a probability vector; each component's μ is the
 /// exact μ of its policy (recomputed through `measure::feature_expectations`); the mixture's μ
 /// is `Σλᵢμᵢ`, and equals the mixture measure computed by `measure::mixture_feature_expectations`
 /// (a second code path through the occupancies); the stationarised policy equals
 /// `measure::stationarise` and its own exact μ equals the mixture μ. Tolerance 1e-9 relative
-/// to `max|φ|/(1−γ)` (THEORY §0; each side is one LU solve with residual ≤ 1e-12).
+/// to `max|φ|/(1−γ)` (docs/theory.md §0; each side is one LU solve with residual ≤ 1e-12).
 fn check_mixture(mdp: &Mdp, m: &Mixture) {
     let phi = mdp.features().unwrap();
     let fmax = phi
@@ -329,14 +329,14 @@ fn check_mixture(mdp: &Mdp, m: &Mixture) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §4.2 Abbeel & Ng
+// docs/theory.md §4.2 Abbeel & Ng
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(12), ..ProptestConfig::default() })]
 
-    /// THEORY §4.2 checks 2 (`proofs/abbeel_ng.md`, Theorems 1 and 3): the max-margin `t⁽ⁱ⁾` is
-    /// non-increasing (each round adds a constraint to the SOCP) and `t⁽ⁱ⁾ ≤ D/√i` with THEORY's
+    /// docs/theory.md §4.2 checks 2 (`proofs/abbeel_ng.md`, Theorems 1 and 3): the max-margin `t⁽ⁱ⁾` is
+    /// non-increasing (each round adds a constraint to the SOCP) and `t⁽ⁱ⁾ ≤ D/√i` with docs/theory.md's
     /// `D = √k/(1−γ)` for `φ ∈ [0,1]^k`, on Garnet models with a random stochastic expert (μ_E
     /// achievable, planning exact). The exact `t⁽ⁱ⁾` is bracketed by the two certificates the
     /// rounds report (`margin ≤ t⁽ⁱ⁾ ≤ margin_upper`, Theorem 1), so the monotonicity check
@@ -375,12 +375,12 @@ proptest! {
         prop_assert!(out.distance <= rounds.last().unwrap().margin_upper + 1e-12 * d);
     }
 
-    /// THEORY §4.2 projection version and checks 2 (`proofs/abbeel_ng.md`, Theorems 2 and 3):
+    /// docs/theory.md §4.2 projection version and checks 2 (`proofs/abbeel_ng.md`, Theorems 2 and 3):
     /// with `a = μ_E − μ̄⁽ⁱ⁻¹⁾`, `b = μ⁽ⁱ⁾ − μ̄⁽ⁱ⁻¹⁾` (recomputed here from the rounds), the
     /// unclipped `θᵢ = a·b/‖b‖²` lies in `[‖a‖²/‖b‖², ‖a‖/‖b‖] ⊂ [0, 1]` (so clipping never acts),
     /// `t⁽ⁱ⁾ = ‖a‖` is non-increasing, `t⁽ⁱ⁺¹⁾² ≤ t⁽ⁱ⁾²(1 − t⁽ⁱ⁾²/D²)` and `t⁽ⁱ⁾ ≤ D/√i` with
     /// `D = √k/(1−γ)`. The key inequality `a·b ≥ ‖a‖²` holds up to the planner's and the
-    /// occupancy solves' errors, ≈ 1e-12 relative; the tolerance is 1e-9·‖a‖·D (THEORY §0's
+    /// occupancy solves' errors, ≈ 1e-12 relative; the tolerance is 1e-9·‖a‖·D (docs/theory.md §0's
     /// 1e-9 relative on values, `a·b` being a value of the reward `a·φ`).
     #[test]
     fn projection_theta_in_unit_interval_and_rate(
@@ -423,7 +423,7 @@ proptest! {
     }
 }
 
-/// THEORY §4.2 check 4 and §1.8 (`proofs/abbeel_ng.md` Theorem 4, `proofs/occupancy_identities.md`):
+/// docs/theory.md §4.2 check 4 and §1.8 (`proofs/abbeel_ng.md` Theorem 4, `proofs/occupancy_identities.md`):
 /// for both variants on Garnet models the mixture's μ equals `Σλᵢμ⁽ⁱ⁾`, the stationarised
 /// policy reproduces it (see `check_mixture` for the derivations and the 1e-9 tolerance), and
 /// for projection the `λ` of the θ recursion `λ ← ((1−θ)λ, θ)` — replayed here from the
@@ -462,7 +462,7 @@ fn mixture_features_are_weighted_sums_and_stationarisation_reproduces_them() {
     }
 }
 
-/// THEORY §4.2 (D) "t⁽ⁱ⁾ = dist₂(μ_E, conv{μ⁽⁰⁾…})" (`proofs/abbeel_ng.md`, Theorem 1): the
+/// docs/theory.md §4.2 (D) "t⁽ⁱ⁾ = dist₂(μ_E, conv{μ⁽⁰⁾…})" (`proofs/abbeel_ng.md`, Theorem 1): the
 /// max-margin method's final λ is the nearest point `p` of the hull of the found μ's, which is
 /// characterised by the variational inequality `(μ⁽ʲ⁾ − p)·(μ_E − p) ≤ 0` for every `j`
 /// (projection onto a convex set). Clarabel's accuracy enters through λ; tolerance 1e-9·D²
@@ -495,7 +495,7 @@ fn max_margin_final_mixture_is_the_nearest_hull_point() {
     }
 }
 
-/// THEORY §4.2 tight family (`proofs/abbeel_ng.md`, "Tight example"): on the k-way choice
+/// docs/theory.md §4.2 tight family (`proofs/abbeel_ng.md`, "Tight example"): on the k-way choice
 /// star with γ = 0.9 and a uniformly random expert, `μ_E = (γ/(1−γ))·(1/k)·1` (closed form:
 /// the expert reaches each absorbing choice with probability 1/k after one step). Starting from
 /// "always action 0", both variants pick a new vertex each round, so the hull after `i` rounds
@@ -554,13 +554,13 @@ fn choice_star_margins_match_closed_form() {
     }
 }
 
-/// THEORY §4.2 check 3 and the setting (P) (`proofs/abbeel_ng.md`, Theorem 5): on the 8×8
+/// docs/theory.md §4.2 check 3 and the setting (P) (`proofs/abbeel_ng.md`, Theorem 5): on the 8×8
 /// macro-cell gridworld (16 one-hot macro-cell features, fail 0.3, γ = 0.9, uniform start) with
 /// the expert optimal for a sparse true reward `w*` (‖w*‖₁ = 1), both variants stop with
 /// `t ≤ ε` within `⌈D²/ε²⌉` rounds, and then for every reward `w·φ` (the true `w*` and random
 /// signed `w`), `|J_w(π̄) − J_w(π_E)| ≤ ‖w‖₂·‖μ(π̄) − μ_E‖₂ ≤ ‖w‖₂ ε` (Cauchy–Schwarz, as
 /// `J_w = w·μ`), with `J` computed by exact policy evaluation of the stationarised policy and
-/// of the expert (a path independent of μ). Tolerance: 1e-9·‖w‖₁/(1−γ) (THEORY §0).
+/// of the expert (a path independent of μ). Tolerance: 1e-9·‖w‖₁/(1−γ) (docs/theory.md §0).
 #[test]
 fn mixture_value_within_epsilon_of_expert_on_macro_cell_grid() {
     let (mdp, w_star) = macro_cell_gridworld(8, 2, 0.3, 0.9, 21);
@@ -660,7 +660,7 @@ fn observer_can_stop_every_method() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §4.3 MWAL and LPAL
+// docs/theory.md §4.3 MWAL and LPAL
 // ---------------------------------------------------------------------------------------------
 
 fn mwal_params() -> impl Strategy<Value = (usize, usize, f64, usize, u64)> {
@@ -676,7 +676,7 @@ fn mwal_params() -> impl Strategy<Value = (usize, usize, f64, usize, u64)> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(8), ..ProptestConfig::default() })]
 
-    /// THEORY §4.3 explicit version (D) and §3.1 (`proofs/mwal.md`, Theorems 1–4) on Garnet
+    /// docs/theory.md §4.3 explicit version (D) and §3.1 (`proofs/mwal.md`, Theorems 1–4) on Garnet
     /// models with features in `[−1,1]^k` and a random stochastic expert, T = 300:
     /// 1. LPAL: both backends agree on v* (1e-7/(1−γ); measured worst 9e-10/(1−γ) over 200
     ///    cases, clarabel's interior-point accuracy), and each lies in its own certified
@@ -750,7 +750,7 @@ proptest! {
     }
 }
 
-/// THEORY §4.3 family (v* > 0) (`proofs/mwal.md`, "Tight example"/goal-mud): on the corridor of
+/// docs/theory.md §4.3 family (v* > 0) (`proofs/mwal.md`, "Tight example"/goal-mud): on the corridor of
 /// 8 cells (mud at cells 0–1, start 2, goal 7, slip 0.1, γ = 0.9) with a uniformly random
 /// expert, "always right" dominates the expert in both features (its exact margin
 /// `min_i(μ(right) − μ_E)_i > 0` is a certificate that v* > 0); LPAL's certified bracket
@@ -758,7 +758,7 @@ proptest! {
 /// `v* − slack` is positive, so MWAL's mixture must beat the expert in *every* feature: this is
 /// asserted on the exact μ of the stationarised policy, and in true reward
 /// `J_{w*}(π̄) − J_{w*}(π_E) ≥ ‖w*‖₁(v* − slack) > 0` for random `w* ≥ 0` by exact policy
-/// evaluation. Tolerance 1e-9/(1−γ) on values (THEORY §0). (Here "always right" is a best
+/// evaluation. Tolerance 1e-9/(1−γ) on values (docs/theory.md §0). (Here "always right" is a best
 /// response to every `w ∈ Δ₂`, so the game is easy; `mwal_beats_expert_on_goal_mud_grid` has
 /// a genuine trade-off.)
 #[test]
@@ -814,7 +814,7 @@ fn mwal_beats_expert_on_goal_mud_corridor() {
     check_mixture(&mdp, &out.mixture);
 }
 
-/// THEORY §4.3 family (v* > 0) with a trade-off (`proofs/mwal.md`, goal/mud example): on the
+/// docs/theory.md §4.3 family (v* > 0) with a trade-off (`proofs/mwal.md`, goal/mud example): on the
 /// 6×6 goal/mud grid (mud band on columns 2–3 below row 5, slip 0.1, γ = 0.9) with a uniformly
 /// random expert, LPAL's certified bracket gives v* (both backends agree, 1e-7/(1−γ)), the
 /// LP's optimal weights are interior (both features matter: no single feature's best response
@@ -976,7 +976,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (out, start.elapsed().as_secs_f64() * 1e3)
 }
 
-/// Cost of one Abbeel–Ng round on the 16×16 macro-cell gridworld of ENVIRONMENTS.md §1 (64
+/// Cost of one Abbeel–Ng round on the 16×16 macro-cell gridworld of docs/environments.md §1 (64
 /// one-hot 2×2 macro-cell features, 4 actions, fail 0.3, γ = 0.99), built inline: exact μ
 /// (one occupancy solve), planning (policy iteration) and the max-margin SOCP. Times are
 /// printed, not asserted (DESIGN: timings are never asserted). The assertions check the round

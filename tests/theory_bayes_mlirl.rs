@@ -1,5 +1,5 @@
-//! Theory tests for Bayesian IRL / PolicyWalk (THEORY §4.7, `proofs/bayesian_irl.md`) and
-//! MLIRL with EM (THEORY §4.6, `proofs/mlirl.md`), plus shaping invariance (§4.8).
+//! Theory tests for Bayesian IRL / PolicyWalk (docs/theory.md §4.7, `proofs/bayesian_irl.md`) and
+//! MLIRL with EM (docs/theory.md §4.6, `proofs/mlirl.md`), plus shaping invariance (§4.8).
 //!
 //! Expected values are derived independently of the implementation: exact posteriors by
 //! enumerating the grid with value iteration (not the policy iteration the chain uses) and a
@@ -91,7 +91,7 @@ fn b1_walk() -> PolicyWalk {
         .with_prior(Prior::Uniform)
 }
 
-/// THEORY §4.7, family B1: PolicyWalk's empirical distribution (2×10⁵ steps after 10⁴ burn-in,
+/// docs/theory.md §4.7, family B1: PolicyWalk's empirical distribution (2×10⁵ steps after 10⁴ burn-in,
 /// fixed seed) is within total variation 0.02 of the exactly enumerated posterior.
 /// Tolerance: the Monte-Carlo TV error is about ½·√(2/π)·Σ_R √(p(R)/N_eff); the measured TV for
 /// this seed is printed and well below 0.02 (see `proofs/bayesian_irl.md` for the measured
@@ -129,7 +129,7 @@ fn b1_policywalk_matches_exact_posterior() {
     assert!(out.boundary_rejections > 0 && out.policy_iterations > 0);
 }
 
-/// THEORY §4.7: the warm-started policy iteration (and the incremental `V^π` updates between
+/// docs/theory.md §4.7: the warm-started policy iteration (and the incremental `V^π` updates between
 /// runs) gives the same acceptance ratios as a fresh solve per step: every recorded in-box
 /// step's `ln P(R̃|O) − ln P(R|O)` equals the difference of the independently enumerated log
 /// posteriors (value iteration per grid point) to 1e-9; boundary proposals have ratio −∞ and
@@ -173,7 +173,7 @@ fn b1_warm_start_matches_fresh_solves() {
     assert_eq!(boundary, out.boundary_rejections);
 }
 
-/// THEORY §4.7 (D-safe form): for each of the 2³ deterministic policies π, the posterior
+/// docs/theory.md §4.7 (D-safe form): for each of the 2³ deterministic policies π, the posterior
 /// expected value `E_{R|O}[ρ·V^π(R)]` (by enumerating the exact posterior) equals
 /// `ρ·V^π(E[R|O])` (linearity of V^π in R), to 1e-9; and the policy optimal for the posterior
 /// mean reward attains the maximum posterior expected value over all 8 policies.
@@ -214,7 +214,7 @@ fn b1_mean_reward_theorem() {
     assert!(expected_values[code as usize] >= best - 1e-9);
 }
 
-/// Detailed balance with boundary rejection (THEORY §4.7 pitfall): one state with two
+/// Detailed balance with boundary rejection (docs/theory.md §4.7 pitfall): one state with two
 /// self-loop actions has `Q*(0,·) = (R/(1−γ), R/(1−γ))`, so the likelihood is constant and the
 /// posterior under a uniform prior is uniform on the grid {−1, −0.8, …, 1} (11 points). Exact
 /// part: every in-box proposal has log ratio 0 and is accepted, every out-of-box proposal is
@@ -267,7 +267,7 @@ fn boundary_rejection_keeps_uniform_stationary_law() {
     assert!((rate - q).abs() < 5.0 * se, "boundary rate {rate} vs {q}");
 }
 
-/// THEORY §4.8: the per-state-normalised BIRL likelihood is invariant to potential shaping
+/// docs/theory.md §4.8: the per-state-normalised BIRL likelihood is invariant to potential shaping
 /// `R'(s,a) = R(s,a) + γ Σ_{s'} P(s'|s,a)Φ(s') − Φ(s)` (Q* shifts by −Φ(s), which the
 /// normaliser cancels), to 1e-9 on Garnet models with random Φ; the unnormalised sum
 /// `Σ_i αQ*(s_i,a_i)` of the paper's single-constant form shifts by `−αΣ_iΦ(s_i)` instead.
@@ -395,7 +395,7 @@ fn fd_gradient(p: &MlirlProblem<'_>, theta: &[f64], visits: &[Visit], h: f64) ->
         .collect()
 }
 
-/// THEORY §4.6 check 1 (finite horizon): the adjoint gradient equals central finite
+/// docs/theory.md §4.6 check 1 (finite horizon): the adjoint gradient equals central finite
 /// differences (h = 1e-5, truncation O(h²)·L''' ≈ 1e-9) to 1e-6 relative, on Garnet models with
 /// random features, θ and visit weights.
 #[test]
@@ -422,7 +422,7 @@ fn mlirl_gradient_matches_finite_differences_finite_horizon() {
     }
 }
 
-/// THEORY §4.6 check 1 with state-action features (given in the settings, since a model's own
+/// docs/theory.md §4.6 check 1 with state-action features (given in the settings, since a model's own
 /// feature map is over states): the adjoint gradient equals central differences to 1e-6,
 /// finite horizon and discounted.
 #[test]
@@ -456,7 +456,7 @@ fn mlirl_gradient_matches_finite_differences_with_row_features() {
     }
 }
 
-/// THEORY §4.6 check 1 (discounted, β·scale small so the Boltzmann-mean iteration converges):
+/// docs/theory.md §4.6 check 1 (discounted, β·scale small so the Boltzmann-mean iteration converges):
 /// the gradient from the linear fixed point equals central finite differences to 1e-6.
 #[test]
 fn mlirl_gradient_matches_finite_differences_discounted() {
@@ -505,7 +505,7 @@ fn exact_visitation(mdp: &Mdp, p: &MlirlProblem<'_>, theta: &[f64], horizon: usi
     out
 }
 
-/// THEORY §4.6 check 2 (well-specified): with weights equal to the exact visitation of
+/// docs/theory.md §4.6 check 2 (well-specified): with weights equal to the exact visitation of
 /// π_{θ*}, `L(θ) = Σ_{t,s} d_t(s) Σ_a π_{θ*,t}(a|s) log π_{θ,t}(a|s)` is maximised at θ* (Gibbs'
 /// inequality per (t, s)), so `∇L(θ*) = 0` to 1e-8; and θ* beats nearby points. The same
 /// holds for the discounted model with any state weights.
@@ -552,7 +552,7 @@ fn mlirl_gradient_vanishes_at_truth_when_well_specified() {
     assert!(norm < 1e-8, "discounted: ‖∇L(θ*)‖ = {norm:e}");
 }
 
-/// THEORY §4.6 check 3: gradient ascent with a small fixed step (η = 0.01) never decreases L
+/// docs/theory.md §4.6 check 3: gradient ascent with a small fixed step (η = 0.01) never decreases L
 /// (first-order Taylor: L(θ + ηg) = L(θ) + η‖g‖² + O(η²)), over 100 steps, and increases it.
 #[test]
 fn mlirl_small_step_ascent_never_decreases() {
@@ -691,7 +691,7 @@ fn sample_trajectories(
         .collect()
 }
 
-/// THEORY §4.6 (EM): the mixture log-likelihood recorded per EM iteration never decreases
+/// docs/theory.md §4.6 (EM): the mixture log-likelihood recorded per EM iteration never decreases
 /// (1e-9 relative: the M-step is warm-started and monotone, `proofs/mlirl.md`), on a
 /// 2-intention mixture, over several EM seeds.
 #[test]
@@ -800,7 +800,7 @@ fn mlirl_em_recovers_separated_intentions() {
     assert!(at_mid < found - 1.0, "F(mid) = {at_mid}, F = {found}");
 }
 
-/// Priors (THEORY §4.7; `proofs/bayesian_irl.md` item 3): on the one-state toy the likelihood
+/// Priors (docs/theory.md §4.7; `proofs/bayesian_irl.md` item 3): on the one-state toy the likelihood
 /// is constant, so the posterior is the prior restricted to the 11-point grid. Exact part: every
 /// in-box step's log ratio equals the change of the prior's log density, written out here
 /// (Gaussian σ = 0.5, Laplace b = 0.3, Beta(2, 3) rescaled to [−1, 1]), to 1e-12, and Beta's

@@ -1,7 +1,7 @@
 //! Theory checks for MaxEnt IRL (Ziebart et al. 2008) and maximum-causal-entropy IRL (Ziebart
-//! et al. 2010): THEORY §4.4, §4.5, §4.8; `proofs/maxent_irl.md`, `proofs/mce_irl.md`.
+//! et al. 2010): docs/theory.md §4.4, §4.5, §4.8; `proofs/maxent_irl.md`, `proofs/mce_irl.md`.
 //!
-//! Models: Garnet(n, A, b) (stochastic, THEORY family P3), deterministic Garnets (b = 1), the
+//! Models: Garnet(n, A, b) (stochastic, docs/theory.md family P3), deterministic Garnets (b = 1), the
 //! deterministic 4×4 grid of family M1 and a layered model (every state belongs to one time
 //! step) built inline below, and the risky lottery (`envs::theory::risky_lottery`). Expected
 //! values come from closed forms, finite differences, or a second computation through
@@ -202,7 +202,7 @@ fn fd_error(f: Objective<'_>, theta: &[f64], u: &[f64], h: f64) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Finite-difference gradients (THEORY §4.4 check 1, §4.5 check 3)
+// Finite-difference gradients (docs/theory.md §4.4 check 1, §4.5 check 3)
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
@@ -261,7 +261,7 @@ proptest! {
         }
     }
 
-    /// Concavity of the MCE dual along random lines (THEORY §4.5 check 2): second differences
+    /// Concavity of the MCE dual along random lines (docs/theory.md §4.5 check 2): second differences
     /// g(θ + (j+1)h u) − 2g(θ + jh u) + g(θ + (j−1)h u) ≤ 1e-9·max(1, |g|) for h = 0.3 over 12
     /// points, finite horizon and discounted. (Rounding of g is ~1e-14 relative; discounted
     /// g carries soft VI's certified 1e-12 relative error, so 1e-9 is a safe allowance.)
@@ -290,7 +290,7 @@ proptest! {
         }
     }
 
-    /// The identity of THEORY §4.5: for f̃ the exact counts of a random non-stationary π_D,
+    /// The identity of docs/theory.md §4.5: for f̃ the exact counts of a random non-stationary π_D,
     /// g(θ) = E_{π_D}[Σ_t γ^t log π_{θ,t}(a_t|s_t)], the right side computed from π_D's per-step
     /// occupancy by `measure::finite_horizon_occupancy` and the model's log-probabilities
     /// (relative 1e-10). Discounted analogue: g(θ) = Σ_{s,a} x_D(s,a) log π_θ(a|s) with x_D from
@@ -333,7 +333,7 @@ proptest! {
     }
 
     /// For deterministic dynamics MaxEnt's local policy is exactly the MCE policy (γ = 1), and
-    /// log Z^0 = V_0 (THEORY §4.4 check 3); both forward rules then give the same visitation.
+    /// log Z^0 = V_0 (docs/theory.md §4.4 check 3); both forward rules then give the same visitation.
     /// Tolerance 1e-12 (the two recursions perform the same operations up to a log of 1).
     #[test]
     fn maxent_local_policy_is_the_mce_policy_for_deterministic_dynamics(seed in 0u64..10_000) {
@@ -365,7 +365,7 @@ proptest! {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Feature matching and family M1 (THEORY §4.4 checks 2, §4.5 check 4)
+// Feature matching and family M1 (docs/theory.md §4.4 checks 2, §4.5 check 4)
 // ---------------------------------------------------------------------------------------------
 
 /// At the maximiser of the dual the model matches the target counts: f̃ from a random
@@ -429,7 +429,7 @@ fn path_kl(mdp: &Mdp, star: &NonStationaryPolicy, hat: &NonStationaryPolicy) -> 
 /// Family M1: deterministic 4×4 grid, one-hot state features, horizon 6, f̃ the exact counts of
 /// π_{θ*} (computed by `measure::finite_horizon_occupancy` of the MCE policy of θ*). Both MaxEnt
 /// and MCE fits recover the path distribution: KL(P_θ* ‖ P_θ̂) ≤ 1e-9 and ‖μ − f̃‖₂ ≤ 1e-6.
-/// θ̂ = θ* is not tested: θ is identified only up to invariances (THEORY §4.4).
+/// θ̂ = θ* is not tested: θ is identified only up to invariances (docs/theory.md §4.4).
 #[test]
 fn family_m1_recovers_the_path_distribution() {
     let mdp = grid_m1();
@@ -478,13 +478,13 @@ fn family_m1_recovers_the_path_distribution() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The risky lottery (THEORY §4.4 pitfall)
+// The risky lottery (docs/theory.md §4.4 pitfall)
 // ---------------------------------------------------------------------------------------------
 
 /// With the lottery's true rewards θ = (0, 2, −10, 0) as state rewards, the non-causal model
 /// picks "risky" with probability (½e² + ½e⁻¹⁰)/(½e² + ½e⁻¹⁰ + 1) ≈ 0.787 (E[e^r] weighting) and
 /// the causal one with e⁻⁴/(1 + e⁻⁴) ≈ 0.018 (e^{E[r]}); closed forms to 1e-12, and the
-/// THEORY's rounded values to 5e-4.
+/// docs/theory.md's rounded values to 5e-4.
 #[test]
 fn risky_lottery_gap() {
     let mdp = risky_lottery().unwrap();
@@ -513,7 +513,7 @@ fn risky_lottery_gap() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Shaping invariance (THEORY §4.8, §4.5 check 5)
+// Shaping invariance (docs/theory.md §4.8, §4.5 check 5)
 // ---------------------------------------------------------------------------------------------
 
 /// The per-row shaping term `γ Σ_{s'} P(s'|s,a) Φ(s') − Φ(s)`.
@@ -528,7 +528,7 @@ fn shaping_rows(mdp: &Mdp, phi: &[f64]) -> Vec<f64> {
 /// policy is unchanged (1e-10) and the dual at the exact counts of a random π_D is unchanged
 /// (1e-9 relative); (b) finite horizon on the layered model with Φ(sink) = 0 — the policy at
 /// every (step, state) pair that can occur (the state's own layer) and the dual are unchanged.
-/// Potential shaping telescopes to −Φ(s_0), which the ρ·V term absorbs (THEORY §4.8).
+/// Potential shaping telescopes to −Φ(s_0), which the ρ·V term absorbs (docs/theory.md §4.8).
 #[test]
 fn mce_is_invariant_to_potential_shaping() {
     let settings = MaxCausalEntropy::new().with_reward(RewardModel::StateActions);

@@ -1,12 +1,12 @@
 //! Theory checks for the planning extras: LP duality, occupancy identities, mixtures and
 //! stationarisation, the performance difference lemma, finite-horizon DP, soft value iteration,
-//! the exact rational certificate and tabular Q-learning (THEORY §1.1, §1.7–1.9, §1.11, §4.5).
+//! the exact rational certificate and tabular Q-learning (docs/theory.md §1.1, §1.7–1.9, §1.11, §4.5).
 //!
-//! Random models are Garnet(n, k, 3) (THEORY family P3) with n ∈ {5, 8, 20}, k ∈ {2, 3},
+//! Random models are Garnet(n, k, 3) (docs/theory.md family P3) with n ∈ {5, 8, 20}, k ∈ {2, 3},
 //! γ ∈ {0.5, 0.9, 0.99}. Case counts are modest (16–32); `PROPTEST_CASES` raises them.
 //! Every expected value comes from a closed form, a second method or an exact solve, never from
 //! the output of the code under test. Tolerances are stated relative to the value scale
-//! `R_max/(1−γ)` (THEORY §0: 1e-9 relative on values, 1e-12 on probabilities) unless a sharper
+//! `R_max/(1−γ)` (docs/theory.md §0: 1e-9 relative on values, 1e-12 on probabilities) unless a sharper
 //! argument is given.
 
 // Index loops over states and rows mirror the formulas (Σ_s, Σ_{s,a}) being checked.
@@ -106,18 +106,18 @@ fn optimal(mdp: &Mdp) -> Solution {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §1.7 Linear programming
+// docs/theory.md §1.7 Linear programming
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(32), ..ProptestConfig::default() })]
 
-    /// THEORY §1.7 solver-free certificate (`proofs/lp_duality.md`): V* from policy iteration
+    /// docs/theory.md §1.7 solver-free certificate (`proofs/lp_duality.md`): V* from policy iteration
     /// and x* = x^{π*} from the exact flow solve `(I − γP_{π*}ᵀ)x_S = ρ` are primal and dual
     /// feasible with equal objectives ρᵀV* = ⟨x*, r⟩, which proves both optimal. The flow
     /// equalities and Bellman inequalities are re-derived here from the CSR rows.
     /// Tolerances: PI's values carry a residual ≤ 1e-12·R_max, so the inequalities and the
-    /// objective gap hold to 1e-9·R_max/(1−γ) (THEORY §0); x* solves its system to ~1e-16 per
+    /// objective gap hold to 1e-9·R_max/(1−γ) (docs/theory.md §0); x* solves its system to ~1e-16 per
     /// entry, so flows hold to 1e-12 and x* ≥ −1e-12.
     #[test]
     fn lp_primal_dual_feasible_equal_objectives((n, k, g, seed) in garnet_params()) {
@@ -161,10 +161,10 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(16), ..ProptestConfig::default() })]
 
-    /// THEORY §1.7 cross-check with both LP backends (`proofs/lp_duality.md`): with ρ > 0
+    /// docs/theory.md §1.7 cross-check with both LP backends (`proofs/lp_duality.md`): with ρ > 0
     /// (Garnet's ρ is uniform) the primal optimum is V*, computed independently by policy
     /// iteration. Expected accuracy, relative to R_max/(1−γ): microlp's simplex ≈ 1e-12
-    /// (RUST_NOTES §6; worst measured over 300 Garnets 5e-14), asserted at 1e-10; clarabel's
+    /// (docs/theory.md §1.7; worst measured over 300 Garnets 5e-14), asserted at 1e-10; clarabel's
     /// interior point stops at its default gap tolerance 1e-8 and good_lp's feasibility
     /// tolerance 1e-9, which gives ≈ 1e-9 typically and 2.7e-8 at worst over the same 300
     /// Garnets, asserted at 1e-6; with `clarabel_tolerance =
@@ -196,7 +196,7 @@ proptest! {
         }
     }
 
-    /// THEORY §1.7 (`proofs/lp_duality.md`): the dual optimum is x^{π*}, the unnormalised occupancy
+    /// docs/theory.md §1.7 (`proofs/lp_duality.md`): the dual optimum is x^{π*}, the unnormalised occupancy
     /// of the optimal policy, computed here by the exact flow solve (a second method);
     /// complementary slackness puts no mass on non-greedy actions. Garnet rewards are continuous,
     /// so π* is unique with probability 1. Tolerances relative to the dual scale Σx = 1/(1−γ):
@@ -229,16 +229,16 @@ proptest! {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §1.8 Occupancy identities, features, mixtures
+// docs/theory.md §1.8 Occupancy identities, features, mixtures
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(32), ..ProptestConfig::default() })]
 
-    /// THEORY §1.8 flow identity (`proofs/occupancy_identities.md`):
+    /// docs/theory.md §1.8 flow identity (`proofs/occupancy_identities.md`):
     /// d(s') = (1−γ)ρ(s') + γ Σ_{s,a} P(s'|s,a) d(s,a), Σ d = 1, d ≥ 0, re-derived here from the
     /// state-action rows (the solve used P_πᵀ). The solve's residual is ~1e-16 per entry, so the
-    /// identity holds to 1e-13 and the proven ℓ₁ bound is below 1e-12 (THEORY §0: 1e-12 on
+    /// identity holds to 1e-13 and the proven ℓ₁ bound is below 1e-12 (docs/theory.md §0: 1e-12 on
     /// probabilities).
     #[test]
     fn occupancy_flow_identity((n, k, g, seed) in garnet_params(), det in any::<bool>()) {
@@ -270,7 +270,7 @@ proptest! {
         prop_assert!(occ.l1_bound <= 1e-12 / (1.0 - g), "l1 bound {:e}", occ.l1_bound);
     }
 
-    /// THEORY §1.8 value identity (`proofs/occupancy_identities.md`): J(π) = ⟨d^π, r⟩/(1−γ) =
+    /// docs/theory.md §1.8 value identity (`proofs/occupancy_identities.md`): J(π) = ⟨d^π, r⟩/(1−γ) =
     /// ρᵀV^π, the right side by exact policy evaluation (a second method: the value system (I −
     /// γP_π)V = r_π instead of the flow system). Both solves have residuals ~1e-16·scale; tolerance
     /// 1e-10·R_max/(1−γ).
@@ -286,7 +286,7 @@ proptest! {
         prop_assert!((x - 1.0 / (1.0 - g)).abs() <= 1e-12 / (1.0 - g));
     }
 
-    /// THEORY §1.8 features (`proofs/occupancy_identities.md`): with r(s) = w·φ(s), J(π) = w·μ(π),
+    /// docs/theory.md §1.8 features (`proofs/occupancy_identities.md`): with r(s) = w·φ(s), J(π) = w·μ(π),
     /// μ(π) = Σ_s x^π(s)φ(s). J comes from exact policy evaluation of the reward model w·φ (second
     /// method); φ ∈ [0,1]⁴ and w ∈ [−1,1]⁴ give R_max ≤ 4; tolerance 1e-10·R_max/(1−γ).
     #[test]
@@ -355,11 +355,11 @@ fn random_weights(r: &mut ChaCha8Rng, m: usize) -> Vec<f64> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
-    /// THEORY §1.8 per-episode mixtures (`proofs/occupancy_identities.md`): d^ψ = Σλ_i d^{π_i},
+    /// docs/theory.md §1.8 per-episode mixtures (`proofs/occupancy_identities.md`): d^ψ = Σλ_i d^{π_i},
     /// μ(ψ) = Σλ_i μ(π_i), J(ψ) = Σλ_i J(π_i). Expected d^ψ: the occupancy of the augmented chain
     /// on (i, s) (second method, see `augmented_mixture`), marginalised over i; expected J: exact
     /// evaluation of each π_i. Tolerances: 1e-12 on probabilities, 1e-10·R_max/(1−γ) on values
-    /// (THEORY §0).
+    /// (docs/theory.md §0).
     #[test]
     fn mixture_occupancy_is_convex_combination((n, k, g, seed) in garnet_params(), m in 2usize..4) {
         let base = garnet(n, k, g, seed);
@@ -399,7 +399,7 @@ proptest! {
         prop_assert!(sup_diff(&mu, &musum) <= 1e-10 / (1.0 - g));
     }
 
-    /// THEORY §1.8 stationarisation (Syed, Bowling & Schapire 2008;
+    /// docs/theory.md §1.8 stationarisation (Syed, Bowling & Schapire 2008;
     /// `proofs/occupancy_identities.md`): π̄(a|s) = Σλ_i d_i(s,a)/Σλ_i d_i(s) has exactly d^{π̄} =
     /// Σλ_i d^{π_i}. d^{π̄} is computed by a fresh exact flow solve for π̄; expected: the convex
     /// combination of the components' occupancies (each by its own solve). Tolerance 1e-12
@@ -427,7 +427,7 @@ proptest! {
     }
 }
 
-/// THEORY §1.8 negative test (`proofs/occupancy_identities.md`): a per-step mixture βπ₁ + (1−β)π₂
+/// docs/theory.md §1.8 negative test (`proofs/occupancy_identities.md`): a per-step mixture βπ₁ + (1−β)π₂
 /// is a different Markov policy and its return is **not** βJ(π₁) + (1−β)J(π₂) in general (while the
 /// per-episode mixture's is). Closed form: two states, action 0 stays, action 1 switches, r = 1[s =
 /// 1], ρ = δ₀, γ = 0.9. J(stay) = 0; J(switch) = γ/(1−γ²) (reward at odd steps) = 0.9/0.19; the
@@ -488,13 +488,13 @@ fn per_step_mixture_is_not_linear() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §1.9 Performance difference lemma
+// docs/theory.md §1.9 Performance difference lemma
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(32), ..ProptestConfig::default() })]
 
-    /// THEORY §1.9 (Kakade & Langford 2002; `proofs/performance_difference.md`), exact identity:
+    /// docs/theory.md §1.9 (Kakade & Langford 2002; `proofs/performance_difference.md`), exact identity:
     /// J(π') − J(π) = (1/(1−γ)) Σ_{s,a} d^{π'}(s,a) A^π(s,a). Left: two exact evaluations;
     /// right: the occupancy of π' (flow solve) and A^π = Q^π − V^π from π's evaluation.
     /// Agreement 1e-10·R_max/(1−γ) (each solve's residual is ~1e-16·scale).
@@ -518,7 +518,7 @@ proptest! {
         prop_assert!((lhs - rhs).abs() <= 1e-10 * scale(&mdp), "{lhs} vs {rhs}");
     }
 
-    /// THEORY §1.9 finite-horizon form (`proofs/performance_difference.md`): J(π) − J(E) = Σ_t γ^t
+    /// docs/theory.md §1.9 finite-horizon form (`proofs/performance_difference.md`): J(π) − J(E) = Σ_t γ^t
     /// E_{s∼d^t_π} E_{a∼π_t}[A^E_t(s,a)], with E a deterministic non-stationary "expert" (need not
     /// be optimal), π stochastic and non-stationary, T ∈ {1, 5, 20}, γ ∈ {1, 0.9}. Left: two
     /// backward evaluations; right: forward per-step distributions of π and the expert's advantages
@@ -624,7 +624,7 @@ fn finite_horizon_backward_induction_matches_enumeration() {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(32), ..ProptestConfig::default() })]
 
-    /// THEORY §1.8, finite horizon (`proofs/occupancy_identities.md`): each per-step distribution
+    /// docs/theory.md §1.8, finite horizon (`proofs/occupancy_identities.md`): each per-step distribution
     /// d^t is a probability vector (Σ_s d^t(s) = 1 to 1e-12, entries ≥ 0, Σ_a d^t(s,a) = d^t(s)),
     /// and the value identity Σ_t γ^t ⟨d^t, r⟩ = ρᵀV^π_0 holds against backward evaluation (second
     /// method) to 1e-12·T·R_max.
@@ -720,7 +720,7 @@ fn soft_reference(mdp: &Mdp, alpha: f64) -> (Vec<f64>, f64) {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(32), ..ProptestConfig::default() })]
 
-    /// THEORY §1.1 / §4.5 (`proofs/soft_value_iteration.md`): the soft operator is a sup-norm
+    /// docs/theory.md §1.1 / §4.5 (`proofs/soft_value_iteration.md`): the soft operator is a sup-norm
     /// γ-contraction, ‖T_α V − T_α U‖∞ ≤ γ‖V − U‖∞, with equality for U = V + c·1
     /// (T_α(V + c) = T_α V + γc, shift equivariance of log-sum-exp). Random V, U of the value
     /// scale; α ∈ {0.01, 0.1, 1, 10}; tolerance a few ulps of the scale: 1e-13·(scale + α ln A).
@@ -903,13 +903,13 @@ proptest! {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §1.11 Q-learning
+// docs/theory.md §1.11 Q-learning
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
-    /// THEORY §1.11 (i) (`proofs/q_learning.md`): synchronous Q-learning with the expected next
+    /// docs/theory.md §1.11 (i) (`proofs/q_learning.md`): synchronous Q-learning with the expected next
     /// value and α = 1 is Q-value iteration, Q_{k+1} = r + γP max Q_k, a γ-contraction with
     /// fixed point Q* = r + γPV* (V* by policy iteration), so ‖Q_k − Q*‖∞ ≤ γ^k‖Q_0 − Q*‖∞ for
     /// every k. Q_0 random in [0, 2·scale]; slack: Q*'s own error (≤ PI's bound) doubled, plus
@@ -943,7 +943,7 @@ proptest! {
     }
 }
 
-/// THEORY P6: one state, one action, r = 1, deterministic; Q* = 1/(1−γ).
+/// docs/theory.md P6: one state, one action, r = 1, deterministic; Q* = 1/(1−γ).
 fn p6(g: f64) -> Mdp {
     Mdp::builder(1, 1)
         .transition(0, 0, 0, 1.0)
@@ -972,10 +972,10 @@ fn p6_ratio(g: f64, step: StepSize, updates: u64) -> f64 {
     (qstar - q) / qstar
 }
 
-/// THEORY §1.11 (ii) (`proofs/q_learning.md`), P6 with α_n = 1/n: e_{n+1} = (1 − (1−γ)/n)e_n, so
+/// docs/theory.md §1.11 (ii) (`proofs/q_learning.md`), P6 with α_n = 1/n: e_{n+1} = (1 − (1−γ)/n)e_n, so
 /// e_n/e_1 = Π_{j<n}(1 − (1−γ)/j) (closed form, evaluated here as a product). Agreement 1e-8
-/// (THEORY); the product and the iterate each accumulate ≈ n ulps, 1e-10 at n = 10⁶. At γ = 0.99
-/// and n = 10⁶ the ratio is ≈ n^{−(1−γ)}/Γ(γ) = 0.866 (THEORY; asymptotic, so 1e-3): "1/n is
+/// (docs/theory.md); the product and the iterate each accumulate ≈ n ulps, 1e-10 at n = 10⁶. At γ = 0.99
+/// and n = 10⁶ the ratio is ≈ n^{−(1−γ)}/Γ(γ) = 0.866 (docs/theory.md; asymptotic, so 1e-3): "1/n is
 /// slow".
 #[test]
 fn q_learning_one_over_n_closed_form() {
@@ -993,7 +993,7 @@ fn q_learning_one_over_n_closed_form() {
     assert!((slow - 0.866).abs() < 1e-3, "{slow}");
 }
 
-/// THEORY §1.11 (ii) (`proofs/q_learning.md`), P6 with the rescaled linear step α_n = 1/(1 +
+/// docs/theory.md §1.11 (ii) (`proofs/q_learning.md`), P6 with the rescaled linear step α_n = 1/(1 +
 /// (1−γ)n): e_{n+1}/e_1 = Π_{j≤n} (1 + (1−γ)(j−1))/(1 + (1−γ)j) = 1/(1 + (1−γ)n) exactly
 /// (telescoping). Agreement 1e-10 (rounding of ≤ 10⁶ updates).
 #[test]
@@ -1012,7 +1012,7 @@ fn q_learning_rescaled_step_closed_form() {
     assert!(p6_ratio(0.99, StepSize::RescaledLinear, 999_999) < 1e-3);
 }
 
-/// THEORY §1.11 convergence (Watkins & Dayan 1992; `proofs/q_learning.md`), statistical: Garnet(5,
+/// docs/theory.md §1.11 convergence (Watkins & Dayan 1992; `proofs/q_learning.md`), statistical: Garnet(5,
 /// 2, 3), γ = 0.5, fixed seeds, uniform behaviour (ε = 1), one trajectory of 400 000 steps, α_n =
 /// 1/n^0.8 (ω ∈ (½,1): Even-Dar & Mansour's polynomial regime). Tolerance from a noise estimate:
 /// with rewards in [0,1], V* ∈ [0, 2], so the sampled target γ max Q(s') has standard deviation σ ≤

@@ -1,7 +1,7 @@
-//! Theory checks for the imitation-learning reductions (THEORY.md §1.9 finite-horizon form and
+//! Theory checks for the imitation-learning reductions (docs/theory.md §1.9 finite-horizon form and
 //! §2.1–2.6), each naming the `proofs/` file it checks.
 //!
-//! Conventions (THEORY §0): steps t = 1..T (array index t − 1), costs C ∈ [0, 1] minimised and
+//! Conventions (docs/theory.md §0): steps t = 1..T (array index t − 1), costs C ∈ [0, 1] minimised and
 //! stored as rewards −C with γ = 1, d^t_π the step-t state distribution, d_π = (1/T) Σ_t d^t_π,
 //! the expert deterministic and stationary unless stated, e_π(s) = 1 − π(π*(s)|s).
 //!
@@ -10,7 +10,7 @@
 //! lists (`forward`, `cost_of`, `expert_q`), never from the output of the code under test.
 //! Tolerances: values are sums of at most T·S·A products of numbers in [0, T], so their rounding
 //! error is below T²·S·A·2⁻⁵² ≈ 1e-11 for the sizes used; we assert 1e-9·max(1, T) on costs
-//! unless a test states otherwise, and 1e-12 on probabilities (THEORY §0).
+//! unless a test states otherwise, and 1e-12 on probabilities (docs/theory.md §0).
 
 // Index loops over steps, states and rows mirror the sums being checked.
 #![allow(clippy::needless_range_loop)]
@@ -136,10 +136,10 @@ fn random_stochastic(mdp: &Mdp, r: &mut ChaCha8Rng) -> Policy {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2.1 Behaviour cloning (proofs/behaviour_cloning.md)
+// docs/theory.md §2.1 Behaviour cloning (proofs/behaviour_cloning.md)
 // ---------------------------------------------------------------------------------------------
 
-/// THEORY §2.1, IL1 StartCliff, `proofs/behaviour_cloning.md` (tight example). BC with the
+/// docs/theory.md §2.1, IL1 StartCliff, `proofs/behaviour_cloning.md` (tight example). BC with the
 /// controlled-error classifier (error p = Tε at s0, 0 at g) is trained on the expert's
 /// distribution, which is δ_{s0} at t = 1 and δ_g afterwards. Derivation of the expected values:
 /// ε_1 = p and ε_t = 0 for t ≥ 2 (the learner is perfect at g), so ε = p/T = ε; the learner pays
@@ -186,17 +186,17 @@ fn bc_refined_bound_attained_on_start_cliff() {
     }
 }
 
-/// THEORY §2.1, IL2 UniformCliff, `proofs/behaviour_cloning.md` (scaling). BC with the
+/// docs/theory.md §2.1, IL2 UniformCliff, `proofs/behaviour_cloning.md` (scaling). BC with the
 /// controlled-error classifier (error ε at g, the only state the expert visits) and "always
 /// action 1" where it has no data (b), so it always errs at b. Expected value (derivation in the
 /// proof file): the learner is still at g at step t with probability (1−ε)^{t−1} and then pays
 /// ε, else it is at b and pays 1, so J_BC = Σ_{t=1}^T (1 − (1−ε)^t) (summed here term by term,
 /// not by the closed form the library uses). Bounds: J_BC ≤ εT(T+1)/2 = Σ(T−t+1)ε ≤ T²ε; the
 /// ratio J_BC/(εT(T+1)/2) → 1 as εT → 0. **Regime:** ε = 1e-4 and T ∈ {8, …, 128}, so
-/// Tε ≤ 0.0128 ≪ 1; the slope between consecutive T is in [1.9, 2.0] (THEORY: 1.986 between 64
+/// Tε ≤ 0.0128 ≪ 1; the slope between consecutive T is in [1.9, 2.0] (docs/theory.md: 1.986 between 64
 /// and 128). Pitfall 1 is checked too: at ε = 0.1, T ∈ {640, 1280} (Tε ≫ 1) J saturates at
 /// T − (1−ε)/ε = T − 9 (up to 0.9^{T+1}/ε < 1e-28) and the slope is ln(1271/631)/ln 2 = 1.0102:
-/// "linear" with a huge offset, the misreading THEORY warns about.
+/// "linear" with a huge offset, the misreading docs/theory.md warns about.
 #[test]
 fn bc_slope_on_uniform_cliff_is_quadratic_while_t_eps_small() {
     let run = |horizon: usize, eps: f64| {
@@ -242,7 +242,7 @@ fn bc_slope_on_uniform_cliff_is_quadratic_while_t_eps_small() {
     let last = slope(pts[3].0, pts[3].1, pts[4].0, pts[4].1);
     assert!(
         (last - 1.986).abs() < 5e-4,
-        "THEORY's measured slope 1.986, got {last}"
+        "docs/theory.md's measured slope 1.986, got {last}"
     );
     // Ratio to the refined bound → 1 as Tε → 0: at T = 8, 1 − ratio ≈ ε(T−1)/3 < 1e-3.
     assert!(pts[0].1 / pts[0].2 > 0.999 && pts[0].1 / pts[0].2 <= 1.0);
@@ -257,7 +257,7 @@ fn bc_slope_on_uniform_cliff_is_quadratic_while_t_eps_small() {
     assert!((a.1 - (640.0 - 0.9 / 0.1)).abs() < 1e-6, "J ≈ T − (1−ε)/ε");
 }
 
-/// THEORY §2.1, FlipChain (Kääriäinen 2006), `proofs/behaviour_cloning.md`. The learner flips
+/// docs/theory.md §2.1, FlipChain (Kääriäinen 2006), `proofs/behaviour_cloning.md`. The learner flips
 /// with probability ε whatever the state (deviation probabilities (ε, 1 − ε) from the expert
 /// "keep at 0, flip back at 1"). Expected mistakes: an error at step t is made iff the number of
 /// flips in t independent trials is odd, probability (1 − (1−2ε)^t)/2; we assert the sum and
@@ -286,10 +286,10 @@ fn flip_chain_closed_form_and_bc_bound() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2.2 Forward training / own-distribution bound (proofs/forward_training.md)
+// docs/theory.md §2.2 Forward training / own-distribution bound (proofs/forward_training.md)
 // ---------------------------------------------------------------------------------------------
 
-/// THEORY §2.2, IL3 RecoveryChain, `proofs/forward_training.md`. Forward training with the
+/// docs/theory.md §2.2, IL3 RecoveryChain, `proofs/forward_training.md`. Forward training with the
 /// controlled-error classifier (error ε wherever it has data): at every step the learner errs
 /// with probability ε whatever the state (g at t = 1; g or b later, both with data), so its own-
 /// distribution error is exactly ε_t = ε, and each error costs exactly 1 (u = 1: from b the expert
@@ -324,7 +324,7 @@ fn forward_bound_attained_with_slope_one_on_recovery_chain() {
     }
 }
 
-/// THEORY §2.2, IL3′ AbsorbingCliff, `proofs/forward_training.md`. Forward training with the
+/// docs/theory.md §2.2, IL3′ AbsorbingCliff, `proofs/forward_training.md`. Forward training with the
 /// controlled-error classifier (error ε at g, 0 at b, where all actions are equal). Expected:
 /// J = Σ_{t=1}^T (1 − (1−ε)^{t−1}) (at b from step t on with that probability, cost 1 per step);
 /// the own-distribution error is (1/T) Σ_t (1−ε)^{t−1} ε; u = T − 1 (one deviation at t = 1
@@ -373,10 +373,10 @@ fn forward_bound_on_absorbing_cliff_has_slope_two() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2.3–2.4 SMILe and SEARN (proofs/smile_searn.md)
+// docs/theory.md §2.3–2.4 SMILe and SEARN (proofs/smile_searn.md)
 // ---------------------------------------------------------------------------------------------
 
-/// THEORY §2.3–2.4, `proofs/smile_searn.md` (D: mixture weights). SMILe's π_N has expert weight
+/// docs/theory.md §2.3–2.4, `proofs/smile_searn.md` (D: mixture weights). SMILe's π_N has expert weight
 /// (1−α)^N and learner weights α(1−α)^{j−1} (summing with it to 1); its output renormalises them
 /// to α(1−α)^{j−1}/(1 − (1−α)^N). SEARN's h_N has reference weight (1−β)^N and weights
 /// β(1−β)^{N−j}. Both outputs are checked to be exactly the weighted per-step mixture of the
@@ -450,7 +450,7 @@ fn smile_and_searn_mixture_weights() {
     }
 }
 
-/// THEORY §2.4 (qualitative), `proofs/smile_searn.md`: SEARN's examples are cost-sensitive, so on
+/// docs/theory.md §2.4 (qualitative), `proofs/smile_searn.md`: SEARN's examples are cost-sensitive, so on
 /// IL5 (T = 20, p = 0.05, c_A = 0.1) it learns q = π(0|o) = 0, like AggreVaTe. Derivation: every
 /// h_n mixes the expert and q = 0 classifiers, neither of which takes action 0 at B, so h_n never
 /// crashes (d^t = (1−p, p) on A, B). At A the cost of action 1 over action 0 is c_A (same next
@@ -476,11 +476,11 @@ fn searn_is_cost_sensitive_on_aliased_cliff_edge() {
     assert!(out.mixture_costs.iter().all(|&j| j <= 1.9 + 1e-9));
 }
 
-/// THEORY §2.3 (O, qualitative), `proofs/smile_searn.md`. SMILe with α = 1/T² and
+/// docs/theory.md §2.3 (O, qualitative), `proofs/smile_searn.md`. SMILe with α = 1/T² and
 /// N = ⌈T² ln T⌉ on IL2 with a classifier that errs with probability ε = 1e-3 wherever it has data
 /// and always errs where it has none (the BC failure at b). Its output π̃_N errs at b only with the
 /// small weight of the first learner (trained on the expert's distribution), so J grows about
-/// linearly: THEORY's cap is a slope ≤ 1.3 between consecutive T ∈ {4, 8, 16, 32} (Tε ≤ 0.032).
+/// linearly: docs/theory.md's cap is a slope ≤ 1.3 between consecutive T ∈ {4, 8, 16, 32} (Tε ≤ 0.032).
 /// BC with the same classifier has, on the same points, the slope of εT(T+1)/2 (§2.1:
 /// ln(T₂(T₂+1)/(T₁(T₁+1)))/ln 2 = 1.85, 1.92, 1.96, within 0.02) and at least 0.5 more than
 /// SMILe's: the contrast the test makes visible.
@@ -526,11 +526,11 @@ fn smile_slope_is_near_linear_on_uniform_cliff() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2.5 DAgger (proofs/dagger.md)
+// docs/theory.md §2.5 DAgger (proofs/dagger.md)
 // ---------------------------------------------------------------------------------------------
 
 /// Recomputes every term of Theorem 4.1 for a DAgger run independently and asserts the chain
-/// inequality by inequality (THEORY §2.5, `proofs/dagger.md`):
+/// inequality by inequality (docs/theory.md §2.5, `proofs/dagger.md`):
 /// 1. the iterate's own loss E_{d_{π̂_i}}[e] and the online loss ℓ_i(π̂_i) = E_{d_{π_i}}[e],
 ///    recomputed from the test's forward recursion (1e-12), and J(π̂_i) (1e-9·T);
 /// 2. Lemma 4.1: ‖d_{π_i} − d_{π̂_i}‖₁ ≤ 2(1 − (1−β_i)^{T−1}) ≤ 2 min(1, Tβ_i);
@@ -667,10 +667,10 @@ fn assert_theorem_4_1_chain(f: &ImitationFamily, out: &DaggerOutcome) {
     assert!(out.iterates[out.best].cost <= mixture + 1e-9 * t);
 }
 
-/// THEORY §2.5 Theorem 4.1 and Lemma 4.1, `proofs/dagger.md`: the chain of
+/// docs/theory.md §2.5 Theorem 4.1 and Lemma 4.1, `proofs/dagger.md`: the chain of
 /// [`assert_theorem_4_1_chain`] on IL2 (realisable; the β schedules inject b), IL4 (aliased) and
 /// IL5 (aliased, u = T − 1) under every β schedule: β₁ = 1 then 0, exponential p^{i−1} with
-/// p ∈ {0.5, 0.9}, linear over 4 rounds, constant 0.2 and a custom schedule. Also THEORY's form of
+/// p ∈ {0.5, 0.9}, linear over 4 rounds, constant 0.2 and a custom schedule. Also docs/theory.md's form of
 /// the exponential schedule's mixing term: with β_i = p^{i−1}, α = 1 − p ∈ (0, 1],
 /// (1/N)[n_β + T Σ_{i>n_β} β_i] ≤ (ln T + 1)/(Nα) (derivation in the proof file: n_β = ⌈ln T/L⌉
 /// with L = −ln(1−α) ≥ α, and f + e^{−Lf}/α ≤ 1/α on [0, 1] by convexity).
@@ -732,7 +732,7 @@ fn dagger_theorem_4_1_chain_inequality_by_inequality() {
     }
 }
 
-/// THEORY §2.5 IL4 Oscillator, `proofs/dagger.md`: DAgger with deterministic Follow-the-Leader
+/// docs/theory.md §2.5 IL4 Oscillator, `proofs/dagger.md`: DAgger with deterministic Follow-the-Leader
 /// (training on the aggregated data, ties → action 0) is not no-regret on the linear 0-1 loss.
 /// Derivation at T = 20 with β₁ = 1 then 0 and the uniform initial policy: round 1 rolls in the
 /// expert (A at odd steps, B at even), c₁ = (½, ½), ℓ₁(π̂₁) = ½. From then on FTL plays a
@@ -787,7 +787,7 @@ fn ftl_fails_on_oscillator() {
     assert!((il4.q_star - q_star).abs() <= 1e-15);
 }
 
-/// THEORY §2.5 "IL2/IL3 comparison", `proofs/dagger.md`: on IL2 with a realisable tabular class,
+/// docs/theory.md §2.5 "IL2/IL3 comparison", `proofs/dagger.md`: on IL2 with a realisable tabular class,
 /// DAgger with FTL and the exponential schedule β_i = 0.5^{i−1} sees b (the expert's roll-in
 /// never does: the mixture's learner part does) and reaches ε_N → 0: after the second round the
 /// iterates copy the expert everywhere (J = 0), whereas BC with the majority classifier and
@@ -818,10 +818,10 @@ fn dagger_reaches_the_expert_on_realisable_uniform_cliff() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2.6 AggreVaTe (proofs/aggrevate.md)
+// docs/theory.md §2.6 AggreVaTe (proofs/aggrevate.md)
 // ---------------------------------------------------------------------------------------------
 
-/// THEORY §2.6 IL5 AliasedCliffEdge (T = 20, p = 0.05, c_A = 0.1), `proofs/aggrevate.md`.
+/// docs/theory.md §2.6 IL5 AliasedCliffEdge (T = 20, p = 0.05, c_A = 0.1), `proofs/aggrevate.md`.
 /// Expected values from the closed form J(q) = Σ_t [n_t(1−p)(1−q)c_A + (1 − n_t)],
 /// n_t = (1−pq)^{t−1}, summed here: J(1) = T − (1 − (1−p)^T)/p = 7.170 and J(0) = T(1−p)c_A = 1.9.
 /// DAgger (0-1 loss, FTL, β₁ = 1 then 0) prefers q = 1 from round 2 on (disagreement is cheaper
@@ -919,10 +919,10 @@ fn aggrevate_beats_dagger_on_aliased_cliff_edge() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Lemma 4.1 and §1.9 on random models
+// Lemma 4.1 and docs/theory.md §1.9 on random models
 // ---------------------------------------------------------------------------------------------
 
-/// THEORY §2.5 Lemma 4.1 (D refinement), `proofs/dagger.md`: for the per-step mixture
+/// docs/theory.md §2.5 Lemma 4.1 (D refinement), `proofs/dagger.md`: for the per-step mixture
 /// π = βπ* + (1−β)π̂, the step-t distributions satisfy ‖d^t_π − d^t_π̂‖₁ ≤ 2(1 − (1−β)^{t−1})
 /// (they agree on the event "the expert never acted before t"), hence the step-averaged
 /// ‖d_π − d_π̂‖₁ ≤ 2(1 − (1−β)^{T−1}) ≤ 2 min(1, Tβ). Random Garnet(n, 3, 3) models (n ∈ {4, 9}),
@@ -990,12 +990,12 @@ fn lemma_4_1_distribution_shift_bound() {
     }
 }
 
-/// THEORY §1.9 (finite horizon, cost form), `proofs/performance_difference.md`, as used by every
+/// docs/theory.md §1.9 (finite horizon, cost form), `proofs/performance_difference.md`, as used by every
 /// §2 bound: J(π) − J(E) = Σ_t E_{s∼d^t_π} E_{a∼π_t}[A^E_t(s,a)], exactly. Random Garnet models with
 /// costs U(0,1), T ∈ {1, 4, 15}, random non-stationary stochastic π and a random deterministic
 /// expert; the left side from the library's exact evaluation ([`ImitationProblem::cost`]), the
 /// right side from the library's `ExpertValues` (Q^E, V^E) and `distributions` (d^t_π), and both
-/// sides recomputed with the test's independent recursions. Tolerance 1e-10·max(1, T) (THEORY §1.9).
+/// sides recomputed with the test's independent recursions. Tolerance 1e-10·max(1, T) (docs/theory.md §1.9).
 #[test]
 fn performance_difference_lemma_cost_form_on_random_models() {
     let mut rng = ChaCha8Rng::seed_from_u64(19);
@@ -1050,7 +1050,7 @@ fn performance_difference_lemma_cost_form_on_random_models() {
 // Sampled variants and settings
 // ---------------------------------------------------------------------------------------------
 
-/// THEORY §2.5 Theorem 4.2 (finite samples), `proofs/dagger.md`, and the sampled AggreVaTe loss.
+/// docs/theory.md §2.5 Theorem 4.2 (finite samples), `proofs/dagger.md`, and the sampled AggreVaTe loss.
 /// Round 1 of sampled DAgger on IL4 and IL5 (β₁ = 1: expert roll-in, π̂_1 uniform in both the exact
 /// and the sampled run) gives a loss ĉ₁(o,a) that is a mean of m i.i.d. per-trajectory terms in
 /// [0, 1] with mean c₁(o,a) (exact run): Hoeffding gives |ĉ₁ − c₁| ≤ sqrt(ln(2/δ)/(2m)) with
@@ -1308,12 +1308,12 @@ fn settings_are_validated_with_typed_errors() {
     );
 }
 
-/// THEORY §2.5 IL4 Oscillator, `proofs/dagger.md`: DAgger with Hedge per observation
+/// docs/theory.md §2.5 IL4 Oscillator, `proofs/dagger.md`: DAgger with Hedge per observation
 /// ([`PerObservation`]) is no-regret where FTL is not ([`ftl_fails_on_oscillator`]: γ_N ≈ 0.47).
 /// Losses: with the aliased map |O| = 1 and |A| = 2; round i's loss is
 /// `c_i(o, a) = (1/T) Σ_t Σ_{s: o(s)=o} d^t_{π_i}(s)(1 − E_t(a|s)) ∈ [0, weight_i(o)]`, with
 /// `Σ_o weight_i(o) = 1`; it is fed unscaled (loss scale B = 1) to a Hedge with the fixed rate
-/// `η = √(8|O| ln|A|/N)` of THEORY §2.5, whose losses must lie in [0, 1]. The Hedge learner pays
+/// `η = √(8|O| ln|A|/N)` of docs/theory.md §2.5, whose losses must lie in [0, 1]. The Hedge learner pays
 /// exactly `ℓ_i(π̂_i)` and its comparator is `min_π Σ_i ℓ_i(π)`, so DAgger's γ_N equals the
 /// learner's regret / N (asserted to 1e-12), and Hoeffding's lemma gives
 /// `γ_N ≤ |O| ln|A|/(ηN) + η/8 = √(|O| ln|A| / (2N))`, asserted with a rounding tolerance of 1e-12.

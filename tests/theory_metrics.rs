@@ -3,15 +3,15 @@
 //! properties, the expected-reward pitfall), EVD, normalised performance, feature-expectation
 //! distance, misprediction rate, policy ℓ₁ and reward ℓ₂ distances, the 1/√m convergence of
 //! empirical feature expectations, seeded sampling, the `apprentice.demos/1` JSON Lines format,
-//! `apprentice sample`, and every bad-input error path (THEORY §0, §1.8, §4.2, §4.8).
+//! `apprentice sample`, and every bad-input error path (docs/theory.md §0, §1.8, §4.2, §4.8).
 //!
 //! Proofs checked: `proofs/shaping_invariance.md`, `proofs/epic.md`,
 //! `proofs/feature_expectation_estimates.md` (and `proofs/occupancy_identities.md` for the
-//! identities used). Random models are Garnet(n, k, 3) (THEORY family P3) with n ∈ {5, 8, 20},
+//! identities used). Random models are Garnet(n, k, 3) (docs/theory.md family P3) with n ∈ {5, 8, 20},
 //! k ∈ {2, 3}, γ ∈ {0.5, 0.9, 0.99}; case counts are modest (12–32; `PROPTEST_CASES` raises
 //! them). Every expected value comes from a closed form, a hand computation, an enumeration of
 //! the definition written here, or a second method — never from the output of the code under
-//! test. Value tolerances are relative to `R_max/(1−γ)` (THEORY §0: 1e-9) unless a sharper
+//! test. Value tolerances are relative to `R_max/(1−γ)` (docs/theory.md §0: 1e-9) unless a sharper
 //! argument is given; statistical checks use fixed seeds and 5σ margins.
 
 // Index loops over states and rows mirror the formulas (Σ_s, Σ_{s,a}) being checked.
@@ -126,7 +126,7 @@ fn sup(x: &[f64]) -> f64 {
     x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
-/// THEORY §0 value tolerance: 1e-9 · max(1, R_max/(1−γ)) for rewards of size `r_max`.
+/// docs/theory.md §0 value tolerance: 1e-9 · max(1, R_max/(1−γ)) for rewards of size `r_max`.
 fn tol_v(r_max: f64, g: f64) -> f64 {
     1e-9 * (r_max / (1.0 - g)).max(1.0)
 }
@@ -148,18 +148,18 @@ fn two_state(initial: Vec<f64>) -> Mdp {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §4.8 Potential shaping (proofs/shaping_invariance.md)
+// docs/theory.md §4.8 Potential shaping (proofs/shaping_invariance.md)
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(32), ..ProptestConfig::default() })]
 
-    /// THEORY §4.8, `proofs/shaping_invariance.md` items 1–2: for r' = r + γPΦ − Φ and any
+    /// docs/theory.md §4.8, `proofs/shaping_invariance.md` items 1–2: for r' = r + γPΦ − Φ and any
     /// stationary π, V'^π = V^π − Φ and Q'^π = Q^π − Φ(s); hence Q'* = Q* − Φ and the argmax
     /// sets (so the optimal policies) coincide. Expected values: the theorem's right-hand sides
     /// computed from the *unshaped* model's exact evaluation and policy iteration.
     /// Tolerance: each side is an exact solve with residual ≤ 1e-12·R_max; the shaped rewards
-    /// have scale R' ≤ R_max + (1+γ)‖Φ‖∞, so THEORY §0's 1e-9·max(1, R'/(1−γ)) applies, plus the
+    /// have scale R' ≤ R_max + (1+γ)‖Φ‖∞, so docs/theory.md §0's 1e-9·max(1, R'/(1−γ)) applies, plus the
     /// evaluations' own certified bounds. Argmax sets use a gap τ = 1e-7·R'/(1−γ), 100× above
     /// the tolerance and far below the typical action gap of a random Garnet.
     #[test]
@@ -196,7 +196,7 @@ proptest! {
         }
     }
 
-    /// THEORY §4.8, `proofs/shaping_invariance.md` item 3: the soft Bellman operator commutes
+    /// docs/theory.md §4.8, `proofs/shaping_invariance.md` item 3: the soft Bellman operator commutes
     /// with shaping, T'_α(V − Φ) = T_α V − Φ, so V'_α = V_α − Φ and the soft-optimal policies
     /// are equal. Expected values: the unshaped soft solution shifted by Φ.
     /// Tolerance: both soft solutions carry certified bounds b, b' (tolerance 1e-11·R'/(1−γ));
@@ -226,7 +226,7 @@ proptest! {
     }
 }
 
-/// THEORY §4.8 (the converse), `proofs/shaping_invariance.md` item 4: a bonus that is *not* a
+/// docs/theory.md §4.8 (the converse), `proofs/shaping_invariance.md` item 4: a bonus that is *not* a
 /// potential difference can change the optimal policy. On [`two_state`], F = +2 on (0, stay)
 /// only. A potential would need F(1,·) = −0.1Φ(1) = 0, F(0, move) = 0.9Φ(1) − Φ(0) = 0, so Φ = 0
 /// and F(0, stay) = 0: F is not one. By hand: staying now pays 2/(1 − 0.9) = 20 > 9 = moving, so
@@ -247,7 +247,7 @@ fn a_non_potential_bonus_can_change_the_optimal_policy() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §4.8 EPIC (proofs/epic.md)
+// docs/theory.md §4.8 EPIC (proofs/epic.md)
 // ---------------------------------------------------------------------------------------------
 
 fn random_transition_reward(mdp: &Mdp, r: &mut ChaCha8Rng) -> TransitionReward {
@@ -259,7 +259,7 @@ fn random_transition_reward(mdp: &Mdp, r: &mut ChaCha8Rng) -> TransitionReward {
     .unwrap()
 }
 
-/// EPIC by enumerating THEORY §4.8's definition over every (s, a, s'): the canonical shaping
+/// EPIC by enumerating docs/theory.md §4.8's definition over every (s, a, s'): the canonical shaping
 /// C(R)(s,a,s') = R(s,a,s') + E[γR(s',A,S') − R(s,A,S') − γR(S,A,S')] with S, S' ∼ D_S and
 /// A ∼ D_A(·|state) independent, then the Pearson correlation under the coverage weights
 /// D_S(s)·D_A(a|s)·D_S(s'). Written from the definition, independently of the closed form of
@@ -323,7 +323,7 @@ fn epic_by_enumeration(
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(16), ..ProptestConfig::default() })]
 
-    /// THEORY §4.8, `proofs/epic.md` items 1–2: the closed form of `measure::epic`
+    /// docs/theory.md §4.8, `proofs/epic.md` items 1–2: the closed form of `measure::epic`
     /// (C(R) = U + W + c, moments as sums over (s,a) and s' separately) equals the enumeration
     /// of the definition ([`epic_by_enumeration`]) for random rewards R = u(s,a) + w(s'), random
     /// D_S and random D_A. Tolerance: both compute sums of ≤ S²A = 1200 terms of size ≤ 4, so
@@ -362,9 +362,9 @@ proptest! {
         }
     }
 
-    /// THEORY §4.8, `proofs/epic.md` items 2–4: D(R, R + γΦ(s') − Φ(s)) = 0 and D(R, cR) = 0 for
+    /// docs/theory.md §4.8, `proofs/epic.md` items 2–4: D(R, R + γΦ(s') − Φ(s)) = 0 and D(R, cR) = 0 for
     /// c > 0 (C(R') = C(R) + const and C(cR) = c·C(R), so ρ = 1), and D(R, −R) = 1 (ρ = −1),
-    /// also for shaped −R, under uniform and random coverage distributions. Tolerance (THEORY
+    /// also for shaped −R, under uniform and random coverage distributions. Tolerance (docs/theory.md
     /// §4.8 pitfall): 1 − ρ ≤ 1e-12 — a perturbation e of the canonical reward lowers ρ only
     /// by ≈ ‖e⊥‖²/(2‖C‖²) (second order), and the rounding of the moments is ≲ S²A·ε ≈ 3e-13;
     /// for −R, |D − 1| ≤ 1e-12 since dD/dρ = −1/4 at ρ = −1.
@@ -481,12 +481,12 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
     /// `proofs/shaping_invariance.md` item 5: EVD ≥ 0 per start state (V^π ≤ V* for every π,
-    /// `bellman_contraction.md` BC-d), = 0 for the true reward with the hard learner (π* attains
+    /// `proofs/bellman_contraction.md` BC-d), = 0 for the true reward with the hard learner (π* attains
     /// V*), and 0 ≤ soft EVD(R) ≤ α ln A/(1−γ) for the soft learner on the true reward
     /// (V^{π_α} = V_α − α·(discounted entropy) ≥ V_α − α ln A/(1−γ) ≥ V* − α ln A/(1−γ)).
     /// Tolerance: the reported certified bound; for the soft upper bound also the soft
     /// policy's approximation (certified soft tolerance 1e-10·R/(1−γ), whose effect on V^π is
-    /// ≤ 4(2γ·tol/α)R_max/(1−γ)², see item 7), plus THEORY §0's 1e-9 relative.
+    /// ≤ 4(2γ·tol/α)R_max/(1−γ)², see item 7), plus docs/theory.md §0's 1e-9 relative.
     #[test]
     fn evd_is_nonnegative_and_zero_for_the_true_reward(
         (n, k, g, seed) in garnet_params(),
@@ -586,18 +586,18 @@ fn evd_on_a_hand_example() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Normalised performance, feature-expectation distance (THEORY §1.8, §4.2)
+// Normalised performance, feature-expectation distance (docs/theory.md §1.8, §4.2)
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
-    /// Normalised performance (Abbeel & Ng 2004; ENVIRONMENTS.md §1): 1 for the expert and 0 for
+    /// Normalised performance (Abbeel & Ng 2004; docs/environments.md §1): 1 for the expert and 0 for
     /// the uniform policy, each passed in a *different* representation than the one the metric
     /// evaluates internally (one-hot probabilities; explicit per-state uniform distributions),
     /// ≤ 1 for any policy when the expert is optimal (J(π) ≤ J*), and equal to
     /// (J − J_U)/(J_E − J_U) with the returns recomputed by the occupancy identity
-    /// J = ⟨d, r⟩/(1−γ) (THEORY §1.8, a second method). Tolerance: the reported propagated
+    /// J = ⟨d, r⟩/(1−γ) (docs/theory.md §1.8, a second method). Tolerance: the reported propagated
     /// bound, plus 1e-9·(R/(1−γ))/|J_E − J_U| for the second method's own rounding.
     #[test]
     fn normalised_performance_is_one_for_the_expert_and_zero_for_uniform(
@@ -625,11 +625,11 @@ proptest! {
         prop_assert!((np.value - normalise(jl, je, ju).unwrap()).abs() <= tol);
     }
 
-    /// THEORY §4.2 (P) and §1.8 (Features): with R = w·φ, J(π) = w·μ(π), so by Cauchy–Schwarz
+    /// docs/theory.md §4.2 (P) and §1.8 (Features): with R = w·φ, J(π) = w·μ(π), so by Cauchy–Schwarz
     /// |J(π) − J(π_E)| ≤ ‖w‖₂·‖μ(π) − μ(π_E)‖₂ for every w. Here w is random with ‖w‖₂ ≤ 1, J is
     /// computed by exact policy evaluation (not through μ), and the distance by the metric;
     /// also ‖μ(π_E) − μ_E‖₂ = 0 for the expert itself. Tolerance: 1e-9·max(1, √k/(1−γ))
-    /// (THEORY §0 on values of scale ‖w‖₁‖φ‖∞/(1−γ) ≤ √k/(1−γ)) plus the evaluations' bounds.
+    /// (docs/theory.md §0 on values of scale ‖w‖₁‖φ‖∞/(1−γ) ≤ √k/(1−γ)) plus the evaluations' bounds.
     #[test]
     fn feature_expectation_distance_bounds_the_return_gap((n, k, g, seed) in garnet_params()) {
         let mut r = rng(seed, 9);
@@ -840,7 +840,7 @@ fn reward_distances_on_a_hand_example() {
 /// - the per-trajectory sums Z_i recomputed here; their sample mean and standard deviation σ̂
 ///   must equal the estimator's (1e-12 relative);
 /// - the 1/√m rate: |μ̂_j − μ_L,j| ≤ 5σ̂_j/√m and |μ̂_j − μ_j| ≤ 5σ̂_j/√m + γ^L max|φ|/(1−γ)
-///   (THEORY §0: 5 standard deviations, fixed seeds);
+///   (docs/theory.md §0: 5 standard deviations, fixed seeds);
 /// - a rigorous a priori check that needs no estimated σ: Hoeffding with Z_j in an interval of
 ///   width (max φ_j − min φ_j)(1 − γ^L)/(1−γ) and δ = 1e-6 split over 4 coordinates × 3 sizes;
 /// - with one-hot features the estimate equals `empirical_visitation` (1e-12) and estimates
@@ -1017,7 +1017,7 @@ fn sampling_is_reproducible_by_seed() {
 /// (n = 8, A = 3) from a random ρ and a random stochastic π, the start frequencies estimate
 /// ρ(s), the action frequencies in s estimate π(a|s), and the successor frequencies of (s,a)
 /// estimate P(s'|s,a). Each frequency is a binomial proportion, checked within 5 standard
-/// deviations √(p(1−p)/count) (THEORY §0), plus 1/count for the lattice of attainable values.
+/// deviations √(p(1−p)/count) (docs/theory.md §0), plus 1/count for the lattice of attainable values.
 /// Also the empirical policy (counts) equals these frequencies exactly.
 #[test]
 fn sampled_frequencies_match_their_distributions() {
@@ -1065,7 +1065,7 @@ fn sampled_frequencies_match_their_distributions() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// JSON Lines (FORMATS.md apprentice.demos/1)
+// JSON Lines (docs/formats.md apprentice.demos/1)
 // ---------------------------------------------------------------------------------------------
 
 fn scratch(name: &str) -> PathBuf {
@@ -1075,7 +1075,7 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// FORMATS.md: one trajectory per line, optional header first; both length conventions.
+/// docs/formats.md: one trajectory per line, optional header first; both length conventions.
 /// Writing and reading back gives equal demonstrations (metadata included), through memory and
 /// through a file written atomically by `io::write_demos` (no temporary file left behind).
 #[test]
@@ -1113,7 +1113,7 @@ fn jsonl_round_trip_preserves_demonstrations() {
 }
 
 /// Every malformed line is rejected with an error naming the 1-based line number and the
-/// field (and index): expected messages written from FORMATS.md's rules.
+/// field (and index): expected messages written from docs/formats.md's rules.
 #[test]
 fn jsonl_rejects_malformed_lines_naming_line_and_field() {
     let ok = "{\"states\": [0], \"actions\": [0]}";
@@ -1491,7 +1491,7 @@ fn metrics_reject_bad_inputs() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// apprentice sample (FORMATS.md, "Command line")
+// apprentice sample (docs/formats.md, "Command line")
 // ---------------------------------------------------------------------------------------------
 
 /// [`two_state`] as an `apprentice.mdp/1` document, ρ = (½, ½).

@@ -1,16 +1,16 @@
 //! Theory checks for Ng & Russell (ICML 2000): the finite-state characterisation of the rewards
 //! that make a policy optimal, the LP with `λ‖R‖₁` penalty and `|R| ≤ R_max` (state and
 //! state-action rewards, both backends, both formulations), the penalty threshold λ₀, the
-//! degenerate rewards, and the trajectory-based linear-feature variant (THEORY §4.1, §4.8;
+//! degenerate rewards, and the trajectory-based linear-feature variant (docs/theory.md §4.1, §4.8;
 //! `proofs/ng_russell.md`).
 //!
-//! Random models are Garnet(n, k, 3) (THEORY family P3) with n ∈ {5, 8, 20}, k ∈ {2, 3},
+//! Random models are Garnet(n, k, 3) (docs/theory.md family P3) with n ∈ {5, 8, 20}, k ∈ {2, 3},
 //! γ ∈ {0.5, 0.9, 0.99}; the named family is the paper's 5×5 gridworld (4 moves, each replaced
 //! by a uniformly random move with probability 0.3, reward 1 in the top-right cell, γ = 0.9),
 //! built here. Every expected value comes from the theorem, a closed form or a computation in
 //! this file that is independent of the library's (dense Gaussian elimination on the matrices
 //! read from the CSR rows; policy iteration for optimality), never from the output of the code
-//! under test. Solver accuracies (RUST_NOTES §6, `proofs/lp_duality.md`): microlp's simplex
+//! under test. Solver accuracies (docs/theory.md §1.7, `proofs/lp_duality.md`): microlp's simplex
 //! ≈ 1e-12 relative, clarabel's interior point ≈ 1e-9 relative at its default tolerances
 //! (gap 1e-8, feasibility 1e-9). The margin scale is `R_max/(1−γ)`: a margin is
 //! `(p − q)·V` with `‖V‖∞ ≤ ‖R‖∞/(1−γ)` and `‖p − q‖₁ ≤ 2`, so `|m| ≤ 2R_max/(1−γ)`.
@@ -276,7 +276,7 @@ fn q_gap(mdp: &Mdp, pi: &[u32], rows: Vec<f64>) -> (f64, f64) {
     (gap, sol.bound)
 }
 
-/// Relative accuracy of a backend's answers (RUST_NOTES §6), times 10 as a safety factor.
+/// Relative accuracy of a backend's answers (docs/theory.md §1.7), times 10 as a safety factor.
 fn accuracy(backend: LpBackend) -> f64 {
     match backend {
         LpBackend::Clarabel => 1e-8,
@@ -293,12 +293,12 @@ const BACKENDS: [LpBackend; 2] = [LpBackend::Clarabel, LpBackend::Microlp];
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
-    /// THEORY §4.1 check 1 (`proofs/ng_russell.md`, Statement 1 and Numerical check 1): the
+    /// docs/theory.md §4.1 check 1 (`proofs/ng_russell.md`, Statement 1 and Numerical check 1): the
     /// optimal policy π* of a random state reward R ~ U[0,1]ⁿ satisfies
     /// `(P_π(s) − P_a(s))(I − γP_π)⁻¹R ≥ 0`; for the Garnet's own per-row rewards it satisfies
     /// the state-action form `Q^π(s,π(s)) − Q^π(s,a) ≥ 0`. π* comes from policy iteration,
     /// which switches only on advantages above 1e-12·R_max/(1−γ), so the exact margins are
-    /// ≥ −1e-12·R_max/((1−γ)γ); THEORY's tolerance is −1e-9 (relative to R_max/(1−γ)). The
+    /// ≥ −1e-12·R_max/((1−γ)γ); docs/theory.md's tolerance is −1e-9 (relative to R_max/(1−γ)). The
     /// margins also equal this file's dense computation (Gaussian elimination, κ∞ ≤ 2/(1−γ),
     /// so ≲ 1e-12 relative), asserted at 1e-10 relative, and lie within the reported
     /// `error_bound` of it plus that dense error.
@@ -326,7 +326,7 @@ proptest! {
         prop_assert!(sup_diff(&c.margins, &dense) <= 1e-10 * sc);
     }
 
-    /// THEORY §4.1 check 1, second half (`proofs/ng_russell.md`, Statement 1 "only if"): a
+    /// docs/theory.md §4.1 check 1, second half (`proofs/ng_russell.md`, Statement 1 "only if"): a
     /// policy π' that differs from π* at one state by an action whose Q* is lower by more than
     /// 1e-6·R_max/(1−γ) is not optimal, so the characterisation must report a negative
     /// margin. The reported worst pair is checked against this file's dense margins (the
@@ -368,7 +368,7 @@ proptest! {
     }
 }
 
-/// THEORY §4.1 check 2 (`proofs/ng_russell.md`, Statement 3): `R = 0` and `R = c·1` satisfy the
+/// docs/theory.md §4.1 check 2 (`proofs/ng_russell.md`, Statement 3): `R = 0` and `R = c·1` satisfy the
 /// characterisation with equality for *every* policy, because `(P_π(s) − P_a(s))·1 = 0`.
 /// `R = 0`: `V^π = 0` is computed exactly (a linear solve of a zero right-hand side), so every
 /// margin is exactly 0.0. `R = c·1`: `V^π = c/(1−γ)·1`; the computed `V̂` is checked against
@@ -434,7 +434,7 @@ fn degenerate_rewards_have_zero_margins() {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
-    /// THEORY §4.8 invariances seen through the characterisation (`proofs/ng_russell.md`,
+    /// docs/theory.md §4.8 invariances seen through the characterisation (`proofs/ng_russell.md`,
     /// Statement 3): (a) potential shaping of a state-action reward,
     /// `R'(s,a) = R(s,a) + γP(·|s,a)·Φ − Φ(s)`, gives `Q'^π = Q^π − Φ(s)` for every π, so every
     /// advantage margin is unchanged; (b) for state rewards, `R' = cR + d·1` with c > 0 gives
@@ -507,7 +507,7 @@ fn assert_lp_answer(mdp: &Mdp, pi: &[u32], kind: RewardKind, r: &[f64], r_max: f
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(12), ..ProptestConfig::default() })]
 
-    /// THEORY §4.1 check 3 (`proofs/ng_russell.md`, Statement 4): the LP's reward satisfies all
+    /// docs/theory.md §4.1 check 3 (`proofs/ng_russell.md`, Statement 4): the LP's reward satisfies all
     /// constraints and makes the given policy optimal, re-solved by policy iteration and
     /// compared through Q values ([`assert_lp_answer`]). The policy is optimal for a random
     /// state reward (so the feasible cone is not only the degenerate rewards); both backends,
@@ -531,7 +531,7 @@ proptest! {
         }
     }
 
-    /// THEORY §4.1 LP (`proofs/ng_russell.md`, Statement 4, "two formulations"): the paper's
+    /// docs/theory.md §4.1 LP (`proofs/ng_russell.md`, Statement 4, "two formulations"): the paper's
     /// dense formulation and the value-variable formulation are the same LP in other
     /// variables, so their optimal values agree, and so do the two backends (the optimal
     /// *value* is unique even where the optimal reward is not). The objective of each answer
@@ -577,8 +577,8 @@ proptest! {
     }
 }
 
-/// THEORY §4.1 check 4 (`proofs/ng_russell.md`, Statements 5–6): ‖R(λ)‖₁ is non-increasing in
-/// λ, and R(λ) = 0 exactly beyond λ₀ while ‖R(λ)‖∞ = R_max below it. THEORY only asserts that a
+/// docs/theory.md §4.1 check 4 (`proofs/ng_russell.md`, Statements 5–6): ‖R(λ)‖₁ is non-increasing in
+/// λ, and R(λ) = 0 exactly beyond λ₀ while ‖R(λ)‖∞ = R_max below it. docs/theory.md only asserts that a
 /// threshold exists; the proof gives `λ₀ = max{Σ_s min_a m(s,a) : m ≥ 0, ‖R‖₁ ≤ 1}` and the
 /// bounds `λ₀ ≤ ‖Σ_s M_{s,a_s}‖∞ ≤ n/(1−γ)` (state rewards), the middle one computed here by
 /// the test's own dense solves. λ₀ is found numerically by bisection on the LP
@@ -694,7 +694,7 @@ fn l1_norm_non_increasing_and_zero_past_threshold() {
     }
 }
 
-/// THEORY §4.1 "Family" (`proofs/ng_russell.md`, Tight example): on the paper's 5×5 gridworld
+/// docs/theory.md §4.1 "Family" (`proofs/ng_russell.md`, Tight example): on the paper's 5×5 gridworld
 /// with the optimal policy of the goal reward, the LP's reward makes that policy optimal
 /// (re-solved, [`assert_lp_answer`]) and peaks at the goal (top-right cell), as the paper's
 /// Figure 1 shows (its right panel, λ = 1.05), for penalties λ ∈ {0.3, 0.5, 0.9}·λ₀ on both

@@ -1,5 +1,5 @@
-//! Theory checks for the online learners (THEORY.md §3.1–3.4, and the §2.5 IL4 oscillator seen
-//! as an online problem). Each test names the THEORY item and the `proofs/` file it checks.
+//! Theory checks for the online learners (docs/theory.md §3.1–3.4, and the §2.5 IL4 oscillator seen
+//! as an online problem). Each test names the docs/theory.md item and the `proofs/` file it checks.
 //!
 //! Independence from the implementation: the learner's cumulative loss and the best fixed
 //! decision in hindsight are recomputed here from the loss sequence and the plays (plain sums,
@@ -154,12 +154,12 @@ fn hedge_tuned_bound(t: usize, k: usize) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §3.1 Hedge.
+// docs/theory.md §3.1 Hedge.
 
 proptest! {
     #![proptest_config(config())]
 
-    /// THEORY §3.1, `proofs/hedge.md` (Theorem H1, tuned corollary): with η = √(8 ln K/T) and
+    /// docs/theory.md §3.1, `proofs/hedge.md` (Theorem H1, tuned corollary): with η = √(8 ln K/T) and
     /// losses in [0,1]^K, `Σ_t p_t·ℓ_t − min_i L_{T,i} ≤ √((T/2) ln K)`, an exact inequality for
     /// every sequence. Random uniform and random 0/1 losses; the regret is recomputed here.
     /// Also: the tracker agrees with the recomputation to TOL·TK, and the data-dependent bound
@@ -206,7 +206,7 @@ fn cyclic_regret(k: usize, t: usize, eta: f64) -> f64 {
     (t / k) as f64 * cycle
 }
 
-/// THEORY §3.1, `proofs/hedge.md` (Theorem H1 and its tight example). The adversary that puts
+/// docs/theory.md §3.1, `proofs/hedge.md` (Theorem H1 and its tight example). The adversary that puts
 /// loss 1 on the learner's most likely action (ties → lowest index) produces, against Hedge,
 /// the cyclic sequence e_0, …, e_{K−1} repeated (the probabilities of the actions not yet hit
 /// in the cycle are exactly equal, so the tie goes to the next index). Asserted for
@@ -273,7 +273,7 @@ fn hedge_tuned_regret_within_bound_on_most_likely_action_adversary() {
     }
 }
 
-/// THEORY §3.1 (time-varying rates), `proofs/hedge.md` (Theorems H2, H3). For every t ≤ 20 000,
+/// docs/theory.md §3.1 (time-varying rates), `proofs/hedge.md` (Theorems H2, H3). For every t ≤ 20 000,
 /// on the most-likely-action adversary and on random losses (K ∈ {2, 7}):
 /// anytime η_t = 2√(ln K/t): `R_t ≤ √(t ln K) − √(ln K)/4`;
 /// doubling trick (epochs of 2^m rounds, η_m = √(8 ln K/2^m)):
@@ -336,7 +336,7 @@ fn hedge_anytime_and_doubling_bounds_hold_at_every_round() {
     }
 }
 
-/// THEORY §3.1 "Scaling", `proofs/hedge.md` (tight example). On the most-likely-action
+/// docs/theory.md §3.1 "Scaling", `proofs/hedge.md` (tight example). On the most-likely-action
 /// adversary, with the tuned η for each horizon T ∈ {2^8, …, 2^16} (regime: a fresh learner per
 /// T, K ∈ {2, 5}) and with the anytime rate (one run, regret read at the same T), the regret
 /// grows like √T. Expected slope: the closed form `cyclic_regret` with η ∝ T^{-1/2} is
@@ -370,9 +370,9 @@ fn hedge_regret_slope_is_one_half_on_the_adversary() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §3.1 multiplicative weights, β form.
+// docs/theory.md §3.1 multiplicative weights, β form.
 
-/// THEORY §3.1 (MW form), `proofs/multiplicative_weights.md`. With
+/// docs/theory.md §3.1 (MW form), `proofs/multiplicative_weights.md`. With
 /// β = 1/(1 + √(2 ln K/T)) and losses in [0,1]: `(1/T)Σ p_t·ℓ_t ≤ min_i L_{T,i}/T + Δ_T`,
 /// Δ_T = √(2 ln K/T) + ln K/T, and the sharper Freund–Schapire form
 /// `Σ p_t·ℓ_t ≤ (ln(1/β) L* + ln K)/(1 − β)` for every prefix. Sequences: the most-likely-action
@@ -432,9 +432,9 @@ fn multiplicative_weights_beta_bound() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §3.2 Follow-the-Leader.
+// docs/theory.md §3.2 Follow-the-Leader.
 
-/// THEORY §3.2 (failure on linear losses), `proofs/follow_the_leader.md` (Proposition F1).
+/// docs/theory.md §3.2 (failure on linear losses), `proofs/follow_the_leader.md` (Proposition F1).
 /// ℓ_1 = (½, 0), then (0, 1), (1, 0) alternately. FTL plays e_0 at t = 1 (tie → lowest index,
 /// pays ½), then always the action that is about to cost 1 (after round 1, L = (½, 0); each
 /// later round adds 1 to the action FTL just played). After T rounds L_T = (T/2, (T−1)/2) for
@@ -463,7 +463,7 @@ fn ftl_alternating_linear_losses_regret_is_exactly_t_over_two() {
     }
 }
 
-/// The quadratic family of THEORY §3.2: f_t(x) = (α/2)(x − z_t)² on [−1, 1], z_t ∈ {−1, 1}.
+/// The quadratic family of docs/theory.md §3.2: f_t(x) = (α/2)(x − z_t)² on [−1, 1], z_t ∈ {−1, 1}.
 /// Independent regret: the learner pays Σ(α/2)(x_t − z_t)²; the best fixed point is the mean z̄
 /// (in [−1, 1]), which pays (α/2)Σ(z̄ − z_t)² = (α/2)T(1 − z̄²) since z_t² = 1.
 struct QuadRun {
@@ -522,7 +522,7 @@ fn next_z(kind: usize, t: usize, x: f64, rng: &mut ChaCha8Rng) -> f64 {
     }
 }
 
-/// THEORY §3.2 (strongly convex) and §3.4 (strongly convex OGD),
+/// docs/theory.md §3.2 (strongly convex) and §3.4 (strongly convex OGD),
 /// `proofs/follow_the_leader.md` (Theorem F2) and `proofs/online_gradient_descent.md`
 /// (Theorem O3). On f_t = (α/2)(x − z_t)² over [−1, 1] (α-strongly convex, G = 2α-Lipschitz),
 /// for α ∈ {0.5, 1, 3}, the three z-sequences, and every t ≤ 10^4:
@@ -599,12 +599,12 @@ fn strongly_convex_quadratic_losses_give_logarithmic_regret() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §3.3 FTRL.
+// docs/theory.md §3.3 FTRL.
 
 proptest! {
     #![proptest_config(config())]
 
-    /// THEORY §3.3, `proofs/ftrl.md` (Theorem R1, Shalev-Shwartz 2012 Thm 2.11), on random
+    /// docs/theory.md §3.3, `proofs/ftrl.md` (Theorem R1, Shalev-Shwartz 2012 Thm 2.11), on random
     /// linear losses z_t ∈ [0,1]^K: Euclidean FTRL satisfies
     /// `R_T ≤ (1 − 1/K)/(2η) + η Σ_t ‖z_t‖₂²`, entropic FTRL `R_T ≤ ln K/η + η Σ_t ‖z_t‖_∞²`
     /// (both recomputed here). Identities: entropic FTRL plays exactly Hedge's distribution
@@ -681,7 +681,7 @@ proptest! {
     }
 }
 
-/// THEORY §3.3, `proofs/ftrl.md` (tight example). Euclidean FTRL on Δ_2 against the
+/// docs/theory.md §3.3, `proofs/ftrl.md` (tight example). Euclidean FTRL on Δ_2 against the
 /// most-likely-action adversary: at L = (c, c) it plays (½, ½) (tie → e_0 is hit), at
 /// L = (c + 1, c) it plays Π(−ηL) = ((1 − η)/2, (1 + η)/2) (η ≤ 1) and e_1 is hit; so each pair of
 /// rounds costs 1 + η/2 against the best action's 1 and **R_T = Tη/4 exactly** (T even), against
@@ -708,9 +708,9 @@ fn ftrl_euclidean_regret_on_the_cyclic_adversary_is_t_eta_over_four() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §3.4 Online gradient descent.
+// docs/theory.md §3.4 Online gradient descent.
 
-/// THEORY §3.4, `proofs/online_gradient_descent.md` (Theorems O1, O2), on the convex family
+/// docs/theory.md §3.4, `proofs/online_gradient_descent.md` (Theorems O1, O2), on the convex family
 /// f_t(x) = |x − z_t| over [−1, 1] (G = 1, D = 2), given to OGD as subgradients. The true regret
 /// is recomputed here: for z_t ∈ {±1} and u ∈ [−1, 1], Σ_t|u − z_t| = T − uΣz_t, minimised at
 /// T − |Σz_t|. Sequences: adversarial (z_t = −1 if x_t ≥ 0 else +1) and random ±1.
@@ -776,7 +776,7 @@ fn ogd_regret_within_zinkevich_bounds_on_absolute_losses() {
     }
 }
 
-/// THEORY §3.4, `proofs/online_gradient_descent.md` (Theorem O2, any constant step): with a
+/// docs/theory.md §3.4, `proofs/online_gradient_descent.md` (Theorem O2, any constant step): with a
 /// constant η, `R_T ≤ (D²/η + ηG²T)/2` for every T, whatever η. On |x − z_t| over [−1, 1]
 /// (D = 2, G = 1), adversarial and random z, η ∈ {0.001, 0.01, 0.1, 1}, every t ≤ 4000; the
 /// true regret is recomputed as in the test above. On the adversary the regret is exactly tη/2
@@ -831,7 +831,7 @@ fn ogd_constant_step_regret_within_d2_over_eta_plus_eta_g2_t_over_two() {
     }
 }
 
-/// THEORY §3.4, `proofs/online_gradient_descent.md` (Theorem O1 with the centred-gradient
+/// docs/theory.md §3.4, `proofs/online_gradient_descent.md` (Theorem O1 with the centred-gradient
 /// remark). Linear losses on the simplex Δ_K, K ∈ {2, 5, 20}, from the most-likely-action
 /// adversary and random [0,1] losses: the centred gradient has ‖ℓ − ℓ̄𝟙‖₂ ≤ √K/2 =: G, D = √2,
 /// so Zinkevich's rate gives `R_t ≤ (3/2)GD√t` at every t ≤ 5000 (regret recomputed here).
@@ -866,7 +866,7 @@ fn ogd_regret_within_zinkevich_bound_on_the_simplex() {
     }
 }
 
-/// Slopes (THEORY §3 test-matrix row: "√T against log T slopes"). Regime: T ∈ {2^8, …, 2^16},
+/// Slopes (docs/theory.md §3 test-matrix row: "√T against log T slopes"). Regime: T ∈ {2^8, …, 2^16},
 /// one run per learner, regret read at those T.
 /// - OGD (Zinkevich) on the |x − z| adversary of
 ///   `ogd_regret_within_zinkevich_bounds_on_absolute_losses`:
@@ -949,9 +949,9 @@ fn regret_slopes_sqrt_t_for_convex_and_log_t_for_strongly_convex() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §2.5 IL4 oscillator as an online problem.
+// docs/theory.md §2.5 IL4 oscillator as an online problem.
 
-/// The IL4 "Oscillator" (THEORY §2.5) seen by DAgger's online learner, with roll-in by the
+/// The IL4 "Oscillator" (docs/theory.md §2.5) seen by DAgger's online learner, with roll-in by the
 /// learner (β_i ≡ 0). One observation o shared by A and B, q = π(0|o); from either state action
 /// 0 leads to B and action 1 to A; start at A; expert A→0, B→1; loss = expected 0-1 disagreement
 /// under d_q = (1/T)Σ_t d^t_q. Forward DP: d^1 = A and d^t(B) = q for t ≥ 2 (the next state only
@@ -971,7 +971,7 @@ fn il4_loss(q: f64, horizon: usize) -> [f64; 2] {
     [avg[1], avg[0]]
 }
 
-/// THEORY §2.5 (IL4) and §3.2, `proofs/follow_the_leader.md` (Proposition F3), and
+/// docs/theory.md §2.5 (IL4) and §3.2, `proofs/follow_the_leader.md` (Proposition F3), and
 /// `proofs/hedge.md` (DAgger corollary). Horizon T = 20, N ∈ {10, 100, 1000, 10 000} rounds.
 /// FTL (argmin of the aggregated losses, ties → action 0) keeps D = L_0 − L_1 ∈ (−1, (T−2)/T],
 /// which gives **γ_N = (T−2)/(2(T−1)) + e/N with |e| < T/(2T−2)** (derivation in the proof

@@ -1,4 +1,4 @@
-//! Theory checks for planning (THEORY.md §1.1–1.6 and §1.10), each naming the `proofs/` file it
+//! Theory checks for planning (docs/theory.md §1.1–1.6 and §1.10), each naming the `proofs/` file it
 //! checks. Expected values come from closed forms or from an independent dense LU solve
 //! (`faer`'s dense partial-pivoting LU on `I − γP_π`, written here without the library's sparse
 //! code), never from the implementation's own output.
@@ -98,7 +98,7 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Garnet family P3 (THEORY §6): n ∈ {5, 8, 20}, k ∈ {2, 3}, b = 3, γ ∈ {0.5, 0.9, 0.99}.
+/// Garnet family P3 (docs/theory.md §6): n ∈ {5, 8, 20}, k ∈ {2, 3}, b = 3, γ ∈ {0.5, 0.9, 0.99}.
 fn garnet() -> impl Strategy<Value = Mdp> {
     (
         prop::sample::select(vec![5usize, 8, 20]),
@@ -140,12 +140,12 @@ fn config() -> ProptestConfig {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §1.1 Contraction (proofs/bellman_contraction.md)
+// docs/theory.md §1.1 Contraction (proofs/bellman_contraction.md)
 
 proptest! {
     #![proptest_config(config())]
 
-    /// §1.1: `‖TV − TU‖∞ ≤ γ‖V − U‖∞` and the same for `T_π` (random stochastic π), plus
+    /// docs/theory.md §1.1: `‖TV − TU‖∞ ≤ γ‖V − U‖∞` and the same for `T_π` (random stochastic π), plus
     /// monotonicity `V ≤ U ⇒ TV ≤ TU`. Tolerance 1e-12·scale covers rounding of the sums.
     #[test]
     fn bellman_operator_is_sup_norm_contraction(mdp in garnet(), seed in any::<u64>()) {
@@ -174,7 +174,7 @@ proptest! {
         prop_assert!(max_abs_diff(&out, &tv) <= 1e-12 * sc);
     }
 
-    /// §1.1 tightness: for `U = V + c·1`, `TU − TV = γc·1` (shift equivariance), so the
+    /// docs/theory.md §1.1 tightness: for `U = V + c·1`, `TU − TV = γc·1` (shift equivariance), so the
     /// contraction inequality holds with equality. Tolerance 1e-12·scale for rounding.
     #[test]
     fn contraction_is_tight_for_constant_shift(mdp in garnet(), seed in any::<u64>(), c in -5.0f64..5.0) {
@@ -190,7 +190,7 @@ proptest! {
         prop_assert!((max_abs_diff(&tv, &tu) - g * c.abs()).abs() <= 1e-12 * sc);
     }
 
-    /// §1.3(b) (proofs/greedy_policy_loss.md): for any V with `δ = ‖TV − V‖`, the greedy policy
+    /// docs/theory.md §1.3(b) (proofs/greedy_policy_loss.md): for any V with `δ = ‖TV − V‖`, the greedy policy
     /// satisfies `‖V* − V^π‖ ≤ 2γδ/(1−γ)`. V* and V^π by dense LU.
     #[test]
     fn bellman_residual_greedy_loss_bound(mdp in garnet(), seed in any::<u64>()) {
@@ -210,7 +210,7 @@ proptest! {
         }
     }
 
-    /// §1.4 (proofs/macqueen_bounds.md): at every sweep of VI from 0, with `Δ_k = T V_k − V_k`,
+    /// docs/theory.md §1.4 (proofs/macqueen_bounds.md): at every sweep of VI from 0, with `Δ_k = T V_k − V_k`,
     /// `L_k ≤ V^{π_{V_k}} ≤ V* ≤ U_k` componentwise, and the width `U_k − L_k = γ/(1−γ)·sp(Δ_k)`
     /// never grows by more than γ per sweep (span contraction, κ ≤ 1). V*, V^π by dense LU;
     /// tolerance 1e-10·scale.
@@ -239,7 +239,7 @@ proptest! {
         }
     }
 
-    /// §1.4 check 3: since `sp ≤ 2‖·‖`, the span rule (half-width `c·sp(Δ)/2 ≤ ε`) fires no later
+    /// docs/theory.md §1.4 check 3: since `sp ≤ 2‖·‖`, the span rule (half-width `c·sp(Δ)/2 ≤ ε`) fires no later
     /// than the sup-norm rule (`c‖Δ‖ ≤ ε`) at the same ε.
     #[test]
     fn span_rule_fires_no_later_than_sup_norm_rule(mdp in garnet()) {
@@ -278,7 +278,7 @@ proptest! {
         }
     }
 
-    /// §1.2 for Gauss–Seidel (proofs/value_iteration_error.md): the GS operator is a
+    /// docs/theory.md §1.2 for Gauss–Seidel (proofs/value_iteration_error.md): the GS operator is a
     /// γ-contraction with fixed point V*, so the a posteriori bound certifies the answer; the
     /// solution is within its bound of the dense-LU V*, below the requested tolerance.
     #[test]
@@ -324,7 +324,7 @@ proptest! {
         }
     }
 
-    /// §1.5 (proofs/policy_iteration.md): `V^{π_{k+1}} ≥ T V^{π_k} ≥ V^{π_k}` componentwise along
+    /// docs/theory.md §1.5 (proofs/policy_iteration.md): `V^{π_{k+1}} ≥ T V^{π_k} ≥ V^{π_k}` componentwise along
     /// the whole PI trace (T from dense loops; tolerance 1e-10·scale for the evaluations' error).
     #[test]
     fn policy_iteration_is_monotone(mdp in garnet(), seed in any::<u64>()) {
@@ -342,7 +342,7 @@ proptest! {
         }
     }
 
-    /// §1.5: the number of improvement steps is at most Scherrer's explicit bound
+    /// docs/theory.md §1.5: the number of improvement steps is at most Scherrer's explicit bound
     /// `(m − n)·⌈(1/(1−γ)) ln(1/(1−γ))⌉` (at least 1 factor, since the ceiling of a positive
     /// number is ≥ 1), from any starting policy.
     #[test]
@@ -356,7 +356,7 @@ proptest! {
         prop_assert!(sol.iterations as f64 <= bound);
     }
 
-    /// §1.6 (proofs/modified_policy_iteration.md): from `u_0 = (min r/(1−γ))·1`,
+    /// docs/theory.md §1.6 (proofs/modified_policy_iteration.md): from `u_0 = (min r/(1−γ))·1`,
     /// `T^k u_0 ≤ u_k ≤ V^{π_k} ≤ V*` and `T u_k ≥ u_k` for m ∈ {1, 2, 5, 50}. `T^k u_0` by dense
     /// loops, V^{π_k} and V* by dense LU; tolerance 1e-10·scale.
     #[test]
@@ -387,7 +387,7 @@ proptest! {
         }
     }
 
-    /// §1.6: MPI with m = 1 is value iteration, bit for bit, from the same start with the same
+    /// docs/theory.md §1.6: MPI with m = 1 is value iteration, bit for bit, from the same start with the same
     /// stopping rule (identical values, policy and iteration count).
     #[test]
     fn mpi_with_one_sweep_is_value_iteration(mdp in garnet()) {
@@ -401,7 +401,7 @@ proptest! {
         }
     }
 
-    /// §1.10 (proofs/simulation_lemma.md): for a perturbed model M̂ (same support, perturbed
+    /// docs/theory.md §1.10 (proofs/simulation_lemma.md): for a perturbed model M̂ (same support, perturbed
     /// probabilities and rewards) and a random deterministic π, the identity
     /// `V_M − V_M̂ = (I − γP̂_π)⁻¹[(r_π − r̂_π) + γ(P_π − P̂_π)V_M]` holds to 1e-9·scale (both
     /// sides by dense LU) and `‖V_M − V_M̂‖ ≤ [ε_r + γ ε_P sp(V_M)/2]/(1−γ)`.
@@ -458,7 +458,7 @@ proptest! {
 // ---------------------------------------------------------------------------------------------
 // Named families.
 
-/// §1.1 pitfall (proofs/bellman_contraction.md): T is not a γ-contraction in ℓ2. Both states of
+/// docs/theory.md §1.1 pitfall (proofs/bellman_contraction.md): T is not a γ-contraction in ℓ2. Both states of
 /// a one-action model move to state 0, rewards 0; with `x = V − U = (1, 0)`,
 /// `TV − TU = γPx = (γ, γ)`, whose ℓ2 norm `γ√2 > 1 = ‖x‖₂` for γ = 0.9 > 1/√2, while the
 /// sup-norm contraction still holds.
@@ -484,7 +484,7 @@ fn l2_is_not_a_contraction_counterexample() {
     );
 }
 
-/// §1.2 on P1 (proofs/value_iteration_error.md): from V_0 = 0, `V_k = (1−γ^k)/(1−γ)` and both
+/// docs/theory.md §1.2 on P1 (proofs/value_iteration_error.md): from V_0 = 0, `V_k = (1−γ^k)/(1−γ)` and both
 /// the a priori bound `γ^k‖V_1 − V_0‖/(1−γ)` and the a posteriori bound
 /// `γ/(1−γ)‖V_k − V_{k−1}‖` equal the true error `γ^k/(1−γ)` for every k (tolerance 1e-12 of
 /// the value scale 1/(1−γ)).
@@ -516,7 +516,7 @@ fn geometric_state_bounds_are_equalities() {
     }
 }
 
-/// §1.2 scaling on P1 (ε = 1e-4, so the bound's rounding allowance, ≈3e-9 at γ = 0.999, moves
+/// docs/theory.md §1.2 scaling on P1 (ε = 1e-4, so the bound's rounding allowance, ≈3e-9 at γ = 0.999, moves
 /// the count by < 0.03 sweeps): under the sup-norm rule at tolerance ε, VI stops at exactly
 /// `k* = ⌈ln(ε(1−γ)) / ln γ⌉` sweeps (the a posteriori bound after k sweeps is `γ^k/(1−γ)`), and
 /// the count grows like `ln(1/(ε(1−γ)))/(1−γ)`: the log-log slope of k against 1/(1−γ) between
@@ -546,7 +546,7 @@ fn vi_iterations_scale_with_effective_horizon() {
     }
 }
 
-/// §1.3(a) on P2 (proofs/greedy_policy_loss.md) with γ = 0.5, ε = 0.25 (all numbers exact in
+/// docs/theory.md §1.3(a) on P2 (proofs/greedy_policy_loss.md) with γ = 0.5, ε = 0.25 (all numbers exact in
 /// binary): V* = (γ·2ε/(1−γ), 2ε/(1−γ)) = (0.5, 1); V = V* + ε(1, −1) = (0.75, 0.75) makes "stay"
 /// and "go" tie at x; the lowest index ("stay") is chosen and earns 0, so the loss is exactly
 /// `2γε/(1−γ) = 0.5` with ‖V − V*‖ = ε.
@@ -566,7 +566,7 @@ fn greedy_loss_bound_attained_on_two_state_family() {
     assert!(vs[0] - vpi[0] <= b.policy_loss_bound);
 }
 
-/// §1.3(c) (proofs/greedy_policy_loss.md): run VI on Garnet models until
+/// docs/theory.md §1.3(c) (proofs/greedy_policy_loss.md): run VI on Garnet models until
 /// `‖V_{k+1} − V_k‖ < ε(1−γ)/(2γ)`; then the greedy π w.r.t. V_{k+1} is ε-optimal,
 /// `‖V_{k+1} − V*‖ < ε/2`, `‖V^π − V_{k+1}‖ < ε/2`, and the sharper `‖V* − V^π‖ ≤ 2γ²δ/(1−γ)`.
 /// V* and V^π by dense LU (tolerance 1e-11·scale for their rounding).
@@ -603,7 +603,7 @@ fn puterman_stopping_rule_delivers_its_bounds() {
     }
 }
 
-/// §1.4 on P1: Δ = T V − V is constant, so one sweep from V_0 = 0 gives
+/// docs/theory.md §1.4 on P1: Δ = T V − V is constant, so one sweep from V_0 = 0 gives
 /// `L = U = V* = 1/(1−γ)` (up to rounding of `1 + γ/(1−γ)`), and `certify` reports a bound of
 /// (essentially) zero.
 #[test]
@@ -620,7 +620,7 @@ fn macqueen_bounds_collapse_on_geometric_state() {
     }
 }
 
-/// §1.5 on P4 (proofs/policy_iteration.md): from "quit everywhere", Howard's PI switches
+/// docs/theory.md §1.5 on P4 (proofs/policy_iteration.md): from "quit everywhere", Howard's PI switches
 /// exactly one state per step (the one next to the switched block) and makes exactly n changes,
 /// for n = 3…20 and γ ∈ {0.4, 0.9}. For γ = 0.4, ⌈(1/(1−γ)) ln(1/(1−γ))⌉ = 1, so Scherrer's
 /// explicit bound (m − n)·1 = n is attained.
@@ -650,7 +650,7 @@ fn staircase_takes_exactly_n_improvements() {
     }
 }
 
-/// §1.10 on P5 (proofs/simulation_lemma.md): the exact gap `V_M(g) − V_M̂(g)` equals
+/// docs/theory.md §1.10 on P5 (proofs/simulation_lemma.md): the exact gap `V_M(g) − V_M̂(g)` equals
 /// `γη/((1−γ)(1−γ+γη))` (closed form from the 2-state linear system), the bound with
 /// ε_P = 2η, sp(V_M) = 1/(1−γ) is `γη/(1−γ)²`, their ratio is `(1−γ)/(1−γ+γη)` (0.9991 at γ = 0.9,
 /// η = 1e-4), and at η ≪ 1−γ the gap grows with slope 2 in 1/(1−γ) (log-log between γ = 0.99

@@ -1,6 +1,6 @@
 """Shared helpers of the peer benchmark: reading apprentice's files, timing, JSON lines.
 
-An `.npz` MDP (FORMATS.md) holds a scipy CSR matrix of shape (S*A, S) whose row s*A + a is
+An `.npz` MDP (docs/formats.md) holds a scipy CSR matrix of shape (S*A, S) whose row s*A + a is
 P(. | s, a), the per-row rewards r(s, a), the discount and optionally horizon/initial/features.
 """
 

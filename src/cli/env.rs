@@ -1,4 +1,4 @@
-//! `apprentice env NAME [options] --out MDP`: benchmark worlds (ENVIRONMENTS.md). Each world
+//! `apprentice env NAME [options] --out MDP`: benchmark worlds (docs/environments.md). Each world
 //! is a variant of [`Generator`] with its own options plus the common ones ([`CommonEnvArgs`]);
 //! adding a world is one variant and one arm of [`Generator::build`].
 
@@ -29,7 +29,7 @@ pub struct EnvArgs {
 /// Options every world takes.
 #[derive(Debug, Args)]
 pub struct CommonEnvArgs {
-    /// Discount γ [default: the world's own (ENVIRONMENTS.md); 0.9 for garnet].
+    /// Discount γ [default: the world's own (docs/environments.md); 0.9 for garnet].
     #[arg(long, allow_negative_numbers = true)]
     pub discount: Option<f64>,
     /// Finite horizon T (makes the model finite-horizon).
@@ -46,45 +46,45 @@ pub struct CommonEnvArgs {
 /// The worlds.
 #[derive(Debug, Subcommand)]
 pub enum Generator {
-    /// Garnet(S, A, b) random MDP (ENVIRONMENTS.md §4).
+    /// Garnet(S, A, b) random MDP (docs/environments.md §4).
     Garnet(GarnetArgs),
-    /// Abbeel–Ng macro-cell gridworld (§1): one-hot macro-cell features, sparse true weights.
+    /// Abbeel–Ng macro-cell gridworld (docs/environments.md §1): one-hot macro-cell features, sparse true weights.
     MacroGridworld(MacroArgs),
-    /// Levine et al. gridworld (§2): macro-cell rewards, threshold features.
+    /// Levine et al. gridworld (docs/environments.md §2): macro-cell rewards, threshold features.
     LevineGridworld(LevineArgs),
-    /// Levine et al. objectworld (§2): coloured objects, distance features.
+    /// Levine et al. objectworld (docs/environments.md §2): coloured objects, distance features.
     Objectworld(ObjectworldArgs),
-    /// Slippery gridworld of the Python IRL codes (§3): goal in the far corner.
+    /// Slippery gridworld of the Python IRL codes (docs/environments.md §3): goal in the far corner.
     SlipperyGridworld(SlipperyArgs),
-    /// Target-driven navigation maze (§5): state = (cell, heading), cost 1 per step.
+    /// Target-driven navigation maze (docs/environments.md §5): state = (cell, heading), cost 1 per step.
     Navigation(NavigationArgs),
-    /// seals RiskyPath (§7).
+    /// seals RiskyPath (docs/environments.md §7).
     RiskyPath(OnlyCommon),
-    /// seals EarlyTerm± (§7).
+    /// seals EarlyTerm± (docs/environments.md §7).
     EarlyTerm(EarlyTermArgs),
-    /// seals InitShift (§7).
+    /// seals InitShift (docs/environments.md §7).
     InitShift(InitShiftArgs),
-    /// seals Branching(B, L) (§7).
+    /// seals Branching(B, L) (docs/environments.md §7).
     Branching(BranchingArgs),
-    /// seals CliffWorld (§7).
+    /// seals CliffWorld (docs/environments.md §7).
     CliffWorld(CliffArgs),
-    /// THEORY IL1 StartCliff (horizon default 10).
+    /// IL1 StartCliff (docs/theory.md §2.1; horizon default 10).
     StartCliff(IlArgs),
-    /// THEORY IL2 UniformCliff (horizon default 10).
+    /// IL2 UniformCliff (docs/theory.md §2.1; horizon default 10).
     UniformCliff(IlArgs),
-    /// THEORY IL3 RecoveryChain (horizon default 10).
+    /// IL3 RecoveryChain (docs/theory.md §2.2; horizon default 10).
     RecoveryChain(IlArgs),
-    /// THEORY IL3′ AbsorbingCliff (horizon default 10).
+    /// IL3′ AbsorbingCliff (docs/theory.md §2.2; horizon default 10).
     AbsorbingCliff(IlArgs),
-    /// THEORY IL4 Oscillator (horizon default 10; observations are not written).
+    /// IL4 Oscillator (docs/theory.md §2.5; horizon default 10; observations are not written).
     Oscillator(IlArgs),
-    /// THEORY IL5 AliasedCliffEdge (horizon default 10; observations are not written).
+    /// IL5 AliasedCliffEdge (docs/theory.md §2.6; horizon default 10; observations are not written).
     AliasedCliffEdge(IlArgs),
-    /// THEORY FlipChain (horizon default 10).
+    /// FlipChain (docs/theory.md §2.1; horizon default 10).
     FlipChain(IlArgs),
 }
 
-/// Options of the THEORY §2 imitation families (costs = −rewards, γ = 1).
+/// Options of the docs/theory.md §2 imitation families (costs = −rewards, γ = 1).
 #[derive(Debug, Args)]
 pub struct IlArgs {
     /// The family's ε (start-cliff, uniform-cliff, recovery-chain, absorbing-cliff, flip-chain).
@@ -352,7 +352,7 @@ impl Generator {
         }
     }
 
-    /// Generates the world's model with its own defaults (ENVIRONMENTS.md), then applies
+    /// Generates the world's model with its own defaults (docs/environments.md), then applies
     /// `--horizon` and `--discount` when given (the random draws of a world do not depend on
     /// either, so γ = 1 is allowed for finite-horizon models).
     pub fn build(&self) -> apprentice::Result<Mdp> {

@@ -1,6 +1,6 @@
 //! `apprentice imitate bc|forward|smile|searn|dagger|aggrevate --mdp MDP --horizon T
 //! [--expert SOLUTION] [--max-iterations N] [--beta SCHEDULE] [--episodes M] [--seed S] --out
-//! SOLUTION`: imitation learning on a known finite-horizon model (THEORY §2).
+//! SOLUTION`: imitation learning on a known finite-horizon model (docs/theory.md §2).
 //!
 //! The model's costs are its negated rewards (in `[0, 1]`, discount 1). The expert defaults to
 //! the model's optimal finite-horizon policy (backward induction on the costs); `--expert`

@@ -20,7 +20,7 @@
 //!   deviation). `--chain-out FILE` writes the draws (JSON Lines).
 //!
 //! The written policy is the optimal policy of the learned reward, so the reported EVD is that of
-//! THEORY §4.8.
+//! docs/theory.md §4.8.
 
 use std::io::Write;
 use std::path::PathBuf;

@@ -2,7 +2,7 @@
 //! standard errors and truncation bound), state-action counts, discounted visitation, the
 //! empirical start distribution and the count-based policy.
 //!
-//! **Feature expectations** (THEORY §0, §4.2; `proofs/feature_expectation_estimates.md`). With
+//! **Feature expectations** (docs/theory.md §0, §4.2; `proofs/feature_expectation_estimates.md`). With
 //! `m` trajectories and per-trajectory discounted sums `Z_i = Σ_{t < L_i} γ^t φ(s^i_t)`, the
 //! estimate is `μ̂ = (1/m) Σ_i Z_i` — unnormalised, like `μ(π) = E[Σ_t γ^t φ(s_t)]`. A trajectory
 //! contributes its first `L_i = min(len, H)` terms (`len` = its number of states for state

@@ -1,4 +1,4 @@
-//! JSON Lines I/O of demonstrations (`apprentice.demos/1`, FORMATS.md).
+//! JSON Lines I/O of demonstrations (`apprentice.demos/1`, docs/formats.md).
 //!
 //! One trajectory per line, `{"states": [s0, s1, ...], "actions": [a0, a1, ...]}`, with
 //! `len(states) == len(actions)` or `len(actions) + 1`. The first line may be a header

@@ -5,8 +5,8 @@
 //!   [`Demonstrations::validate`] with typed [`DemoError`]s naming trajectory, step and value.
 //! - [`sampling`]: [`Sampling`] draws `N` episodes of `T` steps from a deterministic,
 //!   stochastic or non-stationary policy (ChaCha8, reproducible by seed).
-//! - [`jsonl`]: the `apprentice.demos/1` JSON Lines format of FORMATS.md.
-//! - [`empirical`]: discounted feature expectations `μ̂ = (1/m) Σ_i Σ_t γ^t φ(s^i_t)` (THEORY's
+//! - [`jsonl`]: the `apprentice.demos/1` JSON Lines format of docs/formats.md.
+//! - [`empirical`]: discounted feature expectations `μ̂ = (1/m) Σ_i Σ_t γ^t φ(s^i_t)` (docs/theory.md's
 //!   unnormalised convention, so `μ̂` estimates `μ(π)` up to the documented truncation),
 //!   state-action counts, discounted visitation, the empirical start distribution and the
 //!   count-based policy.

@@ -3,7 +3,7 @@
 //!
 //! A trajectory is `s_0, a_0, s_1, a_1, …`: `states` and `actions` with
 //! `len(states) == len(actions)` (every state has its action) or `len(states) == len(actions) + 1`
-//! (the last state was reached but not acted in), and at least one state (FORMATS.md,
+//! (the last state was reached but not acted in), and at least one state (docs/formats.md,
 //! `apprentice.demos/1`). A [`Demonstrations`] value holds at least one trajectory plus free-form
 //! metadata. Both invariants are checked on construction, so a value that exists is well formed;
 //! whether its states and actions exist in a given model, and whether every recorded step

@@ -1,4 +1,4 @@
-//! Small diagnostic MDPs after the `seals` suite (Gleave et al.; ENVIRONMENTS.md §7).
+//! Small diagnostic MDPs after the `seals` suite (Gleave et al.; docs/environments.md §7).
 //!
 //! Conventions shared by all of them, chosen to match `seals`' tabular models:
 //! * rewards are per state, `r(s, a) = R(s)`, collected for the state the step *starts* in

@@ -1,4 +1,4 @@
-//! Garnet(S, A, b) random MDPs (Archibald et al. 1995; ENVIRONMENTS.md §4; THEORY family P3).
+//! Garnet(S, A, b) random MDPs (Archibald et al. 1995; docs/environments.md §4; docs/theory.md family P3).
 //!
 //! For every `(s, a)`: `b` distinct next states drawn uniformly (or, in the local variant,
 //! uniformly within `±window` of `s`, clamped to the state range); probabilities from splitting

@@ -1,4 +1,4 @@
-//! Grid geometry and the grid noise conventions shared by every grid world (ENVIRONMENTS.md
+//! Grid geometry and the grid noise conventions shared by every grid world (docs/environments.md
 //! §1–§3, §7).
 //!
 //! **Geometry.** A [`Grid`] is `width × height` cells; cell `(x, y)` (0-based) is state

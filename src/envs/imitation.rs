@@ -1,7 +1,7 @@
-//! The imitation-learning families of THEORY.md §2 (IL1–IL5 and FlipChain; ENVIRONMENTS.md §6)
+//! The imitation-learning families of docs/theory.md §2 (IL1–IL5 and FlipChain; docs/environments.md §6)
 //! as named constructors with their exact parameters and closed forms.
 //!
-//! **Conventions** (THEORY §0, finite horizon): steps `t = 1..T` in the formulas (the library's
+//! **Conventions** (docs/theory.md §0, finite horizon): steps `t = 1..T` in the formulas (the library's
 //! arrays are 0-based, step `t` is index `t − 1`); costs `C(s, a) ∈ [0, 1]` are minimised and
 //! the model stores them as rewards `r = −C` with `γ = 1` and horizon `T`, so
 //! `J(π) = E[Σ_t C(s_t, a_t)] = −(the model's return)`; the expert `E` is deterministic and
@@ -10,7 +10,7 @@
 //! states). Every family has two actions per state, so "the other action" is unique.
 //!
 //! Each constructor returns an [`ImitationFamily`] (model, costs, expert, observation map) and
-//! the closed-form quantities THEORY gives. `learner_error[s]` is the probability with which
+//! the closed-form quantities docs/theory.md gives. `learner_error[s]` is the probability with which
 //! the family's reference learner deviates from the expert in state `s` (the
 //! controlled-error learner of [`crate::imitate::ControlledError`]); the closed forms are for
 //! that learner.
@@ -30,7 +30,7 @@ use crate::mdp::{Mdp, Rewards};
 /// A finite-horizon imitation problem with a deterministic stationary expert.
 #[derive(Debug, Clone)]
 pub struct ImitationFamily {
-    /// Family name as in THEORY (e.g. `"IL1 StartCliff"`).
+    /// Family name as in docs/theory.md (e.g. `"IL1 StartCliff"`).
     pub name: &'static str,
     /// The model: rewards `−C`, `γ = 1`, horizon `T`, the family's start distribution.
     pub mdp: Mdp,
@@ -123,7 +123,7 @@ fn geometric_sum(x: f64, horizon: usize) -> f64 {
 
 // ---------------------------------------------------------------------------------------------
 
-/// IL1 "StartCliff" (THEORY §2.1; exactly tight for behaviour cloning).
+/// IL1 "StartCliff" (docs/theory.md §2.1; exactly tight for behaviour cloning).
 #[derive(Debug, Clone)]
 pub struct StartCliff {
     /// States `s0 = 0` (start), `g = 1`, `b = 2`.
@@ -193,7 +193,7 @@ pub fn start_cliff(horizon: usize, epsilon: f64) -> Result<StartCliff> {
     })
 }
 
-/// IL2 "UniformCliff" (THEORY §2.1; quadratic scaling of behaviour cloning).
+/// IL2 "UniformCliff" (docs/theory.md §2.1; quadratic scaling of behaviour cloning).
 #[derive(Debug, Clone)]
 pub struct UniformCliff {
     /// States `g = 0` (start), `b = 1`.
@@ -250,7 +250,7 @@ pub fn uniform_cliff(horizon: usize, epsilon: f64) -> Result<UniformCliff> {
     })
 }
 
-/// IL3 "RecoveryChain" (THEORY §2.2; the own-distribution bound with `u = 1`).
+/// IL3 "RecoveryChain" (docs/theory.md §2.2; the own-distribution bound with `u = 1`).
 #[derive(Debug, Clone)]
 pub struct RecoveryChain {
     /// The IL2 dynamics.
@@ -284,7 +284,7 @@ pub fn recovery_chain(horizon: usize, epsilon: f64) -> Result<RecoveryChain> {
     })
 }
 
-/// IL3′ "AbsorbingCliff" (THEORY §2.2; `u = T − 1` brings back `T²`).
+/// IL3′ "AbsorbingCliff" (docs/theory.md §2.2; `u = T − 1` brings back `T²`).
 #[derive(Debug, Clone)]
 pub struct AbsorbingCliff {
     /// States `g = 0` (start), `b = 1`.
@@ -341,7 +341,7 @@ pub fn absorbing_cliff(horizon: usize, epsilon: f64) -> Result<AbsorbingCliff> {
     })
 }
 
-/// IL4 "Oscillator" (THEORY §2.5; Follow-the-Leader is not no-regret on linear losses).
+/// IL4 "Oscillator" (docs/theory.md §2.5; Follow-the-Leader is not no-regret on linear losses).
 #[derive(Debug, Clone)]
 pub struct Oscillator {
     /// States `A = 0` (start), `B = 1`, one shared observation.
@@ -393,7 +393,7 @@ pub fn oscillator(horizon: usize) -> Result<Oscillator> {
     })
 }
 
-/// IL5 "AliasedCliffEdge" (THEORY §2.6; AggreVaTe beats DAgger).
+/// IL5 "AliasedCliffEdge" (docs/theory.md §2.6; AggreVaTe beats DAgger).
 #[derive(Debug, Clone)]
 pub struct AliasedCliffEdge {
     /// States `A = 0`, `B = 1` (shared observation 0) and `X = 2` (crashed, observation 1).
@@ -434,7 +434,7 @@ impl AliasedCliffEdge {
 /// absorbing, cost 1 per step) has observation 1. The start and every draw is
 /// `{A: 1 − p, B: p}`. From `A` (any action) or from `B` under action 1 the next state is drawn;
 /// from `B` action 0 leads to `X`. Costs `C(A, 1) = c_A`, other costs outside `X` are 0.
-/// Expert `A → 0`, `B → 1` (and `X → 0`): `J* = 0`, `u = T − 1`. THEORY's numbers:
+/// Expert `A → 0`, `B → 1` (and `X → 0`): `J* = 0`, `u = T − 1`. docs/theory.md's numbers:
 /// `T = 20`, `p = 0.05`, `c_A = 0.1` give `J(1) = 7.170` (DAgger) and `J(0) = 1.900`
 /// (AggreVaTe). Needs `p ∈ (0, 1)` and `c_A ∈ [0, 1]`.
 pub fn aliased_cliff_edge(horizon: usize, p: f64, c_a: f64) -> Result<AliasedCliffEdge> {
@@ -474,7 +474,7 @@ pub fn aliased_cliff_edge(horizon: usize, p: f64, c_a: f64) -> Result<AliasedCli
     })
 }
 
-/// FlipChain (Kääriäinen 2006, quoted in Ross et al. 2011; THEORY §2.1).
+/// FlipChain (Kääriäinen 2006, quoted in Ross et al. 2011; docs/theory.md §2.1).
 #[derive(Debug, Clone)]
 pub struct FlipChain {
     /// States `0` (predictions correct), `1` (an odd number of errors so far).
@@ -568,7 +568,7 @@ mod tests {
 
     #[test]
     fn theory_numbers() {
-        // THEORY §2.6: J = 7.170 and 1.900 at T = 20, p = 0.05, c_A = 0.1; bound 19.
+        // docs/theory.md §2.6: J = 7.170 and 1.900 at T = 20, p = 0.05, c_A = 0.1; bound 19.
         let il5 = aliased_cliff_edge(20, 0.05, 0.1).unwrap();
         assert!((il5.dagger_cost - 7.170).abs() < 5e-4);
         assert!((il5.aggrevate_cost - 1.9).abs() < 1e-12);
@@ -576,7 +576,7 @@ mod tests {
         assert!((il5.cost_of(1.0) - il5.dagger_cost).abs() < 1e-12);
         assert!((il5.cost_of(0.0) - il5.aggrevate_cost).abs() < 1e-12);
         assert!(il5.c_a < il5.threshold);
-        // THEORY §2.5: J(0) = 20, J(1) = 19 at T = 20.
+        // docs/theory.md §2.5: J(0) = 20, J(1) = 19 at T = 20.
         let il4 = oscillator(20).unwrap();
         assert_eq!(il4.cost_of(0.0), 20.0);
         assert_eq!(il4.cost_of(1.0), 19.0);

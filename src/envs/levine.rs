@@ -1,4 +1,4 @@
-//! The gridworld and objectworld of Levine, Popović & Koltun (2011) (ENVIRONMENTS.md §2).
+//! The gridworld and objectworld of Levine, Popović & Koltun (2011) (docs/environments.md §2).
 //!
 //! Both use the "determinism p" convention ([`Noise::Determinism`]) with the benchmark values
 //! `p = 0.7`, `γ = 0.9`: 5 actions {stay, +y, +x, −y, −x}; the intended successor gets `p`, each
@@ -62,7 +62,7 @@ pub enum LevineFeatures {
     MacroCells,
 }
 
-/// Settings of the Levine gridworld; defaults are ENVIRONMENTS.md §2.
+/// Settings of the Levine gridworld; defaults are docs/environments.md §2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevineGridworld {
     /// Grid side `n` (default 32, at least 2).
@@ -122,7 +122,7 @@ pub struct LevineWorld {
 }
 
 impl LevineGridworld {
-    /// The ENVIRONMENTS.md §2 defaults (n = 32, b = 4, p = 0.7, γ = 0.9, seed 0).
+    /// The docs/environments.md §2 defaults (n = 32, b = 4, p = 0.7, γ = 0.9, seed 0).
     pub fn new() -> Self {
         Self::default()
     }
@@ -297,7 +297,7 @@ pub struct Object {
     pub inner: usize,
 }
 
-/// Settings of the objectworld; defaults are ENVIRONMENTS.md §2.
+/// Settings of the objectworld; defaults are docs/environments.md §2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Objectworld {
     /// Grid side `n` (default 32, at least 2).
@@ -372,7 +372,7 @@ impl ObjectworldInstance {
 }
 
 impl Objectworld {
-    /// The ENVIRONMENTS.md §2 defaults (n = 32, q = 0.05, C1 = C2 = 2, p = 0.7, γ = 0.9).
+    /// The docs/environments.md §2 defaults (n = 32, q = 0.05, C1 = C2 = 2, p = 0.7, γ = 0.9).
     pub fn new() -> Self {
         Self::default()
     }

@@ -1,4 +1,4 @@
-//! The macro-cell gridworld of Abbeel & Ng (2004) (ENVIRONMENTS.md §1; the seed report's §4.1
+//! The macro-cell gridworld of Abbeel & Ng (2004) (docs/environments.md §1; the seed report's §4.1
 //! experiment).
 //!
 //! * An `n × n` grid (default `n = 16`), `s = y·n + x`, split into `(n/b)²` macro-cells of
@@ -41,7 +41,7 @@ use super::gridworld::{check_discount, check_probability, Grid, Noise};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Rewards};
 
-/// Settings of the macro-cell gridworld; defaults are ENVIRONMENTS.md §1.
+/// Settings of the macro-cell gridworld; defaults are docs/environments.md §1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MacroGridworld {
     /// Grid side `n` (default 16).
@@ -90,7 +90,7 @@ pub struct MacroWorld {
 }
 
 impl MacroGridworld {
-    /// The ENVIRONMENTS.md §1 defaults (n = 16, b = 2, f = 0.3, γ = 0.99, T = 20, seed 0).
+    /// The docs/environments.md §1 defaults (n = 16, b = 2, f = 0.3, γ = 0.99, T = 20, seed 0).
     pub fn new() -> Self {
         Self::default()
     }

@@ -1,4 +1,4 @@
-//! Seeded generators of benchmark worlds (ENVIRONMENTS.md). Every generator is deterministic
+//! Seeded generators of benchmark worlds (docs/environments.md). Every generator is deterministic
 //! given its parameters and seed (ChaCha8).
 
 pub mod diagnostic;

@@ -1,5 +1,5 @@
 //! Target-driven navigation in a maze: a tabular analogue of the THOR navigation report
-//! (ENVIRONMENTS.md §5).
+//! (docs/environments.md §5).
 //!
 //! **Maze** ([`Maze`]): `n × n` cells (cell `c = y·n + x`) with walls between neighbours and
 //! around the border. Generation ([`Maze::generate`], seeded `ChaCha8Rng`): a randomized

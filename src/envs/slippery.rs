@@ -1,4 +1,4 @@
-//! The slippery gridworld of the common Python IRL codes (ENVIRONMENTS.md §3), for side-by-side
+//! The slippery gridworld of the common Python IRL codes (docs/environments.md §3), for side-by-side
 //! runs against Python peers.
 //!
 //! * `n × n` grid, `s = y·n + x`; 4 actions {+x, +y, −x, −y}
@@ -48,7 +48,7 @@ pub enum SlipperyFeatures {
     None,
 }
 
-/// Settings of the slippery gridworld; defaults are ENVIRONMENTS.md §3.
+/// Settings of the slippery gridworld; defaults are docs/environments.md §3.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlipperyGridworld {
     /// Grid side `n` (at least 1).

@@ -1,6 +1,6 @@
-//! The small planning families of THEORY.md §1, as named constructors with their exact
+//! The small planning families of docs/theory.md §1, as named constructors with their exact
 //! parameters. They make bounds tight or scaling visible, and the theory tests use them. Also
-//! the IRL families [`risky_lottery`] (THEORY §4.4) and [`bayes_b1`] (§4.7).
+//! the IRL families [`risky_lottery`] (docs/theory.md §4.4) and [`bayes_b1`] (§4.7).
 
 use crate::error::Result;
 use crate::mdp::{Mdp, Rewards};
@@ -80,7 +80,7 @@ pub fn leak(discount: f64, leak: f64) -> Result<Mdp> {
         .build()?)
 }
 
-/// The "risky lottery" of THEORY §4.4 (M-pitfall): one decision, then the episode ends.
+/// The "risky lottery" of docs/theory.md §4.4 (M-pitfall): one decision, then the episode ends.
 /// State 0 (start, reward 0) has action 0 "safe" (to state 3, reward 0) and action 1 "risky"
 /// (to state 1, reward +2, or state 2, reward −10, with probability ½ each). States 1–3 have
 /// one action, a self-loop. Per-state rewards `(0, 2, −10, 0)`, `γ = 1`, horizon 2 (the
@@ -103,7 +103,7 @@ pub fn risky_lottery() -> Result<Mdp> {
         .build()?)
 }
 
-/// Bayesian-IRL family B1 (THEORY §4.7): three states on a line, two actions, γ = 0.8.
+/// Bayesian-IRL family B1 (docs/theory.md §4.7): three states on a line, two actions, γ = 0.8.
 /// Action 0 ("left") moves to `max(s − 1, 0)` with probability 0.8 and stays with 0.2; action 1
 /// ("right") moves to `min(s + 1, 2)` with probability 0.8 and stays with 0.2 (at an end, the
 /// move is a stay). Every reward is 0 (the true reward is unknown to the test: BIRL infers it)

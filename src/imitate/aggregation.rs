@@ -7,11 +7,11 @@
 //! (the loss at `o` ranges over `[min_a c_i(o,·), max_a c_i(o,·)] ⊂ [0, ℓ_max·weight_i(o)]`).
 //! **Follow-the-Leader** plays `π̂_{i+1}(·|o) = 1[· = argmin_a Σ_{j ≤ i} c_j(o, a)]` (ties →
 //! lowest index) where the aggregated weight is positive and its initial policy elsewhere:
-//! training on the aggregated data set (THEORY §2.5). With
+//! training on the aggregated data set (docs/theory.md §2.5). With
 //! [`FollowTheLeader::with_nearest`] it plays, where it has no data, its choice at the nearest
 //! observation that has data ([`NearestLabelled`]), and the initial policy only where none is
 //! at finite distance. It is no-regret only for strongly convex
-//! losses; on linear losses it can have linear regret (THEORY §3.2, family IL4).
+//! losses; on linear losses it can have linear regret (docs/theory.md §3.2, family IL4).
 
 use crate::error::{Error, Result};
 
@@ -220,7 +220,7 @@ pub type LearnerFactory =
 /// losses, and it is bounded by `B · Σ_o bound_o` ([`PerObservation::regret_bound`]). For
 /// Hedge with a fixed η on every learner (losses in `[0, 1]` after scaling, widths `b_{i,o}`),
 /// `Σ_o R_o ≤ |O| ln|A|/η + (η/8) Σ_{i,o} b_{i,o}²`; with `B = 1` and `Σ_o b_{i,o}² ≤
-/// Σ_o weight_i(o)² ≤ 1` and `η = √(8|O| ln|A|/N)` this is THEORY §2.5's
+/// Σ_o weight_i(o)² ≤ 1` and `η = √(8|O| ln|A|/N)` this is docs/theory.md §2.5's
 /// `γ_N ≤ √(|O| ln|A| / (2N))`.
 /// On an [`update`](OnlineLearner::update) error (a loss outside a learner's range) the
 /// learners of lower observations may already have been updated: reset before reusing it.

@@ -1,4 +1,4 @@
-//! AggreVaTe, aggregate values to imitate (Ross & Bagnell 2014, arXiv:1406.5979; THEORY §2.6;
+//! AggreVaTe, aggregate values to imitate (Ross & Bagnell 2014, arXiv:1406.5979; docs/theory.md §2.6;
 //! `proofs/aggrevate.md`).
 //!
 //! **Rule.** For `i = 1..N`: roll in `π_i = β_i π* + (1 − β_i) π̂_i` up to a uniformly drawn step

@@ -1,4 +1,4 @@
-//! Behaviour cloning (Ross & Bagnell 2010, Thm 2.1; THEORY §2.1; `proofs/behaviour_cloning.md`).
+//! Behaviour cloning (Ross & Bagnell 2010, Thm 2.1; docs/theory.md §2.1; `proofs/behaviour_cloning.md`).
 //!
 //! **Rule.** Fit the classifier once, on the expert's own state distribution
 //! `d_{π*} = (1/T) Σ_t d^t_{π*}` labelled by the expert: exactly (the distributions by forward

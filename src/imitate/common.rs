@@ -256,7 +256,7 @@ impl Markov {
     }
 }
 
-/// The per-step mixture `β E_t + (1 − β) π` (THEORY §0: the expert acts with probability β at
+/// The per-step mixture `β E_t + (1 − β) π` (docs/theory.md §0: the expert acts with probability β at
 /// every step, independently): a Markov policy, stationary when the expert is (or β = 0).
 pub(crate) fn mix_steps(
     problem: &ImitationProblem,

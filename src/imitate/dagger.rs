@@ -1,4 +1,4 @@
-//! DAgger, dataset aggregation (Ross, Gordon & Bagnell 2011, arXiv:1011.0686; THEORY §2.5;
+//! DAgger, dataset aggregation (Ross, Gordon & Bagnell 2011, arXiv:1011.0686; docs/theory.md §2.5;
 //! `proofs/dagger.md`).
 //!
 //! **Rule.** `π̂_1` is the learner's initial policy. For `i = 1..N`: execute the per-step mixture
@@ -85,7 +85,7 @@ pub enum BetaSchedule {
     /// `β_1 = 1`, then `β_i = 0` (the paper's usual choice).
     #[default]
     FirstOnly,
-    /// `β_i = p^{i−1}` (THEORY's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
+    /// `β_i = p^{i−1}` (docs/theory.md's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
     Exponential { p: f64 },
     /// `β_i = max(0, 1 − (i − 1)/k)`: from 1 down to 0 over `k ≥ 1` rounds.
     Linear { rounds: usize },

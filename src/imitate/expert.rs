@@ -1,6 +1,6 @@
 //! Experts: anything that answers `(t, state) → action distribution`, so a policy, a planner or
 //! a person can be plugged in, and its validated tabulation [`ExpertTable`] with the expert's
-//! cost-to-go `Q^E_t`, `V^E_t` and the constant `u` of THEORY §2.2.
+//! cost-to-go `Q^E_t`, `V^E_t` and the constant `u` of docs/theory.md §2.2.
 
 use crate::error::{Error, Result};
 use crate::mdp::policy::POLICY_SUM_TOLERANCE;
@@ -11,7 +11,7 @@ use super::problem::ImitationProblem;
 
 /// An expert: at step `t` (0-based, `t < T`) in state `s` it writes its action distribution
 /// `E_t(·|s)` into `out` (length `A(s)`, pre-filled with NaN, so an entry it does not write is
-/// caught). The theorems of THEORY §2 assume a deterministic expert (a one-hot distribution);
+/// caught). The theorems of docs/theory.md §2 assume a deterministic expert (a one-hot distribution);
 /// a stochastic one is accepted and the 0-1 loss becomes `1 − Σ_a E_t(a|s) π(a|s)`.
 ///
 /// Any closure `Fn(usize, usize, &mut [f64])` is an expert:
@@ -202,7 +202,7 @@ impl ExpertTable {
     pub fn is_stationary(&self) -> bool {
         self.steps.len() == 1
     }
-    /// Whether every distribution is one-hot (THEORY's deterministic expert `π*`).
+    /// Whether every distribution is one-hot (docs/theory.md's deterministic expert `π*`).
     pub fn is_deterministic(&self) -> bool {
         self.deterministic
     }
@@ -357,7 +357,7 @@ impl ExpertValues {
         self.q[t][mdp.row(s, a)] - self.v[t][s]
     }
 
-    /// THEORY §2.2's `u = max_{t,s,a} A^E_t(s, a)`, over the states with positive probability
+    /// docs/theory.md §2.2's `u = max_{t,s,a} A^E_t(s, a)`, over the states with positive probability
     /// under `reachable` at each step when given (the theorem's "states reachable by π"), else
     /// over all states. Never below 0 (the expert's own action has advantage 0 when it is
     /// deterministic).

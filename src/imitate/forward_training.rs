@@ -1,5 +1,5 @@
 //! Forward training (Ross & Bagnell 2010, Thm 3.1; general form Ross, Gordon & Bagnell 2011,
-//! Thm 2.2; THEORY §2.2; `proofs/forward_training.md`).
+//! Thm 2.2; docs/theory.md §2.2; `proofs/forward_training.md`).
 //!
 //! **Rule.** A non-stationary policy `π = (π_1, …, π_T)` trained one step at a time: `π_t` is
 //! the classifier fitted on the distribution `d^t` of the roll-in `π_{1:t−1}` (exact: `d^t` by

@@ -439,7 +439,7 @@ pub(crate) fn argmin(x: &[f64]) -> usize {
     best
 }
 
-/// The controlled-error learner (THEORY §2.1–2.2 test beds): in state `s` it follows the
+/// The controlled-error learner (docs/theory.md §2.1–2.2 test beds): in state `s` it follows the
 /// deterministic expert with probability `1 − error[s]` and otherwise takes one of the other
 /// actions uniformly: `π_t(·|s) = (1 − ε_s)·1[· = π*_t(s)] + ε_s/(K − 1)·1[· ≠ π*_t(s)]`.
 ///

@@ -1,7 +1,7 @@
-//! Imitation-learning reductions with their guarantees (THEORY.md §2): behaviour cloning,
+//! Imitation-learning reductions with their guarantees (docs/theory.md §2): behaviour cloning,
 //! forward training, SMILe, SEARN, DAgger and AggreVaTe, on a known finite-horizon model.
 //!
-//! **Conventions** (THEORY §0, finite horizon). Steps `t = 1..T` in the theorems are indices
+//! **Conventions** (docs/theory.md §0, finite horizon). Steps `t = 1..T` in the theorems are indices
 //! `0..T` in arrays. Costs `C(s, a) ∈ [0, 1]` are minimised and stored in the model as rewards
 //! `r = −C` with discount 1 ([`ImitationProblem`] checks both); `J(π) = E[Σ_t C(s_t, a_t)]`.
 //! `d^t_π` is the state distribution at step `t` and `d_π = (1/T) Σ_t d^t_π`. The expert `E`

@@ -131,14 +131,14 @@ impl ObservationMap {
     }
 }
 
-/// A finite-horizon imitation problem (THEORY §0): an undiscounted model (`γ = 1`) with horizon
+/// A finite-horizon imitation problem (docs/theory.md §0): an undiscounted model (`γ = 1`) with horizon
 /// `T ≥ 1`, whose rewards are minus the costs, `C(s, a) = −r(s, a) ∈ [0, 1]`, and an observation
 /// map for the learner class. `J(π) = E[Σ_{t=1}^T C(s_t, a_t)]`.
 ///
 /// **Cost convention.** Costs are the negated rewards of the model (as in
 /// [`crate::envs::navigation`] and [`crate::envs::imitation`]), so every planner and evaluator
 /// of [`crate::plan`] applies unchanged and `J(π) = −(the model's return)`. Every cost must lie
-/// in `[0, 1]` (the theorems of THEORY §2 assume it); `−0.0` is accepted as 0.
+/// in `[0, 1]` (the theorems of docs/theory.md §2 assume it); `−0.0` is accepted as 0.
 #[derive(Debug, Clone)]
 pub struct ImitationProblem {
     mdp: Mdp,
@@ -176,7 +176,7 @@ impl ImitationProblem {
             return Err(Error::setting(
                 "discount",
                 format!(
-                    "imitation learning is undiscounted (THEORY §0, §2.7): the model has γ = {}",
+                    "imitation learning is undiscounted (docs/theory.md §0, §2.7): the model has γ = {}",
                     mdp.discount()
                 ),
             ));

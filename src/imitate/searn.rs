@@ -1,4 +1,4 @@
-//! SEARN, search-based structured prediction (Daumé, Langford & Marcu 2009; THEORY §2.4;
+//! SEARN, search-based structured prediction (Daumé, Langford & Marcu 2009; docs/theory.md §2.4;
 //! `proofs/smile_searn.md`).
 //!
 //! **Rule.** `h_0 = π*` (the reference policy). At iteration `n = 1..N`, cost-sensitive examples

@@ -1,4 +1,4 @@
-//! SMILe, stochastic mixing iterative learning (Ross & Bagnell 2010; THEORY §2.3;
+//! SMILe, stochastic mixing iterative learning (Ross & Bagnell 2010; docs/theory.md §2.3;
 //! `proofs/smile_searn.md`).
 //!
 //! **Rule.** `π_0 = π*`. At iteration `n = 1..N`, `π̂_n` is the classifier fitted on the state

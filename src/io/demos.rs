@@ -1,4 +1,4 @@
-//! Demonstrations files (`apprentice.demos/1`, JSON Lines; FORMATS.md) by path: `-` is
+//! Demonstrations files (`apprentice.demos/1`, JSON Lines; docs/formats.md) by path: `-` is
 //! standard input / output, any other path is read as a stream (line by line) or written
 //! atomically. The format itself lives in [`crate::demos::jsonl`].
 

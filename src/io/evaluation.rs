@@ -7,7 +7,7 @@
 //! `problem` (`"finite-horizon"`: `values` are the `T`-step values `V^π_0`, with `horizon` `T`;
 //! `"discounted"`: the infinite-horizon discounted `V^π`), and optionally `solve_seconds` and
 //! `warnings`.
-//! This format is an addition to FORMATS.md (a new tag, as its versioning rule allows).
+//! This format is an addition to docs/formats.md (a new tag, as its versioning rule allows).
 
 use std::io::Write;
 

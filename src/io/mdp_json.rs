@@ -1,4 +1,4 @@
-//! MDP JSON documents (`apprentice.mdp/1`, FORMATS.md).
+//! MDP JSON documents (`apprentice.mdp/1`, docs/formats.md).
 //!
 //! Fields: `format` (required, `"apprentice.mdp/1"`), `states` (required), exactly one of
 //! `actions` / `actions_per_state`, `transitions` (required; one list of `[next_state,
@@ -492,7 +492,7 @@ fn write_doc(w: &mut dyn Write, file: &MdpFile) -> std::io::Result<()> {
 mod tests {
     use super::*;
 
-    /// The example document of FORMATS.md (with its optional fields).
+    /// The example document of docs/formats.md (with its optional fields).
     const EXAMPLE: &str = r#"{
       "format": "apprentice.mdp/1",
       "states": 3,
@@ -511,7 +511,7 @@ mod tests {
         from_slice(text.as_bytes()).unwrap_err().to_string()
     }
 
-    /// Every field of the FORMATS.md example lands where the text says.
+    /// Every field of the docs/formats.md example lands where the text says.
     #[test]
     fn reads_the_formats_example() {
         let f = from_slice(EXAMPLE.as_bytes()).unwrap();

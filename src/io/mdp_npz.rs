@@ -1,4 +1,4 @@
-//! MDPs as NumPy `.npz` archives (FORMATS.md), e.g. written by
+//! MDPs as NumPy `.npz` archives (docs/formats.md), e.g. written by
 //! `numpy.savez(path, indptr=..., indices=..., data=..., rewards=..., discount=...,
 //! n_states=..., n_actions=...)` from a `scipy.sparse.csr_matrix` of shape `(rows, S)`.
 //!

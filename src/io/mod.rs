@@ -1,4 +1,4 @@
-//! File formats (FORMATS.md): MDPs as JSON (`apprentice.mdp/1`) or NumPy `.npz` archives,
+//! File formats (docs/formats.md): MDPs as JSON (`apprentice.mdp/1`) or NumPy `.npz` archives,
 //! solutions (`apprentice.solution/1`), policy evaluations (`apprentice.evaluation/1`), and
 //! atomic output.
 //!
@@ -21,7 +21,7 @@
 //!
 //! ```
 //! use apprentice::io::{mdp_json, MdpFile};
-//! // The example model of FORMATS.md, without its optional fields.
+//! // The example model of docs/formats.md, without its optional fields.
 //! let text = r#"{
 //!   "format": "apprentice.mdp/1", "states": 3, "actions": 2, "discount": 0.9,
 //!   "transitions": [[[1, 0.5], [2, 0.5]], [[0, 1.0]], [[1, 1.0]], [[2, 1.0]],

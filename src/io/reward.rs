@@ -1,4 +1,4 @@
-//! The reward format `apprentice.reward/1` (FORMATS.md): a learned reward as `state_rewards`
+//! The reward format `apprentice.reward/1` (docs/formats.md): a learned reward as `state_rewards`
 //! (one per state), `rewards` (one per state-action row) or `weights` (one per feature of the
 //! model's feature map), plus the method's diagnostics as further top-level fields and,
 //! optionally, the learned policy as `policy_probs` (one list of action probabilities per state)

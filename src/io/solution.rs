@@ -1,4 +1,4 @@
-//! Solutions (`apprentice.solution/1`, FORMATS.md).
+//! Solutions (`apprentice.solution/1`, docs/formats.md).
 //!
 //! Fields: `format` (required), `method`, `values`, `policy` (greedy action per state),
 //! `iterations`, `bound` (proven `‖values − V*‖∞`), `lower` / `upper` (proven bounds on `V*`),
@@ -537,7 +537,7 @@ mod tests {
         from_slice(text.as_bytes())
     }
 
-    /// The FORMATS.md example shape parses; every field survives a write/read round trip.
+    /// The docs/formats.md example shape parses; every field survives a write/read round trip.
     #[test]
     fn round_trip() {
         let s = SolutionFile {

@@ -1,8 +1,8 @@
 //! Apprenticeship learning by feature matching (Abbeel & Ng, ICML 2004): the **max-margin**
-//! and the **projection** methods (THEORY §4.2, `proofs/abbeel_ng.md`).
+//! and the **projection** methods (docs/theory.md §4.2, `proofs/abbeel_ng.md`).
 //!
 //! Input: a discounted model with state features `φ: S → R^k` ([`Mdp::features`]) and the
-//! expert's feature expectations `μ_E` (unnormalised, `μ = Σ_s x(s)φ(s)`, THEORY §0), computed by
+//! expert's feature expectations `μ_E` (unnormalised, `μ = Σ_s x(s)φ(s)`, docs/theory.md §0), computed by
 //! the caller from demonstrations or exactly from a policy. Start from `π⁽⁰⁾` (default: the
 //! uniform random policy) with `μ⁽⁰⁾ = μ(π⁽⁰⁾)`. Round `i = 1, 2, …`:
 //!
@@ -40,12 +40,12 @@
 //! objective is the distance itself (in the squared QP form clarabel's absolute gap tolerance
 //! would be on the squared distance, costing half the digits near convergence); projection:
 //! `λ` from the `θ` recursion — the mixture's `μ = Σᵢλᵢμ⁽ⁱ⁾`, its stationarised Markov policy
-//! (THEORY §1.8) and every round's `(w⁽ⁱ⁾, t⁽ⁱ⁾, μ⁽ⁱ⁾)`.
+//! (docs/theory.md §1.8) and every round's `(w⁽ⁱ⁾, t⁽ⁱ⁾, μ⁽ⁱ⁾)`.
 //!
 //! **Guarantees** (`proofs/abbeel_ng.md`): max-margin `t⁽ⁱ⁾` is non-increasing; both methods
 //! satisfy `t⁽ⁱ⁺¹⁾² ≤ t⁽ⁱ⁾²(1 − t⁽ⁱ⁾²/D²)`, hence `t⁽ⁱ⁾ ≤ D/√i` and at most `⌈D²/ε²⌉` rounds,
 //! where `D` bounds all distances between feature expectations ([`diameter`](AbbeelNgOutcome::diameter):
-//! `‖(max_s φ_j(s) − min_s φ_j(s))_j‖₂/(1−γ)`, at most THEORY's `√k/(1−γ)` for `φ ∈ [0,1]^k`).
+//! `‖(max_s φ_j(s) − min_s φ_j(s))_j‖₂/(1−γ)`, at most docs/theory.md's `√k/(1−γ)` for `φ ∈ [0,1]^k`).
 //! At termination with `t ≤ ε`, the mixture's `‖μ − μ_E‖₂ ≤ ε`, so for every true reward
 //! `R* = w*·φ`: `|J_{w*}(mixture) − J_{w*}(π_E)| ≤ ‖w*‖₂ ε` (and `‖w*‖₂ ≤ ‖w*‖₁ ≤ 1` in the
 //! paper's setting).

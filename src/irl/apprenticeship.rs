@@ -2,9 +2,9 @@
 //! 2008; Syed, Bowling & Schapire 2008): the expert's feature expectations checked against the
 //! model's state feature map, exact planning for a linear reward `R = w·φ`, exact feature
 //! expectations with a proven error, and the per-episode [`Mixture`] every method returns with
-//! its stationarised Markov policy (THEORY §1.8, `proofs/occupancy_identities.md`).
+//! its stationarised Markov policy (docs/theory.md §1.8, `proofs/occupancy_identities.md`).
 //!
-//! Conventions (THEORY §0): `μ(π) = Σ_s x^π(s) φ(s)` with the **unnormalised** occupancy
+//! Conventions (docs/theory.md §0): `μ(π) = Σ_s x^π(s) φ(s)` with the **unnormalised** occupancy
 //! `x = d/(1−γ)`, so `J_w(π) = ρᵀV^π = w·μ(π)` for the state reward `R(s) = w·φ(s)`.
 
 use crate::numeric::dot;
@@ -196,7 +196,7 @@ pub(crate) fn measure(mdp: &Mdp, phi: &FeatureMap, policy: &Policy) -> Result<Me
 /// `t = 0`, then follow it. Its feature expectations are `Σ_i λ_i μ(π_i)` and its stationarised
 /// Markov policy `π̄(a|s) = Σ_i λ_i d_i(s,a) / Σ_i λ_i d_i(s)` (uniform where no component
 /// visits `s`) has exactly the same occupancy, hence the same `μ` and the same value for every
-/// reward (THEORY §1.8; Syed, Bowling & Schapire 2008).
+/// reward (docs/theory.md §1.8; Syed, Bowling & Schapire 2008).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mixture {
     /// The component policies `π_0, π_1, …` (deterministic).

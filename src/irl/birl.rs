@@ -1,4 +1,4 @@
-//! Bayesian IRL with PolicyWalk (Ramachandran & Amir, IJCAI 2007), THEORY §4.7,
+//! Bayesian IRL with PolicyWalk (Ramachandran & Amir, IJCAI 2007), docs/theory.md §4.7,
 //! `proofs/bayesian_irl.md`.
 //!
 //! **Model.** A reward per state `R ∈ [−R_max, R_max]^n` (copied to every action of the state),

@@ -1,4 +1,4 @@
-//! Maximum-entropy IRL (Ziebart, Maas, Bagnell & Dey, AAAI 2008; THEORY §4.4,
+//! Maximum-entropy IRL (Ziebart, Maas, Bagnell & Dey, AAAI 2008; docs/theory.md §4.4,
 //! `proofs/maxent_irl.md`), finite horizon, entirely in log space.
 //!
 //! **Paths.** A path of horizon `T` is `ζ = (s_0, a_0, s_1, …, a_{T−1}, s_T)` with features
@@ -9,7 +9,7 @@
 //! - [`PathModel::StochasticApproximation`] (some row has several successors): the paper's
 //!   approximation `P(ζ | s_0) ∝ exp(θ·f_ζ) Π_t P(s_{t+1}|s_t,a_t)`, which is *not* the
 //!   distribution of any policy in the MDP: it weights an action by `E[e^{reward}]` and is
-//!   risk-seeking (the risky lottery of THEORY §4.4: `P(risky) ≈ 0.787` against the causal
+//!   risk-seeking (the risky lottery of docs/theory.md §4.4: `P(risky) ≈ 0.787` against the causal
 //!   model's `≈ 0.018`).
 //!
 //! The same recursion serves both (for deterministic dynamics the product of probabilities is 1).

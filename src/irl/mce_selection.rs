@@ -6,7 +6,7 @@
 //! best `λ` depends on the amount of data. The choice must not look at the true reward (which
 //! a user does not have); the held-out likelihood of demonstrated actions is what the MCE
 //! model itself claims to maximise (the dual equals the causal log-likelihood when the counts
-//! are exact, THEORY §4.5), so it is the natural criterion.
+//! are exact, docs/theory.md §4.5), so it is the natural criterion.
 //!
 //! **Procedure** ([`select_l2`]): trajectory `i` goes to fold `i mod K`. For each candidate
 //! `λ` and each fold `k`, fit on the other folds ([`MaxCausalEntropy::fit`]) and add the

@@ -1,5 +1,5 @@
 //! Maximum-likelihood IRL (MLIRL; Babeş-Vroman, Marivate, Subramanian & Littman, ICML 2011),
-//! THEORY §4.6, `proofs/mlirl.md`.
+//! docs/theory.md §4.6, `proofs/mlirl.md`.
 //!
 //! **Model.** A linear reward `R_θ(s,a) = θ·φ(s,a)`: state-action features given in
 //! [`Mlirl::features`], or else the model's state features lifted to every action of the state,
@@ -17,7 +17,7 @@
 //!   [`Error::Solver`] — never a silent answer.
 //!
 //! **Likelihood.** `L(θ) = Σ_v w_v log π_θ(a_v|s_v)` over weighted visits `v` ([`Visit`]).
-//! **Gradient** (THEORY §4.6 (D)): `∇ log π(a|s) = β[∇Q(s,a) − Σ_b π(b|s)∇Q(s,b)]`, and `∇Q`
+//! **Gradient** (docs/theory.md §4.6 (D)): `∇ log π(a|s) = β[∇Q(s,a) − Σ_b π(b|s)∇Q(s,b)]`, and `∇Q`
 //! solves the linear fixed point
 //! `∇Q(s,a) = φ(s,a) + γΣ_{s'}P(s'|s,a)Σ_{a'}π(a'|s')[1 + β(Q(s',a') − ⊗Q(s'))]∇Q(s',a')`.
 //! It is computed in adjoint (reverse) form, one pass for all `k` features: with

@@ -1,4 +1,4 @@
-//! EM over `K` intentions for MLIRL (Babeş-Vroman et al. 2011, §4), THEORY §4.6,
+//! EM over `K` intentions for MLIRL (Babeş-Vroman et al. 2011, docs/theory.md §4), docs/theory.md §4.6,
 //! `proofs/mlirl.md`.
 //!
 //! **Model.** Each trajectory `ξ_i` comes from one of `K` intentions; intention `k` has prior

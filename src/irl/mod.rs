@@ -1,5 +1,5 @@
 //! Inverse reinforcement learning: recover a reward for which observed behaviour is optimal,
-//! or a policy that matches it (THEORY §4).
+//! or a policy that matches it (docs/theory.md §4).
 //!
 //! - [`ng_russell`], [`ng_russell_trajectories`]: Ng & Russell (2000), the characterisation of
 //!   the rewards that make a policy optimal, its LP, and the trajectory-based variant.

@@ -1,5 +1,5 @@
 //! Multiplicative Weights for Apprenticeship Learning (MWAL; Syed & Schapire, NIPS 2007),
-//! THEORY §4.3 and §3.1, `proofs/mwal.md`.
+//! docs/theory.md §4.3 and §3.1, `proofs/mwal.md`.
 //!
 //! **Game.** Features `φ: S → [−1, 1]^k` (checked), weights `w` in the simplex `Δ_k` (the sign
 //! of each feature is known: more of feature `i` is better), payoff `w·(μ(ψ) − μ_E)` over
@@ -14,10 +14,10 @@
 //! The product is kept as its logarithm `ln W(i) = ln β·Σ_t G̃(i, μ⁽ᵗ⁾)` and normalised by the
 //! largest entry, which is the same update without underflow (β^{Σ G̃} underflows for long
 //! runs). Returns the **uniform per-episode mixture** `ψ̄` of `π⁽¹⁾…π⁽ᵀ⁾` and its stationarised
-//! Markov policy (THEORY §1.8), which has the same occupancy (a per-*step* mixture would not).
+//! Markov policy (docs/theory.md §1.8), which has the same occupancy (a per-*step* mixture would not).
 //!
-//! **Guarantee (explicit, THEORY §4.3 (D)).** With `Δ_T = √(2 ln k/T) + ln k/T` (the MW regret
-//! bound of THEORY §3.1), planning loss `ε_P` and feature error `ε_F`:
+//! **Guarantee (explicit, docs/theory.md §4.3 (D)).** With `Δ_T = √(2 ln k/T) + ln k/T` (the MW regret
+//! bound of docs/theory.md §3.1), planning loss `ε_P` and feature error `ε_F`:
 //! `v* − ε_P − 2ε_F − (4/(1−γ))Δ_T ≤ min_i (μ(ψ̄) − μ_E)_i ≤ v*`,
 //! so `J_{w*}(ψ̄) − J_{w*}(π_E) ≥` the left-hand side for every `w* ∈ Δ_k`. The outcome reports
 //! the [`slack`](MwalOutcome::slack) `ε_P + 2ε_F + (4/(1−γ))Δ_T` and the
@@ -108,10 +108,10 @@ pub struct MwalOutcome {
     pub beta: f64,
     /// `min_i (μ(ψ̄) − μ_E)_i` (`≤ v*`).
     pub margin: f64,
-    /// `Δ_T = √(2 ln k/T) + ln k/T` (THEORY §3.1).
+    /// `Δ_T = √(2 ln k/T) + ln k/T` (docs/theory.md §3.1).
     pub delta: f64,
     /// The realised average regret of the weight player,
-    /// `(1/T)(Σ_t w⁽ᵗ⁾·ℓ_t − min_i Σ_t ℓ_t(i))` with `ℓ_t = G̃(·, μ⁽ᵗ⁾)` (`≤ Δ_T` by §3.1).
+    /// `(1/T)(Σ_t w⁽ᵗ⁾·ℓ_t − min_i Σ_t ℓ_t(i))` with `ℓ_t = G̃(·, μ⁽ᵗ⁾)` (`≤ Δ_T` by docs/theory.md §3.1).
     pub regret: f64,
     /// `ε_P`: the mean of the rounds' certified policy losses.
     pub planning_error: f64,

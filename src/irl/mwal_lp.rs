@@ -1,8 +1,8 @@
 //! The MWAL game as one linear program (Syed, Bowling & Schapire, ICML 2008, "LPAL"),
-//! THEORY §4.3, `proofs/mwal.md`.
+//! docs/theory.md §4.3, `proofs/mwal.md`.
 //!
 //! **Primal (occupancies).** Maximise `v` over `x ≥ 0` (one entry per state-action row) and a
-//! free `v`, subject to the flow equalities of THEORY §1.7,
+//! free `v`, subject to the flow equalities of docs/theory.md §1.7,
 //! `Σ_a x(s',a) − γ Σ_{s,a} P(s'|s,a) x(s,a) = ρ(s')` for every `s'`, and
 //! `v ≤ Σ_{s,a} x(s,a) φ_i(s) − μ_{E,i}` for every feature `i`. The feasible `x` are exactly the
 //! unnormalised occupancies of (mixed) policies, so the optimum is

@@ -1,6 +1,6 @@
 //! Ng & Russell (ICML 2000), "Algorithms for inverse reinforcement learning", §3: the rewards
 //! for which a given policy is optimal, and the linear program that picks one of them
-//! (THEORY §4.1; proof in `proofs/ng_russell.md`). The trajectory-based variant of the same
+//! (docs/theory.md §4.1; proof in `proofs/ng_russell.md`). The trajectory-based variant of the same
 //! paper (§5) is in [`ng_russell_trajectories`](super::ng_russell_trajectories).
 //!
 //! **Characterisation** ([`characterise`]). Let π be deterministic, `P_π(s) = P(·|s,π(s))`,
@@ -12,7 +12,7 @@
 //! (Theorem 3 of the paper, with the actions relabelled per state), because
 //! `Q^π(s,π(s)) − Q^π(s,a) = γ m(s,a)`. For a state-action reward `R(s,a)` the margin is the
 //! advantage itself, `m(s,a) = Q^π(s,π(s)) − Q^π(s,a)` with
-//! `Q^π = R + γ P N R_π`, still linear in `R` (THEORY §4.1, pitfalls). The check solves one
+//! `Q^π = R + γ P N R_π`, still linear in `R` (docs/theory.md §4.1, pitfalls). The check solves one
 //! sparse system for `V^π` ([`PolicyEvaluation`], certified residual) and reports every margin,
 //! the smallest one with its `(state, action)`, and a proven bound on the rounding and solve
 //! error of the margins. Cost: one policy evaluation plus `O(nnz)`.

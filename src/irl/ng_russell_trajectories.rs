@@ -1,9 +1,9 @@
 //! Ng & Russell (ICML 2000) §5: IRL from sampled trajectories with a linear reward
-//! `R(s) = w·φ(s)`, `|w_i| ≤ 1` (THEORY §4.1; `proofs/ng_russell.md`, section "Trajectory
+//! `R(s) = w·φ(s)`, `|w_i| ≤ 1` (docs/theory.md §4.1; `proofs/ng_russell.md`, section "Trajectory
 //! variant").
 //!
 //! The expert is known only through its estimated feature expectations `μ̂_E` (unnormalised,
-//! THEORY §0: `μ = E[Σ_t γ^t φ(s_t)]` from `ρ`, computed by the caller from demonstrations).
+//! docs/theory.md §0: `μ = E[Σ_t γ^t φ(s_t)]` from `ρ`, computed by the caller from demonstrations).
 //! Starting from a policy `π_1` (default: uniformly random), round `k` solves the LP
 //!
 //! ```text

@@ -7,7 +7,7 @@ use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
 use super::{FeatureMap, Mdp};
 use crate::error::ModelError;
 
-/// Row sums must equal 1 within this tolerance (FORMATS.md).
+/// Row sums must equal 1 within this tolerance (docs/formats.md).
 pub const ROW_SUM_TOLERANCE: f64 = 1e-9;
 
 /// Where the rewards come from. All forms are turned into expected rewards per row `r(s,a)`.

@@ -1,6 +1,6 @@
 //! The model: [`Mdp`], its [`builder`], [`policy`] types and [`features`]. No algorithms.
 //!
-//! Layout (FORMATS.md conventions): states `0..S`; state `s` has `A(s)` actions whose rows are
+//! Layout (docs/formats.md conventions): states `0..S`; state `s` has `A(s)` actions whose rows are
 //! `offset(s) .. offset(s) + A(s)` of a sparse row-major transition matrix of shape
 //! `(Σ_s A(s)) × S` with `u32` indices. Every row is a probability distribution over next states,
 //! with strictly increasing column indices and no explicit zeros.

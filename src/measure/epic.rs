@@ -1,5 +1,5 @@
 //! EPIC: the Equivalent-Policy Invariant Comparison pseudometric between rewards (Gleave, Dennis,
-//! Legg, Russell & Leike, ICLR 2021, arXiv:2006.13900; THEORY §4.8; `proofs/epic.md`).
+//! Legg, Russell & Leike, ICLR 2021, arXiv:2006.13900; docs/theory.md §4.8; `proofs/epic.md`).
 //!
 //! **Definition.** With `S, S' ∼ D_S` and `A ∼ D_A` independent, the canonical shaping of a reward
 //! on transitions is

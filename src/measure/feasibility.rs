@@ -3,7 +3,7 @@
 //!
 //! **Discounted** (`γ < 1`, no horizon): the occupancies of the model's policies from a start
 //! distribution `μ₀` are exactly the `x(s,a) ≥ 0` with the flow constraints
-//! `Σ_a x(s',a) = μ₀(s') + γ Σ_{s,a} P(s'|s,a) x(s,a)` for every `s'` (THEORY §1.7, the LP dual
+//! `Σ_a x(s',a) = μ₀(s') + γ Σ_{s,a} P(s'|s,a) x(s,a)` for every `s'` (docs/theory.md §1.7, the LP dual
 //! of planning), and the gap of counts `c` is the linear program
 //!
 //! ```text

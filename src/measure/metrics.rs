@@ -1,7 +1,7 @@
 //! Metrics for learned rewards and policies, all **exact given the model** (linear solves and
 //! dynamic programming, no sampling), with the proven rounding bounds of the planners they use.
 //!
-//! Objective: a model without a horizon is discounted (`J(π) = ρᵀV^π`, THEORY §0); a model with a
+//! Objective: a model without a horizon is discounted (`J(π) = ρᵀV^π`, docs/theory.md §0); a model with a
 //! horizon `T` is finite-horizon (`J(π) = ρᵀV^π_0`, steps `0..T`, the model's `γ`, possibly 1), and
 //! stationary policies are then applied at every step. Non-stationary policies need a horizon.
 //!
@@ -267,7 +267,7 @@ pub struct Evd {
 
 impl Evd {
     /// The mean of the per-state EVD, `(1/S) Σ_s (V*(s) − V^{π̂}(s))`: the EVD "over a uniform
-    /// start" of Levine et al.'s protocol (ENVIRONMENTS.md §2), whatever the model's `ρ`.
+    /// start" of Levine et al.'s protocol (docs/environments.md §2), whatever the model's `ρ`.
     pub fn uniform_start_value(&self) -> f64 {
         self.per_state.iter().sum::<f64>() / self.per_state.len() as f64
     }
@@ -435,7 +435,7 @@ pub fn normalised_performance<'a, 'b>(
 }
 
 /// Exact feature expectations with the model's state features: `μ(π) = Σ_s x^π(s) φ(s)`
-/// (discounted, THEORY §0) or `Σ_{t<T} γ^t Σ_s d^t(s) φ(s)` (finite horizon).
+/// (discounted, docs/theory.md §0) or `Σ_{t<T} γ^t Σ_s d^t(s) φ(s)` (finite horizon).
 pub fn exact_feature_expectations<'a>(
     mdp: &Mdp,
     policy: impl Into<PolicyRef<'a>>,
@@ -551,7 +551,7 @@ fn check_pair(mdp: &Mdp, learner: &Policy, expert: &Policy) -> Result<()> {
 
 /// Misprediction rate `Σ_s w(s) (1 − Σ_a π̂(a|s) π_E(a|s))`: the probability that the learner's
 /// and the expert's actions differ when drawn independently at a state drawn from `w`. With a
-/// deterministic expert this is THEORY's `e(s) = 1 − π̂(π_E(s)|s)` averaged; with both
+/// deterministic expert this is docs/theory.md's `e(s) = 1 − π̂(π_E(s)|s)` averaged; with both
 /// deterministic, the `w`-share of states where the actions differ. (To compare most probable
 /// actions instead, pass `Policy::Deterministic(p.greedy_actions(mdp))`.) Cost O(S·A), plus an
 /// occupancy solve for [`StateWeights::ExpertOccupancy`].

@@ -1,7 +1,7 @@
 //! Measures of policies on a known model: occupancy measures (discounted and per step), feature
 //! expectations, per-episode mixtures and their stationarisation.
 //!
-//! Conventions (THEORY §0): the occupancy `d^π(s,a) = (1−γ) Σ_t γ^t Pr(s_t = s, a_t = a)` is
+//! Conventions (docs/theory.md §0): the occupancy `d^π(s,a) = (1−γ) Σ_t γ^t Pr(s_t = s, a_t = a)` is
 //! **normalised** (sums to 1); `x^π = d^π/(1−γ)` is the unnormalised occupancy (the LP dual
 //! variable); feature expectations `μ(π) = Σ_s x^π(s) φ(s)` are unnormalised.
 //!

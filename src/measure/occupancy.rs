@@ -1,4 +1,4 @@
-//! Occupancy measures by exact solves and forward dynamic programming (THEORY §0, §1.7–1.8;
+//! Occupancy measures by exact solves and forward dynamic programming (docs/theory.md §0, §1.7–1.8;
 //! `proofs/occupancy_identities.md`).
 //!
 //! **Discounted** ([`OccupancyMeasure`]): the state occupancy solves the flow equation
@@ -9,7 +9,7 @@
 //! is reported, and since `‖(I − γP_πᵀ)⁻¹‖₁ = ‖(I − γP_π)⁻¹‖∞ ≤ 1/(1−γ)`, the proven error is
 //! `‖d_S − d^π_S‖₁ ≤ ‖residual‖₁/(1−γ)` (plus a rounding allowance), reported as `l1_bound`; it
 //! also bounds `‖d − d^π‖₁` over state-action pairs. Entries may be negative by at most that
-//! much. Identities (THEORY §1.8): flow `d(s') = (1−γ)ρ(s') + γ Σ_{s,a} P(s'|s,a) d(s,a)`; value
+//! much. Identities (docs/theory.md §1.8): flow `d(s') = (1−γ)ρ(s') + γ Σ_{s,a} P(s'|s,a) d(s,a)`; value
 //! `J(π) = ⟨d, r⟩/(1−γ) = ρᵀV^π`; features `μ(π) = Σ_s x(s) φ(s)`, so `J = w·μ` when `r = w·φ`.
 //! Cost: one sparse solve (LU O(fill-in), or Krylov O(nnz) per iteration).
 //!

@@ -1,4 +1,4 @@
-//! Potential-based reward shaping (Ng, Harada & Russell 1999; THEORY §4.8;
+//! Potential-based reward shaping (Ng, Harada & Russell 1999; docs/theory.md §4.8;
 //! `proofs/shaping_invariance.md`).
 //!
 //! The shaping term `F(s,a,s') = γΦ(s') − Φ(s)` of a potential `Φ: S → ℝ` turns `R` into

@@ -1,7 +1,7 @@
 //! Decision sets of the online learners: the probability simplex Δ_K and axis-aligned boxes.
 //!
 //! The simplex is the decision set of every learner over K actions (a distribution is played each
-//! round). Boxes exist for the one-dimensional test families of THEORY §3.2 and §3.4
+//! round). Boxes exist for the one-dimensional test families of docs/theory.md §3.2 and §3.4
 //! (`x ∈ [−1, 1]`) and for learners of real-valued parameters; only [`FollowTheLeader`] and
 //! [`OnlineGradientDescent`] accept them.
 //!

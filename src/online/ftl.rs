@@ -8,7 +8,7 @@
 //! `Π(−C/A)`, e.g. the running mean of the centres for `(α/2)‖x − z_t‖²`. A [`Loss::Gradient`] is
 //! followed through its lower model (FTL on linearised losses when α = 0).
 //!
-//! **Guarantees** (THEORY §3.2; `proofs/follow_the_leader.md`):
+//! **Guarantees** (docs/theory.md §3.2; `proofs/follow_the_leader.md`):
 //! - *be-the-leader:* for any losses, `R_T ≤ Σ_t [f_t(x_t) − f_t(x_{t+1})]`;
 //!   [`regret_bound`](OnlineLearner::regret_bound) returns this sum (exact up to rounding);
 //! - *strongly convex:* if every f_t is α-strongly convex and G-Lipschitz on K,
@@ -16,7 +16,7 @@
 //!   `z_t ∈ {−1, 1}`, G = 2α and the bound is `8α(1 + ln T)`;
 //! - *linear losses:* no sublinear guarantee. On `ℓ_1 = (½, 0)` then alternately `(0, 1)`,
 //!   `(1, 0)` FTL pays 1 every round after the first and its regret is exactly T/2.
-//!   DAgger with FTL (aggregation) on an aliased oscillator fails the same way (THEORY §2.5, IL4).
+//!   DAgger with FTL (aggregation) on an aliased oscillator fails the same way (docs/theory.md §2.5, IL4).
 //!
 //! **Cost.** O(K) per round for linear losses on the simplex, O(K log K) with curvature (the
 //! projection).

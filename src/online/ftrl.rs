@@ -9,7 +9,7 @@
 //!   (`Π_Δ(−ηL)` for linear losses). Accepts every [`Loss`] (a [`Loss::Gradient`] through its
 //!   lower model).
 //!
-//! **Bound** (THEORY §3.3; `proofs/ftrl.md`). If R is σ-strongly convex w.r.t. a norm ‖·‖ and each
+//! **Bound** (docs/theory.md §3.3; `proofs/ftrl.md`). If R is σ-strongly convex w.r.t. a norm ‖·‖ and each
 //! f_t is convex and G_t-Lipschitz w.r.t. ‖·‖ on Δ_K (for linear losses G_t = ‖z_t‖_*), then for
 //! every u ∈ Δ_K, `R_T(u) ≤ R(u) − min_w R(w) + (1/σ) Σ_t G_t²`. Concretely:
 //! - entropic: σ = 1/η w.r.t. ‖·‖₁ (Pinsker), `R(u) − min R ≤ ln K/η`, so

@@ -10,7 +10,7 @@
 //! | [`HedgeRate`] | η_t | regret after T rounds |
 //! |---|---|---|
 //! | `Fixed(η)` | η | `≤ ln K/η + (η/8) Σ_t b_t² ≤ ln K/η + ηTB²/8` |
-//! | `Tuned { horizon: T }` | `√(8 ln K/T)/B` | `≤ B√((T/2) ln K)` at the horizon (THEORY §3.1) |
+//! | `Tuned { horizon: T }` | `√(8 ln K/T)/B` | `≤ B√((T/2) ln K)` at the horizon (docs/theory.md §3.1) |
 //! | `Anytime` | `(2/B)√(ln K/t)` | `≤ ln K/η_T + Σ_t η_t b_t²/8 ≤ B(√(T ln K) − √(ln K)/4)` for all T |
 //! | `Doubling` | restart at t = 2^m, `η = √(8 ln K/2^m)/B` | `≤ B(√(T ln K) − √(ln K/2))/(√2 − 1)` for all T |
 //!

@@ -1,4 +1,4 @@
-//! No-regret online learners over a finite decision set (THEORY §3): what DAgger, AggreVaTe and
+//! No-regret online learners over a finite decision set (docs/theory.md §3): what DAgger, AggreVaTe and
 //! MWAL rely on.
 //!
 //! **Protocol.** Each round t = 1, 2, …, the learner [`play`](OnlineLearner::play)s a decision

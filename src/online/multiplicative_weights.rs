@@ -1,4 +1,4 @@
-//! Multiplicative weights in the β form (Freund & Schapire 1999), as used by MWAL (THEORY §4.3).
+//! Multiplicative weights in the β form (Freund & Schapire 1999), as used by MWAL (docs/theory.md §4.3).
 //!
 //! **Update.** `W_1(i) = 1`; after round t, `W_{t+1}(i) = W_t(i)·β^{ℓ_t(i)}` with β ∈ (0, 1) and
 //! losses `ℓ_t ∈ [0, 1]^K`; play `p_t = W_t/‖W_t‖₁`. This is [`Hedge`] with η = ln(1/β), and it
@@ -6,7 +6,7 @@
 //! normalised with the minimum loss subtracted, so no weight underflows before its probability
 //! does (β^L with L in the thousands would underflow in the literal product).
 //!
-//! **Bound** (THEORY §3.1; `proofs/multiplicative_weights.md`). For every T and every action i,
+//! **Bound** (docs/theory.md §3.1; `proofs/multiplicative_weights.md`). For every T and every action i,
 //! `Σ_t p_t·ℓ_t ≤ (ln(1/β) L_T(i) + ln K)/(1 − β)`. With the tuned
 //! `β = 1/(1 + √(2 ln K / T))` this gives
 //! `(1/T) Σ_t p_t·ℓ_t ≤ min_i L_T(i)/T + Δ_T`, `Δ_T = √(2 ln K/T) + ln K/T`.

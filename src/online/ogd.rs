@@ -5,7 +5,7 @@
 //! loss, `α(x_t − z)` for a quadratic, the given subgradient for [`Loss::Gradient`]) and `Π_K`
 //! the Euclidean projection (sort-based on the simplex, clamping on a box).
 //!
-//! **Step sizes and bounds** (THEORY §3.4; `proofs/online_gradient_descent.md`; D = diameter of
+//! **Step sizes and bounds** (docs/theory.md §3.4; `proofs/online_gradient_descent.md`; D = diameter of
 //! K, `‖g_t‖₂ ≤ G`):
 //!
 //! | [`StepSize`] | η_t | regret after T rounds |

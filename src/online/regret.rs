@@ -1,6 +1,6 @@
 //! Cumulative loss, the best fixed decision in hindsight, and the regret.
 //!
-//! THEORY §3: after T rounds, `R_T(u) = Σ_t f_t(x_t) − Σ_t f_t(u)` and the regret is
+//! docs/theory.md §3: after T rounds, `R_T(u) = Σ_t f_t(x_t) − Σ_t f_t(u)` and the regret is
 //! `max_{u ∈ K} R_T(u) = Σ_t f_t(x_t) − min_{u ∈ K} Σ_t f_t(u)`.
 //!
 //! A [`RegretTracker`] sums, with compensated (Neumaier) summation, the learner's losses
@@ -63,7 +63,7 @@ pub struct Regret {
 }
 
 impl Regret {
-    /// Average regret `regret / T` (THEORY's γ_N); 0 before the first round.
+    /// Average regret `regret / T` (docs/theory.md's γ_N); 0 before the first round.
     pub fn average(&self) -> f64 {
         if self.rounds == 0 {
             0.0

@@ -1,7 +1,7 @@
 //! Certificates of optimality.
 //!
 //! [`certify`] turns any value vector into proven bounds with one Bellman sweep (MacQueen 1966;
-//! THEORY §1.4, `proofs/macqueen_bounds.md`): with `Δ = T v − v`,
+//! docs/theory.md §1.4, `proofs/macqueen_bounds.md`): with `Δ = T v − v`,
 //! `T v + γ/(1−γ)·min Δ ≤ V^{π_v} ≤ V* ≤ T v + γ/(1−γ)·max Δ`, where `π_v` is greedy w.r.t. `v`.
 //! Cost: one sweep, O(nnz).
 

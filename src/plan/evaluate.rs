@@ -1,4 +1,4 @@
-//! Exact policy evaluation: solve `(I − γP_π) V = r_π` (THEORY §0), and `Q^π` from `V^π`.
+//! Exact policy evaluation: solve `(I − γP_π) V = r_π` (docs/theory.md §0), and `Q^π` from `V^π`.
 //!
 //! The solve is a faer sparse LU on small or local models and BiCGSTAB otherwise
 //! ([`LinearSolver::Auto`]); either way the true residual `δ = ‖T_π V − V‖∞` is computed at the

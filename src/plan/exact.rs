@@ -1,5 +1,5 @@
 //! Exact rational optimality certificate for small discounted models
-//! (`proofs/exact_certificate.md`; THEORY §1.7, DESIGN "Numerics").
+//! (`proofs/exact_certificate.md`; docs/theory.md §1.7, DESIGN "Numerics").
 //!
 //! Every probability, reward, policy probability and the discount is read as **the exact
 //! decimal its `f64` prints as**: Rust's `{:?}` formatting gives the shortest decimal that
@@ -14,7 +14,7 @@
 //!    leading minor is non-zero and no pivoting is needed;
 //! 3. every Bellman inequality `r(s,a) + γ Σ_{s'} P(s'|s,a) V(s') ≤ V(s)` is checked exactly.
 //!    All hold iff `V = V^π` is a fixed point of `T`, i.e. `V^π = V*` and `π` is optimal
-//!    (Puterman 1994 Thm 6.2.2, the LP primal feasibility of §1.7).
+//!    (Puterman 1994 Thm 6.2.2, the LP primal feasibility of docs/theory.md §1.7).
 //!
 //! The outcome says whether `π` is optimal, names the worst violation (state, action, exact gap
 //! as a fraction string and as `f64`) and gives `V^π` exactly and as `f64`.

@@ -2,7 +2,7 @@
 //! policies by dynamic programming.
 //!
 //! Steps are 0-based: a policy acts at steps `t = 0..T`, and the return is
-//! `J(π) = E[Σ_{t=0}^{T−1} γ^t r(s_t, a_t)]` with `s_0 ∼ ρ` (THEORY §0 writes steps `1..T`; the
+//! `J(π) = E[Σ_{t=0}^{T−1} γ^t r(s_t, a_t)]` with `s_0 ∼ ρ` (docs/theory.md §0 writes steps `1..T`; the
 //! objects are the same). The discount `γ` of the model is used and may be 1.
 //!
 //! **Backward induction** (Bellman 1957; Puterman 1994 §4.5, `proofs/finite_horizon.md`):

@@ -1,4 +1,4 @@
-//! Planning by linear programming (Manne 1960; d'Epenoux 1963; Puterman 1994 §6.9; THEORY §1.7,
+//! Planning by linear programming (Manne 1960; d'Epenoux 1963; Puterman 1994 §6.9; docs/theory.md §1.7,
 //! `proofs/lp_duality.md`).
 //!
 //! **Primal (values):** minimise `Σ_s ρ(s) V(s)` subject to

@@ -3,7 +3,7 @@
 //! `V*`, and why it stopped.
 //!
 //! Every discounted solver finishes with [`certify`]: one Bellman sweep at the returned values
-//! whose MacQueen bounds (THEORY §1.4) prove the reported bound, independently of how the values
+//! whose MacQueen bounds (docs/theory.md §1.4) prove the reported bound, independently of how the values
 //! were found. A bound is never taken from the iteration history alone.
 
 pub mod bellman;

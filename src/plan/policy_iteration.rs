@@ -1,13 +1,13 @@
 //! Howard's policy iteration and modified policy iteration (Puterman & Shin 1978).
 //!
-//! **PI** (THEORY §1.5, `proofs/policy_iteration.md`): evaluate `π_k` exactly, switch each state
+//! **PI** (docs/theory.md §1.5, `proofs/policy_iteration.md`): evaluate `π_k` exactly, switch each state
 //! to a greedy action only where it is *strictly* better (by more than
 //! `improvement_threshold · R_max/(1−γ)`, so rounding noise cannot cycle between tied actions),
 //! stop when nothing switches. Monotone: `V^{π_{k+1}} ≥ T V^{π_k} ≥ V^{π_k}`. An iteration is an
 //! improvement step that changes the policy; the final confirming evaluation is not counted.
 //! Cost per iteration: one exact evaluation plus one sweep.
 //!
-//! **MPI** (THEORY §1.6, `proofs/modified_policy_iteration.md`): `π_{k+1}` greedy w.r.t. `u_k`,
+//! **MPI** (docs/theory.md §1.6, `proofs/modified_policy_iteration.md`): `π_{k+1}` greedy w.r.t. `u_k`,
 //! `u_{k+1} = T_{π_{k+1}}^m u_k`. From `u_0 = (min r/(1−γ))·1` (so `T u_0 ≥ u_0`) the iterates
 //! satisfy `T^k u_0 ≤ u_k ≤ V^{π_k} ≤ V*`. `m = 1` is value iteration (bit for bit). It stops by
 //! the same MacQueen/span rule as [`ValueIteration`](super::ValueIteration).

@@ -5,12 +5,12 @@
 //! subtraction (`m + α log Σ_a exp((Q(s,a) − m)/α)`, `m = max_a Q(s,a)`), so no exponential
 //! overflows. The soft-greedy policy is `π(a|s) = exp((Q(s,a) − V(s))/α)` with `V = T_α`-backup
 //! of the same `Q`, so each state's probabilities sum to 1. This is the recursion of maximum
-//! causal entropy IRL (Ziebart, Bagnell & Dey 2010; THEORY §4.5 with `α = 1`) and of
+//! causal entropy IRL (Ziebart, Bagnell & Dey 2010; docs/theory.md §4.5 with `α = 1`) and of
 //! entropy-regularised MDPs (Haarnoja et al. 2017; Geist, Scherrer & Pietquin 2019).
 //!
 //! **Discounted** ([`SoftValueIteration`], `proofs/soft_value_iteration.md`): log-sum-exp is
 //! monotone and satisfies `lse(x + c) = lse(x) + c`, hence is a sup-norm non-expansion, so `T_α`
-//! is a γ-contraction (THEORY §1.1). The iteration `V_{k+1} = T_α V_k` stops when the a
+//! is a γ-contraction (docs/theory.md §1.1). The iteration `V_{k+1} = T_α V_k` stops when the a
 //! posteriori bound `γ/(1−γ)·‖V_{k+1} − V_k‖∞ ≤ tolerance`; the returned bound is the smaller of
 //! that and `‖T_α V − V‖∞/(1−γ)` at the returned `V`, plus a rounding allowance. Moreover
 //! `V* ≤ V_α ≤ V* + α log A/(1−γ)` (max ≤ lse ≤ max + α log A), so `V_α → V*` as `α → 0`.

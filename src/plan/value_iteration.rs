@@ -2,9 +2,9 @@
 //!
 //! Update (Jacobi): `V_{k+1} = T V_k`; (Gauss–Seidel): states updated in order, each using the
 //! values already updated in the sweep. Both operators are γ-contractions in the sup-norm with
-//! fixed point `V*` (THEORY §1.1–1.2).
+//! fixed point `V*` (docs/theory.md §1.1–1.2).
 //!
-//! Stopping rules (THEORY §1.3–1.4; `proofs/greedy_policy_loss.md`, `proofs/value_iteration_error.md`,
+//! Stopping rules (docs/theory.md §1.3–1.4; `proofs/greedy_policy_loss.md`, `proofs/value_iteration_error.md`,
 //! `proofs/macqueen_bounds.md`):
 //! - [`StoppingRule::Span`] (Jacobi): with `Δ = V_{k+1} − V_k`, MacQueen's bounds give
 //!   `V* ∈ [V_{k+1} + c·min Δ, V_{k+1} + c·max Δ]`, `c = γ/(1−γ)`; the midpoint is returned and
@@ -27,7 +27,7 @@
 //! ```
 //! use apprentice::mdp::{Mdp, Rewards};
 //! use apprentice::plan::ValueIteration;
-//! // Geometric state (THEORY P1): V* = 1/(1−γ) = 10.
+//! // Geometric state (docs/theory.md P1): V* = 1/(1−γ) = 10.
 //! let mdp = Mdp::builder(1, 1).transition(0, 0, 0, 1.0)
 //!     .rewards(Rewards::PerRow(vec![1.0])).discount(0.9).build()?;
 //! let sol = ValueIteration::default().solve(&mdp)?;

@@ -1,4 +1,4 @@
-//! Apprenticeship learning on the 16×16 macro-cell gridworld (ENVIRONMENTS.md §1; Abbeel & Ng
+//! Apprenticeship learning on the 16×16 macro-cell gridworld (docs/environments.md §1; Abbeel & Ng
 //! 2004, the seed report's Fig. 4.2): normalised performance (expert = 1, uniform random = 0)
 //! against the number of expert trajectories, mean ± standard error over seeds, for every
 //! method of [`METHODS`]; the true reward beside the learned rewards as heat maps.
@@ -148,7 +148,7 @@ impl Method {
                         .theta
                 };
                 // The learned reward's optimal stationary policy on the discounted world (the
-                // EVD convention of THEORY §4.8).
+                // EVD convention of docs/theory.md §4.8).
                 let reward = task.features.linear(&theta);
                 let planning = task.mdp.with_horizon(None)?.with_state_rewards(&reward)?;
                 let policy = PolicyIteration::default().solve(&planning)?.policy;
@@ -355,7 +355,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         });
     }
     let markdown = format!(
-        "**Setup.** ENVIRONMENTS.md §1: 16×16 grid, 64 macro-cells of 2×2, one-hot macro-cell \
+        "**Setup.** docs/environments.md §1: 16×16 grid, 64 macro-cells of 2×2, one-hot macro-cell \
          features, sparse true reward `w_i = u_i^8` (‖w*‖₁ = 1), moves fail with probability 0.3, \
          γ = 0.99. The expert is exactly optimal; N demonstrations of 20 steps from uniform starts; \
          IRL learns against the demonstrations' start states with at most {rounds} rounds. Methods: \

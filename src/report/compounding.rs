@@ -1,11 +1,11 @@
 //! Compounding errors: `J(π) − J(π*)` against the horizon `T` on log-log axes for behaviour
-//! cloning, Forward Training, DAgger and AggreVaTe on the THEORY §2 families (IL2
+//! cloning, Forward Training, DAgger and AggreVaTe on the docs/theory.md §2 families (IL2
 //! UniformCliff, IL3 RecoveryChain, IL3′ AbsorbingCliff), with the fitted slope of each curve
-//! printed beside THEORY's range for it. Everything is exact (dynamic programming, no sampling),
+//! printed beside docs/theory.md's range for it. Everything is exact (dynamic programming, no sampling),
 //! so the numbers are the same in the quick and the full report.
 //!
 //! Each curve is one entry of [`CURVES`]: a learner/family pair, the regime, and the range of
-//! slopes THEORY predicts. `docs/compounding-errors.md` explains the families.
+//! slopes docs/theory.md predicts. `docs/compounding-errors.md` explains the families.
 
 use serde_json::json;
 
@@ -19,14 +19,14 @@ use crate::imitate::{
 };
 use crate::Result;
 
-/// One curve: `gap(T, ε) = J(π) − J(π*)`, and what THEORY says about its slope.
+/// One curve: `gap(T, ε) = J(π) − J(π*)`, and what docs/theory.md says about its slope.
 #[derive(Debug, Clone, Copy)]
 pub struct Curve {
     /// Legend: method and family.
     pub label: &'static str,
     /// Per-step error ε of the controlled learners (and of the regime).
     pub epsilon: f64,
-    /// THEORY's slope range `[lo, hi]` for this regime.
+    /// docs/theory.md's slope range `[lo, hi]` for this regime.
     pub expected: (f64, f64),
     /// Where the range comes from, and why.
     pub theory: &'static str,
@@ -34,7 +34,7 @@ pub struct Curve {
     pub gap: fn(usize, f64) -> Result<f64>,
 }
 
-/// BC with THEORY's controlled-error classifier on IL2: error ε at `g`, action 1 (wrong) at the
+/// BC with docs/theory.md's controlled-error classifier on IL2: error ε at `g`, action 1 (wrong) at the
 /// never-demonstrated `b`.
 fn bc_il2(t: usize, eps: f64) -> Result<f64> {
     let f = uniform_cliff(t, eps)?;
@@ -100,49 +100,49 @@ pub const CURVES: &[Curve] = &[
         label: "BC on IL2",
         epsilon: 1e-4,
         expected: (1.9, 2.0),
-        theory: "§2.1: J_BC ≈ εT²/2 while Tε ≪ 1",
+        theory: "docs/theory.md §2.1: J_BC ≈ εT²/2 while Tε ≪ 1",
         gap: bc_il2,
     },
     Curve {
         label: "Forward on IL3",
         epsilon: 1e-4,
         expected: (1.0 - 1e-6, 1.0 + 1e-6),
-        theory: "§2.2: J − J* = uTε exactly, u = 1",
+        theory: "docs/theory.md §2.2: J − J* = uTε exactly, u = 1",
         gap: forward_il3,
     },
     Curve {
         label: "Forward on IL3′",
         epsilon: 1e-4,
         expected: (1.9, 2.1),
-        theory: "§2.2: u = T − 1, errors absorbing: slope 2",
+        theory: "docs/theory.md §2.2: u = T − 1, errors absorbing: slope 2",
         gap: forward_il3b,
     },
     Curve {
         label: "DAgger mixture on IL2",
         epsilon: 1e-4,
         expected: (0.9, 1.1),
-        theory: "§2.5: realisable class, learns the expert from round 2; the mixture pays (J(π̂₁) − J*)/N, linear in T",
+        theory: "docs/theory.md §2.5: realisable class, learns the expert from round 2; the mixture pays (J(π̂₁) − J*)/N, linear in T",
         gap: dagger_il2,
     },
     Curve {
         label: "AggreVaTe mixture on IL2",
         epsilon: 1e-4,
         expected: (0.9, 1.1),
-        theory: "§2.6: T(ε_regret + ε_class) with ε_class = 0; the regret of the first (uniform) iterate is O(1/N) per step",
+        theory: "docs/theory.md §2.6: T(ε_regret + ε_class) with ε_class = 0; the regret of the first (uniform) iterate is O(1/N) per step",
         gap: aggrevate_il2,
     },
     Curve {
         label: "AggreVaTe mixture on IL3′",
         epsilon: 1e-4,
         expected: (0.9, 1.1),
-        theory: "§2.6: T(ε_regret + ε_class) with ε_class = 0; the first (uniform) iterate is absorbed within O(1) steps and costs ≈ T, divided by N",
+        theory: "docs/theory.md §2.6: T(ε_regret + ε_class) with ε_class = 0; the first (uniform) iterate is absorbed within O(1) steps and costs ≈ T, divided by N",
         gap: aggrevate_il3b,
     },
     Curve {
         label: "BC on IL2, ε = 0.05 (Tε ≫ 1)",
         epsilon: 0.05,
         expected: (1.9, 2.0),
-        theory: "§2.1 pitfall 1: outside the quadratic regime J_BC saturates near T − 1/ε (slope → 1)",
+        theory: "docs/theory.md §2.1 pitfall 1: outside the quadratic regime J_BC saturates near T − 1/ε (slope → 1)",
         gap: bc_il2,
     },
 ];
@@ -220,7 +220,7 @@ pub fn section(_settings: &Settings, observer: &mut Observer<'_>) -> Result<Sect
     let mut fitted = vec!["**fitted slope**".to_string()];
     fitted.extend(measured.iter().map(|m| format!("**{:.3}**", m.slope)));
     rows.push(fitted);
-    let mut expected = vec!["THEORY range".to_string()];
+    let mut expected = vec!["docs/theory.md range".to_string()];
     expected.extend(
         CURVES
             .iter()
@@ -248,33 +248,33 @@ pub fn section(_settings: &Settings, observer: &mut Observer<'_>) -> Result<Sect
         .map(|(c, _)| c.label)
         .collect();
     let disagreement = if outside.is_empty() {
-        "Every fitted slope lies in THEORY's range.".to_string()
+        "Every fitted slope lies in docs/theory.md's range.".to_string()
     } else {
         format!(
-            "Outside THEORY's range: {}. The last curve is there on purpose: THEORY's quadratic \
+            "Outside docs/theory.md's range: {}. The last curve is there on purpose: docs/theory.md's quadratic \
              range for BC holds only while Tε ≪ 1; at ε = 0.05 and T ≥ 32 the learner is off the \
              expert's path almost surely and J_BC ≈ T − 1/ε grows linearly, so the fitted slope \
-             falls towards 1 (THEORY §2.1, pitfall 1). Any other entry of this list is a \
+             falls towards 1 (docs/theory.md §2.1, pitfall 1). Any other entry of this list is a \
              disagreement to investigate.",
             outside.join(", ")
         )
     };
     let markdown = format!(
-        "**Setup.** THEORY §2 families, exact dynamic programming: IL2 UniformCliff (errors \
+        "**Setup.** docs/theory.md §2 families, exact dynamic programming: IL2 UniformCliff (errors \
          recoverable, BC has no data off the expert's path), IL3 RecoveryChain (same dynamics, \
          learner errs ε everywhere), IL3′ AbsorbingCliff (errors absorbing). BC and Forward \
-         Training use THEORY's controlled-error classifiers; DAgger and AggreVaTe run N = 10 \
+         Training use docs/theory.md's controlled-error classifiers; DAgger and AggreVaTe run N = 10 \
          exact rounds with Follow-the-Leader, and the uniform per-episode mixture of their \
          iterates is scored (their best iterate has J − J* = 0 here). T ∈ {{8, …, 128}}, ε = 10⁻⁴ \
          unless stated (Tε ≤ 0.013).\n\n{t}\n![compounding errors](compounding.svg)\n\n\
-         Fitted log-log slopes against THEORY:\n\n{s}\n{disagreement}\n",
+         Fitted log-log slopes against docs/theory.md:\n\n{s}\n{disagreement}\n",
         t = table(&header, &rows),
         s = table(
             &[
                 "curve",
                 "ε",
                 "fitted slope",
-                "THEORY range",
+                "docs/theory.md range",
                 "within",
                 "why"
             ],

@@ -1,4 +1,4 @@
-//! Target-driven navigation (ENVIRONMENTS.md §5): the shortest-path expert, behaviour cloning
+//! Target-driven navigation (docs/environments.md §5): the shortest-path expert, behaviour cloning
 //! and DAgger at equal label budgets: average trajectory length (the exact `J`, an episode cut
 //! at the horizon counting as the horizon) and success rate (the exact probability of reaching
 //! the goal within half the horizon). Only the training data are sampled; results are averaged
@@ -284,7 +284,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
     )?;
     let better = dl.iter().zip(&bl).filter(|(d, b)| d <= b).count();
     let markdown = format!(
-        "**Setup.** ENVIRONMENTS.md §5: {n}×{n} maze (seed {ms}), state = (cell, heading), cost 1 \
+        "**Setup.** docs/environments.md §5: {n}×{n} maze (seed {ms}), state = (cell, heading), cost 1 \
          per step until the goal, horizon {h} (an episode cut at {h} counts as {h}). Expert: BFS \
          shortest path. Both methods get the same budget B of expert queries (one label per visited \
          state queried; an episode ends at the goal, at a provable cycle or at the cut, the last \

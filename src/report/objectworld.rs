@@ -1,4 +1,4 @@
-//! Levine et al.'s objectworld (ENVIRONMENTS.md §2): expected value difference against the
+//! Levine et al.'s objectworld (docs/environments.md §2): expected value difference against the
 //! number of demonstrations for every IRL method of [`METHODS`], mean ± standard error over
 //! seeds. EVD is the mean over a uniform start of `V*_true(s) − V^π̂_true(s)`, `π̂` optimal for
 //! the learned reward (hard learner); for behaviour cloning `π̂` is the empirical policy itself.
@@ -242,7 +242,7 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         s
     };
     let markdown = format!(
-        "**Setup.** ENVIRONMENTS.md §2: {n}×{n} objectworld (q = 0.05, 2 outer and 2 inner \
+        "**Setup.** docs/environments.md §2: {n}×{n} objectworld (q = 0.05, 2 outer and 2 inner \
          colours, determinism 0.7, γ = 0.9, discrete distance features), optimal expert, N \
          demonstrations of {len} steps from uniform starts, {seeds} seeds, at most {rounds} IRL \
          rounds. EVD = mean over a uniform start of V*(s) − V^π̂(s) under the true reward, π̂ optimal \

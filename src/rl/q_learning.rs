@@ -1,4 +1,4 @@
-//! Tabular Q-learning (Watkins & Dayan 1992; THEORY §1.11, `proofs/q_learning.md`), sampled
+//! Tabular Q-learning (Watkins & Dayan 1992; docs/theory.md §1.11, `proofs/q_learning.md`), sampled
 //! from a known model.
 //!
 //! **Update** of the visited pair, with `n = n(s,a)` its update count (1 for the first):
@@ -7,7 +7,7 @@
 //! infinitely often, `Σ α_n = ∞` and `Σ α_n² < ∞` (e.g. [`StepSize::Harmonic`],
 //! [`StepSize::Polynomial`] with ω ∈ (½, 1], [`StepSize::RescaledLinear`]). Even-Dar & Mansour
 //! (2003): `1/n^ω` with ω ∈ (½, 1) has a polynomial rate, while `1/n` can need time exponential
-//! in `1/(1−γ)`: on one state with one action (THEORY P6), `e_n/e_1 = Π_{j<n}(1 − (1−γ)/j)
+//! in `1/(1−γ)`: on one state with one action (docs/theory.md P6), `e_n/e_1 = Π_{j<n}(1 − (1−γ)/j)
 //! ≈ n^{−(1−γ)}/Γ(γ)` with `1/n`, but `e_{n+1}/e_1 = 1/(1 + (1−γ)n)` with the rescaled linear
 //! step `1/(1 + (1−γ)n)`.
 //!
@@ -17,7 +17,7 @@
 //! - [`SynchronousQLearning`]: every pair updated each round from the previous round's `Q`,
 //!   with a sampled next state ([`SyncTarget::Sampled`]) or the exact expectation
 //!   ([`SyncTarget::Expected`]). With the expectation and `α = 1` this is Q-value iteration, so
-//!   `‖Q_k − Q*‖∞ ≤ γ^k ‖Q_0 − Q*‖∞` (THEORY §1.11 (i)).
+//!   `‖Q_k − Q*‖∞ ≤ γ^k ‖Q_0 − Q*‖∞` (docs/theory.md §1.11 (i)).
 //!
 //! Randomness comes only from a `ChaCha8Rng` seeded by the settings' `seed`. Non-finite values
 //! are an error. Cost: O(A + b) per asynchronous update, O(nnz) per synchronous round.
@@ -25,7 +25,7 @@
 //! ```
 //! use apprentice::mdp::{Mdp, Rewards};
 //! use apprentice::rl::{QLearning, Regime, StepSize};
-//! // THEORY P6: one state, one action, r = 1, γ = 0.9: Q* = 10.
+//! // docs/theory.md P6: one state, one action, r = 1, γ = 0.9: Q* = 10.
 //! let mdp = Mdp::builder(1, 1).transition(0, 0, 0, 1.0)
 //!     .rewards(Rewards::PerRow(vec![1.0])).discount(0.9).build()?;
 //! let run = QLearning { step_size: StepSize::RescaledLinear,
