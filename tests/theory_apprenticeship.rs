@@ -612,7 +612,7 @@ fn mixture_value_within_epsilon_of_expert_on_macro_cell_grid() {
     }
 }
 
-/// DESIGN "long loops report progress through an observer that can stop" (`proofs/abbeel_ng.md`
+/// docs/design.md "long loops report progress through an observer that can stop" (`proofs/abbeel_ng.md`
 /// Theorem 4: the mixture identities hold after any number of rounds): an observer that breaks
 /// after round 3 stops both Abbeel–Ng variants and MWAL with `Termination::Stopped`, three
 /// rounds, and a valid mixture; MWAL's slack then uses Freund & Schapire's bound for 3 rounds,
@@ -877,7 +877,7 @@ fn mwal_beats_expert_on_goal_mud_grid() {
 // Inputs and settings
 // ---------------------------------------------------------------------------------------------
 
-/// DESIGN "settings are checked before work starts; typed errors name the setting"
+/// docs/design.md "settings are checked before work starts; typed errors name the setting"
 /// (`proofs/abbeel_ng.md` and `proofs/mwal.md` state their preconditions: features present,
 /// μ_E ∈ R^k, ε > 0, N ≥ 1, T ≥ 1, φ ∈ [−1,1]^k and |μ_E,i| ≤ 1/(1−γ) for MWAL). Each bad
 /// input gives the named error variant, never a panic or a late solver failure.
@@ -979,7 +979,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// Cost of one Abbeel–Ng round on the 16×16 macro-cell gridworld of docs/environments.md §1 (64
 /// one-hot 2×2 macro-cell features, 4 actions, fail 0.3, γ = 0.99), built inline: exact μ
 /// (one occupancy solve), planning (policy iteration) and the max-margin SOCP. Times are
-/// printed, not asserted (DESIGN: timings are never asserted). The assertions check the round
+/// printed, not asserted (docs/design.md: timings are never asserted). The assertions check the round
 /// against closed forms (`proofs/abbeel_ng.md` Theorem 1): `t⁽¹⁾ = ‖μ_E − μ⁽⁰⁾‖₂` (one point,
 /// clarabel accuracy 1e-8·D) and `t⁽ⁱ⁾ ≤ D/√i`.
 #[test]

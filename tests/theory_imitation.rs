@@ -1163,7 +1163,7 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
     assert!(se.rollouts > 0);
 }
 
-/// Settings are checked before work starts (DESIGN "Algorithm shape"; issue 4 "Done when"):
+/// Settings are checked before work starts (docs/design.md "Algorithm shape"; issue 4 "Done when"):
 /// horizon 0, β outside [0, 1], policies for the wrong number of states, malformed experts,
 /// discount ≠ 1, costs outside [0, 1], zero iterations or episodes, α or smoothing out of range —
 /// each a typed error naming the setting.

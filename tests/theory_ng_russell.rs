@@ -884,7 +884,7 @@ fn trajectory_variant_from_sampled_demonstrations() {
 // Errors
 // ---------------------------------------------------------------------------------------------
 
-/// DESIGN "settings are checked before work starts" and issue 3 "rejects inconsistent
+/// docs/design.md "settings are checked before work starts" and issue 3 "rejects inconsistent
 /// inputs": each bad input gives the typed error naming the setting or the state.
 #[test]
 fn bad_inputs_give_typed_errors() {

@@ -1022,7 +1022,7 @@ fn il4_oscillator_ftl_average_regret_stays_half_while_hedge_vanishes() {
 // ---------------------------------------------------------------------------------------------
 // Settings and inputs.
 
-/// DESIGN "settings are checked before work starts" and the learners' documented loss ranges:
+/// docs/design.md "settings are checked before work starts" and the learners' documented loss ranges:
 /// every bad setting is an `Error::Setting` naming it; bad losses are typed errors that leave
 /// the learner unchanged (same play, no round recorded).
 #[test]

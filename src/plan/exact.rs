@@ -1,5 +1,5 @@
 //! Exact rational optimality certificate for small discounted models
-//! (`proofs/exact_certificate.md`; docs/theory.md §1.7, DESIGN "Numerics").
+//! (`proofs/exact_certificate.md`; docs/theory.md §1.7, docs/design.md "Numerics").
 //!
 //! Every probability, reward, policy probability and the discount is read as **the exact
 //! decimal its `f64` prints as**: Rust's `{:?}` formatting gives the shortest decimal that
