@@ -2707,6 +2707,8 @@ fn irl_without_a_true_reward_writes_no_evd() {
             ("projection", vec![]),
             ("mwal", vec![]),
             ("birl", vec!["--samples", "200"]),
+            ("maxent", vec!["--l2", "0.1", "--horizon", "10"]),
+            ("mce", vec!["--l2", "0.1", "--horizon", "10"]),
         ] {
             let mut args = vec!["-q", "irl", method, "--mdp", model.to_str().unwrap()];
             args.extend(["--demos", d]);
@@ -2717,6 +2719,8 @@ fn irl_without_a_true_reward_writes_no_evd() {
             assert!(r["evd"].is_null(), "{method}: {}", r["evd"]);
             assert!(r["evd_normalised"].is_null());
             assert!(r["evd_note"].as_str().unwrap().contains("reward"));
+            // The soft policy's EVD would be against the placeholder zeros: not written.
+            assert!(r.get("evd_soft_policy").is_none(), "{method}");
         }
     }
     let o = run(["-q", "irl", "projection", "--mdp", m, "--demos", d]);
@@ -2726,7 +2730,7 @@ fn irl_without_a_true_reward_writes_no_evd() {
 
 /// Issue 11 item 8: a demonstration with a step of probability 0 under the model (the
 /// macro-cell world moves at most one cell per step, so state 0 → state 15, the opposite
-/// corner of the 4×4 grid, is impossible) is refused by `irl` with the trajectory, step and
+/// corner of the 4×4 grid, is impossible) is refused by every `irl` method with the trajectory, step and
 /// states named; `--allow-impossible` accepts it for deliberately mismatched experiments.
 #[test]
 fn irl_rejects_impossible_demonstrations_unless_allowed() {
@@ -2743,7 +2747,15 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
         "{\"states\": [0, 0], \"actions\": [0]}\n{\"states\": [0, 15], \"actions\": [0]}\n",
     );
     let b = bad.to_str().unwrap();
-    for method in ["projection", "max-margin", "mwal", "ng-russell", "birl"] {
+    for method in [
+        "projection",
+        "max-margin",
+        "mwal",
+        "ng-russell",
+        "birl",
+        "maxent",
+        "mce",
+    ] {
         assert_one_line_error(
             &run(["irl", method, "--mdp", m, "--demos", b]),
             &[
@@ -2762,6 +2774,21 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
         m,
         "--demos",
         b,
+        "--allow-impossible",
+    ]);
+    assert_ok(&o);
+    let o = run([
+        "-q",
+        "irl",
+        "mce",
+        "--mdp",
+        m,
+        "--demos",
+        b,
+        "--l2",
+        "0.1",
+        "--horizon",
+        "2",
         "--allow-impossible",
     ]);
     assert_ok(&o);

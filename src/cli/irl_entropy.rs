@@ -38,7 +38,7 @@ use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Map};
 
-use super::irl::IrlArgs;
+use super::irl::{IrlArgs, TrueReward};
 use super::output::{self, Failure, Warnings};
 use super::Global;
 
@@ -302,7 +302,7 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), 
         )));
     }
     if args.iterations == 0 {
-        return Err(Failure::msg("--iterations must be at least 1"));
+        return Err(Failure::msg("--max-iterations must be at least 1"));
     }
     if let Some(k) = e.l2_folds {
         if method != EntropyMethod::Mce {
@@ -324,15 +324,22 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), 
             "maxent and mce learn from demonstrations: give --demos",
         ));
     };
-    let file = io::read_mdp(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
+    // The model's rewards are only the true reward of the evaluation: a model without them
+    // can be learned on (no EVD is then reported).
+    let (file, rewards_given) =
+        io::read_mdp_rewards_optional(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
     let mdp = &file.mdp;
-    let demos = io::read_demos(demos_path).map_err(|e| Failure::reading(demos_path, e))?;
+    let mut demos = io::read_demos(demos_path).map_err(|e| Failure::reading(demos_path, e))?;
+    if args.allow_impossible {
+        demos = demos.allowing_impossible_transitions();
+    }
     demos
         .validate(mdp)
         .map_err(|e| Failure::reading(demos_path, e.into()))?;
     let mut w = Warnings::new(global);
     let start = Instant::now();
-    let out = fit(method, mdp, &demos, args, &mut w).map_err(|e| Failure::reading(&args.mdp, e))?;
+    let mut out =
+        fit(method, mdp, &demos, args, &mut w).map_err(|e| Failure::reading(&args.mdp, e))?;
     let seconds = start.elapsed().as_secs_f64();
     let mut doc = RewardFile {
         method: match method {
@@ -357,7 +364,18 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), 
         Some(t) => mdp.with_horizon(Some(t as usize)).ok(),
         None => Some(mdp.clone()),
     };
-    if let Some(eval) = &eval {
+    let truth = match &eval {
+        Some(eval) => {
+            Some(TrueReward::new(eval, rewards_given).map_err(|e| Failure::reading(&args.mdp, e))?)
+        }
+        None => None,
+    };
+    if let Some(TrueReward::Absent(_)) = &truth {
+        // No true reward: no EVD of either policy (the soft policy's was computed against
+        // the placeholder zeros).
+        out.soft_evd = None;
+        truth.as_ref().unwrap().insert(&mut doc.diagnostics, None);
+    } else if let Some(eval) = &eval {
         if let Ok(evd) = expected_value_difference(eval, &out.rewards) {
             doc.diagnostics.insert("evd".into(), json!(evd));
             // EVD / (J* − J^unif): omitted when every policy is as good as uniform.
