@@ -2669,7 +2669,7 @@ fn irl_mixture_numbers_describe_the_written_mixture() {
 }
 
 /// Issue 11 item 8: a model without rewards (the `rewards` field removed from the macro-cell
-/// world) is accepted by `irl projection`, `mwal` and `birl`, which then write `"evd": null`
+/// world) is accepted by `irl projection`, `mwal`, `birl`, `maxent` and `mce`, which then write `"evd": null`
 /// with an `evd_note`; a model whose rewards are all 0 is treated the same (every policy has
 /// the same value, so an EVD of 0 would read as perfect). With the original rewards the EVD is
 /// a number.
