@@ -4137,3 +4137,61 @@ fn full_disk_error_is_one_clean_line() {
         assert!(!stderr(&o).contains("ZipWriter"), "{}", stderr(&o));
     }
 }
+
+/// Issue 11 item 7: `irl birl --progress` off a terminal prints plain progress lines (the
+/// first one as soon as the first chain has made `PROGRESS_STEPS` = 1024 steps, so a run of
+/// 1 chain × (1000 + 2000) steps prints at least "birl: 1024 of 3000 PolicyWalk steps"), and
+/// without `--progress` nothing but the result reaches stderr.
+#[test]
+fn birl_shows_progress_when_asked() {
+    let dir = scratch("birl-progress");
+    let mdp_path = dir.join("mg.json");
+    let m = mdp_path.to_str().unwrap();
+    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
+    let sol = dir.join("sol.json");
+    assert_ok(&run([
+        "solve",
+        m,
+        "--problem",
+        "discounted",
+        "--out",
+        sol.to_str().unwrap(),
+    ]));
+    let demos = dir.join("d.demos");
+    assert_ok(&run([
+        "sample",
+        m,
+        "--policy",
+        sol.to_str().unwrap(),
+        "--episodes",
+        "4",
+        "--length",
+        "8",
+        "--out",
+        demos.to_str().unwrap(),
+    ]));
+    let base = [
+        "irl",
+        "birl",
+        "--mdp",
+        m,
+        "--demos",
+        demos.to_str().unwrap(),
+        "--chains",
+        "1",
+        "--burn-in",
+        "1000",
+        "--samples",
+        "2000",
+    ];
+    let o = run(["--progress"].iter().chain(base.iter()));
+    assert_ok(&o);
+    assert!(
+        stderr(&o).contains("birl: 1024 of 3000 PolicyWalk steps"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(["-q"].iter().chain(base.iter()));
+    assert_ok(&o);
+    assert!(!stderr(&o).contains("PolicyWalk steps"));
+}

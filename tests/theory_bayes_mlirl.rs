@@ -999,3 +999,33 @@ fn mlirl_objectives_are_named_apart_and_memory_is_bounded() {
         .to_string();
     assert!(e.contains("--restarts 1000000000"), "{e}");
 }
+
+/// Issue 11 item 7 (long runs show progress): the observer of
+/// `PolicyWalk::run_chains_observed` only watches. With 3 chains of 1 000 burn-in + 5 000 samples
+/// it is called once per `PROGRESS_STEPS` = 1024 steps of each chain, i.e. ⌊6000/1024⌋ = 5 times
+/// per chain and 15 times in all, with the running total of steps done by all chains: the
+/// reported totals, sorted, are exactly 1024, 2048, …, 15·1024 (each call adds 1024 to a shared
+/// counter), never above 3·6000; and the chains are bit-for-bit those of `run_chains`.
+#[test]
+fn birl_progress_observer_counts_steps_and_changes_nothing() {
+    use apprentice::irl::birl::PROGRESS_STEPS;
+    use std::sync::Mutex;
+    let (mdp, pairs, _grid, _lp, _p) = b1_exact();
+    let walk = b1_walk()
+        .with_samples(5_000)
+        .with_burn_in(1_000)
+        .with_seed(3);
+    let seen = Mutex::new(Vec::new());
+    let observed = walk
+        .run_chains_observed(&mdp, &pairs, 3, &|d| seen.lock().unwrap().push(d))
+        .unwrap();
+    assert_eq!(observed, walk.run_chains(&mdp, &pairs, 3).unwrap());
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort_unstable();
+    let per_chain = 6_000 / PROGRESS_STEPS as u64;
+    let expected: Vec<u64> = (1..=3 * per_chain)
+        .map(|i| i * PROGRESS_STEPS as u64)
+        .collect();
+    assert_eq!(seen, expected);
+    assert!(*seen.last().unwrap() <= 3 * 6_000);
+}

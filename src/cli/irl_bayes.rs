@@ -203,7 +203,18 @@ fn birl(
             b.chains, b.burn_in, b.samples
         );
     }
-    let out = walk.run_chains_demos(&mdp.with_horizon(None)?, demos, b.chains)?;
+    // Progress of all chains together, drawn by whichever chain gets the line (the others
+    // skip their turn rather than wait).
+    let total = (b.chains as u64).saturating_mul((b.burn_in + b.samples) as u64);
+    let line = std::sync::Mutex::new(super::output::ProgressLine::new(global));
+    let out = walk.run_chains_demos_observed(&mdp.with_horizon(None)?, demos, b.chains, &|d| {
+        if let Ok(mut l) = line.try_lock() {
+            l.message(&format!("birl: {d} of {total} PolicyWalk steps"));
+        }
+    })?;
+    if let Ok(mut l) = line.lock() {
+        l.finish();
+    }
     let draws: usize = out.chains.iter().map(|c| c.samples.len()).sum();
     let std: Vec<f64> = (0..n)
         .map(|s| {

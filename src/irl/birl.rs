@@ -83,6 +83,8 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use rand::{Rng, SeedableRng};
@@ -93,6 +95,10 @@ use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::plan::linear::{solve_discounted, LinearSolver};
 use crate::plan::{q_from_v, PolicyIteration};
+
+/// Steps of one chain between two calls of the progress observer
+/// ([`PolicyWalk::run_chains_observed`]).
+pub const PROGRESS_STEPS: usize = 1024;
 
 /// Models up to this many states cache the columns `(I − γP_π)⁻¹e_j`.
 pub const COLUMN_CACHE_MAX_STATES: usize = 2048;
@@ -492,7 +498,7 @@ impl PolicyWalk {
         let kmax = self.check(mdp)?;
         self.check_memory(mdp.n_states(), 1)?;
         let counts = pair_counts(mdp, pairs)?;
-        self.run_chain(mdp, &counts, kmax, 0)
+        self.run_chain(mdp, &counts, kmax, 0, &AtomicU64::new(0), &|_| {})
     }
 
     /// Runs `chains ≥ 1` independent chains, in parallel (rayon). Chain `c` draws from the
@@ -509,6 +515,20 @@ impl PolicyWalk {
         pairs: &[(usize, usize)],
         chains: usize,
     ) -> Result<PolicyWalkChains> {
+        self.run_chains_observed(mdp, pairs, chains, &|_| {})
+    }
+
+    /// [`run_chains`](Self::run_chains), calling `progress(steps)` with the number of steps
+    /// done by all chains together (burn-in included; out of `chains · (burn_in + samples)`)
+    /// every [`PROGRESS_STEPS`] steps of each chain. The observer only watches: the draws are
+    /// the same as without it.
+    pub fn run_chains_observed(
+        &self,
+        mdp: &Mdp,
+        pairs: &[(usize, usize)],
+        chains: usize,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<PolicyWalkChains> {
         use rayon::prelude::*;
         if chains == 0 {
             return Err(Error::setting("chains", "must be at least 1"));
@@ -516,9 +536,10 @@ impl PolicyWalk {
         let kmax = self.check(mdp)?;
         self.check_memory(mdp.n_states(), chains)?;
         let counts = pair_counts(mdp, pairs)?;
+        let done = AtomicU64::new(0);
         let runs = (0..chains)
             .into_par_iter()
-            .map(|c| self.run_chain(mdp, &counts, kmax, c))
+            .map(|c| self.run_chain(mdp, &counts, kmax, c, &done, progress))
             .collect::<Result<Vec<_>>>()?;
         let n = mdp.n_states();
         let mean = (0..n)
@@ -552,6 +573,8 @@ impl PolicyWalk {
         counts: &PairCounts,
         kmax: i64,
         chain: usize,
+        done: &AtomicU64,
+        progress: &(dyn Fn(u64) + Sync),
     ) -> Result<PolicyWalkOutcome> {
         let n = mdp.n_states();
         let g = mdp.discount();
@@ -629,6 +652,10 @@ impl PolicyWalk {
         let mut v_new = vec![0.0; n];
 
         for step in 0..total {
+            if (step + 1) % PROGRESS_STEPS == 0 {
+                let steps = PROGRESS_STEPS as u64;
+                progress(done.fetch_add(steps, Ordering::Relaxed) + steps);
+            }
             let j = rng.random_range(0..n);
             let up: bool = rng.random();
             let mut k_new = cur.k.clone();
@@ -786,8 +813,20 @@ impl PolicyWalk {
         demos: &Demonstrations,
         chains: usize,
     ) -> Result<PolicyWalkChains> {
+        self.run_chains_demos_observed(mdp, demos, chains, &|_| {})
+    }
+
+    /// [`run_chains_observed`](Self::run_chains_observed) on the pairs of demonstrations
+    /// (validated against the model).
+    pub fn run_chains_demos_observed(
+        &self,
+        mdp: &Mdp,
+        demos: &Demonstrations,
+        chains: usize,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<PolicyWalkChains> {
         demos.validate(mdp)?;
-        self.run_chains(mdp, &demonstration_pairs(demos), chains)
+        self.run_chains_observed(mdp, &demonstration_pairs(demos), chains, progress)
     }
 }
 
