@@ -1992,7 +1992,7 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
             (["--tolerance", "nan"], "--tolerance"),
             (["--tolerance", "inf"], "--tolerance"),
             (["--l2", "-1"], "--l2"),
-            (["--iterations", "0"], "--iterations"),
+            (["--iterations", "0"], "--max-iterations"),
         ] {
             let mut args = vec!["irl", method, "--mdp", m, "--demos", d];
             args.extend(extra);
@@ -4141,7 +4141,8 @@ fn full_disk_error_is_one_clean_line() {
 /// Issue 11 item 7: `irl birl --progress` off a terminal prints plain progress lines (the
 /// first one as soon as the first chain has made `PROGRESS_STEPS` = 1024 steps, so a run of
 /// 1 chain × (1000 + 2000) steps prints at least "birl: 1024 of 3000 PolicyWalk steps"), and
-/// without `--progress` nothing but the result reaches stderr.
+/// without `--progress` nothing but the result reaches stderr; `--max-iterations` (which birl
+/// has no use for) is refused rather than silently ignored.
 #[test]
 fn birl_shows_progress_when_asked() {
     let dir = scratch("birl-progress");
@@ -4194,4 +4195,11 @@ fn birl_shows_progress_when_asked() {
     let o = run(["-q"].iter().chain(base.iter()));
     assert_ok(&o);
     assert!(!stderr(&o).contains("PolicyWalk steps"));
+    // Its length is --burn-in + --samples: the shared iteration limit is refused, not ignored.
+    for flag in ["--max-iterations", "--iterations"] {
+        assert_one_line_error(
+            &run(base.iter().chain([flag, "5"].iter())),
+            &["does not apply to birl", "--samples"],
+        );
+    }
 }

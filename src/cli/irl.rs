@@ -90,7 +90,8 @@ pub struct IrlArgs {
     #[arg(long, default_value_t = 1e-2, allow_negative_numbers = true)]
     pub epsilon: f64,
     /// Most rounds (projection, max-margin: at most; mwal: exactly, β is tuned to it;
-    /// ng-russell with demos: at most; maxent, mce: optimiser iterations, at most). Requests
+    /// ng-russell with demos: at most; maxent, mce, mlirl: optimiser iterations, at most; not
+    /// birl, whose chains run exactly --burn-in + --samples steps). Requests
     /// whose per-round storage exceeds the memory budget (APPRENTICE_MEMORY_BUDGET) are refused.
     #[arg(long = "max-iterations", alias = "iterations", default_value_t = 100)]
     pub iterations: usize,
@@ -549,6 +550,12 @@ pub fn run(args: IrlArgs, global: Global) -> Result<(), Failure> {
     }
     if args.iterations == 0 {
         return Err(Failure::msg("--max-iterations must be at least 1"));
+    }
+    if args.method == IrlMethod::Birl && output::flag_given(&["--max-iterations", "--iterations"]) {
+        return Err(Failure::msg(
+            "--max-iterations does not apply to birl: its chains run exactly --burn-in + \
+             --samples PolicyWalk steps each",
+        ));
     }
     let (file, rewards_given) =
         io::read_mdp_rewards_optional(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;

@@ -104,13 +104,7 @@ fn first_step(mdp: &Mdp, p: &NonStationaryPolicy) -> Vec<Vec<f64>> {
 /// Whether `--l2` was given on the command line: `IrlArgs::l2` has the default 0, so its
 /// parsed value cannot tell an explicit `--l2 0` from nothing.
 fn l2_given() -> bool {
-    std::env::args_os()
-        .skip(1)
-        .take_while(|a| a != "--")
-        .any(|a| {
-            let a = a.to_string_lossy();
-            a == "--l2" || a.starts_with("--l2=")
-        })
+    output::flag_given(&["--l2"])
 }
 
 /// The folds of the cross-validated λ: `--l2-folds K`, or by default (mce, neither `--l2`

@@ -231,6 +231,21 @@ impl Warnings {
     }
 }
 
+/// Whether one of the long flags `names` (e.g. `["--l2"]`) was given on this process's
+/// command line (as `--flag value` or `--flag=value`, before any `--`): for options whose
+/// default cannot be told apart from an explicit value after parsing.
+pub fn flag_given(names: &[&str]) -> bool {
+    std::env::args_os()
+        .skip(1)
+        .take_while(|a| a != "--")
+        .any(|a| {
+            let a = a.to_string_lossy();
+            names
+                .iter()
+                .any(|n| a == *n || a.strip_prefix(n).is_some_and(|rest| rest.starts_with('=')))
+        })
+}
+
 /// Says on stderr what a long command will run (method, limits, sizes), where progress is shown
 /// (on a terminal unless `--quiet`, or with `--progress`), so that off a terminal an error stays
 /// the only line a script sees.
