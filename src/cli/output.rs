@@ -61,12 +61,53 @@ impl From<Error> for Failure {
 }
 
 /// Collapses line breaks so that a report is exactly one line.
+///
+/// Decimal numbers longer than [`LONG_NUMBER`] characters (a subnormal printed in full
+/// decimal has hundreds of digits) are rewritten in the shortest exponent form that reads back
+/// as the same `f64` (`{:e}`), so every number in a report stays short whatever code formatted
+/// it.
 pub fn one_line(s: &str) -> String {
-    s.split(['\n', '\r'])
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
+    compact_numbers(
+        &s.split(['\n', '\r'])
+            .map(str::trim)
+            .filter(|p| !p.is_empty())
+            .collect::<Vec<_>>()
+            .join(" "),
+    )
+}
+
+/// Decimal numbers up to this many characters are left as written.
+pub const LONG_NUMBER: usize = 24;
+
+/// Rewrites every run of digits with one decimal point (optionally signed) longer than
+/// [`LONG_NUMBER`] characters as `{:e}` of the `f64` it denotes (Rust's shortest round-trip
+/// form, so the value is unchanged); other text is copied.
+fn compact_numbers(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut run = String::new();
+    let flush = |run: &mut String, out: &mut String| {
+        let dots = run.matches('.').count();
+        let parsed = (dots == 1 && run.len() > LONG_NUMBER)
+            .then(|| run.parse::<f64>().ok())
+            .flatten()
+            .filter(|x| x.is_finite());
+        match parsed {
+            Some(x) => out.push_str(&format!("{x:e}")),
+            None => out.push_str(run),
+        }
+        run.clear();
+    };
+    for c in s.chars() {
+        let starts_sign = c == '-' && run.is_empty();
+        if c.is_ascii_digit() || c == '.' || starts_sign {
+            run.push(c);
+        } else {
+            flush(&mut run, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut run, &mut out);
+    out
 }
 
 /// True when stderr is an interactive terminal.
@@ -281,4 +322,35 @@ pub fn write_result(
         Ok(())
     })
     .map_err(|e| Failure::writing(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{compact_numbers, one_line};
+
+    /// The smallest subnormal, 2⁻¹⁰⁷⁴, prints in plain decimal as `0.` followed by 323 zeros and
+    /// a 5 (`format!("{}", 5e-324)`, Rust's shortest round-trip digits without an exponent); in a
+    /// report it becomes `5e-324`, which reads back as the same number. Short numbers (`1.000000001820636`, 17 characters), integers, versions and
+    /// sentence-ending dots are left alone.
+    #[test]
+    fn long_decimals_are_compacted_and_round_trip() {
+        let tiny = f64::from_bits(1);
+        let long = format!("row 3 sums to {tiny}, not 1");
+        assert_eq!(long.len(), "row 3 sums to , not 1".len() + 2 + 323 + 1);
+        let short = one_line(&long);
+        assert_eq!(short, "row 3 sums to 5e-324, not 1");
+        assert_eq!("5e-324".parse::<f64>().unwrap(), tiny);
+        let x = -1.0 / 3.0 * 1e-30;
+        let full = format!("{x}");
+        assert!(full.len() > 24);
+        assert_eq!(compact_numbers(&full).parse::<f64>().unwrap(), x);
+        for kept in [
+            "sums to 1.000000001820636.",
+            "state 12345678901234567890123456 of 3",
+            "version 1.2.3",
+            "-",
+        ] {
+            assert_eq!(compact_numbers(kept), kept);
+        }
+    }
 }
