@@ -347,7 +347,7 @@ impl RefIndex {
 /// 1. *File mentions.* Every token naming a Markdown file (a path of letters, digits, `_`, `-`,
 ///    `.`, `/` ending in `.md` and not continued by a letter or digit) must resolve to a file of the
 ///    repository, relative to the mentioning file's directory or to the root; a path leaving
-///    the repository (such as `../shared/...`) fails. The short names of the sectioned
+///    the repository (such as `../elsewhere/...`) fails. The short names of the sectioned
 ///    documents (`theory.md` for `docs/theory.md`), names of generated files ([`GENERATED`])
 ///    and parts of URLs are exempt.
 /// 2. *Links.* In Markdown files and Rust doc comments (`//!`, `///`), outside inline code,
@@ -651,7 +651,7 @@ fn reference_checker_flags_each_kind_of_dangling_reference() {
     );
     assert_eq!(check("src/a.rs", "//! FORMATS\x2emd"), 1, "missing file");
     assert_eq!(
-        check("docs/x\x2emd", "see `../shared/FORMATS\x2emd`"),
+        check("docs/x\x2emd", "see `../elsewhere/FORMATS\x2emd`"),
         1,
         "outside the repository"
     );
