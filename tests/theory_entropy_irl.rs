@@ -1200,6 +1200,21 @@ fn feasibility_gap_is_zero_for_achievable_counts() {
     assert!(gap.gap > 1e-3 && gap.gap <= 0.3 + 1e-5, "{gap:?}");
 }
 
+/// State 0: action 0 stays, action 1 moves to the absorbing state 1; reward `r1` per step in
+/// state 1 (0 in state 0), γ = 1/2, start in state 0.
+fn stay_or_move(r1: f64) -> Mdp {
+    Mdp::builder(2, 2)
+        .transition(0, 0, 0, 1.0)
+        .transition(0, 1, 1, 1.0)
+        .transition(1, 0, 1, 1.0)
+        .transition(1, 1, 1, 1.0)
+        .rewards(Rewards::PerState(vec![0.0, r1]))
+        .discount(0.5)
+        .initial(vec![1.0, 0.0])
+        .build()
+        .unwrap()
+}
+
 /// Feasibility gap, a hand-derived positive case (`proofs/feasibility_gap.md`, example):
 /// state 0 with action 0 staying and action 1 moving to the absorbing state 1, start in 0.
 /// Discounted, γ = 1/2: occupancies `(p, q, z)` satisfy `p/2 + q = 1`, `z = q`, so the counts
@@ -1209,16 +1224,7 @@ fn feasibility_gap_is_zero_for_achievable_counts() {
 #[test]
 fn feasibility_gap_of_impossible_counts_is_the_hand_derived_distance() {
     use apprentice::measure::feasibility_gap;
-    let mdp = Mdp::builder(2, 2)
-        .transition(0, 0, 0, 1.0)
-        .transition(0, 1, 1, 1.0)
-        .transition(1, 0, 1, 1.0)
-        .transition(1, 1, 1, 1.0)
-        .rewards(Rewards::PerState(vec![0.0, 0.0]))
-        .discount(0.5)
-        .initial(vec![1.0, 0.0])
-        .build()
-        .unwrap();
+    let mdp = stay_or_move(0.0);
     let gap = feasibility_gap(&mdp, &[0.0, 1.0, 0.0, 0.0], None).unwrap();
     assert!((gap.gap - 1.0).abs() < 1e-6, "{gap:?}");
     assert!((gap.lp_value - 1.0).abs() < 1e-6, "{gap:?}");
@@ -1239,16 +1245,7 @@ fn feasibility_gap_of_impossible_counts_is_the_hand_derived_distance() {
 /// `(1/6)/(1 − 2/3) = 1/2`.
 #[test]
 fn normalised_evd_matches_the_hand_computation() {
-    let mdp = Mdp::builder(2, 2)
-        .transition(0, 0, 0, 1.0)
-        .transition(0, 1, 1, 1.0)
-        .transition(1, 0, 1, 1.0)
-        .transition(1, 1, 1, 1.0)
-        .rewards(Rewards::PerState(vec![0.0, 1.0]))
-        .discount(0.5)
-        .initial(vec![1.0, 0.0])
-        .build()
-        .unwrap();
+    let mdp = stay_or_move(1.0);
     let n = apprentice::measure::normalised_evd(&mdp, 1.0 / 6.0).unwrap();
     assert!((n.optimal - 1.0).abs() < 1e-12, "{n:?}");
     assert!((n.uniform - 2.0 / 3.0).abs() < 1e-12, "{n:?}");
