@@ -66,45 +66,7 @@ use crate::numeric::dot;
 use crate::optim::{Lbfgs, Maximum};
 use crate::plan::linear::{solve_discounted, transpose, LinearSolver};
 
-/// One weighted demonstrated decision: action `action` in state `state` at step `time`
-/// (`time` is ignored by the discounted model).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Visit {
-    /// Step within its trajectory, from 0.
-    pub time: usize,
-    /// State.
-    pub state: usize,
-    /// Action.
-    pub action: usize,
-    /// Weight `w ≥ 0` (1 for an observed pair).
-    pub weight: f64,
-}
-
-impl Visit {
-    /// A visit `(time, state, action, weight)`.
-    pub fn new(time: usize, state: usize, action: usize, weight: f64) -> Visit {
-        Visit {
-            time,
-            state,
-            action,
-            weight,
-        }
-    }
-}
-
-/// The visits of each trajectory of `demos` (weight 1, `time` = position in the trajectory).
-pub fn trajectory_visits(demos: &Demonstrations) -> Vec<Vec<Visit>> {
-    demos
-        .trajectories()
-        .iter()
-        .map(|t| {
-            t.pairs()
-                .enumerate()
-                .map(|(i, (s, a))| Visit::new(i, s as usize, a as usize, 1.0))
-                .collect()
-        })
-        .collect()
-}
+pub use super::expert_data::{trajectory_visits, Visit};
 
 /// Which Boltzmann model is fitted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

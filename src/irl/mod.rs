@@ -18,11 +18,14 @@
 pub mod abbeel_ng;
 pub mod apprenticeship;
 pub mod birl;
+mod expert_data;
 pub(crate) mod lane_passes;
+mod learned_reward;
 pub mod maxent;
 pub mod mce;
 pub mod mce_selection;
 pub mod mcmc_diagnostics;
+mod method;
 pub mod mlirl;
 pub mod mlirl_em;
 pub mod mwal;
@@ -32,3 +35,7 @@ pub mod ng_russell_trajectories;
 mod penalty;
 pub mod reward_model;
 pub(crate) mod soft_passes;
+
+pub use expert_data::{trajectory_visits, ExpertData, ExpertFeatures, Visit};
+pub use learned_reward::{LearnedReward, RewardForm};
+pub use method::{IrlFit, IrlMethod, Termination};
