@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # apprentice
 //!
 //! Exact tabular methods for learning to make decisions: planning in a known Markov decision
