@@ -25,6 +25,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+pub mod approx;
 pub mod budget;
 pub mod demos;
 pub mod envs;
