@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 ///
 /// Under the softmax head this is multinomial logistic regression; its log-loss is convex in
 /// `θ` (strictly with an L2 term), so a batch fit converges to the unique optimum
-/// (`proofs/function_classes.md` §2). Initialisation: entries uniform in `±0.01`, seeded.
+/// (`proofs/function_classes.md`, part 2). Initialisation: entries uniform in `±0.01`, seeded.
 #[derive(Debug, Clone)]
 pub struct LinearSoftmax {
     features: Arc<ObservationFeatures>,

@@ -1,5 +1,5 @@
 //! Online learning over a class's parameters: the no-regret learners DAgger and AggreVaTe run
-//! over a function class (docs/theory.md §3; `proofs/function_classes.md` §4).
+//! over a function class (docs/theory.md §3; `proofs/function_classes.md`, part 4).
 //!
 //! Round `t = 1, 2, …`: the trainer plays `θ_t` ([`OnlineTrainer::play`]), receives the round's
 //! examples and pays `ℓ_t(θ_t)`, their weighted mean loss ([`OnlineTrainer::observe`]), then

@@ -5,7 +5,7 @@ use super::class::FunctionClass;
 /// `f_θ(o)_a = θ[o·w + a]`: a table, the memoriser every learner used before function classes.
 ///
 /// With the log-loss and no regularisation its best fit puts `softmax(θ_o)` at the empirical
-/// action frequencies of observation `o` (`proofs/function_classes.md` §1), so its greedy action is the
+/// action frequencies of observation `o` (`proofs/function_classes.md`, part 1), so its greedy action is the
 /// majority label (ties → the lowest index) and an unlabelled observation keeps the uniform
 /// policy of `θ_o = 0` — the behaviour of the counting learner, as one case of the interface.
 /// Initialisation is `θ = 0` for every seed.
