@@ -207,6 +207,7 @@ mod tests {
             .transition(0, 0, 0, 1.0)
             .transition(0, 1, 1, 1.0)
             .transition(1, 0, 1, 1.0)
+            .rewards(crate::mdp::Rewards::PerRow(vec![0.0; 3]))
             .discount(0.5)
             .build()
             .unwrap()
