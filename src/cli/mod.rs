@@ -43,20 +43,21 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// The subcommands.
+/// The subcommands. Each one's first doc line is its entry in the top-level `--help`, which
+/// therefore names every method (tests/cli.rs checks it).
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Solve a model and write its solution (apprentice.solution/1).
+    /// Plan on a known model (apprentice.solution/1): vi, gs, pi, mpi, lp, soft, backward; --reward R solves under a learned reward.
     Solve(solve::SolveArgs),
-    /// Evaluate a stored policy exactly on a model (apprentice.evaluation/1).
+    /// Evaluate exactly any file that holds a policy: solutions, imitation outputs, reward files (their policy or mixture).
     Evaluate(evaluate::EvaluateArgs),
-    /// Generate a benchmark world and write it as an MDP file.
+    /// Generate a benchmark world as an MDP file: garnet, gridworlds, objectworld, navigation, seals worlds, imitation families.
     Env(env::EnvArgs),
     /// Generate a Garnet model and solve it with every available method, printing a table.
     Compare(compare::CompareArgs),
-    /// Inverse RL by optimisation: ng-russell, projection, max-margin, mwal (apprentice.reward/1).
+    /// Inverse RL (apprentice.reward/1): ng-russell, projection, max-margin, mwal, maxent, mce, mlirl, birl.
     Irl(irl::IrlArgs),
-    /// Imitation learning: bc, forward, smile, searn, dagger, aggrevate (apprentice.solution/1).
+    /// Imitation learning (apprentice.solution/1): bc, forward, smile, searn, dagger, aggrevate.
     Imitate(imitate::ImitateArgs),
     /// Sample seeded demonstrations from a stored policy (apprentice.demos/1, JSON Lines).
     Sample(sample::SampleArgs),

@@ -1,5 +1,10 @@
 //! `apprentice solve MDP [--method vi|gs|pi|mpi|lp|soft|backward] [--problem finite-horizon|discounted]
-//! [--tolerance EPS] [--max-iterations N] [--certify] [--out FILE]`
+//! [--tolerance EPS] [--max-iterations N] [--certify] [--reward LEARNED] [--out FILE]`
+//!
+//! With `--reward LEARNED` (an `apprentice.reward/1` file, any `reward_form`) the model's rewards
+//! are replaced by the learned ones (`RewardFile::learned_reward`, then `LearnedReward::apply_to`;
+//! a length that does not fit the model is an error naming the field) and the solution records
+//! `"reward_source"`.
 //!
 //! [`solve_with`] is the one place that maps a method name to a solver; `compare` uses it too.
 //!
@@ -508,16 +513,58 @@ pub struct SolveArgs {
     /// valid, larger bound with "termination": "max-iterations" and warns.
     #[arg(long = "max-iterations", alias = "iterations", value_parser = clap::value_parser!(u64).range(1..))]
     pub max_iterations: Option<u64>,
+    /// Learned reward file (apprentice.reward/1, any reward_form): solve the model under this
+    /// reward instead of its own (the model then needs no rewards). Its lengths must fit the
+    /// model (states, state-action rows, features); the solution records "reward_source".
+    #[arg(long)]
+    pub reward: Option<PathBuf>,
     /// Output file for the solution (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
 
+/// The model under the learned reward of `path` and the `reward_source` to record.
+fn under_learned_reward(mdp: &Mdp, path: &std::path::Path) -> Result<(Mdp, String), Failure> {
+    let reward = io::read_reward(path).map_err(|e| Failure::reading(path, e))?;
+    let learned = reward
+        .learned_reward(mdp)
+        .map_err(|e| Failure::reading(path, e))?;
+    let model = learned
+        .apply_to(mdp)
+        .map_err(|e| Failure::reading(path, e))?;
+    let source = format!(
+        "{} ({}, {})",
+        path.display(),
+        reward.method,
+        learned.form_name()
+    );
+    Ok((model, source))
+}
+
 /// Runs `apprentice solve`.
 pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
     let tolerance = check_tolerance(args.tolerance)?;
-    let file = io::read_mdp(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
-    let mdp = &file.mdp;
+    if let Some(r) = &args.reward {
+        if io::is_stdio(&args.mdp) && io::is_stdio(r) {
+            return Err(Failure::msg(
+                "the model and the reward cannot both come from standard input",
+            ));
+        }
+    }
+    // Under a learned reward the model's own rewards are not used, so it need not have any.
+    let (file, _) = match &args.reward {
+        Some(_) => io::read_mdp_rewards_optional(&args.mdp),
+        None => io::read_mdp(&args.mdp).map(|f| (f, true)),
+    }
+    .map_err(|e| Failure::reading(&args.mdp, e))?;
+    let (learned_model, reward_source) = match &args.reward {
+        Some(r) => {
+            let (m, s) = under_learned_reward(&file.mdp, r)?;
+            (Some(m), Some(s))
+        }
+        None => (None, None),
+    };
+    let mdp = learned_model.as_ref().unwrap_or(&file.mdp);
     let temperature = args.temperature.unwrap_or(DEFAULT_TEMPERATURE);
     if !(temperature.is_finite() && temperature > 0.0) {
         return Err(Failure::msg(format!(
@@ -559,6 +606,7 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
     }
     warnings.check()?;
     solution.warnings = Some(warnings.as_slice().to_vec());
+    solution.reward_source = reward_source;
     output::write_result(args.out.as_deref(), |w| io::write_solution(w, &solution))
 }
 

@@ -60,7 +60,9 @@ pub use crate::budget::{check_budget, memory_budget, BudgetError};
 pub use atomic::{write_atomic, write_output};
 pub use demos::{read_demos, write_demos};
 pub use evaluation::{write_evaluation, EvaluationFile, EVALUATION_FORMAT};
-pub use reward::{write_reward, MixtureComponent, RewardFile, REWARD_FORMAT};
+pub use reward::{
+    read_reward, write_reward, MixtureComponent, RewardFile, RewardFormName, REWARD_FORMAT,
+};
 pub use solution::{
     read_solution, write_solution, Certificate, PolicyProbs, SolutionFile, SOLUTION_FORMAT,
 };

@@ -8,7 +8,8 @@
 //! `max-iterations`, `stalled`, `stopped`), `residual` (`‖T values − values‖∞`),
 //! `policy_loss_bound` (proven `‖V* − V^policy‖∞`), `solve_seconds`, `problem`
 //! (`"finite-horizon"` or `"discounted"`), `horizon` (finite-horizon solutions), `imitation`
-//! (an object: the metrics of an `apprentice imitate` run) and `warnings` (a list of strings).
+//! (an object: the metrics of an `apprentice imitate` run), `warnings` (a list of strings) and
+//! `reward_source` (`apprentice solve --reward`: the reward file solved for).
 //!
 //! The writer always emits `format`, and `certificate` (possibly `null`); every other field is
 //! written when present. The reader requires `format` and at least one of `policy` /
@@ -127,6 +128,9 @@ pub struct SolutionFile {
     pub horizon: Option<u64>,
     /// Warnings of the run that wrote the file (strings; empty when there were none).
     pub warnings: Option<Vec<String>>,
+    /// Where the rewards solved for came from, when not from the model: `apprentice solve
+    /// --reward R` records the reward file (`"R (method, reward_form)"`).
+    pub reward_source: Option<String>,
 }
 
 impl SolutionFile {
@@ -152,6 +156,7 @@ impl SolutionFile {
             problem: None,
             horizon: None,
             warnings: None,
+            reward_source: None,
         }
     }
 
@@ -332,6 +337,7 @@ impl Document for SolutionFile {
         "problem",
         "horizon",
         "warnings",
+        "reward_source",
     ];
 
     fn read_field<'de, A: MapAccess<'de>>(
@@ -384,6 +390,9 @@ impl Document for SolutionFile {
                 self.imitation = map.next_value_seed(Nullable(Plain::<
                     serde_json::Map<String, serde_json::Value>,
                 >::new()))?
+            }
+            "reward_source" => {
+                self.reward_source = map.next_value_seed(Nullable(Plain::<String>::new()))?
             }
             "horizon" => self.horizon = map.next_value_seed(Nullable(UInt::new(ctx, "horizon")))?,
             "warnings" => {
@@ -526,6 +535,9 @@ fn write_doc(w: &mut dyn Write, s: &SolutionFile) -> std::io::Result<()> {
     if let Some(v) = &s.warnings {
         json::write_strs(o.key("warnings")?, v)?;
     }
+    if let Some(r) = &s.reward_source {
+        json::write_str(o.key("reward_source")?, r)?;
+    }
     o.end()
 }
 
@@ -567,6 +579,7 @@ mod tests {
             problem: Some(Problem::Discounted),
             horizon: None,
             warnings: Some(vec!["a \"quoted\" warning".into()]),
+            reward_source: Some("learned.json (mwal, linear)".into()),
         };
         let mut out = Vec::new();
         write_solution(&mut out, &s).unwrap();
