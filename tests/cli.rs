@@ -121,6 +121,126 @@ fn floats(v: &serde_json::Value) -> Vec<f64> {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Scenario helpers: runs that must succeed or fail with one line, and a world on disk (model,
+// solution, demonstrations) built by the binary itself, so that each test reads as its scenario.
+
+/// Runs the binary with `args`, checks that it succeeded, and returns its output.
+fn run_ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert_ok(&o);
+    o
+}
+
+/// Runs the binary with `args` and checks [`assert_one_line_error`] with `needles`; returns
+/// the error line.
+fn run_err(args: &[&str], needles: &[&str]) -> String {
+    let o = run(args);
+    assert_one_line_error(&o, needles);
+    stderr(&o)
+}
+
+/// The JSON document a successful run writes on standard output.
+fn run_json(args: &[&str]) -> serde_json::Value {
+    json(&run_ok(args))
+}
+
+/// The JSON document in `path`.
+fn read_json(path: impl AsRef<Path>) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).expect("the file is JSON")
+}
+
+/// A method diagnostic of a reward document (`apprentice.reward/1` keeps them under
+/// `"diagnostics"`; docs/formats.md).
+fn diag<'a>(reward: &'a serde_json::Value, key: &str) -> &'a serde_json::Value {
+    &reward["diagnostics"][key]
+}
+
+/// A model file in a scratch directory, with the files derived from it: its solution
+/// ([`World::solved`]) and demonstrations sampled from that solution ([`World::sampled`]).
+/// Paths are strings, to be passed as arguments as they are.
+struct World {
+    dir: PathBuf,
+    /// The model file.
+    mdp: String,
+    /// The solution file (written by [`World::solved`]).
+    sol: String,
+    /// The demonstrations file (written by [`World::sampled`]).
+    demos: String,
+}
+
+impl World {
+    fn at(dir: &Path, mdp: PathBuf) -> World {
+        let stem = mdp.file_stem().unwrap().to_str().unwrap().to_owned();
+        let path = |name: String| dir.join(name).to_str().unwrap().to_owned();
+        World {
+            dir: dir.to_owned(),
+            mdp: mdp.to_str().unwrap().to_owned(),
+            sol: path(format!("{stem}-sol.json")),
+            demos: path(format!("{stem}.demos")),
+        }
+    }
+
+    /// `apprentice env WORLD ARGS... --out DIR/WORLD.json`.
+    fn env(dir: &Path, world: &[&str]) -> World {
+        World::env_as(dir, world[0], world)
+    }
+
+    /// [`World::env`] writing the model as `DIR/NAME.json`.
+    fn env_as(dir: &Path, name: &str, world: &[&str]) -> World {
+        let w = World::at(dir, dir.join(format!("{name}.json")));
+        let mut args = vec!["env"];
+        args.extend(world);
+        args.extend(["--out", &w.mdp]);
+        run_ok(&args);
+        w
+    }
+
+    /// A model written from JSON text as `DIR/NAME`.
+    fn json(dir: &Path, name: &str, text: &str) -> World {
+        World::at(dir, write(dir, name, text))
+    }
+
+    /// `apprentice solve MDP EXTRA... --out SOL`.
+    fn solved(self, extra: &[&str]) -> World {
+        let mut args = vec!["solve", &self.mdp];
+        args.extend(extra);
+        args.extend(["--out", &self.sol]);
+        run_ok(&args);
+        self
+    }
+
+    /// `apprentice sample MDP --policy SOL --episodes N --length L --seed SEED --out DEMOS`.
+    fn sampled(self, episodes: usize, length: usize, seed: u64) -> World {
+        let seed = seed.to_string();
+        self.sampled_with(episodes, length, &["--seed", &seed])
+    }
+
+    /// [`World::sampled`] with other options instead of the seed.
+    fn sampled_with(self, episodes: usize, length: usize, extra: &[&str]) -> World {
+        let (e, l) = (episodes.to_string(), length.to_string());
+        let mut args = vec![
+            "sample",
+            &self.mdp,
+            "--policy",
+            &self.sol,
+            "--episodes",
+            &e,
+            "--length",
+            &l,
+        ];
+        args.extend(extra);
+        args.extend(["--out", &self.demos]);
+        run_ok(&args);
+        self
+    }
+
+    /// A path in the world's directory.
+    fn file(&self, name: &str) -> String {
+        self.dir.join(name).to_str().unwrap().to_owned()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // .npz fixtures
 
 fn npy<T: npyz::AutoSerialize>(shape: &[u64], data: impl IntoIterator<Item = T>) -> Vec<u8> {
@@ -1483,13 +1603,8 @@ fn env_worlds_generate_and_solve() {
         vec!["branching"],
         vec!["cliff-world"],
     ] {
-        let out = dir.join(format!("{}.json", world[0]));
-        let mut args = vec![OsStr::new("env")];
-        args.extend(world.iter().map(OsStr::new));
-        args.extend([OsStr::new("--out"), out.as_os_str()]);
-        assert_ok(&run(args));
-        let o = run([OsStr::new("solve"), out.as_os_str()]);
-        assert_ok(&o);
+        let w = World::env(&dir, &world);
+        let o = run_ok(&["solve", &w.mdp]);
         if world[0] == "risky-path" {
             let s = json(&o);
             assert_eq!(s["method"], "backward");
@@ -1497,14 +1612,7 @@ fn env_worlds_generate_and_solve() {
             // Evaluating the stored non-stationary policy by DP gives the same values, and
             // J = V_0(0) = 3 (all initial mass on state 0).
             let sol = write(&dir, "risky-sol.json", &o.stdout);
-            let e = run([
-                OsStr::new("evaluate"),
-                out.as_os_str(),
-                OsStr::new("--policy"),
-                sol.as_os_str(),
-            ]);
-            assert_ok(&e);
-            let e = json(&e);
+            let e = run_json(&["evaluate", &w.mdp, "--policy", sol.to_str().unwrap()]);
             assert_eq!(floats(&e["values"]), vec![3.0, 4.0, 5.0, -500.0]);
             assert_eq!(e["objective"].as_f64(), Some(3.0));
             assert_eq!(e["solver"], "dp");
@@ -1512,15 +1620,15 @@ fn env_worlds_generate_and_solve() {
     }
     // Bad world parameters are one-line errors naming the parameter.
     let out = dir.join("bad.json");
-    assert_one_line_error(
-        &run([
-            OsStr::new("env"),
-            OsStr::new("macro-gridworld"),
-            OsStr::new("--size"),
-            OsStr::new("15"),
-            OsStr::new("--out"),
-            out.as_os_str(),
-        ]),
+    run_err(
+        &[
+            "env",
+            "macro-gridworld",
+            "--size",
+            "15",
+            "--out",
+            out.to_str().unwrap(),
+        ],
         &["block", "15"],
     );
 }
@@ -1535,56 +1643,23 @@ fn env_worlds_generate_and_solve() {
 #[test]
 fn irl_methods_write_rewards_and_reject_bad_inputs() {
     let dir = scratch("irl");
-    let mdp = dir.join("mg.json");
-    let sol = dir.join("sol.json");
-    let demos = dir.join("mg.demos");
-    let p = |x: &Path| x.as_os_str().to_owned();
-    assert_ok(&run([
-        OsStr::new("env"),
-        OsStr::new("macro-gridworld"),
-        OsStr::new("--size"),
-        OsStr::new("8"),
-        OsStr::new("--out"),
-        &p(&mdp),
-    ]));
     // The expert is the stationary discounted optimum (the world declares a horizon, which
     // `solve` would otherwise solve by backward induction).
-    assert_ok(&run([
-        OsStr::new("solve"),
-        &p(&mdp),
-        OsStr::new("--problem"),
-        OsStr::new("discounted"),
-        OsStr::new("--out"),
-        &p(&sol),
-    ]));
-    assert_ok(&run([
-        OsStr::new("sample"),
-        &p(&mdp),
-        OsStr::new("--policy"),
-        &p(&sol),
-        OsStr::new("--episodes"),
-        OsStr::new("16"),
-        OsStr::new("--length"),
-        OsStr::new("20"),
-        OsStr::new("--seed"),
-        OsStr::new("5"),
-        OsStr::new("--out"),
-        &p(&demos),
-    ]));
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "8"])
+        .solved(&["--problem", "discounted"])
+        .sampled(16, 20, 5);
     for method in ["projection", "max-margin", "mwal", "ng-russell"] {
-        for (flag, file) in [("--demos", &demos), ("--policy", &sol)] {
-            let o = run([
-                OsStr::new("irl"),
-                OsStr::new(method),
-                OsStr::new("--mdp"),
-                &p(&mdp),
-                OsStr::new(flag),
-                &p(file),
-                OsStr::new("--iterations"),
-                OsStr::new("20"),
+        for (flag, file) in [("--demos", &w.demos), ("--policy", &w.sol)] {
+            let r = run_json(&[
+                "irl",
+                method,
+                "--mdp",
+                &w.mdp,
+                flag,
+                file,
+                "--iterations",
+                "20",
             ]);
-            assert_ok(&o);
-            let r = json(&o);
             assert_eq!(r["format"], "apprentice.reward/1");
             let rewards = floats(&r["state_rewards"]);
             assert_eq!(rewards.len(), 64, "{method} {flag}");
@@ -1601,57 +1676,41 @@ fn irl_methods_write_rewards_and_reject_bad_inputs() {
         "bad.demos",
         "{\"states\": [0, 999], \"actions\": [1]}\n",
     );
-    assert_one_line_error(
-        &run([
-            OsStr::new("irl"),
-            OsStr::new("mwal"),
-            OsStr::new("--mdp"),
-            &p(&mdp),
-            OsStr::new("--demos"),
-            &p(&bad),
-        ]),
-        &["999"],
-    );
+    let bad = bad.to_str().unwrap();
+    run_err(&["irl", "mwal", "--mdp", &w.mdp, "--demos", bad], &["999"]);
     let empty = write(&dir, "empty.demos", "");
     let o = run([
-        OsStr::new("irl"),
-        OsStr::new("mwal"),
-        OsStr::new("--mdp"),
-        &p(&mdp),
-        OsStr::new("--demos"),
-        &p(&empty),
+        "irl",
+        "mwal",
+        "--mdp",
+        &w.mdp,
+        "--demos",
+        empty.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1));
-    let plain = write(&dir, "plain.json", TWO_STATE);
-    let two_sol = dir.join("two-sol.json");
-    assert_ok(&run([
-        OsStr::new("solve"),
-        &p(&plain),
-        OsStr::new("--out"),
-        &p(&two_sol),
-    ]));
-    assert_one_line_error(
-        &run([
-            OsStr::new("irl"),
-            OsStr::new("projection"),
-            OsStr::new("--mdp"),
-            &p(&plain),
-            OsStr::new("--policy"),
-            &p(&two_sol),
-        ]),
+    let plain = World::json(&dir, "plain.json", TWO_STATE).solved(&[]);
+    run_err(
+        &[
+            "irl",
+            "projection",
+            "--mdp",
+            &plain.mdp,
+            "--policy",
+            &plain.sol,
+        ],
         &["features"],
     );
-    assert_one_line_error(
-        &run([
-            OsStr::new("irl"),
-            OsStr::new("projection"),
-            OsStr::new("--mdp"),
-            &p(&mdp),
-            OsStr::new("--policy"),
-            &p(&sol),
-            OsStr::new("--epsilon"),
-            OsStr::new("0"),
-        ]),
+    run_err(
+        &[
+            "irl",
+            "projection",
+            "--mdp",
+            &w.mdp,
+            "--policy",
+            &w.sol,
+            "--epsilon",
+            "0",
+        ],
         &["--epsilon"],
     );
 }
@@ -1862,46 +1921,21 @@ fn imitate_with_online_learners() {
 #[test]
 fn irl_entropy_methods_fit_and_reject_bad_inputs() {
     let dir = scratch("irl-entropy");
-    let mdp = dir.join("slip.json");
-    let sol = dir.join("sol.json");
-    let demos = dir.join("slip.demos");
-    let (m, s, d) = (
-        mdp.to_str().unwrap(),
-        sol.to_str().unwrap(),
-        demos.to_str().unwrap(),
-    );
-    assert_ok(&run([
-        "env",
-        "slippery-gridworld",
-        "--size",
-        "6",
-        "--horizon",
-        "18",
-        "--out",
-        m,
-    ]));
-    assert_ok(&run(["solve", m, "--out", s]));
-    assert_ok(&run([
-        "sample",
-        m,
-        "--policy",
-        s,
-        "--episodes",
-        "32",
-        "--length",
-        "18",
-        "--seed",
-        "9",
-        "--out",
-        d,
-    ]));
+    let w = World::env_as(
+        &dir,
+        "slip",
+        &["slippery-gridworld", "--size", "6", "--horizon", "18"],
+    )
+    .solved(&[])
+    .sampled(32, 18, 9);
+    let (m, s, d) = (w.mdp.as_str(), w.sol.as_str(), w.demos.as_str());
     for method in ["mce", "maxent"] {
         for (reward, field, len) in [
             ("state", "state_rewards", 36),
             ("state-action", "rewards", 144),
             ("features", "weights", 36),
         ] {
-            let o = run([
+            let r = run_json(&[
                 "irl",
                 method,
                 "--mdp",
@@ -1915,17 +1949,15 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
                 "--iterations",
                 "1000",
             ]);
-            assert_ok(&o);
-            let r = json(&o);
             assert_eq!(r["format"], "apprentice.reward/1");
             assert_eq!(r["method"], method);
             let x = floats(&r[field]);
             assert_eq!(x.len(), len, "{method} {reward}");
             assert!(x.iter().all(|v| v.is_finite()));
             assert_eq!(r["termination"], "gradient-tolerance", "{method} {reward}");
-            assert!(r["gradient_norm"].as_f64().unwrap() <= 1e-6);
+            assert!(diag(&r, "gradient_norm").as_f64().unwrap() <= 1e-6);
             assert!(r["iterations"].as_u64().unwrap() >= 1);
-            assert!(r["objective"].as_f64().unwrap().is_finite());
+            assert!(diag(&r, "objective").as_f64().unwrap().is_finite());
             let evd = r["evd"].as_f64().unwrap();
             assert!(evd.is_finite() && evd >= -1e-9, "{evd}");
             assert_eq!(r["policy_probs"].as_array().unwrap().len(), 36);
@@ -1933,10 +1965,8 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
     }
     // --l2-folds: λ chosen by cross-validation; the choice is the arg-max of the reported
     // held-out log-likelihoods, and refitting with --l2 set to it gives the same rewards.
-    let cv = run(["irl", "mce", "--mdp", m, "--demos", d, "--l2-folds", "4"]);
-    assert_ok(&cv);
-    let r = json(&cv);
-    let sel = &r["l2_selection"];
+    let r = run_json(&["irl", "mce", "--mdp", m, "--demos", d, "--l2-folds", "4"]);
+    let sel = diag(&r, "l2_selection");
     let candidates = floats(&sel["candidates"]);
     assert_eq!(candidates, vec![1e-4, 1e-3, 1e-2, 1e-1, 1.0]);
     let held: Vec<f64> = sel["held_out_log_likelihood"]
@@ -1951,16 +1981,7 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
     let chosen = sel["chosen"].as_f64().unwrap();
     assert_eq!(chosen, candidates[best]);
     let lambda = chosen.to_string();
-    let refit = json(&run([
-        "irl",
-        "mce",
-        "--mdp",
-        m,
-        "--demos",
-        d,
-        "--l2",
-        lambda.as_str(),
-    ]));
+    let refit = run_json(&["irl", "mce", "--mdp", m, "--demos", d, "--l2", &lambda]);
     for (a, b) in floats(&r["state_rewards"])
         .iter()
         .zip(floats(&refit["state_rewards"]))
@@ -1974,10 +1995,10 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
     ] {
         let mut args = vec!["irl", "mce", "--mdp", m, "--demos", d];
         args.extend(extra);
-        assert_one_line_error(&run(args), &[needle]);
+        run_err(&args, &[needle]);
     }
-    assert_one_line_error(
-        &run(["irl", "maxent", "--mdp", m, "--demos", d, "--l2-folds", "4"]),
+    run_err(
+        &["irl", "maxent", "--mdp", m, "--demos", d, "--l2-folds", "4"],
         &["--l2-folds"],
     );
     let bad = write(
@@ -1996,13 +2017,10 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
         ] {
             let mut args = vec!["irl", method, "--mdp", m, "--demos", d];
             args.extend(extra);
-            assert_one_line_error(&run(args), &[needle]);
+            run_err(&args, &[needle]);
         }
-        assert_one_line_error(&run(["irl", method, "--mdp", m, "--demos", b]), &["999"]);
-        assert_one_line_error(
-            &run(["irl", method, "--mdp", m, "--policy", s]),
-            &["--demos"],
-        );
+        run_err(&["irl", method, "--mdp", m, "--demos", b], &["999"]);
+        run_err(&["irl", method, "--mdp", m, "--policy", s], &["--demos"]);
     }
 }
 
@@ -2013,55 +2031,14 @@ fn irl_entropy_methods_fit_and_reject_bad_inputs() {
 #[test]
 fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
     let dir = scratch("irl-bayes");
-    let mdp = dir.join("mg.json");
-    let sol = dir.join("sol.json");
-    let demos = dir.join("mg.demos");
-    let p = |x: &Path| x.as_os_str().to_owned();
-    assert_ok(&run([
-        OsStr::new("env"),
-        OsStr::new("macro-gridworld"),
-        OsStr::new("--size"),
-        OsStr::new("4"),
-        OsStr::new("--out"),
-        &p(&mdp),
-    ]));
     // The expert is the stationary discounted optimum (the world declares a horizon, which
     // `solve` would otherwise solve by backward induction).
-    assert_ok(&run([
-        OsStr::new("solve"),
-        &p(&mdp),
-        OsStr::new("--problem"),
-        OsStr::new("discounted"),
-        OsStr::new("--out"),
-        &p(&sol),
-    ]));
-    assert_ok(&run([
-        OsStr::new("sample"),
-        &p(&mdp),
-        OsStr::new("--policy"),
-        &p(&sol),
-        OsStr::new("--episodes"),
-        OsStr::new("10"),
-        OsStr::new("--length"),
-        OsStr::new("8"),
-        OsStr::new("--seed"),
-        OsStr::new("3"),
-        OsStr::new("--out"),
-        &p(&demos),
-    ]));
-    let base = |method: &str| -> Vec<std::ffi::OsString> {
-        vec![
-            "irl".into(),
-            method.into(),
-            "--mdp".into(),
-            p(&mdp),
-            "--demos".into(),
-            p(&demos),
-        ]
-    };
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "4"])
+        .solved(&["--problem", "discounted"])
+        .sampled(10, 8, 3);
     let with = |method: &str, extra: &[&str]| -> Output {
-        let mut a = base(method);
-        a.extend(extra.iter().map(|x| std::ffi::OsString::from(*x)));
+        let mut a = vec!["irl", method, "--mdp", &w.mdp, "--demos", &w.demos];
+        a.extend(extra);
         run(a)
     };
     let o = with(
@@ -2084,10 +2061,10 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
     let mean = floats(&r["state_rewards"]);
     assert_eq!(mean.len(), 16);
     assert!(mean.iter().all(|x| x.abs() <= 1.0 + 1e-12));
-    let acc = r["acceptance_rate"].as_f64().unwrap();
+    let acc = diag(&r, "acceptance_rate").as_f64().unwrap();
     assert!(acc > 0.0 && acc < 1.0);
-    assert!(r["boundary_rejections"].as_u64().is_some());
-    assert!(r["policy_iterations"].as_u64().is_some());
+    assert!(diag(&r, "boundary_rejections").as_u64().is_some());
+    assert!(diag(&r, "policy_iterations").as_u64().is_some());
     assert!(r["evd"].as_f64().unwrap() >= -1e-9);
     for k in ["1", "2"] {
         let o = with(
@@ -2107,7 +2084,7 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
         let r = json(&o);
         assert_eq!(r["method"], "mlirl");
         assert_eq!(floats(&r["rewards"]).len(), 64);
-        assert!(r["gradient_norm"].as_f64().unwrap().is_finite());
+        assert!(diag(&r, "gradient_norm").as_f64().unwrap().is_finite());
         assert!(r["iterations"].as_u64().is_some());
         assert!(r["evd"].as_f64().unwrap() >= -1e-9);
     }
@@ -2122,15 +2099,8 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
     ] {
         assert_one_line_error(&with(method, &extra), &[needle]);
     }
-    assert_one_line_error(
-        &run([
-            OsStr::new("irl"),
-            OsStr::new("birl"),
-            OsStr::new("--mdp"),
-            &p(&mdp),
-            OsStr::new("--policy"),
-            &p(&sol),
-        ]),
+    run_err(
+        &["irl", "birl", "--mdp", &w.mdp, "--policy", &w.sol],
         &["--demos"],
     );
 }
@@ -2138,34 +2108,10 @@ fn irl_mlirl_and_birl_write_rewards_and_reject_bad_settings() {
 /// The macro gridworld of `irl_mlirl_and_birl_write_rewards_and_reject_bad_settings` (4×4, 10
 /// expert demonstrations of 8 steps), written into `dir`: (model, demonstrations).
 fn bayes_fixture(dir: &Path) -> (PathBuf, PathBuf) {
-    let mdp = dir.join("mg.json");
-    let sol = dir.join("sol.json");
-    let demos = dir.join("mg.demos");
-    let s = |p: &Path| p.to_str().unwrap().to_owned();
-    assert_ok(&run([
-        "env",
-        "macro-gridworld",
-        "--size",
-        "4",
-        "--out",
-        &s(&mdp),
-    ]));
-    assert_ok(&run(["solve", &s(&mdp), "--out", &s(&sol)]));
-    assert_ok(&run([
-        "sample",
-        &s(&mdp),
-        "--policy",
-        &s(&sol),
-        "--episodes",
-        "10",
-        "--length",
-        "8",
-        "--seed",
-        "3",
-        "--out",
-        &s(&demos),
-    ]));
-    (mdp, demos)
+    let w = World::env_as(dir, "mg", &["macro-gridworld", "--size", "4"])
+        .solved(&[])
+        .sampled(10, 8, 3);
+    (PathBuf::from(w.mdp), PathBuf::from(w.demos))
 }
 
 /// Split-R̂ written out from its definition (BDA3 §11.4), independently of the library: halves
@@ -2239,8 +2185,8 @@ fn birl_reports_chain_diagnostics_and_warns_on_short_chains() {
     ]));
     assert_ok(&o);
     assert!(stderr(&o).contains("warning: birl:"), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    assert_eq!(r["chains"], 3);
+    let r = read_json(&out);
+    assert_eq!(diag(&r, "chains"), 3);
     assert_eq!(r["termination"], "not-converged");
     assert!(!r["warnings"].as_array().unwrap().is_empty());
     let text = std::fs::read_to_string(&chain).unwrap();
@@ -2261,7 +2207,7 @@ fn birl_reports_chain_diagnostics_and_warns_on_short_chains() {
     }
     assert_eq!(count, 600);
     let mean = floats(&r["state_rewards"]);
-    let rhat = floats(&r["split_rhat"]);
+    let rhat = floats(diag(&r, "split_rhat"));
     for s in 0..16 {
         let all: f64 = chains.iter().map(|c| c[s].iter().sum::<f64>()).sum();
         assert!((mean[s] - all / 600.0).abs() < 1e-12, "state {s}");
@@ -2273,8 +2219,8 @@ fn birl_reports_chain_diagnostics_and_warns_on_short_chains() {
             rhat[s]
         );
     }
-    assert_eq!(floats(&r["ess"]).len(), 16);
-    assert_eq!(floats(&r["mcse"]).len(), 16);
+    assert_eq!(floats(diag(&r, "ess")).len(), 16);
+    assert_eq!(floats(diag(&r, "mcse")).len(), 16);
 
     let strict_out = dir.join("strict.json");
     let strict_chain = dir.join("strict.jsonl");
@@ -2315,11 +2261,11 @@ fn mlirl_names_objectives_apart_warns_at_limits_and_bounds_memory() {
     assert_ok(&o);
     let r = json(&o);
     let theta = floats(&r["weights"]);
-    let ll = r["log_likelihood"].as_f64().unwrap();
-    let pen = r["penalised_objective"].as_f64().unwrap();
+    let ll = diag(&r, "log_likelihood").as_f64().unwrap();
+    let pen = diag(&r, "penalised_objective").as_f64().unwrap();
     let norm2: f64 = theta.iter().map(|x| x * x).sum();
     assert!((pen - (ll - 0.25 * norm2)).abs() < 1e-9 * (1.0 + ll.abs()));
-    let restarts = r["restarts"].as_array().unwrap();
+    let restarts = diag(&r, "restarts").as_array().unwrap();
     assert_eq!(restarts.len(), 3);
     let best = restarts
         .iter()
@@ -2569,18 +2515,12 @@ fn table(v: &serde_json::Value) -> Vec<Vec<f64>> {
 #[test]
 fn irl_mixture_numbers_describe_the_written_mixture() {
     let dir = scratch("irl-mixture");
-    let mdp_path = dir.join("mg.json");
-    let sol_path = dir.join("sol.json");
-    let m = mdp_path.to_str().unwrap();
-    let s = sol_path.to_str().unwrap();
-    assert_ok(&run(["env", "macro-gridworld", "--size", "8", "--out", m]));
-    assert_ok(&run(["solve", m, "--problem", "discounted", "--out", s]));
-    let mdp = io::read_mdp(&mdp_path).unwrap().mdp;
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "8"])
+        .solved(&["--problem", "discounted"]);
+    let (m, s) = (w.mdp.as_str(), w.sol.as_str());
+    let mdp = io::read_mdp(m).unwrap().mdp;
     assert_eq!(mdp.horizon(), Some(20));
-    let expert = io::read_solution(&sol_path)
-        .unwrap()
-        .to_policy(&mdp)
-        .unwrap();
+    let expert = io::read_solution(s).unwrap().to_policy(&mdp).unwrap();
     let expert_probs: Vec<Vec<f64>> = (0..mdp.n_states())
         .map(|s| expert.action_probs(&mdp, s))
         .collect();
@@ -2597,7 +2537,7 @@ fn irl_mixture_numbers_describe_the_written_mixture() {
         );
     };
     for method in ["projection", "max-margin", "mwal"] {
-        let o = run([
+        let r = run_json(&[
             "irl",
             method,
             "--mdp",
@@ -2608,8 +2548,6 @@ fn irl_mixture_numbers_describe_the_written_mixture() {
             "0.05",
             "-q",
         ]);
-        assert_ok(&o);
-        let r = json(&o);
         let mixture = r["mixture"].as_array().expect("a mixture");
         let mut mu = vec![0.0; mu_e.len()];
         let (mut j, mut total) = (0.0, 0.0);
@@ -2641,14 +2579,18 @@ fn irl_mixture_numbers_describe_the_written_mixture() {
         let stat = &r["stationarised"];
         let (mu_s, j_s) = horizon_features_and_return(&mdp, &table(&r["policy_probs"]));
         if method == "mwal" {
-            close(r["margin"].as_f64().unwrap(), margin(&mu), "mwal margin");
+            close(
+                diag(&r, "margin").as_f64().unwrap(),
+                margin(&mu),
+                "mwal margin",
+            );
             close(
                 stat["margin"].as_f64().unwrap(),
                 margin(&mu_s),
                 "stationarised margin",
             );
         } else {
-            let d = r["distance"].as_f64().unwrap();
+            let d = diag(&r, "distance").as_f64().unwrap();
             close(d, distance(&mu), method);
             assert!(d <= 0.05, "{method} converged to ε: {d}");
             assert_eq!(r["termination"], "converged");
@@ -2676,32 +2618,16 @@ fn irl_mixture_numbers_describe_the_written_mixture() {
 #[test]
 fn irl_without_a_true_reward_writes_no_evd() {
     let dir = scratch("irl-no-reward");
-    let mdp_path = dir.join("mg.json");
-    let m = mdp_path.to_str().unwrap();
-    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
-    let sol = dir.join("sol.json");
-    assert_ok(&run(["solve", m, "--out", sol.to_str().unwrap()]));
-    let demos = dir.join("d.demos");
-    assert_ok(&run([
-        "sample",
-        m,
-        "--policy",
-        sol.to_str().unwrap(),
-        "--episodes",
-        "8",
-        "--length",
-        "10",
-        "--out",
-        demos.to_str().unwrap(),
-    ]));
-    let mut doc: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&mdp_path).unwrap()).unwrap();
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "4"])
+        .solved(&[])
+        .sampled_with(8, 10, &[]);
+    let (m, d) = (w.mdp.as_str(), w.demos.as_str());
+    let mut doc = read_json(m);
     let rows = doc["rewards"].as_array().unwrap().len();
     doc.as_object_mut().unwrap().remove("rewards");
     let bare = write(&dir, "bare.json", doc.to_string());
     doc["rewards"] = serde_json::json!(vec![0.0; rows]);
     let zero = write(&dir, "zero.json", doc.to_string());
-    let d = demos.to_str().unwrap();
     for model in [&bare, &zero] {
         for (method, extra) in [
             ("projection", vec![]),
@@ -2713,19 +2639,20 @@ fn irl_without_a_true_reward_writes_no_evd() {
             let mut args = vec!["-q", "irl", method, "--mdp", model.to_str().unwrap()];
             args.extend(["--demos", d]);
             args.extend(extra);
-            let o = run(&args);
-            assert_ok(&o);
-            let r = json(&o);
+            let r = run_json(&args);
             assert!(r["evd"].is_null(), "{method}: {}", r["evd"]);
             assert!(r["evd_normalised"].is_null());
             assert!(r["evd_note"].as_str().unwrap().contains("reward"));
             // The soft policy's EVD would be against the placeholder zeros: not written.
             assert!(r.get("evd_soft_policy").is_none(), "{method}");
+            assert!(
+                r["diagnostics"].get("evd_soft_policy").is_none(),
+                "{method}"
+            );
         }
     }
-    let o = run(["-q", "irl", "projection", "--mdp", m, "--demos", d]);
-    assert_ok(&o);
-    assert!(json(&o)["evd"].as_f64().is_some());
+    let r = run_json(&["-q", "irl", "projection", "--mdp", m, "--demos", d]);
+    assert!(r["evd"].as_f64().is_some());
 }
 
 /// Issue 11 item 8: a demonstration with a step of probability 0 under the model (the
@@ -2735,10 +2662,9 @@ fn irl_without_a_true_reward_writes_no_evd() {
 #[test]
 fn irl_rejects_impossible_demonstrations_unless_allowed() {
     let dir = scratch("irl-impossible");
-    let mdp_path = dir.join("mg.json");
-    let m = mdp_path.to_str().unwrap();
-    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
-    let mdp = io::read_mdp(&mdp_path).unwrap().mdp;
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "4"]);
+    let m = w.mdp.as_str();
+    let mdp = io::read_mdp(m).unwrap().mdp;
     let (ns, _) = mdp.successors(mdp.row(0, 0));
     assert!(!ns.contains(&15), "the step must be impossible: {ns:?}");
     let bad = write(
@@ -2756,8 +2682,8 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
         "maxent",
         "mce",
     ] {
-        assert_one_line_error(
-            &run(["irl", method, "--mdp", m, "--demos", b]),
+        run_err(
+            &["irl", method, "--mdp", m, "--demos", b],
             &[
                 "trajectory 1, step 0",
                 "state 0",
@@ -2766,7 +2692,7 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
             ],
         );
     }
-    let o = run([
+    run_ok(&[
         "-q",
         "irl",
         "projection",
@@ -2776,8 +2702,7 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
         b,
         "--allow-impossible",
     ]);
-    assert_ok(&o);
-    let o = run([
+    run_ok(&[
         "-q",
         "irl",
         "mce",
@@ -2791,7 +2716,6 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
         "2",
         "--allow-impossible",
     ]);
-    assert_ok(&o);
 }
 
 /// Issue 11 items 7 and 8: the iteration limit is `--max-iterations` (the old `--iterations`
@@ -2802,14 +2726,11 @@ fn irl_rejects_impossible_demonstrations_unless_allowed() {
 #[test]
 fn irl_iteration_limits_warn_refuse_and_record() {
     let dir = scratch("irl-limits");
-    let mdp_path = dir.join("mg.json");
-    let m = mdp_path.to_str().unwrap();
-    assert_ok(&run(["env", "macro-gridworld", "--size", "8", "--out", m]));
-    let sol = dir.join("sol.json");
-    let s = sol.to_str().unwrap();
-    assert_ok(&run(["solve", m, "--problem", "discounted", "--out", s]));
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "8"])
+        .solved(&["--problem", "discounted"]);
+    let (m, s) = (w.mdp.as_str(), w.sol.as_str());
     for flag in ["--max-iterations", "--iterations"] {
-        let o = run([
+        let o = run_ok(&[
             "irl",
             "projection",
             "--mdp",
@@ -2821,7 +2742,6 @@ fn irl_iteration_limits_warn_refuse_and_record() {
             "--epsilon",
             "1e-6",
         ]);
-        assert_ok(&o);
         let e = stderr(&o);
         assert!(
             e.contains("warning: projection stopped at --max-iterations 2"),
@@ -2829,7 +2749,7 @@ fn irl_iteration_limits_warn_refuse_and_record() {
         );
         let r = json(&o);
         assert_eq!(r["termination"], "max-iterations");
-        assert_eq!(r["rounds"], 2);
+        assert_eq!(diag(&r, "rounds"), 2);
         assert_eq!(r["warnings"].as_array().unwrap().len(), 1);
     }
     let out = dir.join("strict.json");
@@ -2890,12 +2810,9 @@ fn irl_iteration_limits_warn_refuse_and_record() {
 #[test]
 fn sample_streams_with_bounded_memory_and_refuses_huge_episodes() {
     let dir = scratch("sample-stream");
-    let mdp_path = dir.join("mg.json");
-    let m = mdp_path.to_str().unwrap();
-    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
-    let sol = dir.join("sol.json");
-    let s = sol.to_str().unwrap();
-    assert_ok(&run(["solve", m, "--problem", "discounted", "--out", s]));
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "4"])
+        .solved(&["--problem", "discounted"]);
+    let (m, s) = (w.mdp.as_str(), w.sol.as_str());
     let script = format!(
         "ulimit -v 49152 && exec '{BIN}' sample '{m}' --policy '{s}' --episodes 12000 --length 1000 --out - | wc -l"
     );
@@ -2907,8 +2824,8 @@ fn sample_streams_with_bounded_memory_and_refuses_huge_episodes() {
         stderr(&o)
     );
     assert!(o.stderr.is_empty(), "{}", stderr(&o));
-    assert_one_line_error(
-        &run([
+    run_err(
+        &[
             "sample",
             m,
             "--policy",
@@ -2919,7 +2836,7 @@ fn sample_streams_with_bounded_memory_and_refuses_huge_episodes() {
             "1000000000000",
             "--out",
             "-",
-        ]),
+        ],
         &["--length 1000000000000", "budget"],
     );
     let lines = |n: &str| -> Vec<String> {
@@ -3314,48 +3231,19 @@ fn iteration_limits_and_gauss_seidel_on_a_slow_chain() {
 #[test]
 fn mce_discounted_reproduction_of_issue_11_item_1_runs() {
     let dir = scratch("mce-issue11-item1");
-    let (w, we, d) = (dir.join("w.json"), dir.join("we.json"), dir.join("d.demos"));
-    let p = |x: &Path| x.to_str().unwrap().to_string();
-    assert_ok(&run([
-        "env",
-        "slippery-gridworld",
-        "--size",
-        "2",
-        "--discount",
-        "0.9",
-        "--out",
-        &p(&w),
-    ]));
-    assert_ok(&run(["solve", &p(&w), "--out", &p(&we)]));
-    assert_ok(&run([
-        "sample",
-        &p(&w),
-        "--policy",
-        &p(&we),
-        "--episodes",
-        "20",
-        "--length",
-        "20",
-        "--seed",
-        "1",
-        "--out",
-        &p(&d),
-    ]));
-    let o = run([
-        "irl",
-        "mce",
-        "--mdp",
-        &p(&w),
-        "--demos",
-        &p(&d),
-        "--l2",
-        "0.01",
+    let w = World::env_as(
+        &dir,
+        "w",
+        &["slippery-gridworld", "--size", "2", "--discount", "0.9"],
+    )
+    .solved(&[])
+    .sampled(20, 20, 1);
+    let r = run_json(&[
+        "irl", "mce", "--mdp", &w.mdp, "--demos", &w.demos, "--l2", "0.01",
     ]);
-    assert_ok(&o);
-    let r = json(&o);
     assert_eq!(r["termination"], "gradient-tolerance");
-    assert!(r["gradient_norm"].as_f64().unwrap() <= 1e-6);
-    assert_eq!(r["l2"].as_f64(), Some(0.01));
+    assert!(diag(&r, "gradient_norm").as_f64().unwrap() <= 1e-6);
+    assert_eq!(diag(&r, "l2").as_f64(), Some(0.01));
     assert!(floats(&r["state_rewards"]).iter().all(|x| x.is_finite()));
     assert_eq!(r["warnings"].as_array().map(Vec::len), Some(0));
     // EVD normalised by J* − J^unif: both ≥ 0 and zero together (the value itself is checked
@@ -3369,8 +3257,8 @@ fn mce_discounted_reproduction_of_issue_11_item_1_runs() {
     // Length-20 episodes at γ = 0.9 carry the counts' mass Σ_{t≤20} 0.9^t (21 recorded states
     // per episode, state rewards), so the feasibility gap is at least the missing tail
     // 10 − mass of an infinite occupancy.
-    let mass = r["counts_mass"].as_f64().unwrap();
-    let gap = r["feasibility_gap"].as_f64().unwrap();
+    let mass = diag(&r, "counts_mass").as_f64().unwrap();
+    let gap = diag(&r, "feasibility_gap").as_f64().unwrap();
     assert!(gap >= 10.0 - mass - 1e-6, "gap {gap}, mass {mass}");
 }
 
@@ -3382,68 +3270,35 @@ fn mce_discounted_reproduction_of_issue_11_item_1_runs() {
 #[test]
 fn mce_default_lambda_is_cross_validated_and_limits_warn() {
     let dir = scratch("mce-issue11-item6");
-    let (w, we, d) = (dir.join("w.json"), dir.join("we.json"), dir.join("d.demos"));
-    let p = |x: &Path| x.to_str().unwrap().to_string();
-    assert_ok(&run([
-        "env",
-        "slippery-gridworld",
-        "--size",
-        "3",
-        "--horizon",
-        "8",
-        "--out",
-        &p(&w),
-    ]));
-    assert_ok(&run(["solve", &p(&w), "--out", &p(&we)]));
-    assert_ok(&run([
-        "sample",
-        &p(&w),
-        "--policy",
-        &p(&we),
-        "--episodes",
-        "10",
-        "--length",
-        "8",
-        "--seed",
-        "2",
-        "--out",
-        &p(&d),
-    ]));
-    let o = run(["irl", "mce", "--mdp", &p(&w), "--demos", &p(&d)]);
-    assert_ok(&o);
-    let r = json(&o);
-    let sel = &r["l2_selection"];
+    let w = World::env_as(
+        &dir,
+        "w",
+        &["slippery-gridworld", "--size", "3", "--horizon", "8"],
+    )
+    .solved(&[])
+    .sampled(10, 8, 2);
+    let (m, d) = (w.mdp.as_str(), w.demos.as_str());
+    let r = run_json(&["irl", "mce", "--mdp", m, "--demos", d]);
+    let sel = diag(&r, "l2_selection");
     assert_eq!(sel["default"], true);
     assert_eq!(sel["folds"], 5);
-    assert_eq!(r["l2"], sel["chosen"]);
-    for key in [
-        "termination",
-        "warnings",
-        "evd_normalised",
-        "feasibility_gap",
-    ] {
+    assert_eq!(diag(&r, "l2"), &sel["chosen"]);
+    for key in ["termination", "warnings", "evd_normalised"] {
         assert!(r.get(key).is_some(), "{key} missing");
     }
-    let explicit = json(&run([
-        "irl",
-        "mce",
-        "--mdp",
-        &p(&w),
-        "--demos",
-        &p(&d),
-        "--l2",
-        "0",
-    ]));
+    assert!(r["diagnostics"].get("feasibility_gap").is_some());
+    let explicit = run_json(&["irl", "mce", "--mdp", m, "--demos", d, "--l2", "0"]);
+    assert!(explicit["diagnostics"].get("l2_selection").is_none());
     assert!(explicit.get("l2_selection").is_none());
-    assert_eq!(explicit["l2"].as_f64(), Some(0.0));
+    assert_eq!(diag(&explicit, "l2").as_f64(), Some(0.0));
     // The iteration limit.
     let limited = run([
         "irl",
         "mce",
         "--mdp",
-        &p(&w),
+        m,
         "--demos",
-        &p(&d),
+        d,
         "--l2",
         "0.01",
         "--iterations",
@@ -3461,24 +3316,26 @@ fn mce_default_lambda_is_cross_validated_and_limits_warn() {
         .as_str()
         .unwrap()
         .contains("iteration limit"));
-    let out = dir.join("strict.json");
-    let strict = run([
-        "--strict",
-        "irl",
-        "mce",
-        "--mdp",
-        &p(&w),
-        "--demos",
-        &p(&d),
-        "--l2",
-        "0.01",
-        "--iterations",
-        "1",
-        "--out",
-        &p(&out),
-    ]);
-    assert_one_line_error(&strict, &["iteration limit"]);
-    assert!(!out.exists());
+    let out = w.file("strict.json");
+    run_err(
+        &[
+            "--strict",
+            "irl",
+            "mce",
+            "--mdp",
+            m,
+            "--demos",
+            d,
+            "--l2",
+            "0.01",
+            "--iterations",
+            "1",
+            "--out",
+            &out,
+        ],
+        &["iteration limit"],
+    );
+    assert!(!Path::new(&out).exists());
 }
 
 /// Issue 11 item 7: `--horizon 10⁹` in `irl maxent|mce` is refused before allocating, with
@@ -3487,44 +3344,23 @@ fn mce_default_lambda_is_cross_validated_and_limits_warn() {
 #[test]
 fn entropy_irl_refuses_horizons_over_the_memory_budget() {
     let dir = scratch("mce-issue11-item7");
-    let (w, we, d) = (dir.join("w.json"), dir.join("we.json"), dir.join("d.demos"));
-    let p = |x: &Path| x.to_str().unwrap().to_string();
-    assert_ok(&run([
-        "env",
-        "slippery-gridworld",
-        "--size",
-        "2",
-        "--out",
-        &p(&w),
-    ]));
-    assert_ok(&run(["solve", &p(&w), "--out", &p(&we)]));
-    assert_ok(&run([
-        "sample",
-        &p(&w),
-        "--policy",
-        &p(&we),
-        "--episodes",
-        "2",
-        "--length",
-        "4",
-        "--out",
-        &p(&d),
-    ]));
+    let w = World::env_as(&dir, "w", &["slippery-gridworld", "--size", "2"])
+        .solved(&[])
+        .sampled_with(2, 4, &[]);
     for method in ["mce", "maxent"] {
-        let o = run([
-            "irl",
-            method,
-            "--mdp",
-            &p(&w),
-            "--demos",
-            &p(&d),
-            "--l2",
-            "0.1",
-            "--horizon",
-            "1000000000",
-        ]);
-        assert_one_line_error(
-            &o,
+        run_err(
+            &[
+                "irl",
+                method,
+                "--mdp",
+                &w.mdp,
+                "--demos",
+                &w.demos,
+                "--l2",
+                "0.1",
+                "--horizon",
+                "1000000000",
+            ],
             &[
                 "horizon 1000000000",
                 "memory budget",
@@ -4146,31 +3982,11 @@ fn full_disk_error_is_one_clean_line() {
 #[test]
 fn birl_shows_progress_when_asked() {
     let dir = scratch("birl-progress");
-    let mdp_path = dir.join("mg.json");
-    let m = mdp_path.to_str().unwrap();
-    assert_ok(&run(["env", "macro-gridworld", "--size", "4", "--out", m]));
-    let sol = dir.join("sol.json");
-    assert_ok(&run([
-        "solve",
-        m,
-        "--problem",
-        "discounted",
-        "--out",
-        sol.to_str().unwrap(),
-    ]));
-    let demos = dir.join("d.demos");
-    assert_ok(&run([
-        "sample",
-        m,
-        "--policy",
-        sol.to_str().unwrap(),
-        "--episodes",
-        "4",
-        "--length",
-        "8",
-        "--out",
-        demos.to_str().unwrap(),
-    ]));
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "4"])
+        .solved(&["--problem", "discounted"])
+        .sampled_with(4, 8, &[]);
+    let m = w.mdp.as_str();
+    let demos = PathBuf::from(&w.demos);
     let base = [
         "irl",
         "birl",
@@ -4201,5 +4017,281 @@ fn birl_shows_progress_when_asked() {
             &run(base.iter().chain([flag, "5"].iter())),
             &["does not apply to birl", "--samples"],
         );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 18 (one result format): solve under a learned reward, evaluate any policy file, help.
+
+/// [`TWO_STATE`] with the state features φ(0) = (1, 0), φ(1) = (0, 1) and initial mass on state 0.
+const TWO_STATE_FEATURES: &str = r#"{
+  "format": "apprentice.mdp/1", "states": 2, "actions": 2, "discount": 0.9,
+  "transitions": [[[0, 1]], [[1, 1]], [[1, 1]], [[1, 1]]],
+  "state_rewards": [0, 1], "initial": [1, 0], "features": [[1, 0], [0, 1]]
+}"#;
+
+/// `solve MODEL --reward R` solves the model under the learned reward, in each form, with the
+/// optimal values worked out by hand on [`TWO_STATE_FEATURES`] (state 0: stay = action 0, move to
+/// the absorbing state 1 = action 1; γ = 0.9; the model's own reward gives V* = (9, 10)):
+/// - state rewards (1, 0): staying pays 1 forever, V*(0) = 1/(1 − 0.9) = 10 > 1 + 0.9·0, so
+///   π*(0) = 0 and V* = (10, 0);
+/// - state-action rewards (0, 5 | 0, 0): moving pays 5 once, staying only defers it
+///   (0.9·V(0) < 5), so π*(0) = 1 and V* = (5, 0);
+/// - linear weights (2, −1) = state rewards (2, −1): V*(1) = −10, staying gives 2/0.1 = 20, so
+///   V* = (20, −10), π*(0) = 0.
+///
+/// The model needs no rewards of its own then; the solution records `reward_source`; a length
+/// that does not fit the model and a linear reward on a model without features are one-line
+/// errors naming the field.
+#[test]
+fn solve_under_a_learned_reward_in_every_form() {
+    let dir = scratch("solve-reward");
+    let w = World::json(&dir, "two.json", TWO_STATE_FEATURES);
+    let mut bare = read_json(&w.mdp);
+    bare.as_object_mut().unwrap().remove("state_rewards");
+    let bare = write(&dir, "bare.json", bare.to_string());
+    let reward = |name: &str, body: &str| -> String {
+        let text = format!(r#"{{"format": "apprentice.reward/1", "method": "by-hand", {body}}}"#);
+        write(&dir, name, text).to_str().unwrap().to_owned()
+    };
+    let cases = [
+        (
+            reward("state.json", r#""state_rewards": [1, 0]"#),
+            "state",
+            [10.0, 0.0],
+            0,
+        ),
+        (
+            reward(
+                "rows.json",
+                r#""reward_form": "state-action", "rewards": [0, 5, 0, 0]"#,
+            ),
+            "state-action",
+            [5.0, 0.0],
+            1,
+        ),
+        (
+            reward(
+                "linear.json",
+                r#""reward_form": "linear", "weights": [2, -1], "state_rewards": [2, -1]"#,
+            ),
+            "linear",
+            [20.0, -10.0],
+            0,
+        ),
+    ];
+    for (file, form, values, action) in &cases {
+        for model in [w.mdp.as_str(), bare.to_str().unwrap()] {
+            let s = run_json(&["solve", model, "--reward", file, "--method", "pi"]);
+            let v = floats(&s["values"]);
+            for (a, b) in v.iter().zip(values) {
+                assert!((a - b).abs() < 1e-9, "{form}: {v:?} vs {values:?}");
+            }
+            assert_eq!(s["policy"][0], *action, "{form}");
+            let source = s["reward_source"].as_str().unwrap();
+            assert!(
+                source.contains(file.as_str()) && source.contains(form),
+                "{source}"
+            );
+        }
+    }
+    // Without --reward the model's own reward is solved and nothing is recorded.
+    let own = run_json(&["solve", &w.mdp, "--method", "pi"]);
+    assert!((floats(&own["values"])[0] - 9.0).abs() < 1e-9);
+    assert!(own.get("reward_source").is_none());
+    let long = reward("long.json", r#""state_rewards": [1, 0, 3]"#);
+    run_err(
+        &["solve", &w.mdp, "--reward", &long],
+        &[
+            "long.json",
+            "`state_rewards` has 3 entries but the model has 2 states",
+        ],
+    );
+    let rows = reward("short-rows.json", r#""rewards": [1, 0, 3]"#);
+    run_err(
+        &["solve", &w.mdp, "--reward", &rows],
+        &["`rewards` has 3 entries but the model has 4 state-action rows"],
+    );
+    let plain = World::json(&dir, "plain.json", TWO_STATE);
+    run_err(
+        &["solve", &plain.mdp, "--reward", &cases[2].0],
+        &["`weights`", "the model has none"],
+    );
+    let not_reward = w.file("not-reward.json");
+    std::fs::write(
+        &not_reward,
+        r#"{"format": "apprentice.solution/1", "policy": [0, 0]}"#,
+    )
+    .unwrap();
+    run_err(&["solve", &w.mdp, "--reward", &not_reward], &["`format`"]);
+}
+
+/// `evaluate` reads the policy of every kind of file, against values worked out by hand on
+/// [`TWO_STATE_FEATURES`] (V(1) = 10 for every policy; initial mass on state 0, so J = V(0)):
+/// - a reward file's `policy_probs` π(·|0) = (½, ½): V(0) = ½·0.9·V(0) + ½·0.9·10, so
+///   V(0) = 4.5/0.55;
+/// - its `mixture` 0.25·(stay) + 0.75·(move), a per-episode mixture: V = Σλᵢ V^{πᵢ} =
+///   0.25·(0, 10) + 0.75·(9, 10) = (6.75, 10), and the same as the weighted sum of the
+///   components evaluated separately from their own solution files;
+/// - with `--stationarised`, its `policy_probs` π(·|0) = (0.25, 0.75):
+///   V(0) = 0.225·V(0) + 6.75, so V(0) = 6.75/0.775.
+#[test]
+fn evaluate_reads_reward_files_and_their_mixtures() {
+    let dir = scratch("evaluate-any");
+    let w = World::json(&dir, "two.json", TWO_STATE_FEATURES);
+    let file = |name: &str, text: &str| write(&dir, name, text).to_str().unwrap().to_owned();
+    let close = |a: f64, b: f64| assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    let stochastic = file(
+        "stochastic.json",
+        r#"{"format": "apprentice.reward/1", "method": "by-hand", "state_rewards": [0, 1],
+            "policy_probs": [[0.5, 0.5], [1, 0]]}"#,
+    );
+    let e = run_json(&["evaluate", &w.mdp, "--policy", &stochastic]);
+    close(floats(&e["values"])[0], 4.5 / 0.55);
+    close(e["objective"].as_f64().unwrap(), 4.5 / 0.55);
+    assert_eq!(e["policy_kind"], "stochastic");
+    let mixture = file(
+        "mixture.json",
+        r#"{"format": "apprentice.reward/1", "method": "by-hand", "state_rewards": [0, 1],
+            "policy_probs": [[0.25, 0.75], [1, 0]],
+            "mixture": [{"weight": 0.25, "policy_probs": [[1, 0], [1, 0]]},
+                        {"weight": 0.75, "policy_probs": [[0, 1], [1, 0]]}]}"#,
+    );
+    let e = run_json(&["evaluate", &w.mdp, "--policy", &mixture]);
+    assert_eq!(e["policy_kind"], "mixture");
+    let v = floats(&e["values"]);
+    close(v[0], 6.75);
+    close(v[1], 10.0);
+    let mut weighted = 0.0;
+    for (weight, policy) in [(0.25, "[0, 0]"), (0.75, "[1, 0]")] {
+        let name = format!("component-{weight}.json");
+        let text = format!(r#"{{"format": "apprentice.solution/1", "policy": {policy}}}"#);
+        let c = run_json(&["evaluate", &w.mdp, "--policy", &file(&name, &text)]);
+        weighted += weight * c["objective"].as_f64().unwrap();
+    }
+    close(e["objective"].as_f64().unwrap(), weighted);
+    let s = run_json(&["evaluate", &w.mdp, "--policy", &mixture, "--stationarised"]);
+    close(s["objective"].as_f64().unwrap(), 6.75 / 0.775);
+    run_err(
+        &[
+            "evaluate",
+            &w.mdp,
+            "--policy",
+            &stochastic,
+            "--stationarised",
+        ],
+        &["--stationarised", "mixture"],
+    );
+    let unknown = file("unknown.json", r#"{"format": "apprentice.demos/1"}"#);
+    run_err(&["evaluate", &w.mdp, "--policy", &unknown], &["`format`"]);
+}
+
+/// An `irl projection` reward file and an `imitate bc` output are evaluated as they are. The
+/// mixture's value `J(mix) = Σλᵢ J(πᵢ)` from `evaluate` is what the file's own `evd` says:
+/// `evd = J* − J(mix)` with `J* = ρᵀV*_0` from `solve` (backward induction over the world's
+/// horizon 20), to 1e-9. On IL2 UniformCliff (T = 5) exact BC's policy costs 0 (it copies the
+/// expert, which always takes the free action 0 in state 0), so `evaluate`'s return is
+/// `−cost = 0`, the `imitation.cost` the file records.
+#[test]
+fn evaluate_reads_irl_and_imitation_outputs() {
+    let dir = scratch("evaluate-outputs");
+    let w = World::env_as(&dir, "mg", &["macro-gridworld", "--size", "4"])
+        .solved(&["--problem", "discounted"]);
+    let reward = w.file("projection.json");
+    run_ok(&[
+        "-q",
+        "irl",
+        "projection",
+        "--mdp",
+        &w.mdp,
+        "--policy",
+        &w.sol,
+        "--out",
+        &reward,
+    ]);
+    let r = read_json(&reward);
+    assert!(r["mixture"].is_array());
+    let e = run_json(&["evaluate", &w.mdp, "--policy", &reward]);
+    assert_eq!(e["policy_kind"], "mixture");
+    assert_eq!(e["problem"], "finite-horizon");
+    let mdp = io::read_mdp(&w.mdp).unwrap().mdp;
+    let optimal = run_json(&["solve", &w.mdp]);
+    let j_star: f64 = mdp
+        .initial()
+        .iter()
+        .zip(floats(&optimal["values"]))
+        .map(|(p, v)| p * v)
+        .sum();
+    let evd = r["evd"].as_f64().unwrap();
+    let j = e["objective"].as_f64().unwrap();
+    assert!(
+        (evd - (j_star - j)).abs() <= 1e-9 * j_star.abs().max(1.0),
+        "evd {evd} vs J* − J = {}",
+        j_star - j
+    );
+
+    let cliff = World::env_as(&dir, "il2", &["uniform-cliff", "--horizon", "5"]);
+    let bc = cliff.file("bc.json");
+    run_ok(&["imitate", "bc", "--mdp", &cliff.mdp, "--out", &bc]);
+    let cost = read_json(&bc)["imitation"]["cost"].as_f64().unwrap();
+    assert_eq!(cost, 0.0);
+    let e = run_json(&["evaluate", &cliff.mdp, "--policy", &bc]);
+    assert!(
+        (e["objective"].as_f64().unwrap() + cost).abs() < 1e-12,
+        "{e}"
+    );
+}
+
+/// The top-level `--help` names every planner, IRL method and imitation method; no help text
+/// of `solve`, `evaluate`, `env`, `compare`, `sample` or `report` names a source file.
+#[test]
+fn help_names_every_method_and_no_source_file() {
+    let top = String::from_utf8(run_ok(&["--help"]).stdout).unwrap();
+    for method in [
+        "vi",
+        "gs",
+        "pi",
+        "mpi",
+        "lp",
+        "soft",
+        "backward",
+        "ng-russell",
+        "projection",
+        "max-margin",
+        "mwal",
+        "maxent",
+        "mce",
+        "mlirl",
+        "birl",
+        "bc",
+        "forward",
+        "smile",
+        "searn",
+        "dagger",
+        "aggrevate",
+    ] {
+        assert!(
+            top.split(|c: char| !(c.is_alphanumeric() || c == '-'))
+                .any(|w| w == method),
+            "--help does not name {method}:\n{top}"
+        );
+    }
+    let mut texts = vec![top];
+    for sub in ["solve", "evaluate", "env", "compare", "sample", "report"] {
+        texts.push(String::from_utf8(run_ok(&[sub, "--help"]).stdout).unwrap());
+    }
+    let worlds = String::from_utf8(run_ok(&["env", "--help"]).stdout).unwrap();
+    for line in worlds
+        .lines()
+        .filter(|l| l.starts_with("  ") && !l.trim_start().starts_with('-'))
+    {
+        if let Some(world) = line.split_whitespace().next() {
+            if world != "help" {
+                texts.push(String::from_utf8(run_ok(&["env", world, "--help"]).stdout).unwrap());
+            }
+        }
+    }
+    for t in &texts {
+        assert!(!t.contains("src/") && !t.contains(".rs"), "{t}");
     }
 }

@@ -363,13 +363,17 @@ impl RewardFile {
     }
 
     /// Moves diagnostics named like a summary field (`termination`, `evd`, `warnings`, ...) to
-    /// that field (an error if it is also set): the document [`RewardFile::to_value`] writes.
+    /// that field (an error if it is also set): the document [`RewardFile::to_value`] writes;
+    /// `reward_form` is filled in from the fields present when it was not given.
     pub fn normalised(&self) -> Result<RewardFile> {
         let mut f = self.clone();
         for key in SUMMARY {
             if let Some(v) = f.diagnostics.remove(key) {
                 f.set_summary(key, v)?;
             }
+        }
+        if f.reward_form.is_none() {
+            f.reward_form = f.form().ok();
         }
         Ok(f)
     }
@@ -739,7 +743,10 @@ mod tests {
         };
         let mut out = Vec::new();
         write_reward(&mut out, &f).unwrap();
-        assert_eq!(RewardFile::from_slice(&out).unwrap(), f);
+        assert_eq!(
+            RewardFile::from_slice(&out).unwrap(),
+            f.normalised().unwrap()
+        );
         let text = String::from_utf8(out).unwrap();
         for (from, to) in [
             ("0.75", "0.5"),
@@ -759,6 +766,7 @@ mod tests {
             .transition(0, 0, 0, 1.0)
             .transition(0, 1, 1, 1.0)
             .transition(1, 0, 1, 1.0)
+            .rewards(crate::mdp::Rewards::PerRow(vec![0.0; 3]))
             .discount(0.5)
             .build()
             .unwrap()
