@@ -524,17 +524,9 @@ fn garnet_is_reproducible_by_seed() {
 #[test]
 fn solution_round_trip() {
     let dir = scratch("solution-rt");
-    let model = write(&dir, "ex.json", EXAMPLE);
-    let sol = dir.join("sol.json");
-    assert_ok(&run([
-        OsStr::new("solve"),
-        model.as_os_str(),
-        OsStr::new("--method"),
-        OsStr::new("vi"),
-        OsStr::new("--out"),
-        sol.as_os_str(),
-    ]));
-    let s = io::read_solution(&sol).unwrap();
+    let w = World::json(&dir, "ex.json", EXAMPLE).solved(&["--method", "vi"]);
+    let sol = &w.sol;
+    let s = io::read_solution(sol).unwrap();
     assert_eq!(s.method.as_deref(), Some("vi"));
     let (v, lo, up) = (
         s.values.clone().unwrap(),
@@ -550,7 +542,7 @@ fn solution_round_trip() {
     let again = dir.join("again.json");
     io::write_output(&again, |w| io::write_solution(w, &s)).unwrap();
     assert_eq!(io::read_solution(&again).unwrap(), s);
-    let raw: serde_json::Value = serde_json::from_slice(&std::fs::read(&sol).unwrap()).unwrap();
+    let raw = read_json(sol);
     assert_eq!(raw["format"], "apprentice.solution/1");
     assert_eq!(raw["certificate"], "bound");
     assert_eq!(raw["termination"], "converged");
@@ -564,16 +556,9 @@ fn solution_round_trip() {
 #[test]
 fn methods_find_the_closed_form_values() {
     let dir = scratch("closed-form");
-    let model = write(&dir, "two.json", TWO_STATE);
+    let w = World::json(&dir, "two.json", TWO_STATE);
     for method in ["vi", "gs", "pi", "mpi", "lp"] {
-        let o = run([
-            OsStr::new("solve"),
-            model.as_os_str(),
-            OsStr::new("--method"),
-            OsStr::new(method),
-        ]);
-        assert_ok(&o);
-        let s = json(&o);
+        let s = run_json(&["solve", &w.mdp, "--method", method]);
         let v = floats(&s["values"]);
         let b = s["bound"].as_f64().unwrap();
         assert!(
@@ -592,44 +577,30 @@ fn methods_find_the_closed_form_values() {
 #[test]
 fn solve_agrees_with_evaluate_within_bounds() {
     let dir = scratch("solve-eval");
-    let model = dir.join("g.json");
-    assert_ok(&run([
-        "env",
-        "garnet",
-        "--states",
-        "60",
-        "--actions",
-        "3",
-        "--branching",
-        "4",
-        "--discount",
-        "0.9",
-        "--seed",
-        "11",
-        "--out",
-    ]
-    .iter()
-    .map(OsStr::new)
-    .chain([model.as_os_str()])));
+    let model = World::env_as(
+        &dir,
+        "g",
+        &[
+            "garnet",
+            "--states",
+            "60",
+            "--actions",
+            "3",
+            "--branching",
+            "4",
+            "--discount",
+            "0.9",
+            "--seed",
+            "11",
+        ],
+    )
+    .mdp;
     for method in ["vi", "gs", "pi", "mpi"] {
         let sol = dir.join(format!("{method}.json"));
-        assert_ok(&run([
-            OsStr::new("solve"),
-            model.as_os_str(),
-            OsStr::new("--method"),
-            OsStr::new(method),
-            OsStr::new("--out"),
-            sol.as_os_str(),
-        ]));
-        let s = io::read_solution(&sol).unwrap();
-        let o = run([
-            OsStr::new("evaluate"),
-            model.as_os_str(),
-            OsStr::new("--policy"),
-            sol.as_os_str(),
-        ]);
-        assert_ok(&o);
-        let e = json(&o);
+        let sol = sol.to_str().unwrap();
+        run_ok(&["solve", &model, "--method", method, "--out", sol]);
+        let s = io::read_solution(sol).unwrap();
+        let e = run_json(&["evaluate", &model, "--policy", sol]);
         assert_eq!(e["format"], "apprentice.evaluation/1");
         assert_eq!(e["policy_kind"], "deterministic");
         let ve = floats(&e["values"]);
@@ -706,13 +677,15 @@ fn evaluate_rejects_mismatched_policies() {
     ];
     for (text, needles) in cases {
         let p = write(&dir, "p.json", text);
-        let o = run([
-            OsStr::new("evaluate"),
-            model.as_os_str(),
-            OsStr::new("--policy"),
-            p.as_os_str(),
-        ]);
-        assert_one_line_error(&o, needles);
+        run_err(
+            &[
+                "evaluate",
+                model.to_str().unwrap(),
+                "--policy",
+                p.to_str().unwrap(),
+            ],
+            needles,
+        );
     }
 }
 
@@ -727,13 +700,10 @@ fn discounted_solvers_reject_finite_horizon_models() {
         TWO_STATE.replace("\"discount\": 0.9", "\"discount\": 1.0, \"horizon\": 5"),
     );
     for method in ["vi", "pi"] {
-        let o = run([
-            OsStr::new("solve"),
-            m.as_os_str(),
-            OsStr::new("--method"),
-            OsStr::new(method),
-        ]);
-        assert_one_line_error(&o, &["h.json", "discount below 1"]);
+        run_err(
+            &["solve", m.to_str().unwrap(), "--method", method],
+            &["h.json", "discount below 1"],
+        );
     }
 }
 
@@ -1218,32 +1188,16 @@ fn npz_format_tag_and_deflate_corruption() {
 #[test]
 fn tolerance_must_be_positive_finite() {
     let dir = scratch("tolerance");
-    let m = write(&dir, "ex.json", EXAMPLE);
+    let w = World::json(&dir, "ex.json", EXAMPLE);
     for t in ["0", "-1", "NaN", "inf", "1e-400"] {
-        let o = run([
-            OsStr::new("solve"),
-            m.as_os_str(),
-            OsStr::new("--method"),
-            OsStr::new("vi"),
-            OsStr::new("--tolerance"),
-            OsStr::new(t),
-        ]);
-        assert_one_line_error(&o, &["--tolerance must be a positive finite number"]);
+        run_err(
+            &["solve", &w.mdp, "--method", "vi", "--tolerance", t],
+            &["--tolerance must be a positive finite number"],
+        );
     }
-    let o = run([
-        OsStr::new("solve"),
-        m.as_os_str(),
-        OsStr::new("--tolerance"),
-        OsStr::new("abc"),
-    ]);
+    let o = run(["solve", &w.mdp, "--tolerance", "abc"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = run([
-        OsStr::new("solve"),
-        m.as_os_str(),
-        OsStr::new("--tolerance"),
-        OsStr::new("1e-6"),
-    ]);
-    assert_ok(&o);
+    run_ok(&["solve", &w.mdp, "--tolerance", "1e-6"]);
 }
 
 /// `--method soft` at α = 0.01 on [`TWO_STATE`]: the soft optimum satisfies
@@ -1254,17 +1208,8 @@ fn tolerance_must_be_positive_finite() {
 #[test]
 fn soft_solution_brackets_the_hard_optimum() {
     let dir = scratch("soft");
-    let m = write(&dir, "two.json", TWO_STATE);
-    let o = run([
-        OsStr::new("solve"),
-        m.as_os_str(),
-        OsStr::new("--method"),
-        OsStr::new("soft"),
-        OsStr::new("--temperature"),
-        OsStr::new("0.01"),
-    ]);
-    assert_ok(&o);
-    let s = json(&o);
+    let w = World::json(&dir, "two.json", TWO_STATE);
+    let s = run_json(&["solve", &w.mdp, "--method", "soft", "--temperature", "0.01"]);
     let v = floats(&s["values"]);
     let b = s["bound"].as_f64().unwrap();
     let slack = 0.01 * 2f64.ln() / (1.0 - 0.9);
@@ -1285,17 +1230,9 @@ fn soft_solution_brackets_the_hard_optimum() {
 #[test]
 fn certify_gives_the_exact_values() {
     let dir = scratch("certify");
-    let m = write(&dir, "two.json", TWO_STATE);
+    let w = World::json(&dir, "two.json", TWO_STATE);
     for method in ["vi", "pi"] {
-        let o = run([
-            OsStr::new("solve"),
-            m.as_os_str(),
-            OsStr::new("--method"),
-            OsStr::new(method),
-            OsStr::new("--certify"),
-        ]);
-        assert_ok(&o);
-        let s = json(&o);
+        let s = run_json(&["solve", &w.mdp, "--method", method, "--certify"]);
         assert_eq!(s["certificate"], "exact");
         assert_eq!(floats(&s["values"]), vec![9.0, 10.0]);
     }
@@ -1307,7 +1244,7 @@ fn certify_gives_the_exact_values() {
 #[test]
 fn inapplicable_options_fail_cleanly() {
     let dir = scratch("inapplicable");
-    let m = write(&dir, "ex.json", EXAMPLE);
+    let w = World::json(&dir, "ex.json", EXAMPLE);
     for (args, needle) in [
         (vec!["--method", "soft", "--certify"], "does not apply"),
         (
@@ -1319,31 +1256,28 @@ fn inapplicable_options_fail_cleanly() {
             "--temperature",
         ),
     ] {
-        let mut all = vec![OsStr::new("solve"), m.as_os_str()];
-        all.extend(args.iter().map(OsStr::new));
-        assert_one_line_error(&run(all), &[needle]);
+        let mut all = vec!["solve", &w.mdp];
+        all.extend(args);
+        run_err(&all, &[needle]);
     }
-    let g = dir.join("g.json");
-    assert_ok(&run([
-        OsStr::new("env"),
-        OsStr::new("garnet"),
-        OsStr::new("--states"),
-        OsStr::new("5"),
-        OsStr::new("--actions"),
-        OsStr::new("2"),
-        OsStr::new("--branching"),
-        OsStr::new("3"),
-        OsStr::new("--discount"),
-        OsStr::new("0.9"),
-        OsStr::new("--seed"),
-        OsStr::new("1"),
-        OsStr::new("--out"),
-        g.as_os_str(),
-    ]));
-    assert_one_line_error(
-        &run([OsStr::new("solve"), g.as_os_str(), OsStr::new("--certify")]),
-        &["not exactly 1"],
+    let g = World::env_as(
+        &dir,
+        "g",
+        &[
+            "garnet",
+            "--states",
+            "5",
+            "--actions",
+            "2",
+            "--branching",
+            "3",
+            "--discount",
+            "0.9",
+            "--seed",
+            "1",
+        ],
     );
+    run_err(&["solve", &g.mdp, "--certify"], &["not exactly 1"]);
 }
 
 /// Wrong usage exits with status 2 (clap's report); `--help` exits 0.

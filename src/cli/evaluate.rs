@@ -107,6 +107,11 @@ fn read_policy(mdp: &Mdp, path: &Path, stationarised: bool) -> apprentice::Resul
                 _ => Ok(Stored::One(Held::Stationary(file.to_policy(mdp)?))),
             }
         }
+        Some(other) if other != io::SOLUTION_FORMAT => Err(Error::Format(format!(
+            "`format` is \"{other}\": a policy is read from {} (solve, imitate) or {} (irl)",
+            io::SOLUTION_FORMAT,
+            io::REWARD_FORMAT
+        ))),
         _ => {
             let solution = io::solution::from_slice(&bytes)?;
             if stationarised {
