@@ -1659,27 +1659,20 @@ fn irl_methods_write_rewards_and_reject_bad_inputs() {
 #[test]
 fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
     let dir = scratch("imitate");
-    let mdp = dir.join("il2.json");
-    let m = mdp.to_str().unwrap();
-    assert_ok(&run([
-        "env",
-        "uniform-cliff",
-        "--horizon",
-        "5",
-        "--epsilon",
-        "0.1",
-        "--out",
-        m,
-    ]));
-    let bc = dir.join("bc.json");
-    let o = run(["imitate", "bc", "--mdp", m, "--out", bc.to_str().unwrap()]);
-    assert_ok(&o);
+    let w = World::env_as(
+        &dir,
+        "il2",
+        &["uniform-cliff", "--horizon", "5", "--epsilon", "0.1"],
+    );
+    let m = w.mdp.as_str();
+    let bc = w.file("bc.json");
+    let o = run_ok(&["imitate", "bc", "--mdp", m, "--out", &bc]);
     assert!(
         stderr(&o).contains("J(pi_hat) = 0, J(pi*) = 0"),
         "{}",
         stderr(&o)
     );
-    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&bc).unwrap()).unwrap();
+    let doc = read_json(&bc);
     assert_eq!(
         doc["policy_probs"],
         serde_json::json!([[1.0, 0.0], [0.5, 0.5]])
@@ -1687,8 +1680,7 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
     // State 1 is uniform: no deterministic `policy` list may stand for this policy.
     assert!(doc.get("policy").is_none(), "{doc}");
 
-    let o = run(["--quiet", "imitate", "dagger", "--mdp", m, "--out", "-"]);
-    assert_ok(&o);
+    let o = run_ok(&["--quiet", "imitate", "dagger", "--mdp", m, "--out", "-"]);
     assert!(stderr(&o).is_empty());
     let o = run([
         "imitate",
@@ -1702,39 +1694,29 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
     ]);
     assert!(stderr(&o).contains("mixture_cost = 0.25"), "{}", stderr(&o));
 
-    let o = run(["imitate", "forward", "--mdp", m, "--out", "-"]);
-    assert_ok(&o);
+    let o = run_ok(&["imitate", "forward", "--mdp", m, "--out", "-"]);
     let steps = json(&o)["policy_probs"].as_array().unwrap().len();
     assert_eq!(steps, 5);
     // The forward policy, read back as a non-stationary expert, reproduces J = 0.
     let fw = write(&dir, "fw.json", &o.stdout);
-    let o = run([
-        "imitate",
-        "bc",
-        "--mdp",
-        m,
-        "--expert",
-        fw.to_str().unwrap(),
-        "--out",
-        "-",
-    ]);
-    assert_ok(&o);
+    let fw = fw.to_str().unwrap();
+    let o = run_ok(&["imitate", "bc", "--mdp", m, "--expert", fw, "--out", "-"]);
     assert!(stderr(&o).contains("J(pi*) = 0,"), "{}", stderr(&o));
 
-    assert_one_line_error(
-        &run(["imitate", "bc", "--mdp", m, "--horizon", "0", "--out", "-"]),
+    run_err(
+        &["imitate", "bc", "--mdp", m, "--horizon", "0", "--out", "-"],
         &["--horizon"],
     );
-    assert_one_line_error(
-        &run([
+    run_err(
+        &[
             "imitate", "dagger", "--mdp", m, "--beta", "1.5", "--out", "-",
-        ]),
+        ],
         &["--beta", "[0, 1]"],
     );
-    assert_one_line_error(
-        &run([
+    run_err(
+        &[
             "imitate", "searn", "--mdp", m, "--beta", "-0.1", "--out", "-",
-        ]),
+        ],
         &["--beta"],
     );
     let three = write(
@@ -1742,8 +1724,8 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
         "three.json",
         r#"{"format": "apprentice.solution/1", "policy": [0, 0, 0]}"#,
     );
-    assert_one_line_error(
-        &run([
+    run_err(
+        &[
             "imitate",
             "bc",
             "--mdp",
@@ -1752,7 +1734,7 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
             three.to_str().unwrap(),
             "--out",
             "-",
-        ]),
+        ],
         &["three.json"],
     );
     let bad = write(
@@ -1760,8 +1742,8 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
         "bad.json",
         r#"{"format": "apprentice.solution/1", "policy_probs": [[0.7, 0.7], [1.0, 0.0]]}"#,
     );
-    assert_one_line_error(
-        &run([
+    run_err(
+        &[
             "imitate",
             "dagger",
             "--mdp",
@@ -1770,7 +1752,7 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
             bad.to_str().unwrap(),
             "--out",
             "-",
-        ]),
+        ],
         &["bad.json"],
     );
     let steps4 = write(
@@ -1778,8 +1760,8 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
         "steps4.json",
         r#"{"format": "apprentice.solution/1", "policy_probs": [[[1,0],[1,0]],[[1,0],[1,0]],[[1,0],[1,0]],[[1,0],[1,0]]]}"#,
     );
-    assert_one_line_error(
-        &run([
+    run_err(
+        &[
             "imitate",
             "bc",
             "--mdp",
@@ -1788,7 +1770,7 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
             steps4.to_str().unwrap(),
             "--out",
             "-",
-        ]),
+        ],
         &["steps4.json", "horizon"],
     );
 }
@@ -1801,21 +1783,15 @@ fn imitate_learns_uniform_cliff_and_rejects_bad_input() {
 #[test]
 fn imitate_with_online_learners() {
     let dir = scratch("imitate-online");
-    let mdp = dir.join("il2.json");
-    let m = mdp.to_str().unwrap();
-    assert_ok(&run([
-        "env",
-        "uniform-cliff",
-        "--horizon",
-        "5",
-        "--epsilon",
-        "0.1",
-        "--out",
-        m,
-    ]));
+    let w = World::env_as(
+        &dir,
+        "il2",
+        &["uniform-cliff", "--horizon", "5", "--epsilon", "0.1"],
+    );
+    let m = w.mdp.as_str();
     for method in ["dagger", "aggrevate"] {
         for learner in ["hedge", "ogd", "ftl"] {
-            let o = run([
+            let doc = run_json(&[
                 "--quiet",
                 "imitate",
                 method,
@@ -1826,8 +1802,6 @@ fn imitate_with_online_learners() {
                 "--out",
                 "-",
             ]);
-            assert_ok(&o);
-            let doc = json(&o);
             let rows = doc["policy_probs"].as_array().unwrap();
             for r in rows {
                 let p = floats(r);
@@ -2268,18 +2242,12 @@ fn mlirl_names_objectives_apart_warns_at_limits_and_bounds_memory() {
 #[test]
 fn imitate_metrics_labels_and_bounds_describe_the_run() {
     let dir = scratch("imitate-trust");
-    let mdp = dir.join("il2.json");
-    let m = mdp.to_str().unwrap();
-    assert_ok(&run([
-        "env",
-        "uniform-cliff",
-        "--horizon",
-        "5",
-        "--epsilon",
-        "0.1",
-        "--out",
-        m,
-    ]));
+    let w = World::env_as(
+        &dir,
+        "il2",
+        &["uniform-cliff", "--horizon", "5", "--epsilon", "0.1"],
+    );
+    let m = w.mdp.as_str();
     let imitation = |o: &Output| json(o)["imitation"].clone();
     let o = run(["imitate", "bc", "--mdp", m, "--out", "-"]);
     assert_ok(&o);
@@ -2818,8 +2786,8 @@ fn finite_horizon_models_follow_one_rule() {
     let dir = scratch("fh-rule");
     let m = write(&dir, "h.json", two_state_with_horizon(3));
     let plain = write(&dir, "plain.json", TWO_STATE);
-    let o = run([OsStr::new("solve"), m.as_os_str()]);
-    assert_ok(&o);
+    let (ms, ps) = (m.to_str().unwrap(), plain.to_str().unwrap());
+    let o = run_ok(&["solve", ms]);
     let s = json(&o);
     assert_eq!(s["method"], "backward");
     assert_eq!(s["problem"], "finite-horizon");
@@ -2833,23 +2801,12 @@ fn finite_horizon_models_follow_one_rule() {
     assert_eq!(s["policy_probs"][2][0], serde_json::json!([1.0, 0.0]));
     let fh_sol = write(&dir, "fh-sol.json", &o.stdout);
     for method in ["vi", "gs", "pi", "mpi", "lp"] {
-        assert_one_line_error(
-            &run([
-                OsStr::new("solve"),
-                m.as_os_str(),
-                OsStr::new("--method"),
-                OsStr::new(method),
-            ]),
+        run_err(
+            &["solve", ms, "--method", method],
             &["h.json", "horizon 3", "--problem discounted"],
         );
     }
-    let o = run([
-        OsStr::new("solve"),
-        m.as_os_str(),
-        OsStr::new("--problem"),
-        OsStr::new("discounted"),
-    ]);
-    assert_ok(&o);
+    let o = run_ok(&["solve", ms, "--problem", "discounted"]);
     let s = json(&o);
     assert_eq!(s["problem"], "discounted");
     assert_eq!(s["method"], "pi");
@@ -2860,35 +2817,26 @@ fn finite_horizon_models_follow_one_rule() {
     );
     let disc_sol = write(&dir, "disc-sol.json", &o.stdout);
     // --problem finite-horizon needs a horizon; backward induction needs the finite problem.
-    assert_one_line_error(
-        &run([
-            OsStr::new("solve"),
-            plain.as_os_str(),
-            OsStr::new("--problem"),
-            OsStr::new("finite-horizon"),
-        ]),
+    run_err(
+        &["solve", ps, "--problem", "finite-horizon"],
         &["--problem finite-horizon", "declares none"],
     );
-    assert_one_line_error(
-        &run([
-            OsStr::new("solve"),
-            m.as_os_str(),
-            OsStr::new("--problem"),
-            OsStr::new("discounted"),
-            OsStr::new("--method"),
-            OsStr::new("backward"),
-        ]),
+    run_err(
+        &[
+            "solve",
+            ms,
+            "--problem",
+            "discounted",
+            "--method",
+            "backward",
+        ],
         &["--method backward", "--problem discounted"],
     );
     // evaluate: the stationary optimum of the discounted problem, over the horizon by default.
     let eval = |model: &Path, policy: &Path, extra: &[&str]| {
-        let mut args = vec![
-            OsStr::new("evaluate"),
-            model.as_os_str(),
-            OsStr::new("--policy"),
-            policy.as_os_str(),
-        ];
-        args.extend(extra.iter().map(OsStr::new));
+        let (model, policy) = (model.to_str().unwrap(), policy.to_str().unwrap());
+        let mut args = vec!["evaluate", model, "--policy", policy];
+        args.extend(extra);
         run(args)
     };
     let o = eval(&m, &disc_sol, &[]);
