@@ -129,3 +129,98 @@ pub fn lowest_index_policy(mdp: &Mdp, v: &[f64], bound: f64) -> (Vec<u32>, f64) 
         .collect();
     (policy, (tau + 2.0 * e) / (1.0 - g))
 }
+
+/// Proven bounds on a given policy's value and on its loss against the optimum.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct PolicyBounds {
+    /// `L_π ≤ V^π` per state.
+    pub lower: Vec<f64>,
+    /// `V^π ≤ U_π` per state.
+    pub upper: Vec<f64>,
+    /// `‖T_π v − v‖∞`.
+    pub residual: f64,
+    /// `‖v − V^π‖∞ ≤ value_bound`: how well `v` describes the policy's own value.
+    pub value_bound: f64,
+    /// `‖V* − V^π‖∞ ≤ loss_bound` (`= max_s (U*_s − L_π,s)` with `U*` from [`certify`]).
+    pub loss_bound: f64,
+}
+
+/// The MacQueen bounds of [`certify`] for a *given* policy `π` at a value vector `v`: with
+/// `Δ_π = T_π v − v`, `T_π v + γ/(1−γ)·min Δ_π ≤ V^π ≤ T_π v + γ/(1−γ)·max Δ_π` (the same proof
+/// with the policy's operator, which is also monotone, a γ-contraction and shift-equivariant:
+/// `proofs/macqueen_bounds.md`), widened by the rounding allowance; the loss bound against the
+/// optimum uses `optimal`, the bounds [`certify`] returned at the same `v`. Cost: one sweep.
+///
+/// ```
+/// use apprentice::mdp::{Mdp, Policy, Rewards};
+/// use apprentice::plan::{certify, certify_policy};
+/// // Two actions in one state: stay with reward 1 or 0, γ = 0.5: V* = 2, V^{action 1} = 0.
+/// let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
+///     .rewards(Rewards::PerRow(vec![1.0, 0.0])).discount(0.5).build()?;
+/// let v = [2.0];
+/// let best = certify(&mdp, &v)?;
+/// let worse = certify_policy(&mdp, &v, &Policy::Deterministic(vec![1]), &best)?;
+/// assert!(worse.lower[0] <= 0.0 && 0.0 <= worse.upper[0]);
+/// assert!(worse.loss_bound >= 2.0);
+/// # Ok::<(), apprentice::Error>(())
+/// ```
+pub fn certify_policy(
+    mdp: &Mdp,
+    v: &[f64],
+    policy: &crate::mdp::Policy,
+    optimal: &Bounds,
+) -> Result<PolicyBounds> {
+    super::require_discounted(mdp, "certify")?;
+    policy.check(mdp)?;
+    if v.len() != mdp.n_states() {
+        return Err(Error::Shape {
+            what: "values",
+            expected: mdp.n_states(),
+            found: v.len(),
+        });
+    }
+    crate::error::ensure_finite(v, "values")?;
+    let g = mdp.discount();
+    let q = bellman::q_values(mdp, v);
+    let probs = policy.row_probs(mdp);
+    let tv: Vec<f64> = (0..mdp.n_states())
+        .map(|s| {
+            let rows = mdp.rows_of(s);
+            rows.map(|r| probs[r] * q[r]).sum()
+        })
+        .collect();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (t, x) in tv.iter().zip(v) {
+        lo = lo.min(t - x);
+        hi = hi.max(t - x);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::NonFinite {
+            context: "policy Bellman residual T_π v − v".into(),
+        });
+    }
+    // Each Q(s, a) carries one backup's rounding; the policy's average of at most A of them adds
+    // at most A more roundings of the same size.
+    let norm = bellman::sup_norm(v).max(bellman::sup_norm(&q));
+    let slack = backup_error(mdp, mdp.max_row_len() + mdp.max_actions(), norm) / (1.0 - g);
+    let c = g / (1.0 - g);
+    let lower: Vec<f64> = tv.iter().map(|x| x + c * lo - slack).collect();
+    let upper: Vec<f64> = tv.iter().map(|x| x + c * hi + slack).collect();
+    let value_bound = v
+        .iter()
+        .zip(lower.iter().zip(&upper))
+        .fold(0.0f64, |m, (x, (l, u))| m.max(u - x).max(x - l));
+    let loss_bound = optimal
+        .upper
+        .iter()
+        .zip(&lower)
+        .fold(0.0f64, |m, (u, l)| m.max(u - l));
+    Ok(PolicyBounds {
+        lower,
+        upper,
+        residual: lo.abs().max(hi.abs()),
+        value_bound,
+        loss_bound,
+    })
+}

@@ -18,7 +18,7 @@ pub mod soft;
 pub mod stopping;
 pub mod value_iteration;
 
-pub use certificate::{certify, Bounds};
+pub use certificate::{certify, certify_policy, Bounds, PolicyBounds};
 pub use evaluate::{evaluate_policy, q_from_v, Evaluation, PolicyEvaluation};
 pub use exact::{ExactCertificate, ExactError, ExactOutcome};
 pub use finite_horizon::{
