@@ -4177,3 +4177,141 @@ fn help_names_every_method_and_no_source_file() {
         assert!(!t.contains("src/") && !t.contains(".rs"), "{t}");
     }
 }
+
+/// `certify` on the two-state model by hand (`TWO_STATE`: state 1 absorbing with reward 1,
+/// γ = 0.9, so `V*(1) = 10` and `V*(0) = 0.9·10 = 9`, optimal action 1 at state 0):
+/// - the exact values certify at 1e-9 (their bound is rounding only);
+/// - values shifted by `c = 1` are off by exactly 1, and MacQueen's bound is exactly `c` here
+///   (`T(v + c) − (v + c) = −(1−γ)c` everywhere), so the bound is in `[1, 1 + 1e-9]` and a
+///   tolerance 0.5 fails with exit 1 — after the file is written;
+/// - the policy "stay" (action 0 everywhere) loses exactly `V*(0) − 0 = 9` at state 0, and its
+///   certified loss bound is `U*(0) − L_π(0) = 9 − 0` (hand computation in the test's comments).
+#[test]
+fn certify_checks_any_values_and_policies() {
+    let dir = scratch("certify");
+    let w = World::json(&dir, "two.json", TWO_STATE);
+    let exact = write(&dir, "exact.json", "[9, 10]");
+    let exact = exact.to_str().unwrap();
+    let c = run_json(&["certify", &w.mdp, "--values", exact, "--tolerance", "1e-9"]);
+    assert_eq!(c["format"], "apprentice.certificate/1");
+    assert!(c["bound"].as_f64().unwrap() <= 1e-12, "{c}");
+    assert_eq!(c["certified"], true);
+    assert_eq!(c["greedy_policy"][0], 1);
+    // Shifted by 1.
+    let shifted = write(&dir, "shifted.json", "[10, 11]");
+    let out = w.file("shifted-cert.json");
+    run_err(
+        &[
+            "certify",
+            &w.mdp,
+            "--values",
+            shifted.to_str().unwrap(),
+            "--tolerance",
+            "0.5",
+            "--out",
+            &out,
+        ],
+        &["not certified", "tolerance"],
+    );
+    let c = read_json(&out);
+    let b = c["bound"].as_f64().unwrap();
+    assert!((1.0..=1.0 + 1e-9).contains(&b), "bound {b}");
+    assert_eq!(c["certified"], false);
+    // The policy that stays: T_π v = (0.9·9, 1 + 0.9·10) = (8.1, 10), Δ_π = (−0.9, 0),
+    // L_π = T_π v + 9·min Δ_π = (0, 1.9), U* = (9, 10): loss bound max(9 − 0, 10 − 1.9) = 9.
+    let stay = write(&dir, "stay.json", "[0, 0]");
+    let c = json(&run([
+        "certify",
+        &w.mdp,
+        "--values",
+        exact,
+        "--policy",
+        stay.to_str().unwrap(),
+    ]));
+    let loss = c["policy_loss_bound"].as_f64().unwrap();
+    assert!((9.0..=9.0 + 1e-9).contains(&loss), "loss bound {loss}");
+    // The optimal policy from our own solution file: loss bound within rounding.
+    let w = w.solved(&["--method", "pi"]);
+    let c = run_json(&[
+        "certify",
+        &w.mdp,
+        "--values",
+        &w.sol,
+        "--policy",
+        &w.sol,
+        "--tolerance",
+        "1e-9",
+    ]);
+    assert!(c["policy_loss_bound"].as_f64().unwrap() <= 1e-9, "{c}");
+}
+
+/// Values from other programs: a `.npy` vector of a solved Garnet certifies with the same
+/// bound as the solution file it was copied from (same numbers, same sweep), and bad inputs —
+/// wrong length, NaN, an action out of range, a horizon model — fail with one line naming them.
+#[test]
+fn certify_reads_npy_and_refuses_bad_inputs() {
+    let dir = scratch("certify-npy");
+    let w = World::env(
+        &dir,
+        &[
+            "garnet",
+            "--states",
+            "50",
+            "--actions",
+            "3",
+            "--branching",
+            "4",
+            "--seed",
+            "3",
+        ],
+    )
+    .solved(&["--tolerance", "1e-10"]);
+    let values = floats(&read_json(&w.sol)["values"]);
+    let npy_path = write(&dir, "v.npy", f64s(&values));
+    let a = run_json(&["certify", &w.mdp, "--values", &w.sol]);
+    let b = run_json(&[
+        "certify",
+        &w.mdp,
+        "--values",
+        npy_path.to_str().unwrap(),
+        "--tolerance",
+        "1e-8",
+    ]);
+    assert_eq!(a["bound"], b["bound"]);
+    assert!(b["bound"].as_f64().unwrap() <= 1e-8);
+    let short = write(&dir, "short.json", "[1, 2]");
+    run_err(
+        &["certify", &w.mdp, "--values", short.to_str().unwrap()],
+        &["values", "50", "2"],
+    );
+    let mut nan = values.clone();
+    nan[7] = f64::NAN;
+    let nan = write(&dir, "nan.npy", f64s(&nan));
+    run_err(
+        &["certify", &w.mdp, "--values", nan.to_str().unwrap()],
+        &["non-finite", "7"],
+    );
+    let bad_policy = write(
+        &dir,
+        "p.npy",
+        npy(&[50], (0..50).map(|s| if s == 4 { 9i64 } else { 0 })),
+    );
+    run_err(
+        &[
+            "certify",
+            &w.mdp,
+            "--values",
+            &w.sol,
+            "--policy",
+            bad_policy.to_str().unwrap(),
+        ],
+        &["action 9", "state 4"],
+    );
+    let h = World::env(&dir, &["start-cliff"]);
+    let n = read_json(&h.mdp)["states"].as_u64().unwrap() as usize;
+    let zeros = write(&dir, "zeros.json", format!("{:?}", vec![0.0; n]));
+    run_err(
+        &["certify", &h.mdp, "--values", zeros.to_str().unwrap()],
+        &["horizon"],
+    );
+}

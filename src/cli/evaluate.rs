@@ -57,7 +57,7 @@ pub struct EvaluateArgs {
 }
 
 /// A policy as a file holds it.
-enum Held {
+pub(super) enum Held {
     /// One distribution per state (or a deterministic policy).
     Stationary(Policy),
     /// One table per step.
@@ -75,7 +75,7 @@ fn held(mdp: &Mdp, probs: &PolicyProbs) -> apprentice::Result<Held> {
 }
 
 /// What the policy file holds: one policy, or a per-episode mixture `(λᵢ, πᵢ)`.
-enum Stored {
+pub(super) enum Stored {
     One(Held),
     Mixture(Vec<(f64, Held)>),
 }
@@ -90,7 +90,11 @@ fn format_of(bytes: &[u8]) -> Option<String> {
 }
 
 /// Reads the policy file (see the module docs).
-fn read_policy(mdp: &Mdp, path: &Path, stationarised: bool) -> apprentice::Result<Stored> {
+pub(super) fn read_any_policy(
+    mdp: &Mdp,
+    path: &Path,
+    stationarised: bool,
+) -> apprentice::Result<Stored> {
     let bytes = io::read_bytes(path)?;
     match format_of(&bytes).as_deref() {
         Some(io::REWARD_FORMAT) => {
@@ -136,7 +140,7 @@ pub fn run(args: EvaluateArgs, _global: Global) -> Result<(), Failure> {
     }
     let file = io::read_mdp(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
     let mdp = &file.mdp;
-    let stored = read_policy(mdp, &args.policy, args.stationarised)
+    let stored = read_any_policy(mdp, &args.policy, args.stationarised)
         .map_err(|e| Failure::reading(&args.policy, e))?;
     let problem = args
         .problem

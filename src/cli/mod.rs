@@ -6,6 +6,7 @@
 //! last-resort safety net the panic hook prints one `error: internal error ...` line and exits
 //! with status 1 (no backtrace).
 
+mod certify;
 mod compare;
 mod env;
 mod evaluate;
@@ -51,6 +52,8 @@ pub enum Command {
     Solve(solve::SolveArgs),
     /// Evaluate exactly any file that holds a policy: solutions, imitation outputs, reward files (their policy or mixture).
     Evaluate(evaluate::EvaluateArgs),
+    /// Prove how far any solver's values (.npy, JSON, our solutions) are from optimal, and a policy's loss: exit 0 when within --tolerance.
+    Certify(certify::CertifyArgs),
     /// Generate a benchmark world as an MDP file: garnet, gridworlds, objectworld, navigation, seals worlds, imitation families.
     Env(env::EnvArgs),
     /// Generate a Garnet model and solve it with every available method, printing a table.
@@ -188,6 +191,7 @@ pub fn run() -> i32 {
     let result: Result<(), Failure> = match cli.command {
         Command::Solve(a) => solve::run(a, global),
         Command::Evaluate(a) => evaluate::run(a, global),
+        Command::Certify(a) => certify::run(a, global),
         Command::Env(a) => env::run(a, global),
         Command::Compare(a) => compare::run(a, global),
         Command::Sample(a) => sample::run(a, global),

@@ -55,6 +55,7 @@ pub mod mdp_npz;
 pub(crate) mod npy;
 pub mod reward;
 pub mod solution;
+pub mod vector;
 
 pub use crate::budget::{check_budget, memory_budget, BudgetError};
 pub use atomic::{write_atomic, write_output};

@@ -330,9 +330,15 @@ pub(crate) fn open<'a, 'z, R: Read + Seek>(
     zip: &'z mut ZipArchive<R>,
     name: &'a str,
 ) -> Result<Array<'a, zip::read::ZipFile<'z, R>>> {
-    let mut reader = zip
+    let reader = zip
         .by_name(&npyz::npz::file_name_from_array_name(name))
         .map_err(|e| Error::Format(format!("`{name}`: cannot open the archive member: {e}")))?;
+    open_reader(reader, name)
+}
+
+/// Parses the `.npy` header at the start of `reader` (a member of an archive, or a whole
+/// `.npy` file); `name` names the array in errors.
+pub(crate) fn open_reader<R: Read>(mut reader: R, name: &str) -> Result<Array<'_, R>> {
     let header = read_header(&mut reader)
         .map_err(|e| Error::Format(format!("`{name}`: not a readable .npy array: {e}")))?;
     let ty: TypeStr = header.descr.parse().map_err(|e| {
