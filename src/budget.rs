@@ -29,58 +29,12 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
-use std::fmt;
-
 use crate::error::{Error, Result};
 
-/// The environment variable holding the budget.
-pub const BUDGET_VAR: &str = "APPRENTICE_MEMORY_BUDGET";
+pub use crate::error::{fmt_bytes, BudgetError, BUDGET_VAR};
 
 /// The budget when [`BUDGET_VAR`] is unset: 4 GiB.
 pub const DEFAULT_BUDGET: u64 = 4 << 30;
-
-/// A request refused because its estimated memory exceeds the budget.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BudgetError {
-    /// What needs the memory (a parameter or a file's array, e.g. `horizon × states`).
-    pub what: String,
-    /// The estimated size in bytes.
-    pub bytes: u64,
-    /// The budget in bytes.
-    pub budget: u64,
-}
-
-impl fmt::Display for BudgetError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // A suggestion comfortably above the estimate, in whole GiB (at least 1G).
-        let suggest = self.bytes.saturating_mul(2).div_ceil(1 << 30).max(1);
-        write!(
-            f,
-            "{} needs about {}, more than the memory budget of {} (raise it with the \
-             environment variable {BUDGET_VAR}, e.g. {BUDGET_VAR}={suggest}G)",
-            self.what,
-            fmt_bytes(self.bytes),
-            fmt_bytes(self.budget)
-        )
-    }
-}
-
-impl std::error::Error for BudgetError {}
-
-/// A byte count in a compact form: `512 bytes`, `1.5 KiB`, `24.0 GiB`, `2.0 EiB`.
-pub fn fmt_bytes(bytes: u64) -> String {
-    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    if bytes < 1024 {
-        return format!("{bytes} bytes");
-    }
-    let mut value = bytes as f64 / 1024.0;
-    let mut unit = 0;
-    while value >= 1024.0 && unit + 1 < UNITS.len() {
-        value /= 1024.0;
-        unit += 1;
-    }
-    format!("{value:.1} {}", UNITS[unit])
-}
 
 /// Parses a budget: a non-negative number (integer or decimal) of bytes with an optional
 /// suffix `K`, `M`, `G`, `T`, `P` (optionally followed by `B` or `iB`; case-insensitive;

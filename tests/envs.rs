@@ -696,12 +696,10 @@ fn navigation_value_is_minus_cut_trajectory_length() {
         assert!((sol.values[0][s] + task.distance[s] as f64).abs() < 1e-9);
         assert_eq!(sol.actions[0][s], task.expert[s], "state {s}");
     }
-    let short = BackwardInduction {
-        horizon: Some(3),
-        ..Default::default()
-    }
-    .solve(&task.mdp)
-    .unwrap();
+    let short = BackwardInduction::default()
+        .with_horizon(3)
+        .solve(&task.mdp)
+        .unwrap();
     for s in 0..task.mdp.n_states() {
         assert!((short.values[0][s] + task.distance[s].min(3) as f64).abs() < 1e-9);
     }

@@ -1069,7 +1069,8 @@ fn soft_policies_of_huge_values_sum_to_one() {
             assert!((a - b).abs() < 1e-6, "{what}: {a} vs {b}");
         }
     };
-    let sol = apprentice::plan::soft::SoftValueIteration::new(1.0)
+    let sol = apprentice::plan::soft::SoftValueIteration::default()
+        .with_temperature(1.0)
         .with_tolerance(apprentice::plan::soft::attainable_tolerance(&mdp, 1.0))
         .solve(&mdp)
         .unwrap();
@@ -1145,14 +1146,16 @@ fn soft_value_iteration_refuses_unreachable_tolerances_and_reaches_attainable_on
         .discount(g)
         .build()
         .unwrap();
-    let e = SoftValueIteration::new(1.0)
+    let e = SoftValueIteration::default()
+        .with_temperature(1.0)
         .with_tolerance(1e-8)
         .solve(&mdp)
         .unwrap_err();
     assert!(e.to_string().contains("cannot be certified"), "{e}");
     let tol = attainable_tolerance(&mdp, 1.0);
     assert!(tol < 1.0, "attainable tolerance {tol}");
-    let sol = SoftValueIteration::new(1.0)
+    let sol = SoftValueIteration::default()
+        .with_temperature(1.0)
         .with_tolerance(tol)
         .with_max_iterations(100_000_000)
         .solve(&mdp)
@@ -1161,7 +1164,8 @@ fn soft_value_iteration_refuses_unreachable_tolerances_and_reaches_attainable_on
     let exact = 2f64.ln() / (1.0 - g);
     assert!((sol.values[0] - exact).abs() <= sol.bound + 1e-6 * exact);
     // A sweep limit ends the run with a valid bound.
-    let capped = SoftValueIteration::new(1.0)
+    let capped = SoftValueIteration::default()
+        .with_temperature(1.0)
         .with_tolerance(tol)
         .with_max_iterations(10)
         .solve(&mdp)

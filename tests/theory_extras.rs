@@ -183,7 +183,8 @@ proptest! {
             (LpBackend::Microlp, None, 1e-10),
         ];
         for (backend, clarabel_tolerance, rel) in runs {
-            let lp = LinearProgramming { backend, clarabel_tolerance, ..Default::default() };
+            let mut lp = LinearProgramming::default().with_backend(backend);
+            lp.clarabel_tolerance = clarabel_tolerance;
             let out = lp.solve(&mdp).unwrap();
             let err = sup_diff(&out.solution.values, &pi.values);
             prop_assert!(err <= rel * sc, "{backend:?}: ‖V_lp − V*‖ = {err:e} (scale {sc})");
@@ -211,7 +212,7 @@ proptest! {
             .unnormalised_state_action();
         let xscale = 1.0 / (1.0 - g);
         for (backend, tol) in [(LpBackend::Clarabel, 1e-5), (LpBackend::Microlp, 1e-10)] {
-            let out = LinearProgramming::new(backend).solve(&mdp).unwrap();
+            let out = LinearProgramming::default().with_backend(backend).solve(&mdp).unwrap();
             let err = sup_diff(&out.occupancy, &xstar);
             prop_assert!(err <= tol * xscale, "{backend:?}: ‖x_lp − x*‖ = {err:e}");
             let mass: f64 = out.occupancy.iter().sum();
@@ -763,7 +764,7 @@ proptest! {
         let (vref, ref_err) = soft_reference(&mdp, alpha);
         for tol in [1e-2, 1e-5, 1e-8] {
             let tol = tol * scale(&mdp);
-            let sol = SoftValueIteration::new(alpha).with_tolerance(tol).solve(&mdp).unwrap();
+            let sol = SoftValueIteration::default().with_temperature(alpha).with_tolerance(tol).solve(&mdp).unwrap();
             let err = sup_diff(&sol.values, &vref);
             prop_assert!(sol.bound <= tol);
             prop_assert!(err <= sol.bound + ref_err,
@@ -790,7 +791,7 @@ proptest! {
         let mdp = garnet(n, k, g, seed);
         let pi = optimal(&mdp);
         for alpha in [1.0, 0.1, 0.01, 0.001] {
-            let sol = SoftValueIteration::new(alpha)
+            let sol = SoftValueIteration::default().with_temperature(alpha)
                 .with_tolerance(1e-9 * scale(&mdp))
                 .solve(&mdp)
                 .unwrap();
@@ -859,7 +860,7 @@ proptest! {
         let mdp = decimal_model(n, k, g, seed);
         let pi = optimal(&mdp);
         let out = ExactCertificate::default()
-            .certify(&mdp, &Policy::Deterministic(pi.policy.clone()))
+            .solve(&mdp, &Policy::Deterministic(pi.policy.clone()))
             .unwrap();
         prop_assert!(out.optimal, "violation {:?}", out.worst_violation);
         prop_assert_eq!(out.violations, 0);
@@ -885,7 +886,7 @@ proptest! {
         let mut acts = pi.policy.clone();
         acts[s] = (row - mdp.rows_of(s).start) as u32;
         let p = Policy::Deterministic(acts);
-        let out = ExactCertificate::default().certify(&mdp, &p).unwrap();
+        let out = ExactCertificate::default().solve(&mdp, &p).unwrap();
         prop_assert!(!out.optimal);
         let w = out.worst_violation.clone().unwrap();
         prop_assert!(w.gap_f64 > 0.0);

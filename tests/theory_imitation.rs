@@ -2031,7 +2031,7 @@ fn aggrevate_sampled_bound_bounds_the_mixture() {
                 .sum::<f64>()
                 / out.iterates.len() as f64
         };
-        let optimal = BackwardInduction::new()
+        let optimal = BackwardInduction::default()
             .with_horizon(horizon)
             .solve(&mdp)
             .unwrap()

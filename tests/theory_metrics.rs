@@ -213,7 +213,7 @@ proptest! {
         let shaped = mdp.with_rewards(shaped_rewards(&mdp, mdp.rewards(), &phi).unwrap()).unwrap();
         let rmax = 1.0 + (1.0 + g) * 3.0;
         let tol = tol_v(rmax, g);
-        let sv = SoftValueIteration::new(alpha).with_tolerance(1e-11 * rmax / (1.0 - g));
+        let sv = SoftValueIteration::default().with_temperature(alpha).with_tolerance(1e-11 * rmax / (1.0 - g));
         let (a, b) = (sv.solve(&mdp).unwrap(), sv.solve(&shaped).unwrap());
         for s in 0..n {
             prop_assert!((b.values[s] - (a.values[s] - phi[s])).abs() <= tol + a.bound + b.bound);

@@ -265,8 +265,8 @@ proptest! {
             ValueIteration::gauss_seidel().solve(&mdp).unwrap(),
             ValueIteration::gauss_seidel().with_max_iterations(limit).solve(&mdp).unwrap(),
             PolicyIteration::default().solve(&mdp).unwrap(),
-            ModifiedPolicyIteration { sweeps: 5, ..Default::default() }.solve(&mdp).unwrap(),
-            ModifiedPolicyIteration { sweeps: 3, max_iterations: Some(limit), ..Default::default() }.solve(&mdp).unwrap(),
+            ModifiedPolicyIteration::default().with_sweeps(5).solve(&mdp).unwrap(),
+            ModifiedPolicyIteration::default().with_sweeps(3).with_max_iterations(limit).solve(&mdp).unwrap(),
         ];
         for sol in sols {
             let vpi = dense_value(&mdp, &sol.policy);
@@ -317,7 +317,7 @@ proptest! {
         }
         let reference: Vec<f64> = a.partial_piv_lu().solve(&b).iter().copied().collect();
         for solver in [LinearSolver::Lu, LinearSolver::Krylov] {
-            let ev = PolicyEvaluation { solver, ..Default::default() }.evaluate(&mdp, &pi).unwrap();
+            let ev = PolicyEvaluation::default().with_solver(solver).solve(&mdp, &pi).unwrap();
             prop_assert_eq!(ev.solver, solver);
             prop_assert!(max_abs_diff(&ev.values, &reference) <= ev.bound + 1e-12 * sc);
             prop_assert!(ev.bound <= 1e-11 * sc);
@@ -331,7 +331,7 @@ proptest! {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let start: Vec<u32> = (0..mdp.n_states()).map(|s| rng.random_range(0..mdp.n_actions(s)) as u32).collect();
         let sc = scale(&mdp);
-        let pi = PolicyIteration { initial_policy: Some(start), ..Default::default() };
+        let pi = PolicyIteration::default().with_initial_policy(start);
         let (_, trace) = pi.solve_traced(&mdp, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
         for k in 0..trace.values.len() - 1 {
             let tv = dense_t(&mdp, &trace.values[k]);
@@ -352,7 +352,7 @@ proptest! {
         let g = mdp.discount();
         let factor = ((1.0 / (1.0 - g)) * (1.0 / (1.0 - g)).ln()).ceil().max(1.0);
         let bound = (mdp.n_rows() - mdp.n_states()) as f64 * factor;
-        let sol = PolicyIteration { initial_policy: Some(start), ..Default::default() }.solve(&mdp).unwrap();
+        let sol = PolicyIteration::default().with_initial_policy(start).solve(&mdp).unwrap();
         prop_assert!(sol.iterations as f64 <= bound);
     }
 
@@ -364,7 +364,7 @@ proptest! {
         let sc = scale(&mdp);
         let vs = v_star(&mdp);
         for m in [1usize, 2, 5, 50] {
-            let mpi = ModifiedPolicyIteration { sweeps: m, tolerance: 1e-9 * sc, ..Default::default() };
+            let mpi = ModifiedPolicyIteration::default().with_sweeps(m).with_tolerance(1e-9 * sc);
             let (_, trace) = mpi.solve_traced(&mdp, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
             let mut tk = trace.values[0].clone();
             for k in 0..trace.values.len() {
@@ -392,8 +392,8 @@ proptest! {
     #[test]
     fn mpi_with_one_sweep_is_value_iteration(mdp in garnet()) {
         let u0 = vec![0.25; mdp.n_states()];
-        let vi = ValueIteration { initial_values: Some(u0.clone()), ..Default::default() }.solve(&mdp).unwrap();
-        let mpi = ModifiedPolicyIteration { sweeps: 1, initial_values: Some(u0), ..Default::default() }.solve(&mdp).unwrap();
+        let vi = ValueIteration::default().with_initial_values(u0.clone()).solve(&mdp).unwrap();
+        let mpi = ModifiedPolicyIteration::default().with_sweeps(1).with_initial_values(u0).solve(&mdp).unwrap();
         prop_assert_eq!(vi.iterations, mpi.iterations);
         prop_assert_eq!(&vi.policy, &mpi.policy);
         for (a, b) in vi.values.iter().zip(&mpi.values) {
@@ -629,10 +629,7 @@ fn staircase_takes_exactly_n_improvements() {
     for g in [0.4, 0.9] {
         for n in 3..=20 {
             let (mdp, quit) = pi_staircase(n, g).unwrap();
-            let pi = PolicyIteration {
-                initial_policy: Some(quit),
-                ..Default::default()
-            };
+            let pi = PolicyIteration::default().with_initial_policy(quit);
             let (sol, trace) = pi
                 .solve_traced(&mdp, &mut |_| std::ops::ControlFlow::Continue(()))
                 .unwrap();
@@ -746,7 +743,8 @@ fn solutions_match_independent_dense_solve() {
             // The LP through both backends (interior point ≈1e-9, simplex ≈1e-12 relative).
             for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
                 methods.push(
-                    LinearProgramming::new(backend)
+                    LinearProgramming::default()
+                        .with_backend(backend)
                         .solve(&mdp)
                         .unwrap()
                         .solution,
@@ -793,7 +791,7 @@ fn exact_v_star(mdp: &Mdp) -> (Vec<f64>, Vec<u32>) {
     let mut pol = PolicyIteration::default().solve(mdp).unwrap().policy;
     for _ in 0..10_000 {
         let out = ExactCertificate::default()
-            .certify(mdp, &Policy::Deterministic(pol.clone()))
+            .solve(mdp, &Policy::Deterministic(pol.clone()))
             .unwrap();
         match out.worst_violation {
             None => return (out.values, pol),
@@ -806,7 +804,7 @@ fn exact_v_star(mdp: &Mdp) -> (Vec<f64>, Vec<u32>) {
 /// `V^π` exactly (rounded to `f64`) for any policy, by the exact certificate's rational solve.
 fn exact_value(mdp: &Mdp, policy: &Policy) -> Vec<f64> {
     ExactCertificate::default()
-        .certify(mdp, policy)
+        .solve(mdp, policy)
         .unwrap()
         .values
 }
@@ -896,7 +894,8 @@ fn lp_is_scale_invariant() {
             let pi = PolicyIteration::default().solve(&mdp).unwrap();
             let pi_err = max_abs_diff(&pi.values, &reference);
             for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-                let out = LinearProgramming::new(backend)
+                let out = LinearProgramming::default()
+                    .with_backend(backend)
                     .solve(&mdp)
                     .unwrap_or_else(|e| panic!("{backend:?} at 1e{k}: {e}"));
                 let err = max_abs_diff(&out.solution.values, &reference);
@@ -949,7 +948,10 @@ fn lp_breaks_exact_ties_by_lowest_index() {
         for k in [-9, 0, 9] {
             let mdp = scaled(&base, 10f64.powi(k));
             for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-                let out = LinearProgramming::new(backend).solve(&mdp).unwrap();
+                let out = LinearProgramming::default()
+                    .with_backend(backend)
+                    .solve(&mdp)
+                    .unwrap();
                 assert_eq!(
                     out.solution.policy,
                     vec![shift as u32, 0, 0, 0, 0],
@@ -1161,17 +1163,16 @@ fn randomised_cross_check_against_exact_references() {
             ),
             (
                 "mpi".into(),
-                ModifiedPolicyIteration {
-                    tolerance: tol,
-                    ..Default::default()
-                }
-                .solve(&mdp)
-                .unwrap(),
+                ModifiedPolicyIteration::default()
+                    .with_tolerance(tol)
+                    .solve(&mdp)
+                    .unwrap(),
             ),
             ("pi".into(), PolicyIteration::default().solve(&mdp).unwrap()),
         ];
         for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-            let out = LinearProgramming::new(backend)
+            let out = LinearProgramming::default()
+                .with_backend(backend)
                 .solve(&mdp)
                 .unwrap_or_else(|e| panic!("{}", tag(&format!("{backend:?}: {e}"))));
             solutions.push((format!("lp-{backend:?}"), out.solution));
@@ -1238,7 +1239,7 @@ fn randomised_cross_check_against_exact_references() {
         // Finite horizon: backward induction and the evaluation of its policy.
         if let Some(t) = horizon {
             let fm = mdp.with_horizon(Some(t)).unwrap();
-            let bi = BackwardInduction::new().solve(&fm).unwrap();
+            let bi = BackwardInduction::default().solve(&fm).unwrap();
             let exact = exact_backward_induction(&fm, t);
             let ex64: Vec<f64> = exact.iter().map(|x| x.to_f64().unwrap()).collect();
             let eps = ulp_of(&ex64);

@@ -468,7 +468,7 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
     let expert_policy = match &args.expert {
         Some(p) => read_expert(p, mdp, horizon)?,
         None => ExpertPolicy::NonStationary(
-            BackwardInduction::new()
+            BackwardInduction::default()
                 .with_horizon(horizon)
                 .solve(mdp)
                 .map_err(|e| Failure::reading(&args.mdp, e))?

@@ -294,7 +294,7 @@ fn finite_horizon_document(
 /// rational arithmetic and rounded to the nearest `f64`, so the bound is one ulp of each value.
 fn certify_exactly(mdp: &Mdp, file: &mut SolutionFile) -> apprentice::Result<()> {
     let policy = file.policy.clone().unwrap_or_default();
-    let out = ExactCertificate::default().certify(mdp, &Policy::Deterministic(policy))?;
+    let out = ExactCertificate::default().solve(mdp, &Policy::Deterministic(policy))?;
     if let Some(v) = &out.worst_violation {
         return Err(Error::Solver {
             method: "exact certificate",
@@ -375,20 +375,26 @@ pub fn solve_with(
         Method::Gs => limit(ValueIteration::gauss_seidel().with_tolerance(req.tolerance))
             .solve_observed(mdp, &mut report)?,
         // Exact up to rounding: the tolerance does not apply.
-        Method::Pi => PolicyIteration {
-            max_iterations: req.max_iterations,
-            ..Default::default()
+        Method::Pi => {
+            let mut pi = PolicyIteration::default();
+            pi.max_iterations = req.max_iterations;
+            pi.solve_observed(mdp, &mut report)?
         }
-        .solve_observed(mdp, &mut report)?,
-        Method::Mpi => ModifiedPolicyIteration {
-            tolerance: req.tolerance,
-            max_iterations: req.max_iterations,
-            ..Default::default()
+        Method::Mpi => {
+            let mut mpi = ModifiedPolicyIteration::default().with_tolerance(req.tolerance);
+            mpi.max_iterations = req.max_iterations;
+            mpi.solve_observed(mdp, &mut report)?
         }
-        .solve_observed(mdp, &mut report)?,
-        Method::Lp => LinearProgramming::new(req.lp_backend).solve(mdp)?.solution,
+        Method::Lp => {
+            LinearProgramming::default()
+                .with_backend(req.lp_backend)
+                .solve(mdp)?
+                .solution
+        }
         Method::Soft if req.problem == Problem::FiniteHorizon => {
-            let soft = SoftFiniteHorizon::new(req.temperature).solve(mdp)?;
+            let soft = SoftFiniteHorizon::default()
+                .with_temperature(req.temperature)
+                .solve(mdp)?;
             let seconds = start.elapsed().as_secs_f64();
             let steps = &soft.policy.steps;
             let mut file = finite_horizon_document(
@@ -403,7 +409,7 @@ pub fn solve_with(
             return Ok(file);
         }
         Method::Backward => {
-            let fh = BackwardInduction::new().solve(mdp)?;
+            let fh = BackwardInduction::default().solve(mdp)?;
             let seconds = start.elapsed().as_secs_f64();
             let steps = fh.policy().steps;
             let mut file = finite_horizon_document(
@@ -417,7 +423,9 @@ pub fn solve_with(
             return Ok(file);
         }
         Method::Soft => {
-            let mut sv = SoftValueIteration::new(req.temperature).with_tolerance(req.tolerance);
+            let mut sv = SoftValueIteration::default()
+                .with_temperature(req.temperature)
+                .with_tolerance(req.tolerance);
             if let Some(m) = req.max_iterations {
                 sv = sv.with_max_iterations(m);
             }

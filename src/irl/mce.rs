@@ -478,7 +478,7 @@ impl MaxCausalEntropy {
                 let limit = inner_sweep_limit(g);
                 let first = SoftValueIteration {
                     initial_values: warm,
-                    ..SoftValueIteration::new(1.0)
+                    ..SoftValueIteration::default()
                         .with_tolerance(tolerance)
                         .with_max_iterations(limit)
                 }
@@ -500,7 +500,7 @@ impl MaxCausalEntropy {
                 let polished = polish(&learned, first.values, limit);
                 let sol = SoftValueIteration {
                     initial_values: Some(polished),
-                    ..SoftValueIteration::new(1.0)
+                    ..SoftValueIteration::default()
                         .with_tolerance(tolerance)
                         .with_max_iterations(1)
                 }

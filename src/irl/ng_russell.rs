@@ -366,7 +366,7 @@ fn characterise_actions(
 ) -> Result<Characterisation> {
     let model = reward_model(mdp, kind, reward)?;
     let policy = Policy::Deterministic(expert.to_vec());
-    let ev = PolicyEvaluation::default().evaluate(&model, &policy)?;
+    let ev = PolicyEvaluation::default().solve(&model, &policy)?;
     let v = &ev.values;
     let g = mdp.discount();
     let vnorm = crate::plan::bellman::sup_norm(v);

@@ -890,7 +890,10 @@ mod tests {
             .unwrap();
         let stored = pol.clone();
         p.policies_in_row_order(&mut pol);
-        let reference = SoftFiniteHorizon::new(1.0).solve(&mdp).unwrap();
+        let reference = SoftFiniteHorizon::default()
+            .with_temperature(1.0)
+            .solve(&mdp)
+            .unwrap();
         for (a, b) in v0.iter().zip(&reference.values[0]) {
             assert!((a - b).abs() < 1e-12);
         }

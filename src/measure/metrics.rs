@@ -314,13 +314,17 @@ impl ExpectedValueDifference {
             }
             (Learner::Soft { temperature }, false) => {
                 let scale = learned.reward_scale().max(1.0) / (1.0 - learned.discount());
-                let sol = SoftValueIteration::new(temperature)
+                let sol = SoftValueIteration::default()
+                    .with_temperature(temperature)
                     .with_tolerance(self.soft_relative_tolerance * scale.max(1.0))
                     .solve(&learned)?;
                 LearnerPolicy::Stationary(sol.policy)
             }
             (Learner::Soft { temperature }, true) => LearnerPolicy::NonStationary(
-                SoftFiniteHorizon::new(temperature).solve(&learned)?.policy,
+                SoftFiniteHorizon::default()
+                    .with_temperature(temperature)
+                    .solve(&learned)?
+                    .policy,
             ),
         })
     }

@@ -24,8 +24,10 @@ use super::linear::{solve_discounted, LinearSolver};
 use crate::error::Result;
 use crate::mdp::{Mdp, Policy};
 
-/// Settings of policy evaluation.
+/// Settings of policy evaluation: `PolicyEvaluation::default().with_solver(LinearSolver::Lu)`,
+/// checked by [`PolicyEvaluation::check`] at the start of [`PolicyEvaluation::solve`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PolicyEvaluation {
     /// Linear solver (default: automatic choice).
     pub solver: LinearSolver,
@@ -58,13 +60,24 @@ pub struct Evaluation {
 }
 
 impl PolicyEvaluation {
-    /// Checks the settings.
+    /// Sets the linear solver.
+    pub fn with_solver(mut self, solver: LinearSolver) -> Self {
+        self.solver = solver;
+        self
+    }
+    /// Sets the target residual, relative to `max(R_max, 1)`.
+    pub fn with_relative_residual(mut self, relative_residual: f64) -> Self {
+        self.relative_residual = relative_residual;
+        self
+    }
+
+    /// Checks the settings: a positive finite `relative_residual`. The error names the field.
     pub fn check(&self) -> Result<()> {
         super::check_tolerance("relative_residual", self.relative_residual)
     }
 
     /// Evaluates `policy` on the discounted model.
-    pub fn evaluate(&self, mdp: &Mdp, policy: &Policy) -> Result<Evaluation> {
+    pub fn solve(&self, mdp: &Mdp, policy: &Policy) -> Result<Evaluation> {
         self.check()?;
         super::require_discounted(mdp, "policy evaluation")?;
         policy.check(mdp)?;
@@ -95,7 +108,7 @@ impl PolicyEvaluation {
 
 /// [`PolicyEvaluation::evaluate`] with default settings.
 pub fn evaluate_policy(mdp: &Mdp, policy: &Policy) -> Result<Evaluation> {
-    PolicyEvaluation::default().evaluate(mdp, policy)
+    PolicyEvaluation::default().solve(mdp, policy)
 }
 
 /// `Q(s,a) = r(s,a) + γ Σ_{s'} P(s'|s,a) V(s')` for every row.

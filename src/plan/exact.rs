@@ -38,10 +38,10 @@
 //! // One state, two self-loops with rewards 0.1 and 0.3, γ = 0.5.
 //! let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
 //!     .rewards(Rewards::PerRow(vec![0.1, 0.3])).discount(0.5).build()?;
-//! let good = ExactCertificate::default().certify(&mdp, &Policy::Deterministic(vec![1]))?;
+//! let good = ExactCertificate::default().solve(&mdp, &Policy::Deterministic(vec![1]))?;
 //! assert!(good.optimal);
 //! assert_eq!(good.values_exact[0], "3/5");                // 0.3/(1 − 0.5)
-//! let bad = ExactCertificate::default().certify(&mdp, &Policy::Deterministic(vec![0]))?;
+//! let bad = ExactCertificate::default().solve(&mdp, &Policy::Deterministic(vec![0]))?;
 //! assert!(!bad.optimal);
 //! let v = bad.worst_violation.unwrap();                   // 0.3 + 0.5·(1/5) − 1/5
 //! assert_eq!((v.state, v.action, v.gap.as_str()), (0, 1, "1/5"));
@@ -58,35 +58,12 @@ use crate::mdp::{Mdp, Policy};
 /// Default size limit of the exact certificate.
 pub const DEFAULT_MAX_STATES: usize = 200;
 
-/// Why an exact certificate could not be computed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ExactError {
-    /// The model is above the size limit.
-    #[error("the model has {n_states} states; the exact certificate is limited to {max_states} (setting `max_states`)")]
-    TooLarge { n_states: usize, max_states: usize },
-    /// A transition row does not sum to exactly 1 when read as decimals.
-    #[error("row {row} (state {state}, action {action}): probabilities read as exact decimals sum to {sum}, not exactly 1")]
-    RowSum {
-        row: usize,
-        state: usize,
-        action: usize,
-        sum: String,
-    },
-    /// A stochastic policy's probabilities at a state do not sum to exactly 1.
-    #[error(
-        "policy at state {state}: probabilities read as exact decimals sum to {sum}, not exactly 1"
-    )]
-    PolicySum { state: usize, sum: String },
-    /// A number is not finite (cannot be read as a decimal).
-    #[error("{what} is {value}, not a finite number")]
-    NotFinite { what: String, value: f64 },
-    /// `I − γP_π` turned out singular (impossible for γ < 1; reported rather than assumed).
-    #[error("I − γP_π is singular (zero pivot at index {index})")]
-    Singular { index: usize },
-}
+pub use crate::error::ExactError;
 
-/// Settings of the exact certificate.
+/// Settings of the exact certificate: `ExactCertificate::default().with_renormalise(true)`,
+/// checked by [`ExactCertificate::check`] at the start of [`ExactCertificate::solve`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct ExactCertificate {
     /// Refuse models with more states than this.
     pub max_states: usize,
@@ -107,7 +84,9 @@ impl Default for ExactCertificate {
 /// A Bellman inequality that fails: `Q^π(s,a) − V^π(s) = gap > 0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Violation {
+    /// The state `s`.
     pub state: usize,
+    /// The action `a`.
     pub action: usize,
     /// The exact gap as a reduced fraction (`"p/q"`, or `"p"` when an integer).
     pub gap: String,
@@ -195,8 +174,25 @@ fn lcm(a: &BigInt, b: &BigInt) -> BigInt {
 }
 
 impl ExactCertificate {
+    /// Sets the size limit (states).
+    pub fn with_max_states(mut self, max_states: usize) -> Self {
+        self.max_states = max_states;
+        self
+    }
+    /// Renormalises each transition row by its exact decimal sum (or not).
+    pub fn with_renormalise(mut self, renormalise: bool) -> Self {
+        self.renormalise = renormalise;
+        self
+    }
+
+    /// Checks the settings: `max_states` at least 1 (every model has a state). The error names
+    /// the field.
+    pub fn check(&self) -> Result<()> {
+        crate::error::check_limit("max_states", Some(self.max_states))
+    }
+
     /// Checks the model against the settings (size limit, discount below 1).
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
+    fn check_model(&self, mdp: &Mdp) -> Result<()> {
         super::require_discounted(mdp, "the exact certificate")?;
         if mdp.n_states() > self.max_states {
             return Err(ExactError::TooLarge {
@@ -208,9 +204,11 @@ impl ExactCertificate {
         Ok(())
     }
 
-    /// Certifies (or refutes) the optimality of `policy` exactly.
-    pub fn certify(&self, mdp: &Mdp, policy: &Policy) -> Result<ExactOutcome> {
-        self.check(mdp)?;
+    /// Certifies (or refutes) the optimality of `policy` exactly: solves
+    /// `(I − γP_π)V = r_π` in rationals and checks every Bellman inequality.
+    pub fn solve(&self, mdp: &Mdp, policy: &Policy) -> Result<ExactOutcome> {
+        self.check()?;
+        self.check_model(mdp)?;
         policy.check(mdp)?;
         let n = mdp.n_states();
         let gamma = read(mdp.discount(), || "the discount".into())?;
@@ -425,7 +423,7 @@ mod tests {
             .build()
             .unwrap();
         let e = ExactCertificate::default()
-            .certify(&m, &Policy::Deterministic(vec![0, 0, 0]))
+            .solve(&m, &Policy::Deterministic(vec![0, 0, 0]))
             .unwrap_err();
         match e {
             Error::Exact(ExactError::RowSum {
@@ -438,7 +436,7 @@ mod tests {
             renormalise: true,
             ..Default::default()
         }
-        .certify(&m, &Policy::Deterministic(vec![0, 0, 0]))
+        .solve(&m, &Policy::Deterministic(vec![0, 0, 0]))
         .unwrap();
         assert!(ok.optimal);
         assert_eq!(ok.values_exact[0], "2");
@@ -458,10 +456,10 @@ mod tests {
         let third = 1.0 / 3.0;
         let p = Policy::Stochastic(vec![third, 1.0 - third, 0.5, 0.5]);
         // 0.3333333333333333 + 0.6666666666666667 = 1 exactly as decimals: accepted.
-        assert!(ExactCertificate::default().certify(&m, &p).is_ok());
+        assert!(ExactCertificate::default().solve(&m, &p).is_ok());
         let p = Policy::Stochastic(vec![0.5, 0.5, third, 2.0 * third - 1e-16]);
         p.check(&m).unwrap(); // within the f64 tolerance 1e-9 …
-        let e = ExactCertificate::default().certify(&m, &p).unwrap_err();
+        let e = ExactCertificate::default().solve(&m, &p).unwrap_err();
         // … but 0.3333333333333333 + 0.6666666666666665 ≠ 1 exactly.
         assert!(matches!(
             e,
@@ -472,18 +470,18 @@ mod tests {
             ..Default::default()
         };
         assert!(matches!(
-            small.certify(&m, &Policy::Deterministic(vec![1, 0])),
+            small.solve(&m, &Policy::Deterministic(vec![1, 0])),
             Err(Error::Exact(ExactError::TooLarge {
                 n_states: 2,
                 max_states: 1
             }))
         ));
         assert!(matches!(
-            ExactCertificate::default().certify(&m, &Policy::Deterministic(vec![1])),
+            ExactCertificate::default().solve(&m, &Policy::Deterministic(vec![1])),
             Err(Error::Policy(_))
         ));
         let out = ExactCertificate::default()
-            .certify(&m, &Policy::Deterministic(vec![1, 0]))
+            .solve(&m, &Policy::Deterministic(vec![1, 0]))
             .unwrap();
         assert!(out.optimal && out.worst_violation.is_none());
         assert_eq!(out.values_exact, vec!["9", "10"]);

@@ -57,8 +57,10 @@ pub fn resolve_horizon(mdp: &Mdp, requested: Option<usize>) -> Result<usize> {
     }
 }
 
-/// Settings of backward induction.
+/// Settings of backward induction: `BackwardInduction::default().with_horizon(10)...`,
+/// checked by [`BackwardInduction::check`] at the start of [`BackwardInduction::solve`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct BackwardInduction {
     /// Horizon `T`; `None` uses the model's horizon (an error if it has none).
     pub horizon: Option<usize>,
@@ -97,24 +99,26 @@ impl FiniteHorizonSolution {
 }
 
 impl BackwardInduction {
-    /// Backward induction for the model's own horizon.
-    pub fn new() -> Self {
-        Self::default()
-    }
     /// Sets the horizon explicitly.
     pub fn with_horizon(mut self, horizon: usize) -> Self {
         self.horizon = Some(horizon);
         self
     }
-
-    /// Checks the settings against the model and returns the horizon to use.
-    pub fn check(&self, mdp: &Mdp) -> Result<usize> {
-        resolve_horizon(mdp, self.horizon)
+    /// Keeps (or not) `Q_t` for every step.
+    pub fn with_store_q_values(mut self, store: bool) -> Self {
+        self.store_q_values = store;
+        self
     }
 
-    /// Runs backward induction.
+    /// Checks the settings: a `horizon` (when given) of at least 1. The error names the field.
+    pub fn check(&self) -> Result<()> {
+        crate::error::check_limit("horizon", self.horizon)
+    }
+
+    /// Runs backward induction (for the model's own horizon unless one is set).
     pub fn solve(&self, mdp: &Mdp) -> Result<FiniteHorizonSolution> {
-        let horizon = self.check(mdp)?;
+        self.check()?;
+        let horizon = resolve_horizon(mdp, self.horizon)?;
         let n = mdp.n_states();
         // Values (T+1)·S·8 bytes, actions T·S·4, stored Q-values T·rows·8.
         let q = if self.store_q_values {

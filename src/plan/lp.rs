@@ -54,7 +54,7 @@
 //!     .transition(1, 0, 1, 1.0).transition(1, 1, 1, 1.0)
 //!     .rewards(Rewards::PerState(vec![0.0, 1.0])).discount(0.9).build()?;
 //! for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-//!     let out = LinearProgramming::new(backend).solve(&mdp)?;
+//!     let out = LinearProgramming::default().with_backend(backend).solve(&mdp)?;
 //!     assert_eq!(out.solution.policy[0], 1);
 //!     assert!((out.solution.values[0] - 9.0).abs() <= out.solution.bound + 1e-12);
 //!     let mass: f64 = out.occupancy.iter().sum();          // Σ x = 1/(1−γ) = 10
@@ -120,17 +120,19 @@ impl std::str::FromStr for LpBackend {
     }
 }
 
-/// Settings of the LP planner.
+/// Settings of the LP planner: `LinearProgramming::default().with_backend(LpBackend::Microlp)`,
+/// checked by [`LinearProgramming::check`] at the start of [`LinearProgramming::solve`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct LinearProgramming {
     /// Solver backend.
     pub backend: LpBackend,
     /// With clarabel, solve the dual LP explicitly instead of reading the primal's duals
     /// (microlp always solves it explicitly).
     pub explicit_dual: bool,
-    /// Clarabel's interior-point iteration limit (default: clarabel's own, 200). Hitting it is
-    /// an [`Error::Solver`], as is any status other than `Solved`.
-    pub clarabel_max_iterations: Option<u32>,
+    /// Clarabel's interior-point iteration limit (`None`, the default: clarabel's own, 200).
+    /// Hitting it is an [`Error::Solver`], as is any status other than `Solved`.
+    pub max_iterations: Option<u32>,
     /// Clarabel's gap and feasibility tolerances (`tol_gap_abs`, `tol_gap_rel`, `tol_feas`);
     /// default: clarabel's 1e-8 gap and good_lp's 1e-9 feasibility.
     pub clarabel_tolerance: Option<f64>,
@@ -146,7 +148,7 @@ impl Default for LinearProgramming {
         LinearProgramming {
             backend: LpBackend::default(),
             explicit_dual: false,
-            clarabel_max_iterations: None,
+            max_iterations: None,
             clarabel_tolerance: None,
             polish: true,
         }
@@ -197,31 +199,44 @@ pub struct LpOutcome {
 }
 
 impl LinearProgramming {
-    /// LP planning with the given backend.
-    pub fn new(backend: LpBackend) -> Self {
-        LinearProgramming {
-            backend,
-            ..Default::default()
-        }
+    /// Sets the solver backend.
+    pub fn with_backend(mut self, backend: LpBackend) -> Self {
+        self.backend = backend;
+        self
+    }
+    /// With clarabel, solves the dual LP explicitly (or not).
+    pub fn with_explicit_dual(mut self, explicit: bool) -> Self {
+        self.explicit_dual = explicit;
+        self
+    }
+    /// Sets clarabel's interior-point iteration limit.
+    pub fn with_max_iterations(mut self, n: u32) -> Self {
+        self.max_iterations = Some(n);
+        self
+    }
+    /// Sets clarabel's gap and feasibility tolerances.
+    pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
+        self.clarabel_tolerance = Some(tolerance);
+        self
+    }
+    /// Polishes the LP's values (or not).
+    pub fn with_polish(mut self, polish: bool) -> Self {
+        self.polish = polish;
+        self
     }
 
-    /// Checks the settings against the model (the LP needs `γ < 1`).
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
+    /// Checks the settings: a positive finite `clarabel_tolerance` (when given),
+    /// `max_iterations` at least 1. The error names the field.
+    pub fn check(&self) -> Result<()> {
         if let Some(t) = self.clarabel_tolerance {
             super::check_tolerance("clarabel_tolerance", t)?;
         }
-        if self.clarabel_max_iterations == Some(0) {
-            return Err(Error::setting(
-                "clarabel_max_iterations",
-                "must be at least 1",
-            ));
-        }
-        super::require_discounted(mdp, "linear programming")
+        crate::error::check_limit("max_iterations", self.max_iterations.map(|m| m as usize))
     }
 
     fn clarabel_settings(&self) -> ClarabelSettings {
         ClarabelSettings {
-            max_iter: self.clarabel_max_iterations,
+            max_iter: self.max_iterations,
             tolerance: self.clarabel_tolerance,
         }
     }
@@ -230,7 +245,8 @@ impl LinearProgramming {
     /// the values (see [`LinearProgramming::polish`]) and certifies them. The reported policy is
     /// [`lowest_index_policy`] of the certified values.
     pub fn solve(&self, mdp: &Mdp) -> Result<LpOutcome> {
-        self.check(mdp)?;
+        self.check()?;
+        super::require_discounted(mdp, "linear programming")?;
         let start = Instant::now();
         let method = self.backend.method();
         let unit = reward_unit(mdp);
@@ -505,20 +521,20 @@ mod tests {
             .build()
             .unwrap();
         let zero = LinearProgramming {
-            clarabel_max_iterations: Some(0),
+            max_iterations: Some(0),
             ..Default::default()
         };
         assert!(matches!(
             zero.solve(&m),
             Err(Error::Setting {
-                name: "clarabel_max_iterations",
+                name: "max_iterations",
                 ..
             })
         ));
         let mut statuses = Vec::new();
         for it in 1..=12 {
             let lp = LinearProgramming {
-                clarabel_max_iterations: Some(it),
+                max_iterations: Some(it),
                 ..Default::default()
             };
             match lp.solve(&m) {
@@ -565,9 +581,7 @@ mod tests {
     #[test]
     fn clarabel_duals_equal_explicit_dual() {
         let m = Garnet::new(12, 3, 3).discount(0.9).seed(3).build().unwrap();
-        let a = LinearProgramming::new(LpBackend::Clarabel)
-            .solve(&m)
-            .unwrap();
+        let a = LinearProgramming::default().solve(&m).unwrap();
         let b = LinearProgramming {
             backend: LpBackend::Clarabel,
             explicit_dual: true,
@@ -598,7 +612,10 @@ mod tests {
             .build()
             .unwrap();
         for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-            let out = LinearProgramming::new(backend).solve(&m).unwrap();
+            let out = LinearProgramming::default()
+                .with_backend(backend)
+                .solve(&m)
+                .unwrap();
             // J* = γ/(1−γ) = 1 from state 0.
             assert!((out.primal_objective - 1.0).abs() < 1e-7);
             assert!((out.dual_objective - 1.0).abs() < 1e-7);

@@ -141,18 +141,8 @@ pub(crate) fn no_observer() -> impl FnMut(&Progress) -> ControlFlow<()> {
     |_| ControlFlow::Continue(())
 }
 
-pub(crate) fn check_tolerance(name: &'static str, tol: f64) -> crate::Result<()> {
-    if !(tol.is_finite() && tol > 0.0) {
-        return Err(crate::Error::setting(
-            name,
-            format!(
-                "must be a positive finite number, got {}",
-                crate::error::Num(tol)
-            ),
-        ));
-    }
-    Ok(())
-}
+/// A tolerance: a positive finite number (the error names the field).
+pub(crate) use crate::error::check_positive_finite as check_tolerance;
 
 pub(crate) fn require_discounted(mdp: &crate::Mdp, method: &'static str) -> crate::Result<()> {
     if mdp.discount() >= 1.0 {

@@ -32,11 +32,16 @@ use super::evaluate::PolicyEvaluation;
 use super::stopping::StopControl;
 use super::value_iteration::StoppingRule;
 use super::{Observer, Progress, Solution, Termination};
-use crate::error::{Error, Result};
+use crate::error::{
+    check_limit, check_non_negative_finite, check_positive_finite, check_values_finite,
+    check_values_length, Error, Result,
+};
 use crate::mdp::{Mdp, Policy};
 
-/// Settings of Howard's policy iteration.
+/// Settings of Howard's policy iteration: `PolicyIteration::default().with_...`, checked by
+/// [`PolicyIteration::check`] at the start of [`PolicyIteration::solve`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PolicyIteration {
     /// Starting policy (default: greedy for the immediate reward).
     pub initial_policy: Option<Vec<u32>>,
@@ -44,7 +49,8 @@ pub struct PolicyIteration {
     pub evaluation: PolicyEvaluation,
     /// A switch needs an advantage above this times `R_max/(1−γ)`.
     pub improvement_threshold: f64,
-    /// Optional limit on improvement steps (reported, never silent).
+    /// Optional limit on improvement steps (reported, never silent); `None` (the default)
+    /// runs until the policy is stable.
     pub max_iterations: Option<usize>,
 }
 
@@ -101,24 +107,35 @@ impl PolicyIteration {
         self
     }
 
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
-        super::require_discounted(mdp, "policy iteration")?;
+    /// Sets the starting policy (one action per state).
+    pub fn with_initial_policy(mut self, policy: Vec<u32>) -> Self {
+        self.initial_policy = Some(policy);
+        self
+    }
+    /// Sets how each policy is evaluated.
+    pub fn with_evaluation(mut self, evaluation: PolicyEvaluation) -> Self {
+        self.evaluation = evaluation;
+        self
+    }
+    /// Sets the improvement threshold (relative to `R_max/(1−γ)`).
+    pub fn with_improvement_threshold(mut self, threshold: f64) -> Self {
+        self.improvement_threshold = threshold;
+        self
+    }
+
+    /// Checks the settings: the evaluation's, a finite non-negative `improvement_threshold`,
+    /// `max_iterations` at least 1. The error names the field.
+    pub fn check(&self) -> Result<()> {
         self.evaluation.check()?;
-        if !(self.improvement_threshold.is_finite() && self.improvement_threshold >= 0.0) {
-            return Err(Error::setting(
-                "improvement_threshold",
-                format!(
-                    "must be finite and non-negative, got {}",
-                    self.improvement_threshold
-                ),
-            ));
-        }
+        check_non_negative_finite("improvement_threshold", self.improvement_threshold)?;
+        check_limit("max_iterations", self.max_iterations)
+    }
+
+    /// Checks the settings against the model: discount below 1, a starting policy that fits.
+    fn check_model(&self, mdp: &Mdp) -> Result<()> {
+        super::require_discounted(mdp, "policy iteration")?;
         if let Some(p) = &self.initial_policy {
             Policy::Deterministic(p.clone()).check(mdp)?;
-        }
-        if self.max_iterations == Some(0) {
-            return Err(Error::setting("max_iterations", "must be at least 1"));
         }
         Ok(())
     }
@@ -149,7 +166,8 @@ impl PolicyIteration {
         observer: Observer<'_>,
         record: bool,
     ) -> Result<(Solution, PolicyIterationTrace)> {
-        self.check(mdp)?;
+        self.check()?;
+        self.check_model(mdp)?;
         let g = mdp.discount();
         let threshold = self.improvement_threshold * mdp.reward_scale() / (1.0 - g);
         let mut policy = self
@@ -162,7 +180,7 @@ impl PolicyIteration {
         let termination = loop {
             let ev = self
                 .evaluation
-                .evaluate(mdp, &Policy::Deterministic(policy.clone()))?;
+                .solve(mdp, &Policy::Deterministic(policy.clone()))?;
             if record {
                 trace.policies.push(policy.clone());
                 trace.values.push(ev.values.clone());
@@ -193,7 +211,7 @@ impl PolicyIteration {
         } else {
             let ev = self
                 .evaluation
-                .evaluate(mdp, &Policy::Deterministic(policy.clone()))?;
+                .solve(mdp, &Policy::Deterministic(policy.clone()))?;
             if record {
                 trace.policies.push(policy.clone());
                 trace.values.push(ev.values.clone());
@@ -208,8 +226,11 @@ impl PolicyIteration {
     }
 }
 
-/// Settings of modified policy iteration.
+/// Settings of modified policy iteration: `ModifiedPolicyIteration::default().with_...`,
+/// checked by [`ModifiedPolicyIteration::check`] at the start of
+/// [`ModifiedPolicyIteration::solve`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ModifiedPolicyIteration {
     /// Partial-evaluation sweeps per iteration (`m ≥ 1`; 1 is value iteration).
     pub sweeps: usize,
@@ -219,7 +240,8 @@ pub struct ModifiedPolicyIteration {
     pub stopping: StoppingRule,
     /// Starting values (default `(min r/(1−γ))·1`, which makes the iterates monotone).
     pub initial_values: Option<Vec<f64>>,
-    /// Optional iteration limit (reported, never silent).
+    /// Optional iteration limit (reported, never silent); `None` (the default) runs until the
+    /// tolerance is certified or the loop provably stalls.
     pub max_iterations: Option<usize>,
 }
 
@@ -256,30 +278,41 @@ impl ModifiedPolicyIteration {
         self
     }
 
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
-        super::require_discounted(mdp, "modified policy iteration")?;
-        super::check_tolerance("tolerance", self.tolerance)?;
+    /// Sets the partial-evaluation sweeps per iteration (`m ≥ 1`).
+    pub fn with_sweeps(mut self, sweeps: usize) -> Self {
+        self.sweeps = sweeps;
+        self
+    }
+    /// Sets the stopping rule.
+    pub fn with_stopping(mut self, rule: StoppingRule) -> Self {
+        self.stopping = rule;
+        self
+    }
+    /// Sets the starting values (one per state).
+    pub fn with_initial_values(mut self, values: Vec<f64>) -> Self {
+        self.initial_values = Some(values);
+        self
+    }
+
+    /// Checks the settings: a positive finite `tolerance`, `sweeps` and `max_iterations` at
+    /// least 1, finite `initial_values`. The error names the field.
+    pub fn check(&self) -> Result<()> {
+        check_positive_finite("tolerance", self.tolerance)?;
         if self.sweeps == 0 {
             return Err(Error::setting("sweeps", "must be at least 1"));
         }
-        if self.max_iterations == Some(0) {
-            return Err(Error::setting("max_iterations", "must be at least 1"));
-        }
-        if let Some(v) = &self.initial_values {
-            if v.len() != mdp.n_states() {
-                return Err(Error::setting(
-                    "initial_values",
-                    format!(
-                        "has length {}, the model has {} states",
-                        v.len(),
-                        mdp.n_states()
-                    ),
-                ));
-            }
-            crate::error::ensure_finite(v, "initial values")?;
-        }
-        Ok(())
+        check_limit("max_iterations", self.max_iterations)?;
+        check_values_finite(self.initial_values.as_deref(), "initial values")
+    }
+
+    /// Checks the settings against the model: discount below 1, one starting value per state.
+    fn check_model(&self, mdp: &Mdp) -> Result<()> {
+        super::require_discounted(mdp, "modified policy iteration")?;
+        check_values_length(
+            "initial_values",
+            self.initial_values.as_deref(),
+            mdp.n_states(),
+        )
     }
 
     /// Runs modified policy iteration.
@@ -298,7 +331,8 @@ impl ModifiedPolicyIteration {
     }
 
     fn run(&self, mdp: &Mdp, observer: Observer<'_>, record: bool) -> Result<(Solution, MpiTrace)> {
-        self.check(mdp)?;
+        self.check()?;
+        self.check_model(mdp)?;
         let n = mdp.n_states();
         let g = mdp.discount();
         let c = g / (1.0 - g);

@@ -27,7 +27,7 @@
 //! // One state, two self-loops with rewards 0 and 1: V = (α log(1 + e^{1/α}))/(1−γ).
 //! let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
 //!     .rewards(Rewards::PerRow(vec![0.0, 1.0])).discount(0.5).build()?;
-//! let sol = SoftValueIteration::new(1.0).solve(&mdp)?;
+//! let sol = SoftValueIteration::default().with_temperature(1.0).solve(&mdp)?;
 //! let exact = (1.0f64 + 1.0f64.exp()).ln() / 0.5;
 //! assert!((sol.values[0] - exact).abs() <= sol.bound && sol.bound <= 1e-8);
 //! let p1 = sol.policy.prob(&mdp, 0, 1);
@@ -41,23 +41,16 @@ use super::bellman::{sup_norm, PARALLEL_MIN_STATES};
 use super::certificate::backup_error;
 use super::finite_horizon::resolve_horizon;
 use super::{Observer, Progress, Termination};
-use crate::error::{Error, Result};
+use crate::error::{
+    check_limit, check_positive_finite, check_values_finite, check_values_length, Error, Result,
+};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 
 const BLOCK: usize = 4096;
 
 /// Checks a temperature: a positive finite number.
 pub fn check_temperature(alpha: f64) -> Result<()> {
-    if !(alpha.is_finite() && alpha > 0.0) {
-        return Err(Error::setting(
-            "temperature",
-            format!(
-                "must be a positive finite number, got {}",
-                crate::error::Num(alpha)
-            ),
-        ));
-    }
-    Ok(())
+    check_positive_finite("temperature", alpha)
 }
 
 /// `α log Σ_i exp(q_i/α)` with max subtraction. NaN in, NaN out.
@@ -187,14 +180,18 @@ pub fn soft_value_range(mdp: &Mdp, alpha: f64) -> (f64, f64) {
 /// filter: while the bound still decreases the iterates are not periodic).
 const CYCLE_WATCH_AFTER: usize = 8;
 
-/// Settings of discounted soft value iteration.
+/// Settings of discounted soft value iteration:
+/// `SoftValueIteration::default().with_temperature(0.5)...`, checked by
+/// [`SoftValueIteration::check`] at the start of [`SoftValueIteration::solve`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct SoftValueIteration {
-    /// Temperature `α > 0`.
+    /// Temperature `α > 0` (default 1).
     pub temperature: f64,
     /// Target for the certified `‖values − V_α‖∞` (absolute).
     pub tolerance: f64,
-    /// Optional iteration limit (reported as [`Termination::MaxIterations`], never silent).
+    /// Optional iteration limit (reported as [`Termination::MaxIterations`], never silent);
+    /// `None` (the default) runs until the tolerance is certified or a stall is proven.
     pub max_iterations: Option<usize>,
     /// Starting values (default 0).
     pub initial_values: Option<Vec<f64>>,
@@ -233,12 +230,15 @@ pub struct SoftSolution {
 }
 
 impl SoftValueIteration {
-    /// Soft value iteration at temperature `alpha` with default settings.
-    pub fn new(alpha: f64) -> Self {
-        SoftValueIteration {
-            temperature: alpha,
-            ..Default::default()
-        }
+    /// Sets the temperature `α`.
+    pub fn with_temperature(mut self, alpha: f64) -> Self {
+        self.temperature = alpha;
+        self
+    }
+    /// Sets the starting values (one per state).
+    pub fn with_initial_values(mut self, values: Vec<f64>) -> Self {
+        self.initial_values = Some(values);
+        self
     }
     /// Sets the tolerance.
     pub fn with_tolerance(mut self, tolerance: f64) -> Self {
@@ -251,28 +251,23 @@ impl SoftValueIteration {
         self
     }
 
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
+    /// Checks the settings: a positive finite `temperature` and `tolerance`, `max_iterations`
+    /// at least 1, finite `initial_values`. The error names the field.
+    pub fn check(&self) -> Result<()> {
         check_temperature(self.temperature)?;
-        super::check_tolerance("tolerance", self.tolerance)?;
+        check_positive_finite("tolerance", self.tolerance)?;
+        check_limit("max_iterations", self.max_iterations)?;
+        check_values_finite(self.initial_values.as_deref(), "initial values")
+    }
+
+    /// Checks the settings against the model: discount below 1, one starting value per state.
+    fn check_model(&self, mdp: &Mdp) -> Result<()> {
         super::require_discounted(mdp, "soft value iteration")?;
-        if self.max_iterations == Some(0) {
-            return Err(Error::setting("max_iterations", "must be at least 1"));
-        }
-        if let Some(v) = &self.initial_values {
-            if v.len() != mdp.n_states() {
-                return Err(Error::setting(
-                    "initial_values",
-                    format!(
-                        "has length {}, the model has {} states",
-                        v.len(),
-                        mdp.n_states()
-                    ),
-                ));
-            }
-            crate::error::ensure_finite(v, "initial values")?;
-        }
-        Ok(())
+        check_values_length(
+            "initial_values",
+            self.initial_values.as_deref(),
+            mdp.n_states(),
+        )
     }
 
     /// Runs soft value iteration.
@@ -302,7 +297,8 @@ impl SoftValueIteration {
     /// [`attainable_tolerance`] is reached; between the floor and that value the loop ends by
     /// convergence, a proven cycle, or `max_iterations` (set one when a run must be bounded).
     pub fn solve_observed(&self, mdp: &Mdp, observer: Observer<'_>) -> Result<SoftSolution> {
-        self.check(mdp)?;
+        self.check()?;
+        self.check_model(mdp)?;
         let alpha = self.temperature;
         let n = mdp.n_states();
         let g = mdp.discount();
@@ -501,10 +497,13 @@ fn hash_bits(v: &[f64]) -> u64 {
     h.finish()
 }
 
-/// Settings of finite-horizon soft value iteration (soft backward induction).
+/// Settings of finite-horizon soft value iteration (soft backward induction):
+/// `SoftFiniteHorizon::default().with_temperature(0.5)...`, checked by
+/// [`SoftFiniteHorizon::check`] at the start of [`SoftFiniteHorizon::solve`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SoftFiniteHorizon {
-    /// Temperature `α > 0`.
+    /// Temperature `α > 0` (default 1).
     pub temperature: f64,
     /// Horizon `T`; `None` uses the model's.
     pub horizon: Option<usize>,
@@ -539,12 +538,10 @@ pub struct SoftFiniteHorizonSolution {
 }
 
 impl SoftFiniteHorizon {
-    /// Soft backward induction at temperature `alpha` for the model's horizon.
-    pub fn new(alpha: f64) -> Self {
-        SoftFiniteHorizon {
-            temperature: alpha,
-            horizon: None,
-        }
+    /// Sets the temperature `α`.
+    pub fn with_temperature(mut self, alpha: f64) -> Self {
+        self.temperature = alpha;
+        self
     }
     /// Sets the horizon explicitly.
     pub fn with_horizon(mut self, horizon: usize) -> Self {
@@ -552,15 +549,17 @@ impl SoftFiniteHorizon {
         self
     }
 
-    /// Checks the settings against the model and returns the horizon to use.
-    pub fn check(&self, mdp: &Mdp) -> Result<usize> {
+    /// Checks the settings: a positive finite `temperature`, a `horizon` (when given) of at
+    /// least 1. The error names the field.
+    pub fn check(&self) -> Result<()> {
         check_temperature(self.temperature)?;
-        resolve_horizon(mdp, self.horizon)
+        check_limit("horizon", self.horizon)
     }
 
     /// Runs soft backward induction.
     pub fn solve(&self, mdp: &Mdp) -> Result<SoftFiniteHorizonSolution> {
-        let horizon = self.check(mdp)?;
+        self.check()?;
+        let horizon = resolve_horizon(mdp, self.horizon)?;
         let alpha = self.temperature;
         let n = mdp.n_states();
         let g = mdp.discount();
@@ -633,7 +632,10 @@ mod tests {
     fn bad_temperatures_are_setting_errors() {
         let m = two_arms(0.9);
         for a in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let e = SoftValueIteration::new(a).solve(&m).unwrap_err();
+            let e = SoftValueIteration::default()
+                .with_temperature(a)
+                .solve(&m)
+                .unwrap_err();
             assert!(matches!(
                 e,
                 Error::Setting {
@@ -641,7 +643,8 @@ mod tests {
                     ..
                 }
             ));
-            let e = SoftFiniteHorizon::new(a)
+            let e = SoftFiniteHorizon::default()
+                .with_temperature(a)
                 .with_horizon(3)
                 .solve(&m)
                 .unwrap_err();
@@ -653,7 +656,8 @@ mod tests {
                 }
             ));
         }
-        assert!(SoftValueIteration::new(1.0)
+        assert!(SoftValueIteration::default()
+            .with_temperature(1.0)
             .with_tolerance(0.0)
             .solve(&m)
             .is_err());
@@ -686,12 +690,16 @@ mod tests {
             .build()
             .unwrap();
         assert!(matches!(
-            SoftValueIteration::new(1.0).solve(&m),
+            SoftValueIteration::default()
+                .with_temperature(1.0)
+                .solve(&m),
             Err(Error::NonFinite { .. })
         ));
         let fh = m.with_horizon(Some(3)).unwrap();
         assert!(matches!(
-            SoftFiniteHorizon::new(1.0).solve(&fh),
+            SoftFiniteHorizon::default()
+                .with_temperature(1.0)
+                .solve(&fh),
             Err(Error::NonFinite { .. })
         ));
     }
@@ -709,7 +717,10 @@ mod tests {
     fn tiny_temperature_overflow_is_avoided() {
         // α = 1e-300 would overflow exp(Q/α) without max subtraction.
         let m = two_arms(0.5);
-        let s = SoftValueIteration::new(1e-300).solve(&m).unwrap();
+        let s = SoftValueIteration::default()
+            .with_temperature(1e-300)
+            .solve(&m)
+            .unwrap();
         assert!((s.values[0] - 2.0).abs() <= s.bound + 1e-15);
         assert_eq!(s.policy.prob(&m, 0, 1), 1.0);
     }
@@ -717,7 +728,8 @@ mod tests {
     #[test]
     fn max_iterations_is_reported_with_a_valid_bound() {
         let m = two_arms(0.9);
-        let s = SoftValueIteration::new(1.0)
+        let s = SoftValueIteration::default()
+            .with_temperature(1.0)
             .with_max_iterations(3)
             .solve(&m)
             .unwrap();
@@ -734,7 +746,10 @@ mod tests {
             .unwrap()
             .with_discount(1.0)
             .unwrap();
-        let s = SoftFiniteHorizon::new(1.0).solve(&m).unwrap();
+        let s = SoftFiniteHorizon::default()
+            .with_temperature(1.0)
+            .solve(&m)
+            .unwrap();
         let l = (1.0f64 + 1.0f64.exp()).ln();
         for t in 0..=4 {
             assert!((s.values[t][0] - (4 - t) as f64 * l).abs() < 1e-12);

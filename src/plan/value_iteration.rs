@@ -39,7 +39,9 @@ use super::bellman::{gauss_seidel_sweep, greedy, sweep, SweepStats};
 use super::certificate::{certify_with_prior, rounding_slack};
 use super::stopping::StopControl;
 use super::{Observer, Progress, Solution};
-use crate::error::{Error, Result};
+use crate::error::{
+    check_limit, check_positive_finite, check_values_finite, check_values_length, Error, Result,
+};
 use crate::mdp::Mdp;
 
 /// Order of state updates within a sweep.
@@ -62,8 +64,10 @@ pub enum StoppingRule {
     SupNorm,
 }
 
-/// Settings of value iteration.
+/// Settings of value iteration: `ValueIteration::default().with_tolerance(1e-10)...`, checked
+/// by [`ValueIteration::check`] at the start of [`ValueIteration::solve`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ValueIteration {
     /// Jacobi or Gauss–Seidel.
     pub sweep: Sweep,
@@ -71,7 +75,8 @@ pub struct ValueIteration {
     pub stopping: StoppingRule,
     /// Target for the certified `‖values − V*‖∞` (absolute).
     pub tolerance: f64,
-    /// Optional iteration limit (reported as [`Termination::MaxIterations`](super::Termination::MaxIterations) when hit).
+    /// Optional iteration limit (reported as [`Termination::MaxIterations`](super::Termination::MaxIterations) when hit);
+    /// `None` (the default) runs until the tolerance is certified or the loop provably stalls.
     pub max_iterations: Option<usize>,
     /// Starting values (default 0).
     pub initial_values: Option<Vec<f64>>,
@@ -115,28 +120,33 @@ impl ValueIteration {
         self.max_iterations = Some(n);
         self
     }
+    /// Sets the sweep order (Jacobi or Gauss–Seidel).
+    pub fn with_sweep(mut self, sweep: Sweep) -> Self {
+        self.sweep = sweep;
+        self
+    }
+    /// Sets the starting values (one per state).
+    pub fn with_initial_values(mut self, values: Vec<f64>) -> Self {
+        self.initial_values = Some(values);
+        self
+    }
 
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
-        super::check_tolerance("tolerance", self.tolerance)?;
+    /// Checks the settings: a positive finite `tolerance`, `max_iterations` at least 1, finite
+    /// `initial_values`. The error names the field.
+    pub fn check(&self) -> Result<()> {
+        check_positive_finite("tolerance", self.tolerance)?;
+        check_limit("max_iterations", self.max_iterations)?;
+        check_values_finite(self.initial_values.as_deref(), "initial values")
+    }
+
+    /// Checks the settings against the model: discount below 1, one starting value per state.
+    fn check_model(&self, mdp: &Mdp) -> Result<()> {
         super::require_discounted(mdp, "value iteration")?;
-        if let Some(v) = &self.initial_values {
-            if v.len() != mdp.n_states() {
-                return Err(Error::setting(
-                    "initial_values",
-                    format!(
-                        "has length {}, the model has {} states",
-                        v.len(),
-                        mdp.n_states()
-                    ),
-                ));
-            }
-            crate::error::ensure_finite(v, "initial values")?;
-        }
-        if self.max_iterations == Some(0) {
-            return Err(Error::setting("max_iterations", "must be at least 1"));
-        }
-        Ok(())
+        check_values_length(
+            "initial_values",
+            self.initial_values.as_deref(),
+            mdp.n_states(),
+        )
     }
 
     /// Runs value iteration.
@@ -146,7 +156,8 @@ impl ValueIteration {
 
     /// Runs value iteration, reporting each sweep to `observer`.
     pub fn solve_observed(&self, mdp: &Mdp, observer: Observer<'_>) -> Result<Solution> {
-        self.check(mdp)?;
+        self.check()?;
+        self.check_model(mdp)?;
         match self.sweep {
             Sweep::Jacobi => self.jacobi(mdp, observer),
             Sweep::GaussSeidel => self.gauss_seidel_run(mdp, observer),

@@ -38,9 +38,7 @@ pub const SOLVERS: &[Solver] = &[
         .solve(m)
     }),
     ("lp", |m| {
-        Ok(LinearProgramming::new(LpBackend::Clarabel)
-            .solve(m)?
-            .solution)
+        Ok(LinearProgramming::default().solve(m)?.solution)
     }),
 ];
 
