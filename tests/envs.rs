@@ -8,7 +8,7 @@
 use std::collections::VecDeque;
 
 use apprentice::envs::diagnostic::{
-    Branching, CliffFeatures, CliffWorld, EarlyTerm, InitShift, RiskyPath, Termination,
+    Branching, CliffFeatures, CliffWorld, EarlyTerm, InitShift, RiskyPath, TerminalState,
 };
 use apprentice::envs::gridworld::{Grid, Noise};
 use apprentice::envs::navigation::{Maze, Navigation, BACKWARD, FORWARD, TURN_LEFT};
@@ -512,7 +512,7 @@ fn early_term_dynamics_and_values() {
     assert!((optimal_finite(&pos)[0] - 10.0).abs() < TOL);
     assert!((optimal_finite(&neg)[0] + 2.0).abs() < TOL);
     let cont = EarlyTerm::positive()
-        .termination(Termination::Continue)
+        .termination(TerminalState::Continue)
         .build()
         .unwrap();
     assert_eq!(cont.rewards()[cont.row(2, 0)], 1.0);

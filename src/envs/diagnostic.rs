@@ -115,7 +115,7 @@ impl RiskyPath {
 
 /// How [`EarlyTerm`] represents its terminal state 2 in a fixed-horizon model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Termination {
+pub enum TerminalState {
     /// seals' semantics: entering state 2 ends the episode, so nothing is collected after it.
     /// State 2 is absorbing with reward 0 (the step *into* 2 still earns `R(1)`).
     #[default]
@@ -127,7 +127,7 @@ pub enum Termination {
 
 /// EarlyTerm±: state 0 moves to 1 under both actions; at 1, action 0 returns to 0 and action 1
 /// moves to the terminal state 2; `R = ±1` in states 0 and 1; horizon 10; start 0. Under
-/// [`Termination::Terminate`] (default), with `R = +1` the best policy alternates 0 ↔ 1 and
+/// [`TerminalState::Terminate`] (default), with `R = +1` the best policy alternates 0 ↔ 1 and
 /// earns 10; with `R = −1` it terminates as early as possible (0 → 1 → 2) and earns −2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EarlyTerm {
@@ -138,7 +138,7 @@ pub struct EarlyTerm {
     /// Discount (default 1).
     pub discount: f64,
     /// Terminal-state convention (default: terminate, reward 0 after).
-    pub termination: Termination,
+    pub termination: TerminalState,
 }
 
 impl EarlyTerm {
@@ -148,7 +148,7 @@ impl EarlyTerm {
             positive: true,
             horizon: 10,
             discount: 1.0,
-            termination: Termination::Terminate,
+            termination: TerminalState::Terminate,
         }
     }
     /// EarlyTerm− (`R = −1`).
@@ -159,7 +159,7 @@ impl EarlyTerm {
         }
     }
     /// Sets the terminal-state convention.
-    pub fn termination(mut self, t: Termination) -> Self {
+    pub fn termination(mut self, t: TerminalState) -> Self {
         self.termination = t;
         self
     }
@@ -167,8 +167,8 @@ impl EarlyTerm {
     pub fn build(&self) -> Result<Mdp> {
         let r = if self.positive { 1.0 } else { -1.0 };
         let r2 = match self.termination {
-            Termination::Terminate => 0.0,
-            Termination::Continue => r,
+            TerminalState::Terminate => 0.0,
+            TerminalState::Continue => r,
         };
         let rows = vec![
             vec![(1, 1.0)],

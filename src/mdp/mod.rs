@@ -284,15 +284,4 @@ impl Mdp {
     }
 }
 
-/// `Σ_k p[k]·v[idx[k]]`, summed in index order (a fixed order, so results do not depend on
-/// the thread count). Transition rows are short (a handful of successors), where one running
-/// sum is faster than several accumulators (measured: a 1.7× faster sweep on local Garnet
-/// models).
-#[inline]
-pub fn dot_gather(idx: &[u32], p: &[f64], v: &[f64]) -> f64 {
-    let mut acc = 0.0;
-    for (&i, &q) in idx.iter().zip(p) {
-        acc += q * v[i as usize];
-    }
-    acc
-}
+pub use crate::numeric::dot_gather;

@@ -34,9 +34,10 @@
 
 use super::domain::Domain;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
+use super::regret::RegretTracker;
 use super::OnlineLearner;
 use crate::error::Result;
+use crate::numeric::Sum;
 
 /// Follow-the-Leader (module docs).
 #[derive(Debug, Clone)]

@@ -41,9 +41,10 @@
 use super::domain::Domain;
 use super::hedge::gibbs;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
+use super::regret::RegretTracker;
 use super::OnlineLearner;
 use crate::error::{Error, Result};
+use crate::numeric::Sum;
 
 /// The regulariser of [`Ftrl`] and its scale η > 0.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -49,9 +49,10 @@
 
 use super::domain::Domain;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
+use super::regret::RegretTracker;
 use super::OnlineLearner;
 use crate::error::{Error, Result};
+use crate::numeric::Sum;
 
 /// Relative slack on the loss range `[0, B]`: entries in `[−τB, (1+τ)B]` are accepted, with
 /// τ = 1e−12 (sums of probabilities can exceed 1 by a few ulps). The data-dependent bounds use

@@ -46,9 +46,10 @@
 
 use super::domain::Domain;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
+use super::regret::RegretTracker;
 use super::OnlineLearner;
 use crate::error::{Error, Result};
+use crate::numeric::Sum;
 
 /// Relative slack on a declared Lipschitz bound G.
 const LIPSCHITZ_TOLERANCE: f64 = 1e-12;

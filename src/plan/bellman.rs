@@ -5,7 +5,8 @@
 
 use rayon::prelude::*;
 
-use crate::mdp::{dot_gather, Mdp};
+use crate::mdp::Mdp;
+use crate::numeric::dot_gather;
 
 /// States per parallel task; below `PARALLEL_MIN_STATES` the sweep runs on one thread.
 const BLOCK: usize = 4096;
@@ -195,16 +196,7 @@ pub fn greedy(mdp: &Mdp, v: &[f64]) -> (Vec<u32>, Vec<f64>, SweepStats) {
     (pol, out, st)
 }
 
-/// `max_s |x(s)|`, NaN-propagating.
-pub fn sup_norm(x: &[f64]) -> f64 {
-    x.iter().fold(0.0f64, |m, v| {
-        if v.is_nan() || m.is_nan() {
-            f64::NAN
-        } else {
-            m.max(v.abs())
-        }
-    })
-}
+pub use crate::numeric::sup_norm;
 
 /// One sweep of `T_π` for a deterministic policy: `out(s) = r(s,π(s)) + γ P(·|s,π(s))·v`.
 pub fn policy_sweep(mdp: &Mdp, policy: &[u32], v: &[f64], out: &mut [f64]) {

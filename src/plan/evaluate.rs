@@ -18,11 +18,11 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
-use super::bellman::sup_norm;
 use super::certificate::backup_error;
 use super::linear::{solve_discounted, LinearSolver};
 use crate::error::Result;
 use crate::mdp::{Mdp, Policy};
+use crate::numeric::sup_norm;
 
 /// Settings of policy evaluation: `PolicyEvaluation::default().with_solver(LinearSolver::Lu)`,
 /// checked by [`PolicyEvaluation::check`] at the start of [`PolicyEvaluation::solve`].

@@ -15,7 +15,7 @@ use faer::{Col, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::mdp::dot_gather;
+use crate::numeric::dot_gather;
 
 /// Which engine solves the linear system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

@@ -37,7 +37,7 @@
 
 use rayon::prelude::*;
 
-use super::bellman::{sup_norm, PARALLEL_MIN_STATES};
+use super::bellman::PARALLEL_MIN_STATES;
 use super::certificate::backup_error;
 use super::finite_horizon::resolve_horizon;
 use super::{Observer, Progress, Termination};
@@ -45,6 +45,7 @@ use crate::error::{
     check_limit, check_positive_finite, check_values_finite, check_values_length, Error, Result,
 };
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::numeric::sup_norm;
 
 const BLOCK: usize = 4096;
 

@@ -13,7 +13,9 @@
 use serde_json::json;
 
 use super::plot::{heat_maps, line_chart, Axes, HeatPanel};
-use super::{mean_json, mean_series, mean_table, nums, Event, Figure, Observer, Section, Settings};
+use super::{
+    mean_json, mean_series, mean_table, nums, Event, EventObserver, Figure, Section, Settings,
+};
 use crate::demos::{
     empirical_initial, empirical_policy, Demonstrations, FeatureEstimator, Sampling, Unvisited,
 };
@@ -289,7 +291,7 @@ pub fn markdown_table(exp: &Experiment, perf: &[Vec<Vec<f64>>]) -> String {
 }
 
 /// The report section.
-pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     let exp = if settings.quick {
         Experiment {
             seeds: 2,

@@ -11,7 +11,7 @@ use serde_json::json;
 
 use super::plot::{line_chart, Axes, Series};
 use super::stats::loglog_slope;
-use super::{num, nums, table, Event, Figure, Observer, Section, Settings};
+use super::{num, nums, table, Event, EventObserver, Figure, Section, Settings};
 use crate::envs::imitation::{absorbing_cliff, recovery_chain, uniform_cliff, ImitationFamily};
 use crate::imitate::{
     Aggrevate, BehaviourCloning, Dagger, DeterministicExpert, FollowTheLeader, ForwardTraining,
@@ -178,7 +178,7 @@ pub fn measure(curve: &Curve) -> Result<Measured> {
 }
 
 /// The report section.
-pub fn section(_settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(_settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     let mut measured = Vec::new();
     for c in CURVES {
         observer(Event::Step(&format!("compounding: {}", c.label)));

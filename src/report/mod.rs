@@ -99,10 +99,10 @@ pub enum Event<'a> {
 }
 
 /// The progress callback every section receives.
-pub type Observer<'a> = dyn FnMut(Event<'_>) + 'a;
+pub type EventObserver<'a> = dyn FnMut(Event<'_>) + 'a;
 
 /// A section's entry point.
-pub type SectionFn = fn(&Settings, &mut Observer<'_>) -> Result<Section>;
+pub type SectionFn = fn(&Settings, &mut EventObserver<'_>) -> Result<Section>;
 
 /// The sections in report order: key and entry point.
 pub const SECTIONS: &[(&str, SectionFn)] = &[
@@ -138,7 +138,7 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn write_report(
     dir: &Path,
     settings: &Settings,
-    observer: &mut Observer<'_>,
+    observer: &mut EventObserver<'_>,
 ) -> Result<Summary> {
     let all: Vec<&str> = SECTIONS.iter().map(|s| s.0).collect();
     write_sections(dir, settings, &all, observer)
@@ -150,7 +150,7 @@ pub fn write_sections(
     dir: &Path,
     settings: &Settings,
     keys: &[&str],
-    observer: &mut Observer<'_>,
+    observer: &mut EventObserver<'_>,
 ) -> Result<Summary> {
     for k in keys {
         if !SECTIONS.iter().any(|s| s.0 == *k) {

@@ -11,7 +11,7 @@ use serde_json::json;
 
 use super::plot::{line_chart, Axes, Series};
 use super::stats::{fixed, mean_se, pm};
-use super::{nums, table, Event, Figure, Observer, Section, Settings};
+use super::{nums, table, Event, EventObserver, Figure, Section, Settings};
 use crate::envs::navigation::{Navigation, NavigationTask};
 use crate::imitate::{
     BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
@@ -180,7 +180,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
 }
 
 /// The report section.
-pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     let exp = if settings.quick {
         Experiment {
             budgets: vec![100, 400, 1600],

@@ -12,7 +12,7 @@ use serde_json::json;
 
 use super::apprenticeship::LIKELIHOOD_L2;
 use super::plot::{line_chart, Axes};
-use super::{mean_json, mean_series, mean_table, Event, Figure, Observer, Section, Settings};
+use super::{mean_json, mean_series, mean_table, Event, EventObserver, Figure, Section, Settings};
 use crate::demos::{empirical_initial, empirical_policy, FeatureEstimator, Sampling, Unvisited};
 use crate::envs::levine::Objectworld;
 use crate::irl::abbeel_ng::AbbeelNg;
@@ -203,7 +203,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
 }
 
 /// The report section.
-pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     let exp = if settings.quick {
         Experiment {
             size: 16,

@@ -9,12 +9,11 @@ use serde_json::json;
 
 use super::bandwidth::{sweep_bytes, sweep_seconds, triad};
 use super::plot::{line_chart, Axes, Series};
-use super::{num, table, Event, Figure, Observer, Section, Settings};
+use super::{num, table, Event, EventObserver, Figure, Section, Settings};
 use crate::envs::Garnet;
 use crate::mdp::Mdp;
 use crate::plan::{
-    LinearProgramming, LpBackend, ModifiedPolicyIteration, PolicyIteration, Solution,
-    ValueIteration,
+    LinearProgramming, ModifiedPolicyIteration, PolicyIteration, Solution, ValueIteration,
 };
 use crate::Result;
 
@@ -31,11 +30,9 @@ pub const SOLVERS: &[Solver] = &[
     }),
     ("pi", |m| PolicyIteration::default().solve(m)),
     ("mpi", |m| {
-        ModifiedPolicyIteration {
-            tolerance: 1e-8,
-            ..Default::default()
-        }
-        .solve(m)
+        ModifiedPolicyIteration::default()
+            .with_tolerance(1e-8)
+            .solve(m)
     }),
     ("lp", |m| {
         Ok(LinearProgramming::default().solve(m)?.solution)
@@ -120,7 +117,7 @@ pub struct Bandwidth {
 }
 
 /// The report section.
-pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     let sizes: &[usize] = if settings.quick {
         &[500, 10_000]
     } else {

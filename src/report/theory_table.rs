@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
-use super::{table, Event, Observer, Section, Settings};
+use super::{table, Event, EventObserver, Section, Settings};
 use crate::Result;
 
 /// One proof file and its tests.
@@ -143,7 +143,7 @@ pub fn read_proofs(root: &Path) -> Result<Vec<ProofEntry>> {
 }
 
 /// The report section.
-pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     observer(Event::Step("theory table: reading proofs/"));
     let Some(root) = repository_root(settings) else {
         return Ok(Section {
