@@ -1343,11 +1343,9 @@ fn metrics_reject_bad_inputs() {
         })
     ));
     assert!(matches!(
-        ExpectedValueDifference {
-            soft_relative_tolerance: -1.0,
-            ..ExpectedValueDifference::soft(1.0)
-        }
-        .compute(&mdp, &[0.0; 10]),
+        ExpectedValueDifference::soft(1.0)
+            .with_soft_relative_tolerance(-1.0)
+            .compute(&mdp, &[0.0; 10]),
         Err(Error::Setting { .. })
     ));
     assert!(shape(

@@ -396,7 +396,7 @@ pub fn learn(
         let limit = args.iterations;
         let settings = settings
             .clone()
-            .with_optimiser(settings.optimiser.max_iterations(limit));
+            .with_optimiser(settings.optimiser.with_max_iterations(limit));
         settings.check_restarts_memory(problem.features().1)?;
         if global.progress {
             eprintln!(

@@ -235,18 +235,16 @@ fn soft_document(mdp: &Mdp, s: &SoftSolution) -> SolutionFile {
         .map(|st| s.policy.action_probs(mdp, st))
         .collect();
     let policy = probs.iter().map(|p| argmax(p) as u32).collect();
-    let mut file = SolutionFile::from_solution(&apprentice::plan::Solution {
-        method: "soft",
-        values: s.values.clone(),
+    let mut solution = apprentice::plan::Solution::from_values(
+        "soft",
+        s.values.clone(),
         policy,
-        iterations: s.iterations,
-        bound: s.bound,
-        policy_loss_bound: f64::INFINITY,
-        lower: s.values.iter().map(|v| v - s.bound).collect(),
-        upper: s.values.iter().map(|v| v + s.bound).collect(),
-        residual: s.residual,
-        termination: s.termination,
-    });
+        s.bound,
+        s.termination,
+    );
+    solution.iterations = s.iterations;
+    solution.residual = s.residual;
+    let mut file = SolutionFile::from_solution(&solution);
     file.policy_loss_bound = None;
     file.policy_probs = Some(PolicyProbs::Stationary(probs));
     file.temperature = Some(s.temperature);
@@ -270,18 +268,17 @@ fn finite_horizon_document(
     steps: Vec<Vec<Vec<f64>>>,
 ) -> SolutionFile {
     let policy = steps[0].iter().map(|p| argmax(p) as u32).collect();
-    let mut file = SolutionFile::from_solution(&apprentice::plan::Solution {
+    let mut solution = apprentice::plan::Solution::from_values(
         method,
-        values: v0.to_vec(),
+        v0.to_vec(),
         policy,
-        iterations: mdp.horizon().unwrap_or(steps.len()),
         bound,
-        policy_loss_bound: 0.0,
-        lower: v0.iter().map(|v| v - bound).collect(),
-        upper: v0.iter().map(|v| v + bound).collect(),
-        residual: 0.0,
-        termination: apprentice::plan::Termination::Direct,
-    });
+        apprentice::plan::Termination::Direct,
+    );
+    solution.iterations = mdp.horizon().unwrap_or(steps.len());
+    solution.policy_loss_bound = 0.0;
+    solution.residual = 0.0;
+    let mut file = SolutionFile::from_solution(&solution);
     file.residual = None;
     file.policy_loss_bound = None;
     file.policy_probs = Some(PolicyProbs::NonStationary(steps));

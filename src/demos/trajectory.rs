@@ -26,44 +26,65 @@ pub type Metadata = BTreeMap<String, serde_json::Value>;
 /// Demonstrations that are malformed or do not fit a model. Every variant names the trajectory
 /// (0-based, in file order) and, where it applies, the step and the offending value.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
 pub enum DemoError {
     /// No trajectories at all.
     #[error("there are no trajectories (at least one is needed)")]
     Empty,
     /// A trajectory without states.
     #[error("{}has no states", at(*.trajectory))]
-    EmptyTrajectory { trajectory: Option<usize> },
+    EmptyTrajectory {
+        /// Trajectory index, when known.
+        trajectory: Option<usize>,
+    },
     /// `len(states)` is neither `len(actions)` nor `len(actions) + 1`.
     #[error("{}has {states} states and {actions} actions (expected as many states as actions, or one more)", at(*.trajectory))]
     Lengths {
+        /// Trajectory index, when known.
         trajectory: Option<usize>,
+        /// Number of states given.
         states: usize,
+        /// Number of actions given.
         actions: usize,
     },
     /// A state index outside `0..n_states`.
     #[error("trajectory {trajectory}, step {step}: state {state} is out of range 0..{n_states}")]
     StateOutOfRange {
+        /// Trajectory index (0-based, in file order).
         trajectory: usize,
+        /// Step within the trajectory.
         step: usize,
+        /// The state given.
         state: u32,
+        /// Number of states of the model.
         n_states: usize,
     },
     /// An action index outside the actions of its state.
     #[error("trajectory {trajectory}, step {step}: action {action} does not exist in state {state}, which has {n_actions} actions")]
     ActionOutOfRange {
+        /// Trajectory index (0-based, in file order).
         trajectory: usize,
+        /// Step within the trajectory.
         step: usize,
+        /// The state at that step.
         state: u32,
+        /// The action given.
         action: u32,
+        /// Number of actions of the state.
         n_actions: usize,
     },
     /// A transition the model gives probability 0.
     #[error("trajectory {trajectory}, step {step}: state {state}, action {action} cannot lead to state {next} (probability 0 in the model)")]
     ImpossibleTransition {
+        /// Trajectory index (0-based, in file order).
         trajectory: usize,
+        /// Step within the trajectory.
         step: usize,
+        /// The state at that step.
         state: u32,
+        /// The action taken.
         action: u32,
+        /// The next state recorded.
         next: u32,
     },
 }

@@ -24,17 +24,27 @@ pub enum Successors {
     /// Uniformly among all states (expander-like: every read of V is a cache miss at scale).
     Random,
     /// Uniformly among the states within `±window` of `s` (clamped at the ends).
-    Local { window: usize },
+    Local {
+        /// Half-width of the window.
+        window: usize,
+    },
 }
 
-/// Settings of the Garnet generator.
+/// The Garnet generator (a builder: `Garnet::new(states, actions, branching)` then the bare
+/// setters `.discount(..)`, `.seed(..)`, ... and `.build()`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Garnet {
+    /// Number of states.
     pub states: usize,
+    /// Actions per state.
     pub actions: usize,
+    /// Successors per state-action pair.
     pub branching: usize,
+    /// Discount of the built model.
     pub discount: f64,
+    /// Where successors are drawn from.
     pub successors: Successors,
+    /// Seed of the generator (ChaCha8).
     pub seed: u64,
 }
 

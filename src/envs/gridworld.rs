@@ -97,13 +97,22 @@ pub const COMPASS_ACTIONS: [Move; 4] = [Move::PlusX, Move::PlusY, Move::MinusX, 
 pub enum Noise {
     /// Levine et al.: 5 actions [`LEVINE_ACTIONS`]; intended successor `p`, each of the other
     /// four actions' successors `(1 − p)/4`.
-    Determinism { p: f64 },
+    Determinism {
+        /// Probability of the intended successor.
+        p: f64,
+    },
     /// 4 actions [`COMPASS_ACTIONS`]; intended neighbour `1 − w + w/4`, each other `w/4`.
-    Slip { w: f64 },
+    Slip {
+        /// Slip weight.
+        w: f64,
+    },
     /// Abbeel & Ng: 4 actions [`COMPASS_ACTIONS`]; with probability `f` a uniformly random one
     /// of the 4 directions (the intended one included), so the intended neighbour gets
     /// `1 − f + f/4` and each other `f/4`.
-    Fail { f: f64 },
+    Fail {
+        /// Failure probability.
+        f: f64,
+    },
 }
 
 impl Noise {
@@ -184,7 +193,9 @@ pub(crate) fn check_discount(g: f64, horizon: Option<usize>) -> Result<()> {
 /// A rectangular grid of cells; `s = y·width + x`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Grid {
+    /// Number of columns.
     pub width: usize,
+    /// Number of rows.
     pub height: usize,
 }
 

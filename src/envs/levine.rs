@@ -289,7 +289,9 @@ pub enum ObjectFeatures {
 /// An object of the objectworld, at cell `(x, y)`, with 0-based colours.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Object {
+    /// Column.
     pub x: usize,
+    /// Row.
     pub y: usize,
     /// Outer colour, `0..C1`.
     pub outer: usize,

@@ -597,10 +597,10 @@ impl MaxCausalEntropy {
 
     /// The optimiser settings of the fit.
     pub fn optimiser(&self) -> Lbfgs {
-        Lbfgs::new()
-            .memory(self.memory)
-            .gradient_tolerance(self.gradient_tolerance)
-            .max_iterations(self.max_iterations)
+        Lbfgs::default()
+            .with_memory(self.memory)
+            .with_gradient_tolerance(self.gradient_tolerance)
+            .with_max_iterations(self.max_iterations)
     }
 
     /// Fits `θ` to demonstrations: `f̃` is their empirical count with the model's `γ`, cut at

@@ -181,7 +181,7 @@ impl Default for Mlirl {
             init_scale: 1.0,
             seed: 0,
             initial: None,
-            optimiser: Lbfgs::new().gradient_tolerance(1e-8),
+            optimiser: Lbfgs::default().with_gradient_tolerance(1e-8),
             features: None,
             l2: 0.0,
         }

@@ -22,6 +22,7 @@ pub enum Policy {
 /// A Markov policy that may change with the time step: `steps[t]` acts at step `t` (0-based).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NonStationaryPolicy {
+    /// The policy of each step, `steps[t]` for `t = 0..T`.
     pub steps: Vec<Policy>,
 }
 

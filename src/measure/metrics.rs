@@ -226,11 +226,16 @@ pub enum Learner {
     Hard,
     /// The soft-optimal (Boltzmann) policy `π(a|s) ∝ exp(Q_α(s,a)/α)` at temperature `α > 0`
     /// (soft value iteration, or soft backward induction with a horizon).
-    Soft { temperature: f64 },
+    Soft {
+        /// The temperature `α > 0`.
+        temperature: f64,
+    },
 }
 
-/// Settings of the expected value difference.
+/// Settings of the expected value difference: [`ExpectedValueDifference::hard`] (the default)
+/// or [`ExpectedValueDifference::soft`], checked by [`ExpectedValueDifference::check`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ExpectedValueDifference {
     /// The learner's policy rule.
     pub learner: Learner,
@@ -286,7 +291,14 @@ impl ExpectedValueDifference {
         }
     }
 
-    /// Checks the settings.
+    /// Sets the soft learner's relative tolerance.
+    pub fn with_soft_relative_tolerance(mut self, tolerance: f64) -> Self {
+        self.soft_relative_tolerance = tolerance;
+        self
+    }
+
+    /// Checks the settings: a positive finite `temperature` (soft learner) and
+    /// `soft_relative_tolerance`. The error names the field.
     pub fn check(&self) -> Result<()> {
         if let Learner::Soft { temperature } = self.learner {
             crate::plan::soft::check_temperature(temperature)?;

@@ -44,8 +44,9 @@ use crate::mdp::policy::POLICY_SUM_TOLERANCE;
 use crate::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy};
 use crate::plan::linear::{solve_discounted, transpose, LinearSolver};
 
-/// Settings of the discounted occupancy solve.
+/// Settings of the discounted occupancy solve, checked by [`OccupancyMeasure::check`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct OccupancyMeasure {
     /// Linear solver (default: automatic choice).
     pub solver: LinearSolver,
@@ -124,7 +125,18 @@ impl Occupancy {
 }
 
 impl OccupancyMeasure {
-    /// Checks the settings.
+    /// Sets the linear solver.
+    pub fn with_solver(mut self, solver: LinearSolver) -> Self {
+        self.solver = solver;
+        self
+    }
+    /// Sets the target residual (relative to `(1−γ)·max ρ`).
+    pub fn with_relative_residual(mut self, relative_residual: f64) -> Self {
+        self.relative_residual = relative_residual;
+        self
+    }
+
+    /// Checks the settings: a positive finite `relative_residual`. The error names the field.
     pub fn check(&self) -> Result<()> {
         crate::plan::check_tolerance("relative_residual", self.relative_residual)
     }

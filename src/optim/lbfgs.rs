@@ -34,7 +34,7 @@
 //! ```
 //! use apprentice::optim::{Lbfgs, OptimTermination};
 //! // f(x) = −(x₀ − 1)² − 10(x₁ + 2)²: the maximiser is (1, −2).
-//! let max = Lbfgs::new().gradient_tolerance(1e-10).maximise(
+//! let max = Lbfgs::default().with_gradient_tolerance(1e-10).maximise(
 //!     |x, g| {
 //!         g[0] = -2.0 * (x[0] - 1.0);
 //!         g[1] = -20.0 * (x[1] + 2.0);
@@ -54,8 +54,10 @@ use super::line_search::{backtracking, strong_wolfe, Trial};
 use crate::error::{ensure_finite, Error, Result};
 use crate::numeric::dot;
 
-/// Settings of the optimiser (see the module docs).
+/// Settings of the optimiser (see the module docs): `Lbfgs::default().with_memory(5)...`,
+/// checked by [`Lbfgs::check`] at the start of [`Lbfgs::maximise`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Lbfgs {
     /// Number of stored correction pairs `m`; 0 gives plain gradient ascent. Default 10.
     pub memory: usize,
@@ -143,46 +145,33 @@ pub struct Maximum {
 }
 
 impl Lbfgs {
-    /// The defaults: memory 10, gradient tolerance `1e-6`, 1000 iterations.
-    pub fn new() -> Self {
-        Lbfgs::default()
-    }
-
     /// Sets the memory `m` (0 = gradient ascent).
-    pub fn memory(mut self, m: usize) -> Self {
+    pub fn with_memory(mut self, m: usize) -> Self {
         self.memory = m;
         self
     }
 
     /// Sets the gradient-norm tolerance.
-    pub fn gradient_tolerance(mut self, tol: f64) -> Self {
+    pub fn with_gradient_tolerance(mut self, tol: f64) -> Self {
         self.gradient_tolerance = tol;
         self
     }
 
     /// Sets the iteration limit.
-    pub fn max_iterations(mut self, n: usize) -> Self {
+    pub fn with_max_iterations(mut self, n: usize) -> Self {
         self.max_iterations = n;
         self
     }
 
     /// Sets the evaluation limit.
-    pub fn max_evaluations(mut self, n: usize) -> Self {
+    pub fn with_max_evaluations(mut self, n: usize) -> Self {
         self.max_evaluations = n;
         self
     }
 
     /// Checks the settings.
     pub fn check(&self) -> Result<()> {
-        if !(self.gradient_tolerance.is_finite() && self.gradient_tolerance >= 0.0) {
-            return Err(Error::setting(
-                "gradient_tolerance",
-                format!(
-                    "must be a finite number ≥ 0, got {}",
-                    self.gradient_tolerance
-                ),
-            ));
-        }
+        crate::error::check_non_negative_finite("gradient_tolerance", self.gradient_tolerance)?;
         if self.max_iterations == 0 {
             return Err(Error::setting("max_iterations", "must be at least 1"));
         }
@@ -352,9 +341,9 @@ mod tests {
         let a = vec![vec![3.0, 1.0], vec![1.0, 2.0]];
         let b = [1.0, 1.0];
         for memory in [0, 1, 10] {
-            let max = Lbfgs::new()
-                .memory(memory)
-                .gradient_tolerance(1e-11)
+            let max = Lbfgs::default()
+                .with_memory(memory)
+                .with_gradient_tolerance(1e-11)
                 .maximise(|x, g| Ok(quadratic(&a, &b, x, g)), vec![5.0, -3.0])
                 .unwrap();
             assert!(max.termination.converged(), "memory {memory}: {max:?}");
@@ -374,8 +363,8 @@ mod tests {
     /// that vanishes only there); the classic start (−1.2, 1) needs curvature information.
     #[test]
     fn rosenbrock_from_the_classic_start() {
-        let max = Lbfgs::new()
-            .gradient_tolerance(1e-9)
+        let max = Lbfgs::default()
+            .with_gradient_tolerance(1e-9)
             .maximise(
                 |x, g| {
                     let (a, b) = (1.0 - x[0], x[1] - x[0] * x[0]);
@@ -395,8 +384,8 @@ mod tests {
     #[test]
     fn log_sum_exp_dual_matches_the_target_distribution() {
         let p = [0.2, 0.3, 0.5];
-        let max = Lbfgs::new()
-            .gradient_tolerance(1e-12)
+        let max = Lbfgs::default()
+            .with_gradient_tolerance(1e-12)
             .maximise(
                 |t, g| {
                     let m = t.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -421,9 +410,9 @@ mod tests {
 
     #[test]
     fn non_finite_values_and_bad_settings_are_errors() {
-        let nan = Lbfgs::new().maximise(|_, _| Ok(f64::NAN), vec![0.0]);
+        let nan = Lbfgs::default().maximise(|_, _| Ok(f64::NAN), vec![0.0]);
         assert!(matches!(nan, Err(Error::NonFinite { .. })));
-        let inf_grad = Lbfgs::new().maximise(
+        let inf_grad = Lbfgs::default().maximise(
             |_, g| {
                 g[0] = f64::INFINITY;
                 Ok(0.0)
@@ -431,10 +420,10 @@ mod tests {
             vec![0.0],
         );
         assert!(matches!(inf_grad, Err(Error::NonFinite { .. })));
-        let start = Lbfgs::new().maximise(|_, _| Ok(0.0), vec![f64::NAN]);
+        let start = Lbfgs::default().maximise(|_, _| Ok(0.0), vec![f64::NAN]);
         assert!(matches!(start, Err(Error::NonFinite { .. })));
-        let bad = Lbfgs::new()
-            .gradient_tolerance(-1.0)
+        let bad = Lbfgs::default()
+            .with_gradient_tolerance(-1.0)
             .maximise(|_, _| Ok(0.0), vec![0.0]);
         assert!(matches!(
             bad,
@@ -443,8 +432,8 @@ mod tests {
                 ..
             })
         ));
-        let zero = Lbfgs::new()
-            .max_iterations(0)
+        let zero = Lbfgs::default()
+            .with_max_iterations(0)
             .maximise(|_, _| Ok(0.0), vec![0.0]);
         assert!(matches!(
             zero,
@@ -459,8 +448,8 @@ mod tests {
     /// reported, not convergence.
     #[test]
     fn iteration_limit_is_reported() {
-        let max = Lbfgs::new()
-            .max_iterations(7)
+        let max = Lbfgs::default()
+            .with_max_iterations(7)
             .maximise(
                 |x, g| {
                     g[0] = 1.0;
@@ -477,7 +466,7 @@ mod tests {
     /// A flat objective with a spurious gradient cannot be increased: `NoProgress`.
     #[test]
     fn inconsistent_gradient_stops_without_progress() {
-        let max = Lbfgs::new()
+        let max = Lbfgs::default()
             .maximise(
                 |_, g| {
                     g[0] = 1.0;
@@ -501,7 +490,7 @@ mod tests {
                 (0..n).map(|k| m[k][i] * m[k][j]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
             }).collect()).collect();
             let b: Vec<f64> = (0..n).map(|i| entries[64 + i]).collect();
-            let max = Lbfgs::new().gradient_tolerance(1e-9)
+            let max = Lbfgs::default().with_gradient_tolerance(1e-9)
                 .maximise(|x, g| Ok(quadratic(&a, &b, x, g)), vec![0.0; n]).unwrap();
             prop_assert!(max.termination.converged());
             prop_assert!(max.trace.windows(2).all(|w| w[1] >= w[0] - 16.0 * f64::EPSILON * w[0].abs()));

@@ -11,6 +11,7 @@ use crate::mdp::Mdp;
 
 /// Proven bounds around a value vector.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Bounds {
     /// `‖T v − v‖∞`.
     pub residual: f64,

@@ -46,6 +46,7 @@ impl Default for PolicyEvaluation {
 
 /// `V^π` with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Evaluation {
     /// The computed `V ≈ V^π`.
     pub values: Vec<f64>,

@@ -83,6 +83,7 @@ impl Default for ExactCertificate {
 
 /// A Bellman inequality that fails: `Q^π(s,a) − V^π(s) = gap > 0`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Violation {
     /// The state `s`.
     pub state: usize,
@@ -96,6 +97,7 @@ pub struct Violation {
 
 /// The certificate's verdict with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ExactOutcome {
     /// True iff every Bellman inequality holds exactly (the policy is optimal).
     pub optimal: bool,

@@ -70,6 +70,7 @@ pub struct BackwardInduction {
 
 /// The optimal non-stationary policy of a finite-horizon model with its values.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct FiniteHorizonSolution {
     /// The horizon `T`.
     pub horizon: usize,
@@ -170,6 +171,7 @@ impl BackwardInduction {
 
 /// Values of a policy over a finite horizon.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct FiniteHorizonEvaluation {
     /// The horizon `T`.
     pub horizon: usize,

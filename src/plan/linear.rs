@@ -40,6 +40,7 @@ pub const LU_MAX_BANDED_STATES: usize = 200_000;
 
 /// Evidence of a linear solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct LinearReport {
     /// The engine that produced the answer.
     pub solver: LinearSolver,

@@ -169,6 +169,7 @@ pub fn reward_unit(mdp: &Mdp) -> f64 {
 
 /// The LP answer with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct LpOutcome {
     /// Values from the primal LP, certified by [`certify`]; method `"lp"`,
     /// iterations = interior-point iterations of the primal (0 for microlp, which does not

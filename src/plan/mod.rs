@@ -62,6 +62,7 @@ pub enum Termination {
 
 /// What a solver reports to an observer after each iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Progress {
     /// Iterations done so far.
     pub iteration: usize,
@@ -91,6 +92,7 @@ pub type Observer<'a> = &'a mut dyn FnMut(&Progress) -> ControlFlow<()>;
 
 /// A planning answer with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Solution {
     /// Short name of the method ("vi", "gs", "pi", "mpi", "lp", ...).
     pub method: &'static str,
@@ -115,6 +117,30 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// A solution of values found elsewhere (a soft or finite-horizon solve, a file), with a
+    /// proven `bound` on their error: `lower`/`upper` are `values ∓ bound`; `iterations` 0,
+    /// `policy_loss_bound` and `residual` infinite (unknown) until the caller sets them.
+    pub fn from_values(
+        method: &'static str,
+        values: Vec<f64>,
+        policy: Vec<u32>,
+        bound: f64,
+        termination: Termination,
+    ) -> Solution {
+        Solution {
+            method,
+            lower: values.iter().map(|v| v - bound).collect(),
+            upper: values.iter().map(|v| v + bound).collect(),
+            values,
+            policy,
+            iterations: 0,
+            bound,
+            policy_loss_bound: f64::INFINITY,
+            residual: f64::INFINITY,
+            termination,
+        }
+    }
+
     pub(crate) fn from_certificate(
         method: &'static str,
         values: Vec<f64>,

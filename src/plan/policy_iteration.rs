@@ -67,6 +67,7 @@ impl Default for PolicyIteration {
 
 /// The sequence of policies and values visited by policy iteration.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct PolicyIterationTrace {
     /// `π_0, π_1, …` (the last is the returned, stable policy).
     pub policies: Vec<Vec<u32>>,
@@ -259,6 +260,7 @@ impl Default for ModifiedPolicyIteration {
 
 /// Iterates of modified policy iteration, for the theory tests.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct MpiTrace {
     /// `u_0, u_1, …`.
     pub values: Vec<Vec<f64>>,

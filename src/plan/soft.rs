@@ -211,6 +211,7 @@ impl Default for SoftValueIteration {
 
 /// The soft-optimal values, Q-values and policy with their evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct SoftSolution {
     /// Temperature used.
     pub temperature: f64,
@@ -521,6 +522,7 @@ impl Default for SoftFiniteHorizon {
 
 /// Soft values, Q-values and the non-stationary soft-greedy policy of a finite horizon.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct SoftFiniteHorizonSolution {
     /// Temperature used.
     pub temperature: f64,
