@@ -243,6 +243,20 @@ impl Policy {
 }
 
 impl NonStationaryPolicy {
+    /// Checks the policy on its own horizon (its number of steps, at least 1, which must be
+    /// the model's horizon when the model has one) and returns that horizon.
+    pub(crate) fn check_own_horizon(&self, mdp: &Mdp) -> Result<usize, PolicyError> {
+        let horizon = self.steps.len();
+        if horizon == 0 {
+            return Err(PolicyError::Steps {
+                expected: mdp.horizon().unwrap_or(1),
+                found: 0,
+            });
+        }
+        self.check(mdp, mdp.horizon().unwrap_or(horizon))?;
+        Ok(horizon)
+    }
+
     /// Checks every step against the model and the number of steps against `horizon`.
     pub fn check(&self, mdp: &Mdp, horizon: usize) -> Result<(), PolicyError> {
         if self.steps.len() != horizon {

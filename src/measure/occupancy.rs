@@ -403,15 +403,7 @@ pub fn finite_horizon_occupancy(
     mdp: &Mdp,
     policy: &NonStationaryPolicy,
 ) -> Result<FiniteHorizonOccupancy> {
-    let horizon = policy.steps.len();
-    if horizon == 0 {
-        return Err(PolicyError::Steps {
-            expected: mdp.horizon().unwrap_or(1),
-            found: 0,
-        }
-        .into());
-    }
-    policy.check(mdp, mdp.horizon().unwrap_or(horizon))?;
+    let horizon = policy.check_own_horizon(mdp)?;
     let n = mdp.n_states();
     let mut states = Vec::with_capacity(horizon);
     let mut state_actions = Vec::with_capacity(horizon);

@@ -41,7 +41,7 @@
 
 use super::bellman::best_backup;
 use super::certificate::rounding_slack;
-use crate::error::{Error, PolicyError, Result};
+use crate::error::{Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::numeric::dot;
 
@@ -196,15 +196,7 @@ pub fn evaluate_finite_horizon(
     mdp: &Mdp,
     policy: &NonStationaryPolicy,
 ) -> Result<FiniteHorizonEvaluation> {
-    let horizon = policy.steps.len();
-    if horizon == 0 {
-        return Err(PolicyError::Steps {
-            expected: mdp.horizon().unwrap_or(1),
-            found: 0,
-        }
-        .into());
-    }
-    policy.check(mdp, mdp.horizon().unwrap_or(horizon))?;
+    let horizon = policy.check_own_horizon(mdp)?;
     evaluate_steps(mdp, horizon, |t| &policy.steps[t])
 }
 
@@ -255,6 +247,7 @@ fn evaluate_steps<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::PolicyError;
     use crate::mdp::Rewards;
 
     fn chain(horizon: Option<usize>, discount: f64) -> Mdp {

@@ -170,6 +170,17 @@ pub(crate) fn no_observer() -> impl FnMut(&Progress) -> ControlFlow<()> {
 /// A tolerance: a positive finite number (the error names the field).
 pub(crate) use crate::error::check_positive_finite as check_tolerance;
 
+/// The model checks of a discounted iterative planner: discount below 1 and, when given, one
+/// starting value per state (setting `initial_values`).
+pub(crate) fn check_discounted_start(
+    mdp: &crate::Mdp,
+    method: &'static str,
+    initial_values: Option<&[f64]>,
+) -> crate::Result<()> {
+    require_discounted(mdp, method)?;
+    crate::error::check_values_length("initial_values", initial_values, mdp.n_states())
+}
+
 pub(crate) fn require_discounted(mdp: &crate::Mdp, method: &'static str) -> crate::Result<()> {
     if mdp.discount() >= 1.0 {
         return Err(crate::Error::Unsupported(format!(

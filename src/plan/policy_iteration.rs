@@ -33,8 +33,8 @@ use super::stopping::StopControl;
 use super::value_iteration::StoppingRule;
 use super::{Observer, Progress, Solution, Termination};
 use crate::error::{
-    check_limit, check_non_negative_finite, check_positive_finite, check_values_finite,
-    check_values_length, Error, Result,
+    check_limit, check_non_negative_finite, check_positive_finite, check_values_finite, Error,
+    Result,
 };
 use crate::mdp::{Mdp, Policy};
 
@@ -309,11 +309,10 @@ impl ModifiedPolicyIteration {
 
     /// Checks the settings against the model: discount below 1, one starting value per state.
     fn check_model(&self, mdp: &Mdp) -> Result<()> {
-        super::require_discounted(mdp, "modified policy iteration")?;
-        check_values_length(
-            "initial_values",
+        super::check_discounted_start(
+            mdp,
+            "modified policy iteration",
             self.initial_values.as_deref(),
-            mdp.n_states(),
         )
     }
 

@@ -41,9 +41,7 @@ use super::bellman::PARALLEL_MIN_STATES;
 use super::certificate::backup_error;
 use super::finite_horizon::resolve_horizon;
 use super::{Observer, Progress, Termination};
-use crate::error::{
-    check_limit, check_positive_finite, check_values_finite, check_values_length, Error, Result,
-};
+use crate::error::{check_limit, check_positive_finite, check_values_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::numeric::sup_norm;
 
@@ -264,12 +262,7 @@ impl SoftValueIteration {
 
     /// Checks the settings against the model: discount below 1, one starting value per state.
     fn check_model(&self, mdp: &Mdp) -> Result<()> {
-        super::require_discounted(mdp, "soft value iteration")?;
-        check_values_length(
-            "initial_values",
-            self.initial_values.as_deref(),
-            mdp.n_states(),
-        )
+        super::check_discounted_start(mdp, "soft value iteration", self.initial_values.as_deref())
     }
 
     /// Runs soft value iteration.

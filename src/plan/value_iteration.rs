@@ -39,9 +39,7 @@ use super::bellman::{gauss_seidel_sweep, greedy, sweep, SweepStats};
 use super::certificate::{certify_with_prior, rounding_slack};
 use super::stopping::StopControl;
 use super::{Observer, Progress, Solution};
-use crate::error::{
-    check_limit, check_positive_finite, check_values_finite, check_values_length, Error, Result,
-};
+use crate::error::{check_limit, check_positive_finite, check_values_finite, Error, Result};
 use crate::mdp::Mdp;
 
 /// Order of state updates within a sweep.
@@ -141,12 +139,7 @@ impl ValueIteration {
 
     /// Checks the settings against the model: discount below 1, one starting value per state.
     fn check_model(&self, mdp: &Mdp) -> Result<()> {
-        super::require_discounted(mdp, "value iteration")?;
-        check_values_length(
-            "initial_values",
-            self.initial_values.as_deref(),
-            mdp.n_states(),
-        )
+        super::check_discounted_start(mdp, "value iteration", self.initial_values.as_deref())
     }
 
     /// Runs value iteration.
