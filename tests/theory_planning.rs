@@ -1266,3 +1266,108 @@ fn randomised_cross_check_against_exact_references() {
     eprintln!("randomised cross-check: max error/bound = {worst_ratio:.9} ({worst_what})");
     assert!(worst_ratio <= 1.0);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Settings checks.
+
+/// Every planner's `check()` refuses an out-of-domain setting with `Error::Setting` naming the
+/// field, and `solve` reports that same error before touching the model. The expected field name
+/// is the one the invalid value was put in (by construction: each case changes exactly one
+/// setting of a default that passes `check()`), so the test fails if a check names another field,
+/// accepts the value, or is not called by `solve`.
+#[test]
+fn every_planner_check_names_the_invalid_setting() {
+    use apprentice::plan::exact::ExactCertificate;
+    use apprentice::plan::{BackwardInduction, SoftFiniteHorizon, SoftValueIteration};
+    use apprentice::Error;
+    let mdp = Garnet::new(4, 2, 2).discount(0.9).seed(1).build().unwrap();
+    let fh = mdp.with_horizon(Some(3)).unwrap();
+    let named = |r: apprentice::Result<()>| match r {
+        Err(Error::Setting { name, .. }) => name,
+        other => panic!("expected a setting error, got {other:?}"),
+    };
+    // The defaults are valid.
+    assert!(ValueIteration::default().check().is_ok());
+    assert!(PolicyIteration::default().check().is_ok());
+    assert!(ModifiedPolicyIteration::default().check().is_ok());
+    assert!(SoftValueIteration::default().check().is_ok());
+    assert!(SoftFiniteHorizon::default().check().is_ok());
+    assert!(BackwardInduction::default().check().is_ok());
+    assert!(LinearProgramming::default().check().is_ok());
+    assert!(ExactCertificate::default().check().is_ok());
+    assert!(PolicyEvaluation::default().check().is_ok());
+
+    let cases: Vec<(&str, apprentice::Result<()>, apprentice::Result<()>)> = vec![
+        {
+            let s = ValueIteration::default().with_tolerance(-1.0);
+            ("tolerance", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = ValueIteration::gauss_seidel().with_max_iterations(0);
+            ("max_iterations", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = PolicyIteration::default().with_improvement_threshold(f64::NAN);
+            ("improvement_threshold", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = PolicyIteration::default().with_max_iterations(0);
+            ("max_iterations", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = PolicyIteration::default()
+                .with_evaluation(PolicyEvaluation::default().with_relative_residual(0.0));
+            ("relative_residual", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = ModifiedPolicyIteration::default().with_sweeps(0);
+            ("sweeps", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = ModifiedPolicyIteration::default().with_tolerance(f64::INFINITY);
+            ("tolerance", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = SoftValueIteration::default().with_temperature(0.0);
+            ("temperature", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = SoftValueIteration::default().with_max_iterations(0);
+            ("max_iterations", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = SoftFiniteHorizon::default().with_temperature(-2.0);
+            ("temperature", s.check(), s.solve(&fh).map(drop))
+        },
+        {
+            let s = SoftFiniteHorizon::default().with_horizon(0);
+            ("horizon", s.check(), s.solve(&fh).map(drop))
+        },
+        {
+            let s = BackwardInduction::default().with_horizon(0);
+            ("horizon", s.check(), s.solve(&fh).map(drop))
+        },
+        {
+            let s = LinearProgramming::default().with_max_iterations(0);
+            ("max_iterations", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = LinearProgramming::default().with_clarabel_tolerance(-1e-9);
+            ("clarabel_tolerance", s.check(), s.solve(&mdp).map(drop))
+        },
+        {
+            let s = ExactCertificate::default().with_max_states(0);
+            let pi = Policy::Deterministic(vec![0; 4]);
+            ("max_states", s.check(), s.solve(&mdp, &pi).map(drop))
+        },
+        {
+            let s = PolicyEvaluation::default().with_relative_residual(-1.0);
+            let pi = Policy::Deterministic(vec![0; 4]);
+            ("relative_residual", s.check(), s.solve(&mdp, &pi).map(drop))
+        },
+    ];
+    for (field, check, solve) in cases {
+        assert_eq!(named(check), field);
+        assert_eq!(named(solve), field);
+    }
+}
