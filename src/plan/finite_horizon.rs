@@ -84,6 +84,11 @@ pub struct FiniteHorizonSolution {
     pub objective: f64,
     /// Proven rounding allowance: `‖values[t] − V*_t‖∞ ≤ bound` for every `t`.
     pub bound: f64,
+    /// Backward steps done (the horizon).
+    pub iterations: usize,
+    /// Always [`Termination::Direct`](super::Termination::Direct): backward induction is a
+    /// direct method.
+    pub termination: super::Termination,
 }
 
 impl FiniteHorizonSolution {
@@ -165,6 +170,8 @@ impl BackwardInduction {
             q_values: q_store,
             objective,
             bound: err,
+            iterations: horizon,
+            termination: super::Termination::Direct,
         })
     }
 }

@@ -531,6 +531,11 @@ pub struct SoftFiniteHorizonSolution {
     pub objective: f64,
     /// Proven rounding allowance on every `values[t]` (sup-norm).
     pub bound: f64,
+    /// Backward steps done (the horizon).
+    pub iterations: usize,
+    /// Always [`Termination::Direct`](super::Termination::Direct): soft backward induction is a
+    /// direct method.
+    pub termination: super::Termination,
 }
 
 impl SoftFiniteHorizon {
@@ -594,6 +599,8 @@ impl SoftFiniteHorizon {
             policy: NonStationaryPolicy { steps },
             objective,
             bound: err,
+            iterations: horizon,
+            termination: Termination::Direct,
         })
     }
 }
