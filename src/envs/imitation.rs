@@ -24,6 +24,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use super::gridworld::check_probability as check_unit;
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Rewards};
 
@@ -54,20 +55,7 @@ impl ImitationFamily {
 }
 
 fn check_horizon(horizon: usize) -> Result<()> {
-    if horizon == 0 {
-        return Err(Error::setting("horizon", "must be at least 1"));
-    }
-    Ok(())
-}
-
-fn check_unit(name: &'static str, x: f64) -> Result<()> {
-    if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
-        return Err(Error::setting(
-            name,
-            format!("must be a finite number in [0, 1], got {x}"),
-        ));
-    }
-    Ok(())
+    crate::error::check_limit("horizon", Some(horizon))
 }
 
 /// Builds a two-action family from its successor rows (state-major), costs per row, start
