@@ -73,7 +73,7 @@ fn instance(n: usize, dir: Option<&PathBuf>) -> (Mdp, Demonstrations) {
                 .expect("backward induction")
                 .policy();
             let demos = Sampling::new(64, 3 * n)
-                .seed(n as u64)
+                .with_seed(n as u64)
                 .sample_non_stationary(&mdp, &expert)
                 .expect("sampling");
             (mdp, demos)

@@ -805,7 +805,7 @@ fn l2_selection_is_k_fold_held_out_likelihood() {
         .unwrap()
         .policy();
     let demos = apprentice::demos::Sampling::new(9, 6)
-        .seed(4)
+        .with_seed(4)
         .sample_non_stationary(&mdp, &expert)
         .unwrap();
     let settings = MaxCausalEntropy::new().with_horizon(6);
@@ -946,7 +946,7 @@ fn expert_demos(mdp: &Mdp, episodes: usize, length: usize, seed: u64) -> Demonst
         .unwrap();
     let expert = Policy::Deterministic(expert.policy);
     apprentice::demos::Sampling::new(episodes, length)
-        .seed(seed)
+        .with_seed(seed)
         .sample(mdp, &expert)
         .unwrap()
 }

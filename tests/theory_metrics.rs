@@ -892,7 +892,7 @@ fn empirical_feature_expectations_converge_at_the_root_m_rate() {
     let delta: f64 = 1e-6 / 12.0;
     for (m, seed) in [(100usize, 11u64), (1000, 12), (10000, 13)] {
         let demos = Sampling::new(m, t_len)
-            .seed(seed)
+            .with_seed(seed)
             .sample(&mdp, &pi)
             .unwrap();
         let est = FeatureEstimator::new(g)
@@ -975,13 +975,16 @@ fn sampling_is_reproducible_by_seed() {
     let mdp = garnet(8, 3, 0.9, 77);
     let mut r = rng(77, 13);
     let pi = random_stochastic(&mdp, &mut r);
-    let s = Sampling::new(20, 15).seed(5);
+    let s = Sampling::new(20, 15).with_seed(5);
     let a = s.sample(&mdp, &pi).unwrap();
     assert_eq!(a, s.sample(&mdp, &pi).unwrap());
-    let other = Sampling::new(20, 15).seed(6).sample(&mdp, &pi).unwrap();
+    let other = Sampling::new(20, 15)
+        .with_seed(6)
+        .sample(&mdp, &pi)
+        .unwrap();
     assert_ne!(a.trajectories(), other.trajectories());
     a.check_transitions(&mdp).unwrap();
-    let first = Sampling::new(5, 15).seed(5).sample(&mdp, &pi).unwrap();
+    let first = Sampling::new(5, 15).with_seed(5).sample(&mdp, &pi).unwrap();
     assert_eq!(first.trajectories(), &a.trajectories()[..5]);
     let det = random_deterministic(&mdp, &mut r);
     let hot = one_hot(&mdp, &det.greedy_actions(&mdp));
@@ -997,7 +1000,7 @@ fn sampling_is_reproducible_by_seed() {
         .collect();
     let ns = NonStationaryPolicy { steps };
     let z = Sampling::new(4, 15)
-        .seed(1)
+        .with_seed(1)
         .with_initial((0..8).map(|s| f64::from(s == 3)).collect())
         .sample_non_stationary(&mdp, &ns)
         .unwrap();
@@ -1027,7 +1030,7 @@ fn sampled_frequencies_match_their_distributions() {
     let mdp = mdp0.with_initial(rho.clone()).unwrap();
     let pi = random_stochastic(&mdp, &mut r);
     let m = 20000;
-    let demos = Sampling::new(m, 1).seed(3).sample(&mdp, &pi).unwrap();
+    let demos = Sampling::new(m, 1).with_seed(3).sample(&mdp, &pi).unwrap();
     let c = counts(&mdp, &demos).unwrap();
     let within = |f: f64, p: f64, count: f64| {
         (f - p).abs() <= 5.0 * (p * (1.0 - p) / count).sqrt() + 1.0 / count
@@ -1096,7 +1099,7 @@ fn jsonl_round_trip_preserves_demonstrations() {
     let mdp = garnet(20, 3, 0.9, 8);
     let mut r = rng(8, 15);
     let sampled = Sampling::new(12, 9)
-        .seed(4)
+        .with_seed(4)
         .sample(&mdp, &random_stochastic(&mdp, &mut r))
         .unwrap();
     for demos in [d, sampled] {
@@ -1558,7 +1561,7 @@ fn cli_sample_writes_reproducible_demonstrations() {
     }
     let mdp = two_state(vec![0.5, 0.5]);
     let lib = Sampling::new(6, 4)
-        .seed(9)
+        .with_seed(9)
         .sample(&mdp, &Policy::Deterministic(vec![1, 0]))
         .unwrap();
     assert_eq!(demos.trajectories(), lib.trajectories());

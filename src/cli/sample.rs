@@ -84,7 +84,7 @@ pub fn run(args: SampleArgs, global: Global) -> Result<(), Failure> {
     let solution =
         io::read_solution(&args.policy).map_err(|e| Failure::reading(&args.policy, e))?;
     let policy = stored_policy(mdp, &solution).map_err(|e| Failure::reading(&args.policy, e))?;
-    let sampling = Sampling::new(args.episodes, args.length).seed(args.seed);
+    let sampling = Sampling::new(args.episodes, args.length).with_seed(args.seed);
     let mut meta = sampling.metadata(match &policy {
         Stored::Stationary(p) => policy_kind(p),
         Stored::NonStationary(_) => "non-stationary",

@@ -43,8 +43,10 @@ use crate::error::{Error, Result};
 use crate::mdp::features::FeatureDomain;
 use crate::mdp::{FeatureMap, Mdp, Policy};
 
-/// Settings of the empirical feature-expectation estimate.
+/// Settings of the empirical feature-expectation estimate: `FeatureEstimator::new(discount)`
+/// (the discount is required), checked by [`FeatureEstimator::check`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct FeatureEstimator {
     /// Discount `γ ∈ [0, 1]` of the sums.
     pub discount: f64,

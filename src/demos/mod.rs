@@ -20,7 +20,7 @@
 //!     .with_features(Some(FeatureMap::one_hot_states(6)))?;
 //! let pi = Policy::uniform(&mdp);
 //! // 4000 episodes of 40 steps: the truncation bias is ≤ 0.5^41/(1 − 0.5) ≈ 1e-12.
-//! let demos = Sampling::new(4000, 40).seed(1).sample(&mdp, &pi)?;
+//! let demos = Sampling::new(4000, 40).with_seed(1).sample(&mdp, &pi)?;
 //! let mu_hat = empirical_feature_expectations(&mdp, &demos)?;
 //! let mu = feature_expectations(&mdp, &pi)?;
 //! // Each coordinate of a one-hot sum lies in [0, 2], so its standard deviation is ≤ 1 and

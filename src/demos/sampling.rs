@@ -21,11 +21,11 @@
 //! use apprentice::envs::Garnet;
 //! use apprentice::mdp::Policy;
 //! let mdp = Garnet::new(10, 3, 2).seed(4).build()?;
-//! let demos = Sampling::new(5, 8).seed(42).sample(&mdp, &Policy::uniform(&mdp))?;
+//! let demos = Sampling::new(5, 8).with_seed(42).sample(&mdp, &Policy::uniform(&mdp))?;
 //! assert_eq!(demos.n_trajectories(), 5);
 //! assert!(demos.trajectories().iter().all(|t| t.states().len() == 9 && t.actions().len() == 8));
 //! demos.check_transitions(&mdp)?;   // every step follows the model
-//! let again = Sampling::new(5, 8).seed(42).sample(&mdp, &Policy::uniform(&mdp))?;
+//! let again = Sampling::new(5, 8).with_seed(42).sample(&mdp, &Policy::uniform(&mdp))?;
 //! assert_eq!(again, demos);
 //! # Ok::<(), apprentice::Error>(())
 //! ```
@@ -37,8 +37,11 @@ use super::trajectory::{Demonstrations, Metadata, Trajectory};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 
-/// Settings of the sampler.
+/// Settings of the sampler: `Sampling::new(episodes, length).with_seed(1)...` (the episode
+/// count and length are required), checked by [`Sampling::check`] at the start of every
+/// `sample*` call.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Sampling {
     /// Number of episodes `N ≥ 1`.
     pub episodes: usize,
@@ -61,7 +64,7 @@ impl Sampling {
         }
     }
     /// Sets the seed.
-    pub fn seed(mut self, seed: u64) -> Self {
+    pub fn with_seed(mut self, seed: u64) -> Self {
         self.seed = seed;
         self
     }
@@ -71,14 +74,21 @@ impl Sampling {
         self
     }
 
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
+    /// Checks the settings: `episodes` and `length` at least 1.
+    /// The error names the field.
+    pub fn check(&self) -> Result<()> {
         if self.episodes == 0 {
             return Err(Error::setting("episodes", "must be at least 1"));
         }
         if self.length == 0 {
             return Err(Error::setting("length", "must be at least 1"));
         }
+        Ok(())
+    }
+
+    /// Checks the settings against the model (the start distribution is one over its states).
+    fn check_model(&self, mdp: &Mdp) -> Result<()> {
+        self.check()?;
         if let Some(init) = &self.initial {
             // The model's own check of a distribution over its states.
             mdp.with_initial(init.clone())?;
@@ -121,7 +131,7 @@ impl Sampling {
         policy: &Policy,
         sink: impl FnMut(Trajectory) -> Result<()>,
     ) -> Result<()> {
-        self.check(mdp)?;
+        self.check_model(mdp)?;
         policy.check(mdp)?;
         self.run(mdp, |_| policy, sink)
     }
@@ -134,7 +144,7 @@ impl Sampling {
         policy: &NonStationaryPolicy,
         sink: impl FnMut(Trajectory) -> Result<()>,
     ) -> Result<()> {
-        self.check(mdp)?;
+        self.check_model(mdp)?;
         if policy.steps.len() < self.length {
             return Err(Error::setting(
                 "length",

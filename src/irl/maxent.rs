@@ -167,7 +167,7 @@ pub struct MaxEntModel {
 /// // penalty the maximiser is unique and L-BFGS stops on the gradient norm.
 /// let mdp = Garnet::new(6, 2, 1).seed(2).build()?.with_horizon(Some(5))?;
 /// let pi = apprentice::Policy::uniform(&mdp);
-/// let demos = Sampling::new(40, 5).seed(1).sample(&mdp, &pi)?;
+/// let demos = Sampling::new(40, 5).with_seed(1).sample(&mdp, &pi)?;
 /// let fit = MaxEnt::new().with_l2(1e-2).fit(&mdp, &demos)?;
 /// assert!(fit.termination.converged() && fit.gradient_norm <= 1e-6);
 /// assert_eq!(fit.policy.steps.len(), 5);

@@ -24,7 +24,7 @@
 //! use apprentice::plan::BackwardInduction;
 //! let mdp = SlipperyGridworld::new(4).finite_horizon().build()?;
 //! let expert = BackwardInduction::default().solve(&mdp)?.policy();
-//! let demos = Sampling::new(16, 12).seed(1).sample_non_stationary(&mdp, &expert)?;
+//! let demos = Sampling::new(16, 12).with_seed(1).sample_non_stationary(&mdp, &expert)?;
 //! let settings = MaxCausalEntropy::new().with_horizon(12);
 //! let chosen = select_l2(&settings, &mdp, &demos, &[1e-2, 1e-1, 1.0], 4)?;
 //! assert_eq!(chosen.held_out.len(), 3);

@@ -194,7 +194,7 @@ mod tests {
     fn one_hot_counts_match_the_feature_estimator() {
         let mdp = Garnet::new(7, 3, 2).discount(0.8).seed(4).build().unwrap();
         let demos = Sampling::new(20, 9)
-            .seed(2)
+            .with_seed(2)
             .sample(&mdp, &Policy::uniform(&mdp))
             .unwrap();
         for h in [None, Some(4)] {

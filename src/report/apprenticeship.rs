@@ -247,7 +247,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Curves> {
         let (je20, ju20) = ends(&mdp)?;
         for (j, &n) in exp.sizes.iter().enumerate() {
             let demos = Sampling::new(n, 20)
-                .seed(1000 * seed + n as u64)
+                .with_seed(1000 * seed + n as u64)
                 .sample(&mdp, &expert)?;
             let expert_features = FeatureEstimator::new(mdp.discount())
                 .with_horizon(20)

@@ -178,7 +178,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
         let expert = Policy::Deterministic(PolicyIteration::default().solve(&mdp)?.policy);
         for (j, &n) in exp.sizes.iter().enumerate() {
             let demos = Sampling::new(n, exp.length)
-                .seed(7919 * seed + n as u64)
+                .with_seed(7919 * seed + n as u64)
                 .sample(&mdp, &expert)?;
             let mu = FeatureEstimator::new(mdp.discount())
                 .with_horizon(exp.length)
