@@ -240,18 +240,16 @@ fn soft_document(mdp: &Mdp, s: &SoftSolution) -> SolutionFile {
         .map(|st| s.policy.action_probs(mdp, st))
         .collect();
     let policy = probs.iter().map(|p| argmax(p) as u32).collect();
-    let mut file = SolutionFile::from_solution(&apprentice::plan::Solution {
-        method: "soft",
-        values: s.values.clone(),
+    let mut solution = apprentice::plan::Solution::from_values(
+        "soft",
+        s.values.clone(),
         policy,
-        iterations: s.iterations,
-        bound: s.bound,
-        policy_loss_bound: f64::INFINITY,
-        lower: s.values.iter().map(|v| v - s.bound).collect(),
-        upper: s.values.iter().map(|v| v + s.bound).collect(),
-        residual: s.residual,
-        termination: s.termination,
-    });
+        s.bound,
+        s.termination,
+    );
+    solution.iterations = s.iterations;
+    solution.residual = s.residual;
+    let mut file = SolutionFile::from_solution(&solution);
     file.policy_loss_bound = None;
     file.policy_probs = Some(PolicyProbs::Stationary(probs));
     file.temperature = Some(s.temperature);
@@ -275,18 +273,17 @@ fn finite_horizon_document(
     steps: Vec<Vec<Vec<f64>>>,
 ) -> SolutionFile {
     let policy = steps[0].iter().map(|p| argmax(p) as u32).collect();
-    let mut file = SolutionFile::from_solution(&apprentice::plan::Solution {
+    let mut solution = apprentice::plan::Solution::from_values(
         method,
-        values: v0.to_vec(),
+        v0.to_vec(),
         policy,
-        iterations: mdp.horizon().unwrap_or(steps.len()),
         bound,
-        policy_loss_bound: 0.0,
-        lower: v0.iter().map(|v| v - bound).collect(),
-        upper: v0.iter().map(|v| v + bound).collect(),
-        residual: 0.0,
-        termination: apprentice::plan::Termination::Direct,
-    });
+        apprentice::plan::Termination::Direct,
+    );
+    solution.iterations = mdp.horizon().unwrap_or(steps.len());
+    solution.policy_loss_bound = 0.0;
+    solution.residual = 0.0;
+    let mut file = SolutionFile::from_solution(&solution);
     file.residual = None;
     file.policy_loss_bound = None;
     file.policy_probs = Some(PolicyProbs::NonStationary(steps));
@@ -299,7 +296,7 @@ fn finite_horizon_document(
 /// rational arithmetic and rounded to the nearest `f64`, so the bound is one ulp of each value.
 fn certify_exactly(mdp: &Mdp, file: &mut SolutionFile) -> apprentice::Result<()> {
     let policy = file.policy.clone().unwrap_or_default();
-    let out = ExactCertificate::default().certify(mdp, &Policy::Deterministic(policy))?;
+    let out = ExactCertificate::default().solve(mdp, &Policy::Deterministic(policy))?;
     if let Some(v) = &out.worst_violation {
         return Err(Error::Solver {
             method: "exact certificate",
@@ -380,20 +377,26 @@ pub fn solve_with(
         Method::Gs => limit(ValueIteration::gauss_seidel().with_tolerance(req.tolerance))
             .solve_observed(mdp, &mut report)?,
         // Exact up to rounding: the tolerance does not apply.
-        Method::Pi => PolicyIteration {
-            max_iterations: req.max_iterations,
-            ..Default::default()
+        Method::Pi => {
+            let mut pi = PolicyIteration::default();
+            pi.max_iterations = req.max_iterations;
+            pi.solve_observed(mdp, &mut report)?
         }
-        .solve_observed(mdp, &mut report)?,
-        Method::Mpi => ModifiedPolicyIteration {
-            tolerance: req.tolerance,
-            max_iterations: req.max_iterations,
-            ..Default::default()
+        Method::Mpi => {
+            let mut mpi = ModifiedPolicyIteration::default().with_tolerance(req.tolerance);
+            mpi.max_iterations = req.max_iterations;
+            mpi.solve_observed(mdp, &mut report)?
         }
-        .solve_observed(mdp, &mut report)?,
-        Method::Lp => LinearProgramming::new(req.lp_backend).solve(mdp)?.solution,
+        Method::Lp => {
+            LinearProgramming::default()
+                .with_backend(req.lp_backend)
+                .solve(mdp)?
+                .solution
+        }
         Method::Soft if req.problem == Problem::FiniteHorizon => {
-            let soft = SoftFiniteHorizon::new(req.temperature).solve(mdp)?;
+            let soft = SoftFiniteHorizon::default()
+                .with_temperature(req.temperature)
+                .solve(mdp)?;
             let seconds = start.elapsed().as_secs_f64();
             let steps = &soft.policy.steps;
             let mut file = finite_horizon_document(
@@ -408,7 +411,7 @@ pub fn solve_with(
             return Ok(file);
         }
         Method::Backward => {
-            let fh = BackwardInduction::new().solve(mdp)?;
+            let fh = BackwardInduction::default().solve(mdp)?;
             let seconds = start.elapsed().as_secs_f64();
             let steps = fh.policy().steps;
             let mut file = finite_horizon_document(
@@ -422,7 +425,9 @@ pub fn solve_with(
             return Ok(file);
         }
         Method::Soft => {
-            let mut sv = SoftValueIteration::new(req.temperature).with_tolerance(req.tolerance);
+            let mut sv = SoftValueIteration::default()
+                .with_temperature(req.temperature)
+                .with_tolerance(req.tolerance);
             if let Some(m) = req.max_iterations {
                 sv = sv.with_max_iterations(m);
             }

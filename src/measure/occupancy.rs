@@ -44,8 +44,9 @@ use crate::mdp::policy::POLICY_SUM_TOLERANCE;
 use crate::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy};
 use crate::plan::linear::{solve_discounted, transpose, LinearSolver};
 
-/// Settings of the discounted occupancy solve.
+/// Settings of the discounted occupancy solve, checked by [`OccupancyMeasure::check`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct OccupancyMeasure {
     /// Linear solver (default: automatic choice).
     pub solver: LinearSolver,
@@ -124,7 +125,18 @@ impl Occupancy {
 }
 
 impl OccupancyMeasure {
-    /// Checks the settings.
+    /// Sets the linear solver.
+    pub fn with_solver(mut self, solver: LinearSolver) -> Self {
+        self.solver = solver;
+        self
+    }
+    /// Sets the target residual (relative to `(1−γ)·max ρ`).
+    pub fn with_relative_residual(mut self, relative_residual: f64) -> Self {
+        self.relative_residual = relative_residual;
+        self
+    }
+
+    /// Checks the settings: a positive finite `relative_residual`. The error names the field.
     pub fn check(&self) -> Result<()> {
         crate::plan::check_tolerance("relative_residual", self.relative_residual)
     }
@@ -391,15 +403,7 @@ pub fn finite_horizon_occupancy(
     mdp: &Mdp,
     policy: &NonStationaryPolicy,
 ) -> Result<FiniteHorizonOccupancy> {
-    let horizon = policy.steps.len();
-    if horizon == 0 {
-        return Err(PolicyError::Steps {
-            expected: mdp.horizon().unwrap_or(1),
-            found: 0,
-        }
-        .into());
-    }
-    policy.check(mdp, mdp.horizon().unwrap_or(horizon))?;
+    let horizon = policy.check_own_horizon(mdp)?;
     let n = mdp.n_states();
     let mut states = Vec::with_capacity(horizon);
     let mut state_actions = Vec::with_capacity(horizon);

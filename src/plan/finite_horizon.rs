@@ -41,7 +41,7 @@
 
 use super::bellman::best_backup;
 use super::certificate::rounding_slack;
-use crate::error::{Error, PolicyError, Result};
+use crate::error::{Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::numeric::dot;
 
@@ -57,8 +57,10 @@ pub fn resolve_horizon(mdp: &Mdp, requested: Option<usize>) -> Result<usize> {
     }
 }
 
-/// Settings of backward induction.
+/// Settings of backward induction: `BackwardInduction::default().with_horizon(10)...`,
+/// checked by [`BackwardInduction::check`] at the start of [`BackwardInduction::solve`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct BackwardInduction {
     /// Horizon `T`; `None` uses the model's horizon (an error if it has none).
     pub horizon: Option<usize>,
@@ -68,6 +70,7 @@ pub struct BackwardInduction {
 
 /// The optimal non-stationary policy of a finite-horizon model with its values.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct FiniteHorizonSolution {
     /// The horizon `T`.
     pub horizon: usize,
@@ -81,6 +84,11 @@ pub struct FiniteHorizonSolution {
     pub objective: f64,
     /// Proven rounding allowance: `‖values[t] − V*_t‖∞ ≤ bound` for every `t`.
     pub bound: f64,
+    /// Backward steps done (the horizon).
+    pub iterations: usize,
+    /// Always [`Termination::Direct`](super::Termination::Direct): backward induction is a
+    /// direct method.
+    pub termination: super::Termination,
 }
 
 impl FiniteHorizonSolution {
@@ -97,24 +105,26 @@ impl FiniteHorizonSolution {
 }
 
 impl BackwardInduction {
-    /// Backward induction for the model's own horizon.
-    pub fn new() -> Self {
-        Self::default()
-    }
     /// Sets the horizon explicitly.
     pub fn with_horizon(mut self, horizon: usize) -> Self {
         self.horizon = Some(horizon);
         self
     }
-
-    /// Checks the settings against the model and returns the horizon to use.
-    pub fn check(&self, mdp: &Mdp) -> Result<usize> {
-        resolve_horizon(mdp, self.horizon)
+    /// Keeps (or not) `Q_t` for every step.
+    pub fn with_store_q_values(mut self, store: bool) -> Self {
+        self.store_q_values = store;
+        self
     }
 
-    /// Runs backward induction.
+    /// Checks the settings: a `horizon` (when given) of at least 1. The error names the field.
+    pub fn check(&self) -> Result<()> {
+        crate::error::check_limit("horizon", self.horizon)
+    }
+
+    /// Runs backward induction (for the model's own horizon unless one is set).
     pub fn solve(&self, mdp: &Mdp) -> Result<FiniteHorizonSolution> {
-        let horizon = self.check(mdp)?;
+        self.check()?;
+        let horizon = resolve_horizon(mdp, self.horizon)?;
         let n = mdp.n_states();
         // Values (T+1)·S·8 bytes, actions T·S·4, stored Q-values T·rows·8.
         let q = if self.store_q_values {
@@ -160,12 +170,15 @@ impl BackwardInduction {
             q_values: q_store,
             objective,
             bound: err,
+            iterations: horizon,
+            termination: super::Termination::Direct,
         })
     }
 }
 
 /// Values of a policy over a finite horizon.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct FiniteHorizonEvaluation {
     /// The horizon `T`.
     pub horizon: usize,
@@ -190,15 +203,7 @@ pub fn evaluate_finite_horizon(
     mdp: &Mdp,
     policy: &NonStationaryPolicy,
 ) -> Result<FiniteHorizonEvaluation> {
-    let horizon = policy.steps.len();
-    if horizon == 0 {
-        return Err(PolicyError::Steps {
-            expected: mdp.horizon().unwrap_or(1),
-            found: 0,
-        }
-        .into());
-    }
-    policy.check(mdp, mdp.horizon().unwrap_or(horizon))?;
+    let horizon = policy.check_own_horizon(mdp)?;
     evaluate_steps(mdp, horizon, |t| &policy.steps[t])
 }
 
@@ -249,6 +254,7 @@ fn evaluate_steps<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::PolicyError;
     use crate::mdp::Rewards;
 
     fn chain(horizon: Option<usize>, discount: f64) -> Mdp {

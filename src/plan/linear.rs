@@ -15,7 +15,7 @@ use faer::{Col, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::mdp::dot_gather;
+use crate::numeric::dot_gather;
 
 /// Which engine solves the linear system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -40,6 +40,7 @@ pub const LU_MAX_BANDED_STATES: usize = 200_000;
 
 /// Evidence of a linear solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct LinearReport {
     /// The engine that produced the answer.
     pub solver: LinearSolver,

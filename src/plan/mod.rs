@@ -62,6 +62,7 @@ pub enum Termination {
 
 /// What a solver reports to an observer after each iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Progress {
     /// Iterations done so far.
     pub iteration: usize,
@@ -91,6 +92,7 @@ pub type Observer<'a> = &'a mut dyn FnMut(&Progress) -> ControlFlow<()>;
 
 /// A planning answer with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Solution {
     /// Short name of the method ("vi", "gs", "pi", "mpi", "lp", ...).
     pub method: &'static str,
@@ -115,6 +117,30 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// A solution of values found elsewhere (a soft or finite-horizon solve, a file), with a
+    /// proven `bound` on their error: `lower`/`upper` are `values ∓ bound`; `iterations` 0,
+    /// `policy_loss_bound` and `residual` infinite (unknown) until the caller sets them.
+    pub fn from_values(
+        method: &'static str,
+        values: Vec<f64>,
+        policy: Vec<u32>,
+        bound: f64,
+        termination: Termination,
+    ) -> Solution {
+        Solution {
+            method,
+            lower: values.iter().map(|v| v - bound).collect(),
+            upper: values.iter().map(|v| v + bound).collect(),
+            values,
+            policy,
+            iterations: 0,
+            bound,
+            policy_loss_bound: f64::INFINITY,
+            residual: f64::INFINITY,
+            termination,
+        }
+    }
+
     pub(crate) fn from_certificate(
         method: &'static str,
         values: Vec<f64>,
@@ -141,17 +167,18 @@ pub(crate) fn no_observer() -> impl FnMut(&Progress) -> ControlFlow<()> {
     |_| ControlFlow::Continue(())
 }
 
-pub(crate) fn check_tolerance(name: &'static str, tol: f64) -> crate::Result<()> {
-    if !(tol.is_finite() && tol > 0.0) {
-        return Err(crate::Error::setting(
-            name,
-            format!(
-                "must be a positive finite number, got {}",
-                crate::error::Num(tol)
-            ),
-        ));
-    }
-    Ok(())
+/// A tolerance: a positive finite number (the error names the field).
+pub(crate) use crate::error::check_positive_finite as check_tolerance;
+
+/// The model checks of a discounted iterative planner: discount below 1 and, when given, one
+/// starting value per state (setting `initial_values`).
+pub(crate) fn check_discounted_start(
+    mdp: &crate::Mdp,
+    method: &'static str,
+    initial_values: Option<&[f64]>,
+) -> crate::Result<()> {
+    require_discounted(mdp, method)?;
+    crate::error::check_values_length("initial_values", initial_values, mdp.n_states())
 }
 
 pub(crate) fn require_discounted(mdp: &crate::Mdp, method: &'static str) -> crate::Result<()> {

@@ -13,7 +13,9 @@
 use serde_json::json;
 
 use super::plot::{heat_maps, line_chart, Axes, HeatPanel};
-use super::{mean_json, mean_series, mean_table, nums, Event, Figure, Observer, Section, Settings};
+use super::{
+    mean_json, mean_series, mean_table, nums, Event, EventObserver, Figure, Section, Settings,
+};
 use crate::demos::{
     empirical_initial, empirical_policy, Demonstrations, FeatureEstimator, Sampling, Unvisited,
 };
@@ -245,7 +247,7 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Curves> {
         let (je20, ju20) = ends(&mdp)?;
         for (j, &n) in exp.sizes.iter().enumerate() {
             let demos = Sampling::new(n, 20)
-                .seed(1000 * seed + n as u64)
+                .with_seed(1000 * seed + n as u64)
                 .sample(&mdp, &expert)?;
             let expert_features = FeatureEstimator::new(mdp.discount())
                 .with_horizon(20)
@@ -289,7 +291,7 @@ pub fn markdown_table(exp: &Experiment, perf: &[Vec<Vec<f64>>]) -> String {
 }
 
 /// The report section.
-pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Section> {
+pub fn section(settings: &Settings, observer: &mut EventObserver<'_>) -> Result<Section> {
     let exp = if settings.quick {
         Experiment {
             seeds: 2,
