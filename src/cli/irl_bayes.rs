@@ -27,14 +27,16 @@ use std::path::PathBuf;
 
 use apprentice::demos::Demonstrations;
 use apprentice::io::RewardFile;
-use apprentice::irl::birl::{PolicyWalk, PolicyWalkChains, Prior};
+use apprentice::irl::birl::{PolicyWalk, PolicyWalkOutcome, Prior};
 use apprentice::irl::mcmc_diagnostics::{MCSE_FRACTION, MIN_ESS, RHAT_THRESHOLD};
-use apprentice::irl::mlirl::{trajectory_visits, Horizon, Mlirl};
+use apprentice::irl::mlirl::{Horizon, Mlirl};
 use apprentice::irl::mlirl_em::MlirlEm;
+use apprentice::irl::{trajectory_visits, ExpertData};
 use apprentice::optim::OptimTermination;
 use apprentice::plan::PolicyIteration;
 use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
+use serde::Serialize;
 use serde_json::{json, Map, Value};
 
 use super::irl::{IrlArgs, IrlMethod};
@@ -124,27 +126,112 @@ fn greedy(mdp: &Mdp, rewards: Vec<f64>, fallback: Policy) -> apprentice::Result<
     }
 }
 
-/// JSON for a number that may be infinite (`null` then).
-fn finite_or_null(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
+/// A number that may be infinite, written as `null` then.
+fn finite_or_null(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// Adds the fields of a typed diagnostics struct to the reward file's diagnostics.
+fn merge(into: &mut Map<String, Value>, diagnostics: &impl Serialize) {
+    if let Ok(Value::Object(m)) = serde_json::to_value(diagnostics) {
+        into.extend(m);
     }
+}
+
+/// The diagnostics of `birl`, written as top-level fields of the reward file.
+#[derive(Serialize)]
+struct BirlDiagnostics {
+    steps: usize,
+    chains: usize,
+    acceptance_rate: f64,
+    boundary_rejections: usize,
+    policy_iterations: usize,
+    posterior_std: Vec<f64>,
+    prior: String,
+    grid_step: f64,
+    r_max: f64,
+    confidence: f64,
+    rhat_threshold: f64,
+    min_ess: f64,
+    /// Present when each chain stored at least 4 draws.
+    #[serde(flatten)]
+    convergence: Option<ChainConvergence>,
+    termination: &'static str,
+}
+
+/// Per-state convergence diagnostics of the chains (`null` for an infinite value).
+#[derive(Serialize)]
+struct ChainConvergence {
+    ess: Vec<Option<f64>>,
+    split_rhat: Vec<Option<f64>>,
+    mcse: Vec<Option<f64>>,
+    split_rhat_max: Option<f64>,
+    ess_min: f64,
+}
+
+/// The diagnostics of `mlirl` with one intention.
+#[derive(Serialize)]
+struct MlirlDiagnostics {
+    horizon: Option<usize>,
+    beta: f64,
+    iterations: usize,
+    max_iterations: usize,
+    evaluations: usize,
+    gradient_norm: f64,
+    log_likelihood: f64,
+    penalised_objective: f64,
+    termination: &'static str,
+    restarts: Vec<MlirlRestart>,
+}
+
+/// One restart of `mlirl`.
+#[derive(Serialize)]
+struct MlirlRestart {
+    start: Vec<f64>,
+    log_likelihood: f64,
+    penalised_objective: f64,
+    gradient_norm: f64,
+    iterations: usize,
+    termination: &'static str,
+}
+
+/// The diagnostics of `mlirl` with EM over several intentions.
+#[derive(Serialize)]
+struct MlirlEmDiagnostics {
+    horizon: Option<usize>,
+    beta: f64,
+    iterations: usize,
+    max_iterations: usize,
+    converged: bool,
+    termination: &'static str,
+    gradient_norm: f64,
+    log_likelihood: Vec<f64>,
+    restart_log_likelihoods: Vec<f64>,
+    responsibilities: Vec<Vec<f64>>,
+    main_intention: usize,
+    intentions: Vec<Intention>,
+}
+
+/// One intention of EM.
+#[derive(Serialize)]
+struct Intention {
+    prior: f64,
+    weights: Vec<f64>,
+    rewards: Vec<f64>,
 }
 
 /// Writes the chains as JSON Lines (`apprentice.chain/1`, docs/formats.md): a header line, then
 /// one line per stored draw.
 fn write_chains(
     w: &mut dyn Write,
-    out: &PolicyWalkChains,
+    out: &PolicyWalkOutcome,
     walk: &PolicyWalk,
 ) -> std::io::Result<()> {
     let header = json!({
         "format": "apprentice.chain/1",
         "method": "birl",
         "chains": out.chains.len(),
-        "states": out.mean.len(),
+        "states": out.reward.n_states(),
         "burn_in": walk.burn_in,
         "thin": walk.thin,
         "draws_per_chain": out.chains.first().map_or(0, |c| c.samples.len()),
@@ -188,7 +275,8 @@ fn birl(
             b: b.prior_shape,
         },
     };
-    let walk = PolicyWalk::new()
+    let walk = PolicyWalk::default()
+        .with_chains(b.chains)
         .with_confidence(b.beta)
         .with_r_max(args.rmax)
         .with_step(b.step)
@@ -207,7 +295,7 @@ fn birl(
     // skip their turn rather than wait).
     let total = (b.chains as u64).saturating_mul((b.burn_in + b.samples) as u64);
     let line = std::sync::Mutex::new(super::output::ProgressLine::new(global));
-    let out = walk.run_chains_demos_observed(&mdp.with_horizon(None)?, demos, b.chains, &|d| {
+    let out = walk.fit_observed(&mdp.with_horizon(None)?, demos, &|d| {
         if let Ok(mut l) = line.try_lock() {
             l.message(&format!("birl: {d} of {total} PolicyWalk steps"));
         }
@@ -215,6 +303,7 @@ fn birl(
     if let Ok(mut l) = line.lock() {
         l.finish();
     }
+    let mean = out.reward.state_rewards().expect("a state reward");
     let draws: usize = out.chains.iter().map(|c| c.samples.len()).sum();
     let std: Vec<f64> = (0..n)
         .map(|s| {
@@ -222,70 +311,52 @@ fn birl(
                 .chains
                 .iter()
                 .flat_map(|c| c.samples.iter())
-                .map(|r| (r[s] - out.mean[s]).powi(2))
+                .map(|r| (r[s] - mean[s]).powi(2))
                 .sum::<f64>()
                 / draws as f64;
             var.sqrt()
         })
         .collect();
-    let sum = |f: &dyn Fn(&apprentice::irl::birl::PolicyWalkOutcome) -> usize| -> usize {
+    let sum = |f: &dyn Fn(&apprentice::irl::birl::PolicyWalkChain) -> usize| -> usize {
         out.chains.iter().map(f).sum()
     };
     let steps = sum(&|c| c.steps);
-    diag.insert("steps".into(), json!(steps));
-    diag.insert("chains".into(), json!(b.chains));
-    diag.insert(
-        "acceptance_rate".into(),
-        json!(sum(&|c| c.accepted) as f64 / steps as f64),
-    );
-    diag.insert(
-        "boundary_rejections".into(),
-        json!(sum(&|c| c.boundary_rejections)),
-    );
-    diag.insert(
-        "policy_iterations".into(),
-        json!(sum(&|c| c.policy_iterations)),
-    );
-    diag.insert("posterior_std".into(), json!(std));
-    diag.insert("prior".into(), json!(format!("{prior:?}")));
-    diag.insert("grid_step".into(), json!(b.step));
-    diag.insert("r_max".into(), json!(args.rmax));
-    diag.insert("confidence".into(), json!(b.beta));
-    diag.insert("rhat_threshold".into(), json!(RHAT_THRESHOLD));
-    diag.insert("min_ess".into(), json!(MIN_ESS));
+    let mut d = BirlDiagnostics {
+        steps,
+        chains: b.chains,
+        acceptance_rate: sum(&|c| c.accepted) as f64 / steps as f64,
+        boundary_rejections: sum(&|c| c.boundary_rejections),
+        policy_iterations: sum(&|c| c.policy_iterations),
+        posterior_std: std,
+        prior: format!("{prior:?}"),
+        grid_step: b.step,
+        r_max: args.rmax,
+        confidence: b.beta,
+        rhat_threshold: RHAT_THRESHOLD,
+        min_ess: MIN_ESS,
+        convergence: None,
+        termination: "not-converged",
+    };
     match &out.diagnostics {
-        Some(d) => {
-            diag.insert(
-                "ess".into(),
-                Value::Array(d.iter().map(|x| finite_or_null(x.ess)).collect()),
-            );
-            diag.insert(
-                "split_rhat".into(),
-                Value::Array(d.iter().map(|x| finite_or_null(x.rhat)).collect()),
-            );
-            diag.insert(
-                "mcse".into(),
-                Value::Array(d.iter().map(|x| finite_or_null(x.mcse)).collect()),
-            );
+        Some(c) => {
             // The worst state of each diagnostic (first on ties).
             let worst_rhat = (0..n)
-                .max_by(|&x, &y| d[x].rhat.total_cmp(&d[y].rhat).then(y.cmp(&x)))
+                .max_by(|&x, &y| c[x].rhat.total_cmp(&c[y].rhat).then(y.cmp(&x)))
                 .expect("n ≥ 1");
             let worst_ess = (0..n)
-                .min_by(|&x, &y| d[x].ess.total_cmp(&d[y].ess).then(x.cmp(&y)))
+                .min_by(|&x, &y| c[x].ess.total_cmp(&c[y].ess).then(x.cmp(&y)))
                 .expect("n ≥ 1");
-            let (rhat, ess) = (d[worst_rhat].rhat, d[worst_ess].ess);
-            diag.insert("split_rhat_max".into(), finite_or_null(rhat));
-            diag.insert("ess_min".into(), json!(ess));
-            let converged = rhat <= RHAT_THRESHOLD && ess >= MIN_ESS;
-            diag.insert(
-                "termination".into(),
-                json!(if converged {
-                    "converged"
-                } else {
-                    "not-converged"
-                }),
-            );
+            let (rhat, ess) = (c[worst_rhat].rhat, c[worst_ess].ess);
+            d.convergence = Some(ChainConvergence {
+                ess: c.iter().map(|x| finite_or_null(x.ess)).collect(),
+                split_rhat: c.iter().map(|x| finite_or_null(x.rhat)).collect(),
+                mcse: c.iter().map(|x| finite_or_null(x.mcse)).collect(),
+                split_rhat_max: finite_or_null(rhat),
+                ess_min: ess,
+            });
+            if rhat <= RHAT_THRESHOLD && ess >= MIN_ESS {
+                d.termination = "converged";
+            }
             if rhat > RHAT_THRESHOLD {
                 w.push(format!(
                     "birl: split-R̂ = {} at state {worst_rhat} exceeds {RHAT_THRESHOLD}: the chains (or the halves of a chain) disagree; run longer (--samples, --burn-in)",
@@ -295,18 +366,18 @@ fn birl(
             if ess < MIN_ESS {
                 w.push(format!(
                     "birl: effective sample size {ess:.1} at state {worst_ess} is below {MIN_ESS}, so the Monte-Carlo standard error of its posterior mean ({:.3e}) exceeds {MCSE_FRACTION} of its posterior standard deviation ({:.3e}); increase --samples or --chains",
-                    d[worst_ess].mcse, d[worst_ess].sd
+                    c[worst_ess].mcse, c[worst_ess].sd
                 ));
             }
         }
         None => {
-            diag.insert("termination".into(), json!("not-converged"));
             w.push(format!(
                 "birl: {} draws per chain are too few for convergence diagnostics (at least 4); increase --samples",
                 out.chains[0].samples.len()
             ));
         }
     }
+    merge(diag, &d);
     if let Some(path) = &b.chain_out {
         // Under --strict a warning is the command's error: write nothing.
         if w.check().is_ok() {
@@ -318,8 +389,8 @@ fn birl(
             })?;
         }
     }
-    file.state_rewards = Some(out.mean.clone());
-    let rows = mdp.expand_state_values(&out.mean);
+    let rows = mdp.expand_state_values(&mean);
+    file.state_rewards = Some(mean);
     greedy(
         mdp,
         rows,
@@ -373,7 +444,7 @@ pub fn learn(
             None => Horizon::Auto,
         }
     };
-    let settings = Mlirl::new()
+    let settings = Mlirl::default()
         .with_beta(b.beta)
         .with_horizon(horizon)
         .with_restarts(b.restarts)
@@ -383,8 +454,6 @@ pub fn learn(
     let trajectories = trajectory_visits(demos);
     let all: Vec<_> = trajectories.iter().flatten().copied().collect();
     let problem = settings.problem(mdp, &all)?;
-    diag.insert("horizon".into(), json!(problem.horizon()));
-    diag.insert("beta".into(), json!(b.beta));
     if b.intentions > 1 && args.l2 != 0.0 {
         return Err(Error::setting(
             "--l2",
@@ -407,29 +476,33 @@ pub fn learn(
                     .map_or("discounted".to_string(), |t| t.to_string())
             );
         }
-        let fit = settings.fit(mdp, &all)?;
+        let fit = settings.fit(mdp, demos)?;
         let best = &fit.runs[fit.best_run].maximum;
-        diag.insert("iterations".into(), json!(best.iterations));
-        diag.insert("max_iterations".into(), json!(limit));
-        diag.insert("evaluations".into(), json!(best.evaluations));
-        diag.insert("gradient_norm".into(), json!(fit.gradient_norm));
-        diag.insert("log_likelihood".into(), json!(fit.log_likelihood));
-        diag.insert("penalised_objective".into(), json!(fit.penalised_objective));
-        diag.insert("termination".into(), json!(best.termination.as_str()));
-        diag.insert(
-            "restarts".into(),
-            json!(fit
-                .runs
-                .iter()
-                .map(|r| json!({
-                    "start": r.start,
-                    "log_likelihood": r.log_likelihood,
-                    "penalised_objective": r.maximum.value,
-                    "gradient_norm": r.maximum.gradient_norm,
-                    "iterations": r.maximum.iterations,
-                    "termination": r.maximum.termination.as_str(),
-                }))
-                .collect::<Vec<_>>()),
+        merge(
+            diag,
+            &MlirlDiagnostics {
+                horizon: problem.horizon(),
+                beta: b.beta,
+                iterations: best.iterations,
+                max_iterations: limit,
+                evaluations: best.evaluations,
+                gradient_norm: fit.gradient_norm,
+                log_likelihood: fit.log_likelihood,
+                penalised_objective: fit.penalised_objective,
+                termination: best.termination.as_str(),
+                restarts: fit
+                    .runs
+                    .iter()
+                    .map(|r| MlirlRestart {
+                        start: r.start.clone(),
+                        log_likelihood: r.log_likelihood,
+                        penalised_objective: r.maximum.value,
+                        gradient_norm: r.maximum.gradient_norm,
+                        iterations: r.maximum.iterations,
+                        termination: r.maximum.termination.as_str(),
+                    })
+                    .collect(),
+            },
         );
         let limited = |t: OptimTermination| {
             matches!(
@@ -457,8 +530,11 @@ pub fn learn(
                 fit.runs.len() - 1
             ));
         }
-        let model = problem.model(&fit.theta)?;
-        (fit.theta, fit.rewards, model.first_policy(mdp)?)
+        (
+            fit.theta().to_vec(),
+            fit.reward.row_rewards().to_vec(),
+            fit.policy,
+        )
     } else {
         let em = MlirlEm::new(b.intentions)
             .with_mlirl(settings)
@@ -471,50 +547,43 @@ pub fn learn(
                 b.intentions, b.restarts, args.iterations
             );
         }
-        let out = em.fit(mdp, &trajectories)?;
-        let main = (0..b.intentions)
-            .max_by(|&x, &y| out.priors[x].total_cmp(&out.priors[y]).then(y.cmp(&x)))
-            .expect("K ≥ 1");
-        diag.insert("iterations".into(), json!(out.iterations));
-        diag.insert("max_iterations".into(), json!(args.iterations));
-        diag.insert("converged".into(), json!(out.converged));
-        diag.insert(
-            "termination".into(),
-            json!(if out.converged {
-                "converged"
-            } else {
-                "max-iterations"
-            }),
-        );
-        if !out.converged {
+        let out = em.fit(mdp, ExpertData::Visits(&trajectories))?;
+        let main = out.main_intention;
+        let converged = out.termination == apprentice::irl::Termination::Converged;
+        if !converged {
             w.push(format!(
                 "mlirl: EM stopped at its limit of {} iterations (--max-iterations) before the log-likelihood stopped improving",
                 args.iterations
             ));
         }
-        diag.insert("gradient_norm".into(), json!(out.gradient_norm));
-        diag.insert("log_likelihood".into(), json!(out.log_likelihood));
-        diag.insert(
-            "restart_log_likelihoods".into(),
-            json!(out.restart_log_likelihoods),
+        let intentions = (0..b.intentions)
+            .map(|k| Intention {
+                prior: out.priors[k],
+                weights: out.theta(k).to_vec(),
+                rewards: out.intention_rewards[k].row_rewards().to_vec(),
+            })
+            .collect();
+        merge(
+            diag,
+            &MlirlEmDiagnostics {
+                horizon: problem.horizon(),
+                beta: b.beta,
+                iterations: out.iterations,
+                max_iterations: args.iterations,
+                converged,
+                termination: out.termination.as_str(),
+                gradient_norm: out.gradient_norm,
+                log_likelihood: out.log_likelihood.clone(),
+                restart_log_likelihoods: out.restart_log_likelihoods.clone(),
+                responsibilities: out.responsibilities.clone(),
+                main_intention: main,
+                intentions,
+            },
         );
-        diag.insert("responsibilities".into(), json!(out.responsibilities));
-        diag.insert("main_intention".into(), json!(main));
-        diag.insert(
-            "intentions".into(),
-            json!((0..b.intentions)
-                .map(|k| json!({
-                    "prior": out.priors[k],
-                    "weights": out.thetas[k],
-                    "rewards": out.rewards[k],
-                }))
-                .collect::<Vec<_>>()),
-        );
-        let model = problem.model(&out.thetas[main])?;
         (
-            out.thetas[main].clone(),
-            out.rewards[main].clone(),
-            model.first_policy(mdp)?,
+            out.theta(main).to_vec(),
+            out.reward.row_rewards().to_vec(),
+            out.policy,
         )
     };
     file.weights = Some(theta);

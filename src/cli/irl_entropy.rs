@@ -28,7 +28,7 @@ use apprentice::irl::maxent::{MaxEnt, PathModel};
 use apprentice::irl::mce::MaxCausalEntropy;
 use apprentice::irl::mce_selection::{select_l2, L2_GRID};
 use apprentice::irl::reward_model::RewardModel;
-use apprentice::mdp::NonStationaryPolicy;
+use apprentice::irl::LearnedReward;
 use apprentice::measure::{
     demonstrations_feasibility_gap, evd_of_policy, expected_value_difference, normalised_evd,
     PolicyRef,
@@ -36,7 +36,8 @@ use apprentice::measure::{
 use apprentice::optim::OptimTermination;
 use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
-use serde_json::{json, Map};
+use serde::Serialize;
+use serde_json::{Map, Value};
 
 use super::irl::{IrlArgs, TrueReward};
 use super::output::{self, Failure, Warnings};
@@ -83,22 +84,70 @@ pub struct EntropyArgs {
 
 /// What a fit returns to the command.
 struct Fitted {
-    theta: Vec<f64>,
-    rewards: Vec<f64>,
-    state_rewards: Option<Vec<f64>>,
+    reward: LearnedReward,
     policy_probs: Vec<Vec<f64>>,
     soft_evd: Option<f64>,
-    diagnostics: Map<String, serde_json::Value>,
+    diagnostics: EntropyDiagnostics,
+}
+
+/// The fit's diagnostics, written as top-level fields of the reward file.
+#[derive(Serialize)]
+struct EntropyDiagnostics {
+    reward_model: &'static str,
+    l2: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    l2_selection: Option<L2SelectionDiagnostics>,
+    horizon: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    path_model: Option<&'static str>,
+    iterations: usize,
+    evaluations: usize,
+    gradient_norm: f64,
+    objective: f64,
+    termination: &'static str,
+}
+
+/// `l2_selection`: the cross-validation of λ.
+#[derive(Serialize)]
+struct L2SelectionDiagnostics {
+    folds: usize,
+    candidates: Vec<f64>,
+    /// `None` (null) for −∞ (a held-out action of probability 0).
+    held_out_log_likelihood: Vec<Option<f64>>,
+    chosen: f64,
+    default: bool,
+}
+
+/// The evaluation's diagnostics (against the model's reward and the demonstrations).
+#[derive(Serialize)]
+struct EvaluationDiagnostics {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    evd: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    evd_normalised: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    feasibility_gap: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    feasibility_gap_lp: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    counts_mass: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    evd_soft_policy: Option<f64>,
+    seconds: f64,
+    warnings: Value,
+}
+
+/// Adds the fields of a typed diagnostics struct to the reward file's diagnostics.
+fn merge(into: &mut Map<String, Value>, diagnostics: &impl Serialize) {
+    if let Ok(Value::Object(m)) = serde_json::to_value(diagnostics) {
+        into.extend(m);
+    }
 }
 
 fn per_state(mdp: &Mdp, p: &Policy) -> Vec<Vec<f64>> {
     (0..mdp.n_states())
         .map(|s| p.action_probs(mdp, s))
         .collect()
-}
-
-fn first_step(mdp: &Mdp, p: &NonStationaryPolicy) -> Vec<Vec<f64>> {
-    per_state(mdp, &p.steps[0])
 }
 
 /// Whether `--l2` was given on the command line: `IrlArgs::l2` has the default 0, so its
@@ -146,17 +195,17 @@ fn fit(
         RewardArg::StateAction => RewardModel::StateActions,
         RewardArg::Features => RewardModel::Features,
     };
-    let mut diag = Map::new();
-    diag.insert("reward_model".into(), json!(reward.name()));
     Ok(match method {
         EntropyMethod::Mce => {
-            let mut s = MaxCausalEntropy::new()
+            let mut s = MaxCausalEntropy::default()
                 .with_reward(reward)
                 .with_l2(args.l2)
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
-            s.horizon = args.horizon;
-            let out = match folds(method, args, demos, w) {
+            if let Some(t) = args.horizon {
+                s = s.with_horizon(t);
+            }
+            let (out, l2, l2_selection) = match folds(method, args, demos, w) {
                 Some(folds) => {
                     let sel = select_l2(&s, mdp, demos, &L2_GRID, folds)?;
                     let (first, last) = (L2_GRID[0], L2_GRID[L2_GRID.len() - 1]);
@@ -167,87 +216,90 @@ fn fit(
                             sel.l2
                         ));
                     }
-                    // −∞ (a held-out action of probability 0) is written as null.
-                    let held: Vec<Option<f64>> = sel
-                        .held_out
-                        .iter()
-                        .map(|v| v.is_finite().then_some(*v))
-                        .collect();
-                    diag.insert(
-                        "l2_selection".into(),
-                        json!({"folds": folds, "candidates": sel.candidates,
-                               "held_out_log_likelihood": held, "chosen": sel.l2,
-                               "default": args.entropy.l2_folds.is_none()}),
-                    );
-                    diag.insert("l2".into(), json!(sel.l2));
-                    sel.fit
+                    let selection = L2SelectionDiagnostics {
+                        folds,
+                        held_out_log_likelihood: sel
+                            .held_out
+                            .iter()
+                            .map(|v| v.is_finite().then_some(*v))
+                            .collect(),
+                        candidates: sel.candidates,
+                        chosen: sel.l2,
+                        default: args.entropy.l2_folds.is_none(),
+                    };
+                    (sel.fit, sel.l2, Some(selection))
                 }
-                None => {
-                    diag.insert("l2".into(), json!(args.l2));
-                    s.fit(mdp, demos)?
-                }
+                None => (s.fit(mdp, demos)?, args.l2, None),
             };
-            limit_warning(w, "mce", out.termination, out.iterations, out.gradient_norm);
-            diag.insert("horizon".into(), json!(out.model.horizon));
-            diag.insert("iterations".into(), json!(out.iterations));
-            diag.insert("evaluations".into(), json!(out.evaluations));
-            diag.insert("gradient_norm".into(), json!(out.gradient_norm));
-            diag.insert("objective".into(), json!(out.objective));
-            diag.insert("termination".into(), json!(out.termination.as_str()));
+            limit_warning(
+                w,
+                "mce",
+                out.optimiser_termination,
+                out.iterations,
+                out.gradient_norm,
+            );
             let eval = match out.model.horizon {
                 Some(t) => mdp.with_horizon(Some(t))?,
                 None => mdp.clone(),
             };
-            let soft_evd = evd_of_policy(&eval, PolicyRef::from(&out.policy))
+            let soft_evd = evd_of_policy(&eval, out.learner_policy.as_policy_ref())
                 .ok()
                 .map(|v| v.value);
-            let policy_probs = match &out.policy {
-                apprentice::measure::LearnerPolicy::Stationary(p) => per_state(mdp, p),
-                apprentice::measure::LearnerPolicy::NonStationary(p) => first_step(mdp, p),
-            };
             Fitted {
-                theta: out.theta,
-                rewards: out.rewards,
-                state_rewards: out.state_rewards,
-                policy_probs,
+                policy_probs: per_state(mdp, &out.policy),
                 soft_evd,
-                diagnostics: diag,
+                diagnostics: EntropyDiagnostics {
+                    reward_model: reward.name(),
+                    l2,
+                    l2_selection,
+                    horizon: out.model.horizon,
+                    path_model: None,
+                    iterations: out.iterations,
+                    evaluations: out.evaluations,
+                    gradient_norm: out.gradient_norm,
+                    objective: out.objective,
+                    termination: out.optimiser_termination.as_str(),
+                },
+                reward: out.reward,
             }
         }
         EntropyMethod::MaxEnt => {
-            let mut s = MaxEnt::new()
+            let mut s = MaxEnt::default()
                 .with_reward(reward)
                 .with_l2(args.l2)
                 .with_gradient_tolerance(e.tolerance)
                 .with_max_iterations(args.iterations);
-            s.horizon = args.horizon;
+            if let Some(t) = args.horizon {
+                s = s.with_horizon(t);
+            }
             let out = s.fit(mdp, demos)?;
-            diag.insert("l2".into(), json!(args.l2));
             limit_warning(
                 w,
                 "maxent",
-                out.termination,
+                out.optimiser_termination,
                 out.iterations,
                 out.gradient_norm,
             );
-            diag.insert("horizon".into(), json!(out.model.horizon));
-            diag.insert("path_model".into(), json!(PathModel::of(mdp).name()));
-            diag.insert("iterations".into(), json!(out.iterations));
-            diag.insert("evaluations".into(), json!(out.evaluations));
-            diag.insert("gradient_norm".into(), json!(out.gradient_norm));
-            diag.insert("objective".into(), json!(out.objective));
-            diag.insert("termination".into(), json!(out.termination.as_str()));
             let eval = mdp.with_horizon(Some(out.model.horizon))?;
-            let soft_evd = evd_of_policy(&eval, PolicyRef::from(&out.policy))
+            let soft_evd = evd_of_policy(&eval, PolicyRef::from(&out.non_stationary_policy))
                 .ok()
                 .map(|v| v.value);
             Fitted {
-                policy_probs: first_step(mdp, &out.policy),
-                theta: out.theta,
-                rewards: out.rewards,
-                state_rewards: out.state_rewards,
+                policy_probs: per_state(mdp, &out.policy),
                 soft_evd,
-                diagnostics: diag,
+                diagnostics: EntropyDiagnostics {
+                    reward_model: reward.name(),
+                    l2: args.l2,
+                    l2_selection: None,
+                    horizon: Some(out.model.horizon),
+                    path_model: Some(PathModel::of(mdp).name()),
+                    iterations: out.iterations,
+                    evaluations: out.evaluations,
+                    gradient_norm: out.gradient_norm,
+                    objective: out.objective,
+                    termination: out.optimiser_termination.as_str(),
+                },
+                reward: out.reward,
             }
         }
     })
@@ -341,21 +393,33 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), 
             EntropyMethod::Mce => "mce",
         }
         .into(),
-        diagnostics: out.diagnostics,
         policy_probs: Some(out.policy_probs),
         ..RewardFile::default()
     };
-    match (e.reward, out.state_rewards) {
-        (RewardArg::StateAction, _) | (_, None) => doc.rewards = Some(out.rewards.clone()),
+    merge(&mut doc.diagnostics, &out.diagnostics);
+    let rows = out.reward.row_rewards().to_vec();
+    match (e.reward, out.reward.state_rewards()) {
+        (RewardArg::StateAction, _) | (_, None) => doc.rewards = Some(rows.clone()),
         (RewardArg::Features, Some(r)) => {
-            doc.weights = Some(out.theta);
+            doc.weights = out.reward.weights().map(<[f64]>::to_vec);
             doc.state_rewards = Some(r);
         }
         (RewardArg::State, Some(r)) => doc.state_rewards = Some(r),
     }
+    let horizon = out.diagnostics.horizon;
+    let mut evaluation = EvaluationDiagnostics {
+        evd: None,
+        evd_normalised: None,
+        feasibility_gap: None,
+        feasibility_gap_lp: None,
+        counts_mass: None,
+        evd_soft_policy: None,
+        seconds,
+        warnings: Value::Null,
+    };
     // Against the model's own (true) reward, on the model as learned (with its horizon).
-    let eval = match doc.diagnostics.get("horizon").and_then(|h| h.as_u64()) {
-        Some(t) => mdp.with_horizon(Some(t as usize)).ok(),
+    let eval = match horizon {
+        Some(t) => mdp.with_horizon(Some(t)).ok(),
         None => Some(mdp.clone()),
     };
     let truth = match &eval {
@@ -370,42 +434,29 @@ pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), 
         out.soft_evd = None;
         truth.as_ref().unwrap().insert(&mut doc.diagnostics, None);
     } else if let Some(eval) = &eval {
-        if let Ok(evd) = expected_value_difference(eval, &out.rewards) {
-            doc.diagnostics.insert("evd".into(), json!(evd));
+        if let Ok(evd) = expected_value_difference(eval, &rows) {
+            evaluation.evd = Some(evd);
             // EVD / (J* − J^unif): omitted when every policy is as good as uniform.
-            if let Ok(n) = normalised_evd(eval, evd) {
-                doc.diagnostics
-                    .insert("evd_normalised".into(), json!(n.value));
-            }
+            evaluation.evd_normalised = normalised_evd(eval, evd).ok().map(|n| n.value);
         }
     }
     // How far the demonstrations' counts are from every achievable occupancy (on the model
     // as learned: the demonstrations' start distribution, the fit's horizon).
-    let horizon = doc
-        .diagnostics
-        .get("horizon")
-        .and_then(|h| h.as_u64())
-        .map(|t| t as usize);
     match demonstrations_feasibility_gap(mdp, &demos, horizon) {
         Ok(gap) => {
-            doc.diagnostics
-                .insert("feasibility_gap".into(), json!(gap.gap));
-            doc.diagnostics
-                .insert("feasibility_gap_lp".into(), json!(gap.lp_value));
-            doc.diagnostics
-                .insert("counts_mass".into(), json!(gap.counts_mass));
+            evaluation.feasibility_gap = Some(gap.gap);
+            evaluation.feasibility_gap_lp = Some(gap.lp_value);
+            evaluation.counts_mass = Some(gap.counts_mass);
         }
         Err(e) => w.push(format!(
             "the feasibility gap was not computed: {}",
             output::describe(&e)
         )),
     }
-    if let Some(v) = out.soft_evd {
-        doc.diagnostics.insert("evd_soft_policy".into(), json!(v));
-    }
-    doc.diagnostics.insert("seconds".into(), json!(seconds));
+    evaluation.evd_soft_policy = out.soft_evd;
     w.check()?;
-    doc.diagnostics.insert("warnings".into(), w.to_json());
+    evaluation.warnings = w.to_json();
+    merge(&mut doc.diagnostics, &evaluation);
     output::write_result(args.out.as_deref(), |w| {
         io::write_reward(w, &doc).map_err(|e| Error::Io {
             context: "writing the reward".into(),

@@ -54,9 +54,10 @@
 //! directly each step. Exactly recomputed `V^π` every [`REFRESH_INTERVAL`] accepted moves, so the
 //! incremental updates cannot drift.
 //!
-//! **Several chains and diagnostics.** [`PolicyWalk::run_chains`] runs `K` independent chains
-//! in parallel (stream `c` of the seeded generator for chain `c`; chain 0 is [`PolicyWalk::run`],
-//! the others start at uniformly drawn interior grid points) and reports per state the effective
+//! **Several chains and diagnostics.** [`PolicyWalk::fit`] runs
+//! [`chains`](PolicyWalk::chains) `K` independent chains in parallel (stream `c` of the seeded
+//! generator for chain `c`; chain 0 starts at `R = 0`, the others at uniformly drawn interior
+//! grid points) and reports per state the effective
 //! sample size, split-R̂ and the Monte-Carlo standard error of the pooled posterior mean
 //! ([`super::mcmc_diagnostics`]: Geyer's initial monotone sequence, BDA3 split-R̂). The stored
 //! draws (`chains·samples/thin` vectors of `n` rewards) are checked against the memory budget
@@ -66,6 +67,7 @@
 //!
 //! ```
 //! use apprentice::irl::birl::{PolicyWalk, Prior};
+//! use apprentice::irl::Visit;
 //! use apprentice::mdp::{Mdp, Rewards};
 //! // Two states; action 0 stays, action 1 switches; γ = 0.9. The expert always heads to
 //! // state 1 and stays there, so the posterior should favour R(1) > R(0).
@@ -73,13 +75,15 @@
 //!     .transition(0, 0, 0, 1.0).transition(0, 1, 1, 1.0)
 //!     .transition(1, 0, 1, 1.0).transition(1, 1, 0, 1.0)
 //!     .rewards(Rewards::PerState(vec![0.0, 0.0])).discount(0.9).build()?;
-//! let pairs = [(0, 1), (1, 0), (1, 0), (1, 0)];
-//! let out = PolicyWalk::new()
+//! let pair = |s, a| Visit::new(0, s, a, 1.0);
+//! let visits = vec![vec![pair(0, 1), pair(1, 0), pair(1, 0), pair(1, 0)]];
+//! let out = PolicyWalk::default()
 //!     .with_step(0.25).with_samples(4000).with_burn_in(500).with_seed(7)
 //!     .with_prior(Prior::Uniform)
-//!     .run(&mdp, &pairs)?;
-//! assert!(out.mean[1] > out.mean[0]);
-//! assert!(out.acceptance_rate > 0.0 && out.acceptance_rate < 1.0);
+//!     .fit(&mdp, &visits)?;
+//! let mean = out.reward.state_rewards().unwrap();
+//! assert!(mean[1] > mean[0]);
+//! assert!(out.chains[0].acceptance_rate > 0.0 && out.chains[0].acceptance_rate < 1.0);
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
@@ -90,14 +94,14 @@ use faer::Mat;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::demos::Demonstrations;
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::plan::linear::{solve_discounted, LinearSolver};
 use crate::plan::{q_from_v, PolicyIteration};
 
 /// Steps of one chain between two calls of the progress observer
-/// ([`PolicyWalk::run_chains_observed`]).
+/// ([`PolicyWalk::fit_observed`]).
 pub const PROGRESS_STEPS: usize = 1024;
 
 /// Models up to this many states cache the columns `(I − γP_π)⁻¹e_j`.
@@ -179,8 +183,9 @@ impl Prior {
     }
 }
 
-/// Settings of PolicyWalk (see the module docs).
+/// Settings of PolicyWalk (see the module docs): `PolicyWalk::default().with_…`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PolicyWalk {
     /// Expert confidence `α > 0`. Default 1.
     pub confidence: f64,
@@ -194,15 +199,17 @@ pub struct PolicyWalk {
     pub samples: usize,
     /// Steps discarded first. Default 1000.
     pub burn_in: usize,
-    /// Keep every `thin`-th post-burn-in state in [`PolicyWalkOutcome::samples`]. Default 1.
+    /// Keep every `thin`-th post-burn-in state in [`PolicyWalkChain::samples`]. Default 1.
     pub thin: usize,
     /// Seed of the `ChaCha8` generator. Default 0.
     pub seed: u64,
-    /// Record the first this many steps in [`PolicyWalkOutcome::trace`]. Default 0.
+    /// Record the first this many steps in [`PolicyWalkChain::trace`]. Default 0.
     pub record_steps: usize,
     /// Relative threshold (times `R_max/(1−γ)`) below which an action is not "better" than the
     /// policy's; also passed to policy iteration. Default 1e-12.
     pub improvement_threshold: f64,
+    /// Independent chains `K ≥ 1`, run in parallel (module docs). Default 1.
+    pub chains: usize,
 }
 
 impl Default for PolicyWalk {
@@ -218,6 +225,7 @@ impl Default for PolicyWalk {
             seed: 0,
             record_steps: 0,
             improvement_threshold: 1e-12,
+            chains: 1,
         }
     }
 }
@@ -239,10 +247,11 @@ pub struct WalkStep {
     pub accepted: bool,
 }
 
-/// The answer of [`PolicyWalk::run`].
+/// One chain of [`PolicyWalk::fit`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct PolicyWalkOutcome {
-    /// Posterior mean estimate: the average reward over all post-burn-in steps.
+#[non_exhaustive]
+pub struct PolicyWalkChain {
+    /// This chain's posterior mean estimate: the average reward over its post-burn-in steps.
     pub mean: Vec<f64>,
     /// Every `thin`-th post-burn-in reward.
     pub samples: Vec<Vec<f64>>,
@@ -264,14 +273,23 @@ pub struct PolicyWalkOutcome {
     pub trace: Vec<WalkStep>,
 }
 
-/// The answer of [`PolicyWalk::run_chains`].
+/// The answer of [`PolicyWalk::fit`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct PolicyWalkChains {
-    /// Every chain, in order (chain 0 is [`PolicyWalk::run`]'s).
-    pub chains: Vec<PolicyWalkOutcome>,
-    /// The posterior mean estimate: the average of the chains' means (all chains have the same
-    /// length, so this is the mean over every post-burn-in step of every chain).
-    pub mean: Vec<f64>,
+#[non_exhaustive]
+pub struct PolicyWalkOutcome {
+    /// The posterior mean estimate, a state reward: the average of the chains' means (all
+    /// chains have the same length, so this is the mean over every post-burn-in step of every
+    /// chain).
+    pub reward: LearnedReward,
+    /// An optimal policy of the posterior mean (policy iteration).
+    pub policy: Policy,
+    /// [`Termination::Completed`]: the chains ran their fixed length (whether they mixed is
+    /// for [`PolicyWalkOutcome::diagnostics`] to say).
+    pub termination: Termination,
+    /// MCMC steps of all chains together (burn-in included).
+    pub iterations: usize,
+    /// Every chain, in order (chain 0 starts at `R = 0`).
+    pub chains: Vec<PolicyWalkChain>,
     /// Per state: ESS, split-R̂, MCSE, mean and sd of the stored draws of all chains
     /// ([`crate::irl::mcmc_diagnostics`]); `None` when each chain stored fewer than 4 draws.
     pub diagnostics: Option<Vec<super::mcmc_diagnostics::Diagnostics>>,
@@ -300,15 +318,6 @@ fn pair_counts(mdp: &Mdp, pairs: &[(usize, usize)]) -> Result<PairCounts> {
         states[s] += 1.0;
     }
     Ok(PairCounts { rows, states })
-}
-
-/// The state-action pairs of demonstrations, in order.
-pub fn demonstration_pairs(demos: &Demonstrations) -> Vec<(usize, usize)> {
-    demos
-        .trajectories()
-        .iter()
-        .flat_map(|t| t.pairs().map(|(s, a)| (s as usize, a as usize)))
-        .collect()
 }
 
 /// `Σ_i αQ(s_i,a_i) − ln Σ_b exp(αQ(s_i,b))` from per-row `Q`.
@@ -376,10 +385,9 @@ struct Point {
 }
 
 impl PolicyWalk {
-    /// Default settings (see the field docs).
-    pub fn new() -> Self {
-        Self::default()
-    }
+    /// The kebab-case name of the method (`"birl"`).
+    pub const NAME: &'static str = "birl";
+
     /// Sets the confidence `α`.
     pub fn with_confidence(mut self, alpha: f64) -> Self {
         self.confidence = alpha;
@@ -425,11 +433,27 @@ impl PolicyWalk {
         self.record_steps = n;
         self
     }
+    /// Sets the number of independent chains.
+    pub fn with_chains(mut self, chains: usize) -> Self {
+        self.chains = chains;
+        self
+    }
+    /// Sets the relative improvement threshold.
+    pub fn with_improvement_threshold(mut self, threshold: f64) -> Self {
+        self.improvement_threshold = threshold;
+        self
+    }
 
-    /// Checks the settings against the model; returns the largest grid index `K`
-    /// (grid points `kδ`, `|k| ≤ K`).
-    pub fn check(&self, mdp: &Mdp) -> Result<i64> {
-        crate::plan::require_discounted(mdp, "PolicyWalk")?;
+    /// Checks every setting (a typed error naming the field).
+    pub fn check(&self) -> Result<()> {
+        self.grid_max().map(|_| ())
+    }
+
+    /// Checks the settings; returns the largest grid index `K` (grid points `kδ`, `|k| ≤ K`).
+    fn grid_max(&self) -> Result<i64> {
+        if self.chains == 0 {
+            return Err(Error::setting("chains", "must be at least 1"));
+        }
         check_confidence(self.confidence)?;
         self.prior.check()?;
         if !(self.r_max.is_finite() && self.r_max > 0.0) {
@@ -492,57 +516,50 @@ impl PolicyWalk {
         )
     }
 
-    /// Runs the chain on demonstration pairs `(state, action)` (chain 0 of
-    /// [`run_chains`](Self::run_chains): seed `seed`, stream 0, started at `R = 0`).
-    pub fn run(&self, mdp: &Mdp, pairs: &[(usize, usize)]) -> Result<PolicyWalkOutcome> {
-        let kmax = self.check(mdp)?;
-        self.check_memory(mdp.n_states(), 1)?;
-        let counts = pair_counts(mdp, pairs)?;
-        self.run_chain(mdp, &counts, kmax, 0, &AtomicU64::new(0), &|_| {})
-    }
-
-    /// Runs `chains ≥ 1` independent chains, in parallel (rayon). Chain `c` draws from the
-    /// `ChaCha8` generator seeded with [`seed`](Self::seed) on stream `c`; chain 0 starts at
-    /// `R = 0` (so it is exactly [`run`](Self::run)), chain `c ≥ 1` at a grid point drawn
-    /// uniformly from the interior `|k| ≤ K − 1` of the grid by its own generator (over-dispersed
-    /// starts make split-R̂ informative; every prior here is positive on the interior). The
-    /// result is the same for any number of threads. Diagnostics per state
-    /// ([`crate::irl::mcmc_diagnostics`]) are computed on the stored draws (every post-burn-in
-    /// step when `thin = 1`) when each chain stored at least 4.
-    pub fn run_chains(
+    /// Runs [`chains`](Self::chains) `K ≥ 1` independent chains on the expert's
+    /// demonstrated pairs, in parallel (rayon). The expert: demonstrations, unweighted visits
+    /// or a deterministic policy (one pair per state) — [`ExpertData::pairs`]; weighted visits,
+    /// feature expectations and stochastic policies are refused ([`Error::Unsupported`]).
+    ///
+    /// Chain `c` draws from the `ChaCha8` generator seeded with [`seed`](Self::seed) on stream
+    /// `c`; chain 0 starts at `R = 0`, chain `c ≥ 1` at a grid point drawn uniformly from the
+    /// interior `|k| ≤ K − 1` of the grid by its own generator (over-dispersed starts make
+    /// split-R̂ informative; every prior here is positive on the interior). The result is the
+    /// same for any number of threads. Diagnostics per state ([`crate::irl::mcmc_diagnostics`])
+    /// are computed on the stored draws (every post-burn-in step when `thin = 1`) when each
+    /// chain stored at least 4. Discounted models only.
+    pub fn fit<'e>(
         &self,
         mdp: &Mdp,
-        pairs: &[(usize, usize)],
-        chains: usize,
-    ) -> Result<PolicyWalkChains> {
-        self.run_chains_observed(mdp, pairs, chains, &|_| {})
+        expert: impl Into<ExpertData<'e>>,
+    ) -> Result<PolicyWalkOutcome> {
+        self.fit_observed(mdp, expert, &|_| {})
     }
 
-    /// [`run_chains`](Self::run_chains), calling `progress(steps)` with the number of steps
-    /// done by all chains together (burn-in included; out of `chains · (burn_in + samples)`)
-    /// every [`PROGRESS_STEPS`] steps of each chain. The observer only watches: the draws are
-    /// the same as without it.
-    pub fn run_chains_observed(
+    /// [`fit`](Self::fit), calling `progress(steps)` with the number of steps done by all
+    /// chains together (burn-in included; out of `chains · (burn_in + samples)`) every
+    /// [`PROGRESS_STEPS`] steps of each chain. The observer only watches: the draws are the
+    /// same as without it.
+    pub fn fit_observed<'e>(
         &self,
         mdp: &Mdp,
-        pairs: &[(usize, usize)],
-        chains: usize,
+        expert: impl Into<ExpertData<'e>>,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<PolicyWalkChains> {
+    ) -> Result<PolicyWalkOutcome> {
         use rayon::prelude::*;
-        if chains == 0 {
-            return Err(Error::setting("chains", "must be at least 1"));
-        }
-        let kmax = self.check(mdp)?;
+        crate::plan::require_discounted(mdp, "PolicyWalk")?;
+        let kmax = self.grid_max()?;
+        let pairs = expert.into().pairs(mdp, Self::NAME)?;
+        let chains = self.chains;
         self.check_memory(mdp.n_states(), chains)?;
-        let counts = pair_counts(mdp, pairs)?;
+        let counts = pair_counts(mdp, &pairs)?;
         let done = AtomicU64::new(0);
         let runs = (0..chains)
             .into_par_iter()
             .map(|c| self.run_chain(mdp, &counts, kmax, c, &done, progress))
             .collect::<Result<Vec<_>>>()?;
         let n = mdp.n_states();
-        let mean = (0..n)
+        let mean: Vec<f64> = (0..n)
             .map(|s| runs.iter().map(|r| r.mean[s]).sum::<f64>() / chains as f64)
             .collect();
         let diagnostics = if runs[0].samples.len() >= 4 {
@@ -560,9 +577,13 @@ impl PolicyWalk {
         } else {
             None
         };
-        Ok(PolicyWalkChains {
+        let greedy = PolicyIteration::default().solve(&mdp.with_state_rewards(&mean)?)?;
+        Ok(PolicyWalkOutcome {
+            reward: LearnedReward::state(mdp, mean)?,
+            policy: Policy::Deterministic(greedy.policy),
+            termination: Termination::Completed,
+            iterations: runs.iter().map(|r| r.steps).sum(),
             chains: runs,
-            mean,
             diagnostics,
         })
     }
@@ -575,7 +596,7 @@ impl PolicyWalk {
         chain: usize,
         done: &AtomicU64,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<PolicyWalkOutcome> {
+    ) -> Result<PolicyWalkChain> {
         let n = mdp.n_states();
         let g = mdp.discount();
         let delta = self.step;
@@ -635,7 +656,7 @@ impl PolicyWalk {
         let cache_columns = n <= COLUMN_CACHE_MAX_STATES;
         let mut columns: Vec<Option<Vec<f64>>> = vec![None; if cache_columns { n } else { 0 }];
         let total = self.burn_in + self.samples;
-        let mut out = PolicyWalkOutcome {
+        let mut out = PolicyWalkChain {
             mean: vec![0.0; n],
             samples: Vec::new(),
             steps: total,
@@ -798,35 +819,21 @@ impl PolicyWalk {
         out.final_policy = cur.policy;
         Ok(out)
     }
+}
 
-    /// [`run`](Self::run) on the pairs of demonstrations (validated against the model).
-    pub fn run_demos(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<PolicyWalkOutcome> {
-        demos.validate(mdp)?;
-        self.run(mdp, &demonstration_pairs(demos))
+impl IrlMethod for PolicyWalk {
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
-
-    /// [`run_chains`](Self::run_chains) on the pairs of demonstrations (validated against the
-    /// model).
-    pub fn run_chains_demos(
-        &self,
-        mdp: &Mdp,
-        demos: &Demonstrations,
-        chains: usize,
-    ) -> Result<PolicyWalkChains> {
-        self.run_chains_demos_observed(mdp, demos, chains, &|_| {})
-    }
-
-    /// [`run_chains_observed`](Self::run_chains_observed) on the pairs of demonstrations
-    /// (validated against the model).
-    pub fn run_chains_demos_observed(
-        &self,
-        mdp: &Mdp,
-        demos: &Demonstrations,
-        chains: usize,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<PolicyWalkChains> {
-        demos.validate(mdp)?;
-        self.run_chains_observed(mdp, &demonstration_pairs(demos), chains, progress)
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let fit = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: Self::NAME,
+            reward: fit.reward,
+            policy: fit.policy,
+            termination: fit.termination,
+            iterations: fit.iterations,
+        })
     }
 }
 

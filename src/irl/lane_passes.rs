@@ -343,7 +343,7 @@ impl LaneLayout {
                     }
                 }
             }
-            super::soft_passes::exp_nonpositive(&mut e[..count * na * LANES]);
+            super::soft_math::exp_nonpositive(&mut e[..count * na * LANES]);
             for j in 0..count {
                 let local = (first + j) * LANES;
                 let mut sum = [0.0; LANES];
@@ -357,7 +357,7 @@ impl LaneLayout {
                 let mut v = [0.0; LANES];
                 for l in 0..LANES {
                     inv[l] = 1.0 / sum[l];
-                    v[l] = mx[j][l] + super::soft_passes::ln_at_least_one(sum[l]);
+                    v[l] = mx[j][l] + super::soft_math::ln_at_least_one(sum[l]);
                     chk[l] += finite_flag(v[l]);
                 }
                 vs[local..local + LANES].copy_from_slice(&v);

@@ -2,7 +2,7 @@
 //! `proofs/maxent_irl.md`), finite horizon, entirely in log space.
 //!
 //! **Paths.** A path of horizon `T` is `ζ = (s_0, a_0, s_1, …, a_{T−1}, s_T)` with features
-//! `f_ζ = Σ_{t<T} f(s_t, a_t)` ([`RewardModel`]; undiscounted — MaxEnt ignores the model's `γ`).
+//! `f_ζ = Σ_{t<T} f(s_t, a_t)` ([`RewardModel`](super::reward_model::RewardModel); undiscounted — MaxEnt ignores the model's `γ`).
 //! Two models, named by [`PathModel`]:
 //! - [`PathModel::Deterministic`] (every transition row has one successor): the exact model of
 //!   the paper, `P(ζ | s_0) = exp(θ·f_ζ)/Z(s_0)` over the feasible paths from `s_0`.
@@ -40,21 +40,22 @@
 //! use apprentice::envs::theory::risky_lottery;
 //! let mdp = risky_lottery()?;
 //! // State rewards θ = (0, +2, −10, 0) for (start, win, lose, safe).
-//! let model = MaxEnt::new().evaluate(&mdp, &[0.0, 2.0, -10.0, 0.0])?;
+//! let model = MaxEnt::default().evaluate(&mdp, &[0.0, 2.0, -10.0, 0.0])?;
 //! assert_eq!(model.path_model, PathModel::StochasticApproximation);
 //! let risky = 0.5 * 2f64.exp() + 0.5 * (-10f64).exp();
 //! assert!((model.policy_prob(&mdp, 0, 0, 1) - risky / (risky + 1.0)).abs() < 1e-12);
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
-use super::penalty::{check_l2, log_linear_dual};
-use super::reward_model::RewardModel;
+use super::entropy_settings::{EntropyIrl, EntropyOptions};
+use super::penalty::log_linear_dual;
 use super::soft_passes::Passes;
-use crate::demos::{empirical_initial, Demonstrations};
-use crate::error::{ensure_finite, Error, Result};
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use crate::error::{ensure_finite, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
+use crate::measure::LearnerPolicy;
 use crate::numeric::dot;
-use crate::optim::{Lbfgs, OptimTermination};
+use crate::optim::OptimTermination;
 
 /// Which of Ziebart's path models the dynamics give (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,38 +95,24 @@ pub enum MaxEntForward {
     Dynamics,
 }
 
-/// Settings of MaxEnt IRL (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MaxEnt {
-    /// Reward parameterisation (default [`RewardModel::States`]).
-    pub reward: RewardModel,
-    /// Horizon `T`; `None` uses the model's (required).
-    pub horizon: Option<usize>,
+/// MaxEnt's own options inside [`EntropyIrl`].
+#[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
+pub struct MaxEntOptions {
     /// Forward-pass rule (default [`MaxEntForward::PathModel`]).
     pub forward: MaxEntForward,
-    /// L2 regularisation `λ ≥ 0`: the fit maximises `L(θ) − (λ/2)‖θ‖²` (default 0).
-    pub l2: f64,
-    /// Stop the fit when `‖∇‖₂ ≤ gradient_tolerance` (default 1e-6).
-    pub gradient_tolerance: f64,
-    /// Most optimiser iterations (default 1000).
-    pub max_iterations: usize,
-    /// L-BFGS memory (default 10; 0 is plain gradient ascent).
-    pub memory: usize,
 }
 
-impl Default for MaxEnt {
-    fn default() -> Self {
-        MaxEnt {
-            reward: RewardModel::States,
-            horizon: None,
-            forward: MaxEntForward::PathModel,
-            l2: 0.0,
-            gradient_tolerance: 1e-6,
-            max_iterations: 1000,
-            memory: 10,
-        }
+impl EntropyOptions for MaxEntOptions {
+    fn check(&self) -> Result<()> {
+        Ok(())
     }
 }
+
+/// Settings of MaxEnt IRL (see the module docs): the shared [`EntropyIrl`] settings (reward
+/// model, horizon — required, the model's if not given —, `λ`, optimiser) and
+/// [`MaxEntOptions`]. Build with `MaxEnt::default().with_…`.
+pub type MaxEnt = EntropyIrl<MaxEntOptions>;
 
 /// The log-likelihood and its gradient at one `θ`.
 #[derive(Debug, Clone, PartialEq)]
@@ -162,27 +149,29 @@ pub struct MaxEntModel {
 /// ```
 /// use apprentice::demos::Sampling;
 /// use apprentice::envs::Garnet;
-/// use apprentice::irl::maxent::MaxEnt;
+/// use apprentice::irl::{maxent::MaxEnt, Termination};
 /// // Demonstrations of a uniform policy on a deterministic Garnet (b = 1); with a small L2
 /// // penalty the maximiser is unique and L-BFGS stops on the gradient norm.
 /// let mdp = Garnet::new(6, 2, 1).seed(2).build()?.with_horizon(Some(5))?;
 /// let pi = apprentice::Policy::uniform(&mdp);
 /// let demos = Sampling::new(40, 5).seed(1).sample(&mdp, &pi)?;
-/// let fit = MaxEnt::new().with_l2(1e-2).fit(&mdp, &demos)?;
-/// assert!(fit.termination.converged() && fit.gradient_norm <= 1e-6);
-/// assert_eq!(fit.policy.steps.len(), 5);
+/// let fit = MaxEnt::default().with_l2(1e-2).fit(&mdp, &demos)?;
+/// assert!(fit.termination == Termination::Converged && fit.gradient_norm <= 1e-6);
+/// assert_eq!(fit.non_stationary_policy.steps.len(), 5);
 /// # Ok::<(), apprentice::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MaxEntFit {
-    /// The fitted `θ`.
-    pub theta: Vec<f64>,
-    /// `r_θ(s,a)` per state-action row.
-    pub rewards: Vec<f64>,
-    /// `r_θ(s)` per state, when the reward does not depend on the action.
-    pub state_rewards: Option<Vec<f64>>,
-    /// The local policies `π_t` of `θ`.
-    pub policy: NonStationaryPolicy,
+    /// The fitted reward `r_θ` in the form of the reward model ([`RewardModel::learned`]:
+    /// state, state-action, or linear with weights `θ`).
+    ///
+    /// [`RewardModel::learned`]: super::reward_model::RewardModel::learned
+    pub reward: LearnedReward,
+    /// The first step's local policy `π_0` (the one written to files as `policy_probs`).
+    pub policy: Policy,
+    /// The local policies `π_t` of `θ`, `t = 0..T`.
+    pub non_stationary_policy: NonStationaryPolicy,
     /// The path distribution at `θ`.
     pub model: MaxEntModel,
     /// `L(θ) − (λ/2)‖θ‖²` at `θ`.
@@ -193,8 +182,17 @@ pub struct MaxEntFit {
     pub iterations: usize,
     /// Objective-and-gradient evaluations.
     pub evaluations: usize,
-    /// Why the optimiser stopped.
-    pub termination: OptimTermination,
+    /// Why the fit stopped (from [`MaxEntFit::optimiser_termination`]).
+    pub termination: Termination,
+    /// Why the optimiser stopped, in its own terms (written to files as `termination`).
+    pub optimiser_termination: OptimTermination,
+}
+
+impl MaxEntFit {
+    /// The fitted `θ` (the weights of a linear reward, else the state or state-action values).
+    pub fn theta(&self) -> &[f64] {
+        super::reward_model::theta_of(&self.reward)
+    }
 }
 
 impl MaxEntModel {
@@ -214,48 +212,19 @@ impl MaxEntModel {
 }
 
 impl MaxEnt {
-    /// Default settings (see the field docs).
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// Sets the reward parameterisation.
-    pub fn with_reward(mut self, reward: RewardModel) -> Self {
-        self.reward = reward;
-        self
-    }
-    /// Sets the horizon explicitly.
-    pub fn with_horizon(mut self, horizon: usize) -> Self {
-        self.horizon = Some(horizon);
-        self
-    }
+    /// The kebab-case name of the method (`"maxent"`).
+    pub const NAME: &'static str = "maxent";
+
     /// Sets the forward-pass rule.
     pub fn with_forward(mut self, forward: MaxEntForward) -> Self {
-        self.forward = forward;
-        self
-    }
-    /// Sets the L2 regularisation `λ`.
-    pub fn with_l2(mut self, l2: f64) -> Self {
-        self.l2 = l2;
-        self
-    }
-    /// Sets the optimiser's gradient tolerance.
-    pub fn with_gradient_tolerance(mut self, tol: f64) -> Self {
-        self.gradient_tolerance = tol;
-        self
-    }
-    /// Sets the optimiser's iteration limit.
-    pub fn with_max_iterations(mut self, n: usize) -> Self {
-        self.max_iterations = n;
+        self.options.forward = forward;
         self
     }
 
-    /// Checks the settings against the model and returns the horizon.
-    pub fn check(&self, mdp: &Mdp) -> Result<usize> {
-        check_l2(self.l2)?;
-        crate::plan::check_tolerance("gradient_tolerance", self.gradient_tolerance)?;
-        if self.max_iterations == 0 {
-            return Err(Error::setting("max_iterations", "must be at least 1"));
-        }
+    /// Checks the settings ([`EntropyIrl::check`]) and their fit to the model, and returns
+    /// the horizon.
+    fn resolve(&self, mdp: &Mdp) -> Result<usize> {
+        self.check()?;
         self.reward.dim(mdp)?;
         let t = crate::plan::finite_horizon::resolve_horizon(mdp, self.horizon)?;
         // log Z^t_a and π_t per row and step, log Z^t per state and step (f64), checked
@@ -273,7 +242,7 @@ impl MaxEnt {
 
     /// The path distribution of `θ` on `mdp` from the model's `ρ` (module docs).
     pub fn evaluate(&self, mdp: &Mdp, theta: &[f64]) -> Result<MaxEntModel> {
-        let horizon = self.check(mdp)?;
+        let horizon = self.resolve(mdp)?;
         self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta)
     }
 
@@ -286,7 +255,7 @@ impl MaxEnt {
     ) -> Result<MaxEntModel> {
         let rewards = self.reward.row_rewards(mdp, theta)?;
         let (log_z, log_za) = passes.log_partition_backward(&rewards, horizon)?;
-        let reweight = self.forward == MaxEntForward::PathModel;
+        let reweight = self.options.forward == MaxEntForward::PathModel;
         let visitation =
             passes.maxent_forward(&rewards, &log_z, &log_za, mdp.initial(), reweight)?;
         let expected_features = self.reward.expected_features(mdp, &visitation)?;
@@ -313,49 +282,33 @@ impl MaxEnt {
         })
     }
 
-    pub(crate) fn check_target(&self, mdp: &Mdp, target: &[f64]) -> Result<()> {
-        let k = self.reward.dim(mdp)?;
-        if target.len() != k {
-            return Err(Error::Shape {
-                what: "target feature counts",
-                expected: k,
-                found: target.len(),
-            });
-        }
-        ensure_finite(target, "target feature counts f̃")
-    }
-
     /// The regularised log-likelihood `L(θ) − (λ/2)‖θ‖²` and its gradient for the target
     /// counts `target = f̃` (undiscounted, over `T` steps), from the model's `ρ`.
     pub fn gradient(&self, mdp: &Mdp, target: &[f64], theta: &[f64]) -> Result<MaxEntGradient> {
-        let horizon = self.check(mdp)?;
+        let horizon = self.resolve(mdp)?;
         self.check_target(mdp, target)?;
         let model = self.evaluate_with(mdp, &Passes::new(mdp), horizon, theta)?;
         Ok(self.likelihood(target, theta, &model))
     }
 
-    /// The optimiser settings of the fit.
-    pub fn optimiser(&self) -> Lbfgs {
-        Lbfgs::new()
-            .memory(self.memory)
-            .gradient_tolerance(self.gradient_tolerance)
-            .max_iterations(self.max_iterations)
-    }
-
-    /// Fits `θ` to demonstrations: `f̃` is their undiscounted count over the first `T` steps
-    /// ([`RewardModel::empirical`] with `γ = 1`, cut `T`) and `ρ` their empirical start
-    /// distribution.
-    pub fn fit(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MaxEntFit> {
-        let horizon = self.check(mdp)?;
-        let target = self.reward.empirical(mdp, demos, Some(horizon), 1.0)?;
-        let learn = mdp.with_initial(empirical_initial(mdp, demos)?)?;
+    /// Fits `θ` to the expert, starting at `θ = 0`:
+    /// - demonstrations: `f̃` is their undiscounted count over the first `T` steps
+    ///   ([`RewardModel::empirical`](super::reward_model::RewardModel::empirical) with `γ = 1`,
+    ///   cut `T`) and `ρ` their empirical start distribution;
+    /// - feature expectations: `f̃` itself (undiscounted, over `T` steps, in the reward model's
+    ///   coordinates) from the model's `ρ`.
+    ///
+    /// Either way it maximises `L(θ) − (λ/2)‖θ‖²`. Other forms of the expert are refused
+    /// ([`crate::Error::Unsupported`]).
+    pub fn fit<'e>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'e>>) -> Result<MaxEntFit> {
+        let horizon = self.resolve(mdp)?;
+        let (learn, target) =
+            self.expert_target(mdp, expert.into(), Some(horizon), 1.0, Self::NAME)?;
         self.fit_target(&learn, &target)
     }
 
-    /// Maximises `L(θ) − (λ/2)‖θ‖²` for given target counts `f̃` from the model's `ρ`,
-    /// starting at `θ = 0`.
-    pub fn fit_target(&self, mdp: &Mdp, target: &[f64]) -> Result<MaxEntFit> {
-        let horizon = self.check(mdp)?;
+    fn fit_target(&self, mdp: &Mdp, target: &[f64]) -> Result<MaxEntFit> {
+        let horizon = self.resolve(mdp)?;
         self.check_target(mdp, target)?;
         let passes = Passes::new(mdp);
         let max = self.optimiser().maximise(
@@ -368,16 +321,17 @@ impl MaxEnt {
             vec![0.0; target.len()],
         )?;
         let model = self.evaluate_with(mdp, &passes, horizon, &max.x)?;
+        let non_stationary_policy = model.local_policy();
         Ok(MaxEntFit {
-            rewards: self.reward.row_rewards(mdp, &max.x)?,
-            state_rewards: self.reward.state_rewards(mdp, &max.x)?,
-            theta: max.x,
-            policy: model.local_policy(),
+            reward: self.reward.learned(mdp, &max.x)?,
+            policy: non_stationary_policy.steps[0].clone(),
+            non_stationary_policy,
             objective: max.value,
             gradient_norm: max.gradient_norm,
             iterations: max.iterations,
             evaluations: max.evaluations,
-            termination: max.termination,
+            termination: max.termination.into(),
+            optimiser_termination: max.termination,
             model,
         })
     }
@@ -400,5 +354,28 @@ impl MaxEnt {
             gradient,
             expected_features: model.expected_features.clone(),
         }
+    }
+}
+
+impl IrlMethod for MaxEnt {
+    fn name(&self) -> &'static str {
+        Self::NAME
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let fit = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: Self::NAME,
+            reward: fit.reward,
+            policy: fit.policy,
+            termination: fit.termination,
+            iterations: fit.iterations,
+        })
+    }
+}
+
+impl MaxEntFit {
+    /// The full policy as a [`LearnerPolicy`] (always non-stationary).
+    pub fn learner_policy(&self) -> LearnerPolicy {
+        LearnerPolicy::NonStationary(self.non_stationary_policy.clone())
     }
 }

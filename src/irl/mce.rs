@@ -1,7 +1,7 @@
 //! Maximum-causal-entropy IRL (Ziebart, Bagnell & Dey, ICML 2010; Ziebart's 2010 thesis;
 //! docs/theory.md §4.5, `proofs/mce_irl.md`).
 //!
-//! **Model.** For `r_θ(s,a) = θ·f(s,a)` ([`RewardModel`]) the causal-entropy policy is the soft
+//! **Model.** For `r_θ(s,a) = θ·f(s,a)` ([`RewardModel`](super::reward_model::RewardModel)) the causal-entropy policy is the soft
 //! Bellman policy:
 //! - *finite horizon* `T` (steps `t = 0..T`): `V_T = 0`, `Q_t = r_θ + γ P V_{t+1}`,
 //!   `V_t(s) = log Σ_a exp Q_t(s,a)`, `π_t(a|s) = exp(Q_t(s,a) − V_t(s))`, computed in log space
@@ -39,7 +39,7 @@
 //! ([`RewardModel::empirical`], discount `γ`, cut at the horizon), the start distribution `ρ` is
 //! the demonstrations' empirical one (as for the other IRL methods, so that start-state
 //! sampling noise is not mistaken for behaviour), and `g(θ) − (λ/2)‖θ‖²` is maximised by
-//! [`Lbfgs`] from `θ = 0`, stopping on the gradient norm.
+//! [`Lbfgs`](crate::optim::Lbfgs) from `θ = 0`, stopping on the gradient norm.
 //!
 //! **When to regularise.** The dual is bounded above only if `f̃` lies in the closure of the
 //! set of achievable `μ_π` (`proofs/mce_irl.md`, item 5). Exact expectations always do;
@@ -58,25 +58,26 @@
 //!     .rewards(Rewards::PerState(vec![0.0; 3])).discount(1.0).horizon(Some(2))
 //!     .initial(vec![1.0, 0.0, 0.0]).build()?;
 //! let theta = [0.0, 1.0, 0.0];
-//! let model = MaxCausalEntropy::new().evaluate(&mdp, &theta)?;
+//! let model = MaxCausalEntropy::default().evaluate(&mdp, &theta)?;
 //! // V_1 = (·, 1 + ln 2, ln 2); π_0(a=0|0) = e/(1 + e).
 //! let e = 1f64.exp();
 //! assert!((model.policy_prob(&mdp, 0, 0, 0) - e / (1.0 + e)).abs() < 1e-12);
 //! // The expected counts μ_θ of state 1 are π_0(0|0); the gradient at f̃ = μ_θ is 0.
-//! let g = MaxCausalEntropy::new().gradient(&mdp, &model.expected_features, &theta)?;
+//! let g = MaxCausalEntropy::default().gradient(&mdp, &model.expected_features, &theta)?;
 //! assert!(g.gradient.iter().all(|x| x.abs() < 1e-12));
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
-use super::penalty::{check_l2, log_linear_dual};
-use super::reward_model::RewardModel;
+use super::entropy_settings::{EntropyIrl, EntropyOptions};
+use super::penalty::log_linear_dual;
 use super::soft_passes::{bytes_of, check_budget, Passes};
-use crate::demos::{empirical_initial, Demonstrations};
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward};
+use crate::demos::Demonstrations;
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::measure::{LearnerPolicy, OccupancyMeasure};
 use crate::numeric::dot;
-use crate::optim::{Lbfgs, OptimTermination};
+use crate::optim::OptimTermination;
 use crate::plan::soft::{attainable_tolerance, soft_value_range, SoftValueIteration};
 use crate::plan::Termination;
 
@@ -119,40 +120,35 @@ fn polish(mdp: &Mdp, mut v: Vec<f64>, limit: usize) -> Vec<f64> {
     v
 }
 
-/// Settings of maximum-causal-entropy IRL (see the module docs).
+/// MCE's own options inside [`EntropyIrl`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct MaxCausalEntropy {
-    /// Reward parameterisation (default [`RewardModel::States`]).
-    pub reward: RewardModel,
-    /// Horizon `T`; `None` uses the model's, and a model without one is solved discounted.
-    pub horizon: Option<usize>,
-    /// L2 regularisation `λ ≥ 0` of the fit: maximises `g(θ) − (λ/2)‖θ‖²` (default 0).
-    pub l2: f64,
+#[non_exhaustive]
+pub struct MceOptions {
     /// Discounted only: soft value iteration's certified tolerance relative to
     /// `max(1, M)`, `M` the a priori size of the soft values `(r_θ + log A)/(1−γ)`, and never
     /// below what f64 can certify ([`MaxCausalEntropy::inner_tolerance`]; default 1e-12).
     pub value_tolerance: f64,
-    /// Stop the fit when `‖∇‖₂ ≤ gradient_tolerance` (default 1e-6).
-    pub gradient_tolerance: f64,
-    /// Most optimiser iterations (default 1000).
-    pub max_iterations: usize,
-    /// L-BFGS memory (default 10; 0 is plain gradient ascent).
-    pub memory: usize,
 }
 
-impl Default for MaxCausalEntropy {
+impl Default for MceOptions {
     fn default() -> Self {
-        MaxCausalEntropy {
-            reward: RewardModel::States,
-            horizon: None,
-            l2: 0.0,
+        MceOptions {
             value_tolerance: 1e-12,
-            gradient_tolerance: 1e-6,
-            max_iterations: 1000,
-            memory: 10,
         }
     }
 }
+
+impl EntropyOptions for MceOptions {
+    fn check(&self) -> Result<()> {
+        crate::plan::check_tolerance("value_tolerance", self.value_tolerance)
+    }
+}
+
+/// Settings of maximum-causal-entropy IRL (see the module docs): the shared [`EntropyIrl`]
+/// settings (reward model; horizon — the model's if not given, and a model without one is
+/// solved discounted —; `λ`; optimiser) and [`MceOptions`]. Build with
+/// `MaxCausalEntropy::default().with_…`.
+pub type MaxCausalEntropy = EntropyIrl<MceOptions>;
 
 /// The dual value and gradient at one `θ`.
 #[derive(Debug, Clone, PartialEq)]
@@ -192,7 +188,7 @@ pub struct MceModel {
 /// // 4×4 slippery grid, horizon 12: at θ = 0 the policy is uniform, so for the target
 /// // f̃ = μ_0 the gradient vanishes, and the dual equals E[Σ_t γ^t log(1/4)] (docs/theory.md §4.5).
 /// let mdp = SlipperyGridworld::new(4).horizon(Some(12)).build()?;
-/// let settings = MaxCausalEntropy::new();
+/// let settings = MaxCausalEntropy::default();
 /// let mu0 = settings.evaluate(&mdp, &[0.0; 16])?.expected_features;
 /// let mut problem = settings.problem(&mdp, &mu0)?;
 /// let g = problem.gradient(&[0.0; 16])?;
@@ -245,29 +241,30 @@ impl MceProblem<'_> {
 ///
 /// ```
 /// use apprentice::envs::Garnet;
-/// use apprentice::irl::mce::MaxCausalEntropy;
-/// use apprentice::optim::OptimTermination;
+/// use apprentice::irl::{mce::MaxCausalEntropy, Termination};
 /// // Counts generated by the MCE policy of some θ* are matched by the fit (docs/theory.md §4.5 check 4).
 /// let mdp = Garnet::new(5, 2, 2).seed(3).build()?.with_horizon(Some(4))?;
-/// let settings = MaxCausalEntropy::new().with_gradient_tolerance(1e-9);
+/// let settings = MaxCausalEntropy::default().with_gradient_tolerance(1e-9);
 /// let target = settings.evaluate(&mdp, &[0.5, -1.0, 0.0, 2.0, 1.0])?.expected_features;
-/// let fit = settings.fit_target(&mdp, &target)?;
-/// assert_eq!(fit.termination, OptimTermination::GradientTolerance);
+/// let fit = settings.fit(&mdp, &target)?;
+/// assert_eq!(fit.termination, Termination::Converged);
 /// for (m, f) in fit.model.expected_features.iter().zip(&target) {
 ///     assert!((m - f).abs() < 1e-8);
 /// }
 /// # Ok::<(), apprentice::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MceFit {
-    /// The fitted `θ`.
-    pub theta: Vec<f64>,
-    /// `r_θ(s,a)` per state-action row.
-    pub rewards: Vec<f64>,
-    /// `r_θ(s)` per state, when the reward does not depend on the action.
-    pub state_rewards: Option<Vec<f64>>,
-    /// The soft-optimal policy of `θ`: non-stationary (finite horizon) or stationary.
-    pub policy: LearnerPolicy,
+    /// The fitted reward `r_θ` in the form of the reward model
+    /// ([`RewardModel::learned`](super::reward_model::RewardModel::learned): state,
+    /// state-action, or linear with weights `θ`).
+    pub reward: LearnedReward,
+    /// The soft-optimal policy: the stationary one (discounted), or the first step's `π_0`
+    /// (finite horizon) — the one written to files as `policy_probs`.
+    pub policy: Policy,
+    /// The soft-optimal policy of `θ` in full: non-stationary (finite horizon) or stationary.
+    pub learner_policy: LearnerPolicy,
     /// The model at `θ` (values, occupancy, expected features `μ_θ`).
     pub model: MceModel,
     /// `g(θ) − (λ/2)‖θ‖²` at `θ`.
@@ -278,8 +275,17 @@ pub struct MceFit {
     pub iterations: usize,
     /// Objective-and-gradient evaluations.
     pub evaluations: usize,
-    /// Why the optimiser stopped.
-    pub termination: OptimTermination,
+    /// Why the fit stopped (from [`MceFit::optimiser_termination`]).
+    pub termination: super::Termination,
+    /// Why the optimiser stopped, in its own terms (written to files as `termination`).
+    pub optimiser_termination: OptimTermination,
+}
+
+impl MceFit {
+    /// The fitted `θ` (the weights of a linear reward, else the state or state-action values).
+    pub fn theta(&self) -> &[f64] {
+        super::reward_model::theta_of(&self.reward)
+    }
 }
 
 impl MceModel {
@@ -361,44 +367,19 @@ impl MceModel {
 }
 
 impl MaxCausalEntropy {
-    /// Default settings (see the field docs).
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// Sets the reward parameterisation.
-    pub fn with_reward(mut self, reward: RewardModel) -> Self {
-        self.reward = reward;
-        self
-    }
-    /// Sets the horizon explicitly.
-    pub fn with_horizon(mut self, horizon: usize) -> Self {
-        self.horizon = Some(horizon);
-        self
-    }
-    /// Sets the L2 regularisation `λ`.
-    pub fn with_l2(mut self, l2: f64) -> Self {
-        self.l2 = l2;
-        self
-    }
-    /// Sets the optimiser's gradient tolerance.
-    pub fn with_gradient_tolerance(mut self, tol: f64) -> Self {
-        self.gradient_tolerance = tol;
-        self
-    }
-    /// Sets the optimiser's iteration limit.
-    pub fn with_max_iterations(mut self, n: usize) -> Self {
-        self.max_iterations = n;
+    /// The kebab-case name of the method (`"mce"`).
+    pub const NAME: &'static str = "mce";
+
+    /// Sets the inner soft value iteration's relative tolerance (discounted models).
+    pub fn with_value_tolerance(mut self, tolerance: f64) -> Self {
+        self.options.value_tolerance = tolerance;
         self
     }
 
-    /// Checks the settings against the model and returns the horizon (`None`: discounted).
-    pub fn check(&self, mdp: &Mdp) -> Result<Option<usize>> {
-        check_l2(self.l2)?;
-        crate::plan::check_tolerance("value_tolerance", self.value_tolerance)?;
-        crate::plan::check_tolerance("gradient_tolerance", self.gradient_tolerance)?;
-        if self.max_iterations == 0 {
-            return Err(Error::setting("max_iterations", "must be at least 1"));
-        }
+    /// Checks the settings ([`EntropyIrl::check`]) and their fit to the model, and returns
+    /// the horizon (`None`: discounted).
+    fn resolve(&self, mdp: &Mdp) -> Result<Option<usize>> {
+        self.check()?;
         self.reward.dim(mdp)?;
         match self.horizon.or(mdp.horizon()) {
             Some(0) => Err(Error::setting("horizon", "must be at least 1")),
@@ -422,7 +403,7 @@ impl MaxCausalEntropy {
 
     /// The soft-optimal model of `θ` on `mdp` (module docs), from the model's `ρ`.
     pub fn evaluate(&self, mdp: &Mdp, theta: &[f64]) -> Result<MceModel> {
-        let horizon = self.check(mdp)?;
+        let horizon = self.resolve(mdp)?;
         self.evaluate_with(
             mdp,
             &Passes::new(mdp),
@@ -556,19 +537,7 @@ impl MaxCausalEntropy {
                 context: "soft values: (max|r_θ| + log A)/(1−γ) overflows".into(),
             });
         }
-        Ok((self.value_tolerance * size.max(1.0)).max(floor))
-    }
-
-    fn check_target(&self, mdp: &Mdp, target: &[f64]) -> Result<()> {
-        let k = self.reward.dim(mdp)?;
-        if target.len() != k {
-            return Err(Error::Shape {
-                what: "target feature counts",
-                expected: k,
-                found: target.len(),
-            });
-        }
-        ensure_finite(target, "target feature counts f̃")
+        Ok((self.options.value_tolerance * size.max(1.0)).max(floor))
     }
 
     /// The regularised dual `g(θ) − (λ/2)‖θ‖²` and its gradient `f̃ − μ_θ − λθ` for the target
@@ -582,7 +551,7 @@ impl MaxCausalEntropy {
     /// per-step policy buffer (`T · rows` f64) are allocated once, and discounted evaluations
     /// warm-start soft value iteration at the previous `V`.
     pub fn problem<'a>(&self, mdp: &'a Mdp, target: &[f64]) -> Result<MceProblem<'a>> {
-        let horizon = self.check(mdp)?;
+        let horizon = self.resolve(mdp)?;
         self.check_target(mdp, target)?;
         Ok(MceProblem {
             settings: self.clone(),
@@ -595,26 +564,22 @@ impl MaxCausalEntropy {
         })
     }
 
-    /// The optimiser settings of the fit.
-    pub fn optimiser(&self) -> Lbfgs {
-        Lbfgs::new()
-            .memory(self.memory)
-            .gradient_tolerance(self.gradient_tolerance)
-            .max_iterations(self.max_iterations)
-    }
-
-    /// Fits `θ` to demonstrations: `f̃` is their empirical count with the model's `γ`, cut at
-    /// the horizon, and `ρ` their empirical start distribution (module docs).
-    pub fn fit(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MceFit> {
-        let horizon = self.check(mdp)?;
-        let target = self.reward.empirical(mdp, demos, horizon, mdp.discount())?;
-        let learn = mdp.with_initial(empirical_initial(mdp, demos)?)?;
+    /// Fits `θ` to the expert, starting at `θ = 0` (module docs):
+    /// - demonstrations: `f̃` is their empirical count with the model's `γ`, cut at the
+    ///   horizon, and `ρ` their empirical start distribution;
+    /// - feature expectations: `f̃` itself (discount `γ`, over the horizon if there is one, in
+    ///   the reward model's coordinates) from the model's `ρ`.
+    ///
+    /// Either way it maximises `g(θ) − (λ/2)‖θ‖²`. Other forms of the expert are refused
+    /// ([`crate::Error::Unsupported`]).
+    pub fn fit<'e>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'e>>) -> Result<MceFit> {
+        let horizon = self.resolve(mdp)?;
+        let (learn, target) =
+            self.expert_target(mdp, expert.into(), horizon, mdp.discount(), Self::NAME)?;
         self.fit_target(&learn, &target)
     }
 
-    /// Maximises `g(θ) − (λ/2)‖θ‖²` for given target counts `f̃` from the model's `ρ`, starting
-    /// at `θ = 0`.
-    pub fn fit_target(&self, mdp: &Mdp, target: &[f64]) -> Result<MceFit> {
+    fn fit_target(&self, mdp: &Mdp, target: &[f64]) -> Result<MceFit> {
         let mut problem = self.problem(mdp, target)?;
         let max = self.optimiser().maximise(
             |theta, grad| {
@@ -625,22 +590,26 @@ impl MaxCausalEntropy {
             vec![0.0; target.len()],
         )?;
         let model = problem.model(&max.x)?;
-        let policy = match model.horizon {
+        let (policy, learner_policy) = match model.horizon {
             Some(_) => {
-                LearnerPolicy::NonStationary(model.non_stationary_policy().expect("finite horizon"))
+                let p = model.non_stationary_policy().expect("finite horizon");
+                (p.steps[0].clone(), LearnerPolicy::NonStationary(p))
             }
-            None => LearnerPolicy::Stationary(model.stationary_policy().expect("discounted")),
+            None => {
+                let p = model.stationary_policy().expect("discounted");
+                (p.clone(), LearnerPolicy::Stationary(p))
+            }
         };
         Ok(MceFit {
-            rewards: self.reward.row_rewards(mdp, &max.x)?,
-            state_rewards: self.reward.state_rewards(mdp, &max.x)?,
-            theta: max.x,
+            reward: self.reward.learned(mdp, &max.x)?,
             objective: max.value,
             gradient_norm: max.gradient_norm,
             iterations: max.iterations,
             evaluations: max.evaluations,
-            termination: max.termination,
+            termination: max.termination.into(),
+            optimiser_termination: max.termination,
             policy,
+            learner_policy,
             model,
         })
     }
@@ -658,5 +627,21 @@ impl MaxCausalEntropy {
             gradient,
             expected_features: model.expected_features.clone(),
         }
+    }
+}
+
+impl IrlMethod for MaxCausalEntropy {
+    fn name(&self) -> &'static str {
+        Self::NAME
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let fit = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: Self::NAME,
+            reward: fit.reward,
+            policy: fit.policy,
+            termination: fit.termination,
+            iterations: fit.iterations,
+        })
     }
 }

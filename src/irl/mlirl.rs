@@ -45,11 +45,12 @@
 //! // likelihood of 3× action 0 and 1× action 1 is maximised where π(0) = σ(βθ) = 3/4.
 //! let mdp = Mdp::builder(1, 2).transition(0, 0, 0, 1.0).transition(0, 1, 0, 1.0)
 //!     .rewards(Rewards::PerRow(vec![0.0, 0.0])).discount(0.9).build()?;
-//! let visits = [Visit::new(0, 0, 0, 3.0), Visit::new(0, 0, 1, 1.0)];
-//! let fit = Mlirl::new().with_horizon(Horizon::Finite(1)).with_restarts(1)
+//! let visits = vec![vec![Visit::new(0, 0, 0, 3.0), Visit::new(0, 0, 1, 1.0)]];
+//! let fit = Mlirl::default().with_horizon(Horizon::Finite(1)).with_restarts(1)
 //!     .with_features(FeatureMap::rows(2, 1, vec![1.0, 0.0])?)
 //!     .fit(&mdp, &visits)?;
-//! assert!((fit.theta[0] - 3.0f64.ln()).abs() < 1e-5); // β = 1: θ = ln 3
+//! let theta = fit.reward.weights().unwrap();
+//! assert!((theta[0] - 3.0f64.ln()).abs() < 1e-5); // β = 1: θ = ln 3
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
@@ -58,7 +59,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::penalty::{check_l2, penalise};
-use crate::demos::Demonstrations;
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::features::FeatureDomain;
 use crate::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy};
@@ -140,8 +141,9 @@ impl BoltzmannModel {
     }
 }
 
-/// Settings of MLIRL (see the module docs).
+/// Settings of MLIRL (see the module docs): `Mlirl::default().with_…`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Mlirl {
     /// Boltzmann inverse temperature `β > 0`. Default 1.
     pub beta: f64,
@@ -160,7 +162,7 @@ pub struct Mlirl {
     pub seed: u64,
     /// First starting point (default `θ = 0`).
     pub initial: Option<Vec<f64>>,
-    /// The optimiser.
+    /// The optimiser (its `max_iterations` bounds each run: [`Mlirl::with_max_iterations`]).
     pub optimiser: Lbfgs,
     /// Features to use instead of the model's (over rows or states). Default `None`.
     pub features: Option<FeatureMap>,
@@ -202,9 +204,19 @@ pub struct MlirlRun {
 
 /// The answer of [`Mlirl::fit`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MlirlOutcome {
-    /// The best `θ` over all runs.
-    pub theta: Vec<f64>,
+    /// The best run's reward `θ·φ`: linear in the features used (the given ones, or the
+    /// model's), or — with one-hot state features — a state reward `r(s) = θ_s`
+    /// ([`Mlirl::learned_reward`]).
+    pub reward: LearnedReward,
+    /// The Boltzmann policy of the best `θ`: the first step's (finite horizon) or the
+    /// stationary one (discounted).
+    pub policy: Policy,
+    /// Why the best run stopped (its optimiser's termination).
+    pub termination: Termination,
+    /// The best run's optimiser iterations.
+    pub iterations: usize,
     /// `L(θ)` (unpenalised).
     pub log_likelihood: f64,
     /// `L(θ) − (λ/2)‖θ‖²`, the objective the runs maximised (equal to `log_likelihood` when
@@ -212,14 +224,20 @@ pub struct MlirlOutcome {
     pub penalised_objective: f64,
     /// `‖∇(L − (λ/2)‖θ‖²)‖₂`, the norm the optimiser stopped on (`‖∇L‖₂` when `λ = 0`).
     pub gradient_norm: f64,
-    /// The learned per-row reward `θ·φ(s,a)`.
-    pub rewards: Vec<f64>,
     /// Index of the best run in `runs`.
     pub best_run: usize,
     /// Every run, in order.
     pub runs: Vec<MlirlRun>,
     /// The horizon used (`None`: discounted).
     pub horizon: Option<usize>,
+}
+
+impl MlirlOutcome {
+    /// The best `θ` (the weights of the linear reward; with one-hot state features, the state
+    /// values), as [`MlirlProblem::model`] takes it.
+    pub fn theta(&self) -> &[f64] {
+        super::reward_model::theta_of(&self.reward)
+    }
 }
 
 /// A fitted problem: the model, the lifted features and the resolved horizon.
@@ -612,10 +630,9 @@ fn boltzmann_transition(
 }
 
 impl Mlirl {
-    /// Default settings (see the field docs).
-    pub fn new() -> Self {
-        Self::default()
-    }
+    /// The kebab-case name of the method (`"mlirl"`).
+    pub const NAME: &'static str = "mlirl";
+
     /// Sets `β`.
     pub fn with_beta(mut self, beta: f64) -> Self {
         self.beta = beta;
@@ -657,10 +674,22 @@ impl Mlirl {
         self.l2 = l2;
         self
     }
+    /// Sets the optimiser's iteration limit (per run).
+    pub fn with_max_iterations(mut self, n: usize) -> Self {
+        self.optimiser = self.optimiser.max_iterations(n);
+        self
+    }
+    /// Sets the half-width of the box of random starting points.
+    pub fn with_init_scale(mut self, scale: f64) -> Self {
+        self.init_scale = scale;
+        self
+    }
 
-    /// Checks the settings, resolves the horizon against the model and the visits, and lifts
-    /// the features.
-    pub fn problem<'a>(&self, mdp: &'a Mdp, visits: &[Visit]) -> Result<MlirlProblem<'a>> {
+    /// Checks every setting (a typed error naming the field): `β`, the fixed-point tolerance,
+    /// `λ`, the sweep limit, the restarts, the starting box, the optimiser and a finite horizon
+    /// `≥ 1`. (The starting point's length and the visits are checked against the model by
+    /// [`problem`](Self::problem).)
+    pub fn check(&self) -> Result<()> {
         if !(self.beta.is_finite() && self.beta > 0.0) {
             return Err(Error::setting(
                 "beta",
@@ -690,10 +719,17 @@ impl Mlirl {
             ));
         }
         self.optimiser.check()?;
+        if self.horizon == Horizon::Finite(0) {
+            return Err(Error::setting("horizon", "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    /// Checks the settings, resolves the horizon against the model and the visits, and lifts
+    /// the features.
+    pub fn problem<'a>(&self, mdp: &'a Mdp, visits: &[Visit]) -> Result<MlirlProblem<'a>> {
+        self.check()?;
         let horizon = match self.horizon {
-            Horizon::Finite(0) => {
-                return Err(Error::setting("horizon", "must be at least 1"));
-            }
             Horizon::Finite(h) => Some(h),
             Horizon::Discounted => {
                 crate::plan::require_discounted(mdp, "discounted MLIRL")?;
@@ -766,9 +802,16 @@ impl Mlirl {
     /// The runs' `maximum.value` and the outcome's `penalised_objective` are that penalised
     /// objective; `log_likelihood` (of the runs and of the outcome) is `L` itself.
     ///
+    /// The expert: demonstrations (every pair weight 1, `time` = step), weighted visits, or a
+    /// deterministic policy (one visit per state); other forms are refused
+    /// ([`ExpertData::visits`]). The trajectories' visits are pooled.
+    ///
     /// Memory: refuses `restarts` whose runs would exceed the memory budget
     /// ([`crate::budget::check_budget`]) before any run.
-    pub fn fit(&self, mdp: &Mdp, visits: &[Visit]) -> Result<MlirlOutcome> {
+    pub fn fit<'e>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'e>>) -> Result<MlirlOutcome> {
+        let trajectories = expert.into().visits(mdp, Self::NAME)?;
+        let visits: Vec<Visit> = trajectories.iter().flatten().copied().collect();
+        let visits = visits.as_slice();
         let problem = self.problem(mdp, visits)?;
         self.check_restarts_memory(problem.k)?;
         let mut runs = Vec::new();
@@ -799,21 +842,45 @@ impl Mlirl {
             .expect("at least one run");
         let best = &runs[best_run].maximum;
         Ok(MlirlOutcome {
-            theta: best.x.clone(),
+            reward: self.learned_reward(mdp, &best.x)?,
+            policy: problem.model(&best.x)?.first_policy(mdp)?,
+            termination: best.termination.into(),
+            iterations: best.iterations,
             log_likelihood: runs[best_run].log_likelihood,
             penalised_objective: best.value,
             gradient_norm: best.gradient_norm,
-            rewards: problem.rewards(&best.x),
             best_run,
             horizon: problem.horizon,
             runs,
         })
     }
 
-    /// [`fit`](Self::fit) on demonstrations (validated; every pair has weight 1).
-    pub fn fit_demos(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MlirlOutcome> {
-        demos.validate(mdp)?;
-        let visits: Vec<Visit> = trajectory_visits(demos).into_iter().flatten().collect();
-        self.fit(mdp, &visits)
+    /// The reward `θ·φ` as a [`LearnedReward`]: linear in [`Mlirl::features`] when given, or
+    /// in the model's features, and otherwise (one-hot state features) the state reward
+    /// `r(s) = θ_s`.
+    pub fn learned_reward(&self, mdp: &Mdp, theta: &[f64]) -> Result<LearnedReward> {
+        match (&self.features, mdp.features()) {
+            (Some(f), _) => {
+                LearnedReward::linear(&mdp.with_features(Some(f.clone()))?, theta.to_vec())
+            }
+            (None, Some(_)) => LearnedReward::linear(mdp, theta.to_vec()),
+            (None, None) => LearnedReward::state(mdp, theta.to_vec()),
+        }
+    }
+}
+
+impl IrlMethod for Mlirl {
+    fn name(&self) -> &'static str {
+        Self::NAME
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let fit = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: Self::NAME,
+            reward: fit.reward,
+            policy: fit.policy,
+            termination: fit.termination,
+            iterations: fit.iterations,
+        })
     }
 }

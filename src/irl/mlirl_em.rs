@@ -36,7 +36,7 @@
 //! let phi = FeatureMap::rows(2, 2, vec![1.0, 0.0, 0.0, 1.0])?;
 //! let traj = |a: usize| (0..5).map(|t| Visit::new(t, 0, a, 1.0)).collect::<Vec<_>>();
 //! let data = vec![traj(0), traj(1), traj(0), traj(1)];
-//! let mlirl = Mlirl::new().with_horizon(Horizon::Finite(5)).with_features(phi);
+//! let mlirl = Mlirl::default().with_horizon(Horizon::Finite(5)).with_features(phi);
 //! let em = MlirlEm::new(2).with_mlirl(mlirl).with_seed(3).with_restarts(3);
 //! let out = em.fit(&mdp, &data)?;
 //! let k0 = if out.responsibilities[0][0] > 0.5 { 0 } else { 1 };
@@ -48,13 +48,14 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::mlirl::{trajectory_visits, Mlirl, Visit};
-use crate::demos::Demonstrations;
+use super::mlirl::{Mlirl, Visit};
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
-use crate::mdp::Mdp;
+use crate::mdp::{Mdp, Policy};
 
-/// Settings of EM over intentions.
+/// Settings of EM over intentions: `MlirlEm::new(K).with_…` (`K` has no default).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MlirlEm {
     /// Number of intentions `K ≥ 1`.
     pub intentions: usize,
@@ -76,23 +77,29 @@ pub struct MlirlEm {
 
 /// The answer of [`MlirlEm::fit`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MlirlEmOutcome {
-    /// `θ_k` per intention.
-    pub thetas: Vec<Vec<f64>>,
+    /// The reward of the main intention ([`MlirlEmOutcome::main_intention`]).
+    pub reward: LearnedReward,
+    /// The Boltzmann policy of the main intention (first step, or stationary when discounted).
+    pub policy: Policy,
+    /// [`Termination::Converged`] when the tolerance was met, else
+    /// [`Termination::MaxIterations`].
+    pub termination: Termination,
+    /// EM iterations (M-steps) done.
+    pub iterations: usize,
+    /// The intention with the largest prior (the first of equal ones).
+    pub main_intention: usize,
+    /// `θ_k·φ` per intention, as rewards ([`Mlirl::learned_reward`]).
+    pub intention_rewards: Vec<LearnedReward>,
     /// `ρ_k`.
     pub priors: Vec<f64>,
     /// `z_ik` at the final parameters (trajectory × intention).
     pub responsibilities: Vec<Vec<f64>>,
     /// `F` at the start of every EM iteration and at the end (length iterations + 1).
     pub log_likelihood: Vec<f64>,
-    /// EM iterations (M-steps) done.
-    pub iterations: usize,
-    /// Whether the tolerance was met (otherwise the iteration limit was reached).
-    pub converged: bool,
     /// Largest final gradient norm of the last M-step's cluster fits.
     pub gradient_norm: f64,
-    /// The per-row reward `θ_k·φ` of each intention.
-    pub rewards: Vec<Vec<f64>>,
     /// Final `F` of every restart, in order (this outcome is the best of them).
     pub restart_log_likelihoods: Vec<f64>,
     /// Index of this outcome's restart.
@@ -133,7 +140,24 @@ impl MlirlEm {
         self
     }
 
-    fn check(&self) -> Result<()> {
+    /// Sets the tolerance on the increase of `F`.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+    /// Sets the half-width of the box the initial `θ_k` are drawn from.
+    pub fn with_init_scale(mut self, scale: f64) -> Self {
+        self.init_scale = scale;
+        self
+    }
+
+    /// The kebab-case name of the method (`"mlirl-em"`).
+    pub const NAME: &'static str = "mlirl-em";
+
+    /// Checks every setting (a typed error naming the field), the per-cluster MLIRL settings
+    /// included.
+    pub fn check(&self) -> Result<()> {
+        self.mlirl.check()?;
         if self.intentions == 0 {
             return Err(Error::setting("intentions", "must be at least 1"));
         }
@@ -158,13 +182,18 @@ impl MlirlEm {
         Ok(())
     }
 
-    /// Runs EM on trajectories (each a list of visits; each trajectory is one draw of an
-    /// intention), `restarts` times; returns the run with the largest final `F`.
+    /// Runs EM on the expert's trajectories (each trajectory is one draw of an intention),
+    /// `restarts` times; returns the run with the largest final `F`. The expert:
+    /// demonstrations (one trajectory each, every pair weight 1), weighted visits (one list per
+    /// trajectory) or a deterministic policy (one single-visit trajectory per state); other
+    /// forms are refused ([`ExpertData::visits`]).
     ///
     /// Memory: the final objective of every restart is kept (8 bytes each); a number of
     /// restarts beyond the memory budget is refused before the first.
-    pub fn fit(&self, mdp: &Mdp, trajectories: &[Vec<Visit>]) -> Result<MlirlEmOutcome> {
+    pub fn fit<'e>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'e>>) -> Result<MlirlEmOutcome> {
         self.check()?;
+        let trajectories = expert.into().visits(mdp, Self::NAME)?;
+        let trajectories: &[Vec<Visit>] = &trajectories;
         crate::budget::check_budget(
             &format!(
                 "MLIRL EM --restarts {} (8 bytes of final objective per restart)",
@@ -172,7 +201,7 @@ impl MlirlEm {
             ),
             crate::budget::product(&[self.restarts, 8]),
         )?;
-        let mut best: Option<MlirlEmOutcome> = None;
+        let mut best: Option<(usize, EmRun)> = None;
         let mut finals = Vec::new();
         for r in 0..self.restarts {
             let out = self.fit_once(mdp, trajectories, self.seed.wrapping_add(r as u64))?;
@@ -180,25 +209,47 @@ impl MlirlEm {
             finals.push(f);
             if best
                 .as_ref()
-                .is_none_or(|b| f > *b.log_likelihood.last().expect("recorded"))
+                .is_none_or(|(_, b)| f > *b.log_likelihood.last().expect("recorded"))
             {
-                best = Some(MlirlEmOutcome {
-                    best_restart: r,
-                    ..out
-                });
+                best = Some((r, out));
             }
         }
-        let mut best = best.expect("at least one restart");
-        best.restart_log_likelihoods = finals;
-        Ok(best)
+        let (best_restart, run) = best.expect("at least one restart");
+        let main_intention = (0..self.intentions)
+            .max_by(|&x, &y| run.priors[x].total_cmp(&run.priors[y]).then(y.cmp(&x)))
+            .expect("K ≥ 1");
+        let intention_rewards = run
+            .thetas
+            .iter()
+            .map(|t| self.mlirl.learned_reward(mdp, t))
+            .collect::<Result<Vec<_>>>()?;
+        let all: Vec<Visit> = trajectories.iter().flatten().copied().collect();
+        let policy = self
+            .mlirl
+            .problem(mdp, &all)?
+            .model(&run.thetas[main_intention])?
+            .first_policy(mdp)?;
+        Ok(MlirlEmOutcome {
+            reward: intention_rewards[main_intention].clone(),
+            policy,
+            termination: if run.converged {
+                Termination::Converged
+            } else {
+                Termination::MaxIterations
+            },
+            iterations: run.iterations,
+            main_intention,
+            intention_rewards,
+            priors: run.priors,
+            responsibilities: run.responsibilities,
+            log_likelihood: run.log_likelihood,
+            gradient_norm: run.gradient_norm,
+            restart_log_likelihoods: finals,
+            best_restart,
+        })
     }
 
-    fn fit_once(
-        &self,
-        mdp: &Mdp,
-        trajectories: &[Vec<Visit>],
-        seed: u64,
-    ) -> Result<MlirlEmOutcome> {
+    fn fit_once(&self, mdp: &Mdp, trajectories: &[Vec<Visit>], seed: u64) -> Result<EmRun> {
         if trajectories.is_empty() {
             return Err(Error::setting("trajectories", "need at least one"));
         }
@@ -295,8 +346,7 @@ impl MlirlEm {
                 break;
             }
         }
-        let rewards = thetas.iter().map(|t| problem.rewards(t)).collect();
-        Ok(MlirlEmOutcome {
+        Ok(EmRun {
             thetas,
             priors,
             responsibilities: resp,
@@ -304,15 +354,40 @@ impl MlirlEm {
             iterations,
             converged,
             gradient_norm,
-            rewards,
-            restart_log_likelihoods: Vec::new(),
-            best_restart: 0,
         })
     }
+}
 
-    /// [`fit`](Self::fit) on demonstrations (validated; every pair has weight 1).
-    pub fn fit_demos(&self, mdp: &Mdp, demos: &Demonstrations) -> Result<MlirlEmOutcome> {
-        demos.validate(mdp)?;
-        self.fit(mdp, &trajectory_visits(demos))
+impl MlirlEmOutcome {
+    /// `θ_k` of intention `k` (as [`MlirlOutcome::theta`](super::mlirl::MlirlOutcome::theta)).
+    pub fn theta(&self, k: usize) -> &[f64] {
+        super::reward_model::theta_of(&self.intention_rewards[k])
+    }
+}
+
+/// One EM run's parameters and history (before the best run is made an outcome).
+struct EmRun {
+    thetas: Vec<Vec<f64>>,
+    priors: Vec<f64>,
+    responsibilities: Vec<Vec<f64>>,
+    log_likelihood: Vec<f64>,
+    iterations: usize,
+    converged: bool,
+    gradient_norm: f64,
+}
+
+impl IrlMethod for MlirlEm {
+    fn name(&self) -> &'static str {
+        Self::NAME
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let fit = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: Self::NAME,
+            reward: fit.reward,
+            policy: fit.policy,
+            termination: fit.termination,
+            iterations: fit.iterations,
+        })
     }
 }

@@ -18,6 +18,7 @@
 pub mod abbeel_ng;
 pub mod apprenticeship;
 pub mod birl;
+pub mod entropy_settings;
 mod expert_data;
 pub(crate) mod lane_passes;
 mod learned_reward;
@@ -34,6 +35,7 @@ pub mod ng_russell;
 pub mod ng_russell_trajectories;
 mod penalty;
 pub mod reward_model;
+pub(crate) mod soft_math;
 pub(crate) mod soft_passes;
 
 pub use expert_data::{trajectory_visits, ExpertData, ExpertFeatures, Visit};

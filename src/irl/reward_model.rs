@@ -35,6 +35,7 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use super::{LearnedReward, RewardForm};
 use crate::demos::{Demonstrations, FeatureEstimator};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp};
@@ -105,6 +106,18 @@ impl RewardModel {
         Ok(r)
     }
 
+    /// The reward of `θ` as a [`LearnedReward`] of the matching form: a state reward for
+    /// [`RewardModel::States`], a state-action reward for [`RewardModel::StateActions`] and a
+    /// linear one (`w = θ`) for [`RewardModel::Features`].
+    pub fn learned(self, mdp: &Mdp, theta: &[f64]) -> Result<LearnedReward> {
+        self.check_theta(mdp, theta)?;
+        match self {
+            RewardModel::States => LearnedReward::state(mdp, theta.to_vec()),
+            RewardModel::StateActions => LearnedReward::state_action(mdp, theta.to_vec()),
+            RewardModel::Features => LearnedReward::linear(mdp, theta.to_vec()),
+        }
+    }
+
     /// `r_θ(s)` per state when the reward does not depend on the action (`None` for
     /// [`RewardModel::StateActions`]).
     pub fn state_rewards(self, mdp: &Mdp, theta: &[f64]) -> Result<Option<Vec<f64>>> {
@@ -172,6 +185,17 @@ impl RewardModel {
         let m = demos.n_trajectories() as f64;
         out.iter_mut().for_each(|x| *x /= m);
         Ok(out)
+    }
+}
+
+/// The parameters `θ` of a reward built by [`RewardModel::learned`] (or
+/// [`Mlirl::learned_reward`](super::mlirl::Mlirl::learned_reward)): the weights of a linear
+/// reward, the values of a state reward, the rows of a state-action reward.
+pub(crate) fn theta_of(reward: &LearnedReward) -> &[f64] {
+    match reward.form() {
+        RewardForm::State(v) => v,
+        RewardForm::Linear { weights, .. } => weights,
+        _ => reward.row_rewards(),
     }
 }
 

@@ -135,17 +135,19 @@ impl Method {
             }
             Method::Mlirl | Method::Mce => {
                 let theta = if self == Method::Mce {
-                    MaxCausalEntropy::new()
+                    MaxCausalEntropy::default()
                         .with_reward(RewardModel::Features)
                         .with_l2(LIKELIHOOD_L2)
                         .fit(&task.mdp, &task.demos)?
-                        .theta
+                        .theta()
+                        .to_vec()
                 } else {
-                    Mlirl::new()
+                    Mlirl::default()
                         .with_restarts(1)
                         .with_l2(LIKELIHOOD_L2)
-                        .fit_demos(&task.learn, &task.demos)?
-                        .theta
+                        .fit(&task.learn, &task.demos)?
+                        .theta()
+                        .to_vec()
                 };
                 // The learned reward's optimal stationary policy on the discounted world (the
                 // EVD convention of docs/theory.md §4.8).

@@ -101,20 +101,18 @@ impl Method {
                 .reward_weights()
                 .to_vec(),
             Method::Mwal => Mwal::new(rounds).run(learn, mu)?.reward_weights(),
-            Method::Mlirl => {
-                Mlirl::new()
-                    .with_restarts(1)
-                    .with_l2(LIKELIHOOD_L2)
-                    .fit_demos(learn, demos)?
-                    .theta
-            }
-            Method::Mce => {
-                MaxCausalEntropy::new()
-                    .with_reward(RewardModel::Features)
-                    .with_l2(LIKELIHOOD_L2)
-                    .fit(learn, demos)?
-                    .theta
-            }
+            Method::Mlirl => Mlirl::default()
+                .with_restarts(1)
+                .with_l2(LIKELIHOOD_L2)
+                .fit(learn, demos)?
+                .theta()
+                .to_vec(),
+            Method::Mce => MaxCausalEntropy::default()
+                .with_reward(RewardModel::Features)
+                .with_l2(LIKELIHOOD_L2)
+                .fit(learn, demos)?
+                .theta()
+                .to_vec(),
             Method::BehaviourCloning => {
                 let p = empirical_policy(mdp, demos, &Unvisited::Uniform)?;
                 return Ok(evd_of_policy(mdp, &p)?.uniform_start_value());
