@@ -100,7 +100,7 @@ fn main() {
     for n in sizes {
         let (mdp, demos) = instance(n, dir.as_ref());
         let horizon = mdp.horizon().expect("finite horizon");
-        let settings = MaxCausalEntropy::new()
+        let settings = MaxCausalEntropy::default()
             .with_reward(RewardModel::States)
             .with_horizon(horizon)
             .with_l2(l2);
@@ -142,7 +142,7 @@ fn main() {
             fit_seconds = start.elapsed().as_secs_f64();
             iterations = out.iterations;
             gradient_norm = out.gradient_norm;
-            evd = expected_value_difference(&mdp, &out.rewards).expect("EVD");
+            evd = expected_value_difference(&mdp, out.reward.row_rewards()).expect("EVD");
         }
         // Keys in the documented order (serde_json's map would sort them); NaN prints as null.
         let num = |x: f64| serde_json::Value::from(x).to_string();

@@ -9,6 +9,22 @@
 use apprentice::envs::garnet::Garnet;
 use apprentice::envs::theory::bayes_b1;
 use apprentice::irl::birl::{log_likelihood, PolicyWalk, Prior};
+use apprentice::irl::Visit;
+
+/// Demonstrated `(state, action)` pairs as one trajectory of unit-weight visits, the form
+/// `PolicyWalk::fit` reads them in.
+fn pair_visits(pairs: &[(usize, usize)]) -> Vec<Vec<Visit>> {
+    vec![pairs
+        .iter()
+        .enumerate()
+        .map(|(t, &(s, a))| Visit::new(t, s, a, 1.0))
+        .collect()]
+}
+
+/// Pooled visits as the single list of weighted visits `Mlirl::fit` reads.
+fn one(visits: &[Visit]) -> Vec<Vec<Visit>> {
+    vec![visits.to_vec()]
+}
 use apprentice::mdp::{Mdp, Policy, Rewards};
 use apprentice::plan::{evaluate_policy, q_from_v, PolicyIteration, ValueIteration};
 
@@ -84,7 +100,7 @@ fn b1_exact() -> B1Exact {
 }
 
 fn b1_walk() -> PolicyWalk {
-    PolicyWalk::new()
+    PolicyWalk::default()
         .with_confidence(2.0)
         .with_r_max(1.0)
         .with_step(0.5)
@@ -104,8 +120,10 @@ fn b1_policywalk_matches_exact_posterior() {
         .with_samples(200_000)
         .with_burn_in(10_000)
         .with_seed(2007)
-        .run(&mdp, &pairs)
-        .unwrap();
+        .fit(&mdp, &pair_visits(&pairs))
+        .unwrap()
+        .chains
+        .remove(0);
     assert_eq!(out.samples.len(), 200_000);
     let mut freq = vec![0.0; 125];
     for r in &out.samples {
@@ -142,8 +160,10 @@ fn b1_warm_start_matches_fresh_solves() {
         .with_burn_in(0)
         .with_seed(11)
         .with_record_steps(20_000)
-        .run(&mdp, &pairs)
-        .unwrap();
+        .fit(&mdp, &pair_visits(&pairs))
+        .unwrap()
+        .chains
+        .remove(0);
     let (mut with_pi, mut without_pi, mut boundary) = (0, 0, 0);
     for (i, st) in out.trace.iter().enumerate() {
         if st.boundary {
@@ -233,15 +253,17 @@ fn boundary_rejection_keeps_uniform_stationary_law() {
         .build()
         .unwrap();
     let steps = 200_000;
-    let out = PolicyWalk::new()
+    let out = PolicyWalk::default()
         .with_step(0.2)
         .with_r_max(1.0)
         .with_samples(steps)
         .with_burn_in(0)
         .with_seed(5)
         .with_record_steps(steps)
-        .run(&mdp, &[(0, 0), (0, 1), (0, 1)])
-        .unwrap();
+        .fit(&mdp, &pair_visits(&[(0, 0), (0, 1), (0, 1)]))
+        .unwrap()
+        .chains
+        .remove(0);
     for (i, st) in out.trace.iter().enumerate() {
         let outside = st.proposal[0].abs() > 1.0 + 1e-9;
         assert_eq!(st.boundary, outside, "step {i}");
@@ -327,8 +349,10 @@ fn b1_tv_over_seeds() {
             .with_samples(200_000)
             .with_burn_in(10_000)
             .with_seed(seed)
-            .run(&mdp, &pairs)
-            .unwrap();
+            .fit(&mdp, &pair_visits(&pairs))
+            .unwrap()
+            .chains
+            .remove(0);
         let mut freq = vec![0.0; 125];
         for r in &out.samples {
             freq[b1_index(r)] += 1.0 / out.samples.len() as f64;
@@ -344,7 +368,7 @@ fn b1_tv_over_seeds() {
 // MLIRL and EM
 // ---------------------------------------------------------------------------------------------
 
-use apprentice::irl::mlirl::{Horizon, Mlirl, MlirlProblem, Visit};
+use apprentice::irl::mlirl::{Horizon, Mlirl, MlirlProblem};
 use apprentice::irl::mlirl_em::MlirlEm;
 use apprentice::mdp::FeatureMap;
 use rand::{Rng, SeedableRng};
@@ -403,7 +427,7 @@ fn mlirl_gradient_matches_finite_differences_finite_horizon() {
     for seed in 0..3u64 {
         let mdp = featured_garnet(6, 3, 3, 0.9, seed);
         let visits = random_visits(&mdp, 5, 40, seed);
-        let p = Mlirl::new()
+        let p = Mlirl::default()
             .with_beta(1.3)
             .with_horizon(Horizon::Finite(5))
             .problem(&mdp, &visits)
@@ -435,7 +459,7 @@ fn mlirl_gradient_matches_finite_differences_with_row_features() {
     let phi = FeatureMap::rows(mdp.n_rows(), 4, rows).unwrap();
     for horizon in [Horizon::Finite(4), Horizon::Discounted] {
         let visits = random_visits(&mdp, 4, 30, 23);
-        let p = Mlirl::new()
+        let p = Mlirl::default()
             .with_beta(0.6)
             .with_horizon(horizon)
             .with_features(phi.clone())
@@ -463,7 +487,7 @@ fn mlirl_gradient_matches_finite_differences_discounted() {
     for seed in 0..3u64 {
         let mdp = featured_garnet(6, 3, 3, 0.7, seed);
         let visits = random_visits(&mdp, 1, 40, seed);
-        let p = Mlirl::new()
+        let p = Mlirl::default()
             .with_beta(0.5)
             .with_horizon(Horizon::Discounted)
             .problem(&mdp, &visits)
@@ -513,7 +537,7 @@ fn exact_visitation(mdp: &Mdp, p: &MlirlProblem<'_>, theta: &[f64], horizon: usi
 fn mlirl_gradient_vanishes_at_truth_when_well_specified() {
     let mdp = featured_garnet(7, 3, 3, 0.9, 4);
     let theta_star = [1.0, -0.5, 0.3];
-    let p = Mlirl::new()
+    let p = Mlirl::default()
         .with_horizon(Horizon::Finite(6))
         .problem(&mdp, &[])
         .unwrap();
@@ -527,7 +551,7 @@ fn mlirl_gradient_vanishes_at_truth_when_well_specified() {
     }
     // Discounted: stationary policy, weights d(s)π*(a|s) for arbitrary d.
     let mdp = mdp.with_discount(0.6).unwrap();
-    let p = Mlirl::new()
+    let p = Mlirl::default()
         .with_beta(0.7)
         .with_horizon(Horizon::Discounted)
         .problem(&mdp, &[])
@@ -558,7 +582,7 @@ fn mlirl_gradient_vanishes_at_truth_when_well_specified() {
 fn mlirl_small_step_ascent_never_decreases() {
     let mdp = featured_garnet(6, 3, 3, 0.9, 9);
     let visits = random_visits(&mdp, 5, 60, 9);
-    let p = Mlirl::new()
+    let p = Mlirl::default()
         .with_horizon(Horizon::Finite(5))
         .problem(&mdp, &visits)
         .unwrap();
@@ -583,13 +607,13 @@ fn mlirl_small_step_ascent_never_decreases() {
 fn mlirl_fit_reaches_well_specified_maximum() {
     let mdp = featured_garnet(7, 3, 3, 0.9, 4);
     let theta_star = [1.0, -0.5, 0.3];
-    let settings = Mlirl::new()
+    let settings = Mlirl::default()
         .with_horizon(Horizon::Finite(6))
         .with_restarts(3);
     let p = settings.problem(&mdp, &[]).unwrap();
     let visits = exact_visitation(&mdp, &p, &theta_star, 6);
     let l_star = p.value_and_gradient(&theta_star, &visits).unwrap().0;
-    let fit = settings.fit(&mdp, &visits).unwrap();
+    let fit = settings.fit(&mdp, &one(&visits)).unwrap();
     assert_eq!(fit.runs.len(), 3);
     assert!(fit.gradient_norm < 1e-6);
     assert!(fit.log_likelihood <= l_star + 1e-9);
@@ -610,30 +634,33 @@ fn mlirl_l2_penalised_fit_is_finite_and_stationary() {
     let mdp = chain5();
     let visits: Vec<Visit> = (0..4).map(|t| Visit::new(t, t, 1, 1.0)).collect();
     let lambda = 0.05;
-    let settings = Mlirl::new()
+    let settings = Mlirl::default()
         .with_horizon(Horizon::Finite(4))
         .with_restarts(2)
         .with_l2(lambda);
-    let fit = settings.fit(&mdp, &visits).unwrap();
-    assert!(fit.theta.iter().all(|x| x.is_finite() && x.abs() < 1e3));
+    let fit = settings.fit(&mdp, &one(&visits)).unwrap();
+    assert!(fit.theta().iter().all(|x| x.is_finite() && x.abs() < 1e3));
     let p = settings.problem(&mdp, &visits).unwrap();
-    let (l, g) = p.value_and_gradient(&fit.theta, &visits).unwrap();
+    let (l, g) = p.value_and_gradient(fit.theta(), &visits).unwrap();
     assert!((fit.log_likelihood - l).abs() <= 1e-12 * l.abs().max(1.0));
     let residual: f64 = g
         .iter()
-        .zip(&fit.theta)
+        .zip(fit.theta())
         .map(|(gi, ti)| (gi - lambda * ti).powi(2))
         .sum::<f64>()
         .sqrt();
     assert!(residual <= 1e-6, "{residual}");
-    assert!(Mlirl::new().with_l2(-1.0).fit(&mdp, &visits).is_err());
+    assert!(Mlirl::default()
+        .with_l2(-1.0)
+        .fit(&mdp, &one(&visits))
+        .is_err());
 }
 
 /// The discounted iteration that has not converged is an error, never a silent answer.
 #[test]
 fn mlirl_discounted_non_convergence_is_an_error() {
     let mdp = featured_garnet(6, 3, 3, 0.9, 1);
-    let mut settings = Mlirl::new().with_horizon(Horizon::Discounted);
+    let mut settings = Mlirl::default().with_horizon(Horizon::Discounted);
     settings.max_sweeps = 5;
     let p = settings.problem(&mdp, &[]).unwrap();
     let err = p.model(&[1.0, 1.0, 1.0]).unwrap_err();
@@ -697,7 +724,9 @@ fn sample_trajectories(
 #[test]
 fn mlirl_em_log_likelihood_never_decreases() {
     let mdp = chain5();
-    let settings = Mlirl::new().with_horizon(Horizon::Finite(6)).with_beta(1.0);
+    let settings = Mlirl::default()
+        .with_horizon(Horizon::Finite(6))
+        .with_beta(1.0);
     let p = settings.problem(&mdp, &[]).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut data = sample_trajectories(&mdp, &p, &[1.0, 0.0, 0.0, 0.0, 0.0], 2, 6, 10, &mut rng);
@@ -744,7 +773,9 @@ fn mlirl_em_recovers_separated_intentions() {
     let mdp = chain5()
         .with_features(Some(FeatureMap::states(5, 2, ends).unwrap()))
         .unwrap();
-    let settings = Mlirl::new().with_horizon(Horizon::Finite(6)).with_beta(2.0);
+    let settings = Mlirl::default()
+        .with_horizon(Horizon::Finite(6))
+        .with_beta(2.0);
     let p = settings.problem(&mdp, &[]).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut data = sample_trajectories(&mdp, &p, &[3.0, 0.0], 2, 6, 8, &mut rng);
@@ -789,11 +820,12 @@ fn mlirl_em_recovers_separated_intentions() {
             })
             .sum()
     };
-    let found = f(&out.thetas);
+    let thetas: Vec<Vec<f64>> = (0..2).map(|k| out.theta(k).to_vec()).collect();
+    let found = f(&thetas);
     assert!((found - out.log_likelihood.last().unwrap()).abs() < 1e-9 * (1.0 + found.abs()));
-    let mid: Vec<f64> = out.thetas[0]
+    let mid: Vec<f64> = thetas[0]
         .iter()
-        .zip(&out.thetas[1])
+        .zip(&thetas[1])
         .map(|(a, b)| 0.5 * (a + b))
         .collect();
     let at_mid = f(&[mid.clone(), mid]);
@@ -836,15 +868,17 @@ fn policywalk_samples_each_prior_on_the_grid() {
         ),
     ];
     for (prior, log_f) in cases {
-        let out = PolicyWalk::new()
+        let out = PolicyWalk::default()
             .with_step(0.2)
             .with_prior(prior)
             .with_samples(200_000)
             .with_burn_in(1000)
             .with_seed(3)
             .with_record_steps(20_000)
-            .run(&mdp, &[(0, 1), (0, 0)])
-            .unwrap();
+            .fit(&mdp, &pair_visits(&[(0, 1), (0, 0)]))
+            .unwrap()
+            .chains
+            .remove(0);
         for (i, st) in out.trace.iter().enumerate() {
             if st.boundary {
                 continue;
@@ -882,7 +916,7 @@ fn policywalk_samples_each_prior_on_the_grid() {
     }
 }
 
-/// Multi-chain PolicyWalk on B1 (exact posterior by enumeration): chain 0 of `run_chains` is
+/// Multi-chain PolicyWalk on B1 (exact posterior by enumeration): chain 0 of `fit` with 4 chains is
 /// exactly `run` (same seed, stream 0, start R = 0); the chains are reproducible; with 4 chains
 /// of 20 000 steps after 2 000 burn-in, split-R̂ is below 1.01 on every coordinate, and the
 /// pooled mean is within 4 reported MCSEs of the exact posterior mean (4σ: a false failure has
@@ -896,41 +930,63 @@ fn b1_multi_chain_diagnostics_are_honest() {
         .with_samples(20_000)
         .with_burn_in(2_000)
         .with_seed(11);
-    let out = walk.run_chains(&mdp, &pairs, 4).unwrap();
+    let out = walk
+        .clone()
+        .with_chains(4)
+        .fit(&mdp, &pair_visits(&pairs))
+        .unwrap();
     assert_eq!(out.chains.len(), 4);
-    assert_eq!(out.chains[0], walk.run(&mdp, &pairs).unwrap());
-    assert_eq!(out, walk.run_chains(&mdp, &pairs, 4).unwrap());
+    assert_eq!(
+        out.chains[0],
+        walk.fit(&mdp, &pair_visits(&pairs))
+            .unwrap()
+            .chains
+            .remove(0)
+    );
+    assert_eq!(
+        out,
+        walk.clone()
+            .with_chains(4)
+            .fit(&mdp, &pair_visits(&pairs))
+            .unwrap()
+    );
     // Over-dispersed starts: the first stored draws of the chains are not all equal.
     assert!(out
         .chains
         .iter()
         .any(|c| c.samples[0] != out.chains[0].samples[0]));
     let d = out.diagnostics.as_ref().unwrap();
+    let mean = out.reward.state_rewards().unwrap();
     for j in 0..3 {
         let exact_mean: f64 = grid.iter().zip(&p).map(|(r, w)| w * r[j]).sum();
         println!(
             "B1 coordinate {j}: mean {:.4} (exact {exact_mean:.4}), MCSE {:.4}, ESS {:.0}, R̂ {:.4}",
-            out.mean[j], d[j].mcse, d[j].ess, d[j].rhat
+            mean[j], d[j].mcse, d[j].ess, d[j].rhat
         );
         assert!(d[j].rhat < RHAT_THRESHOLD, "R̂ {}", d[j].rhat);
         assert!(d[j].ess >= MIN_ESS);
         assert!(
-            (out.mean[j] - exact_mean).abs() <= 4.0 * d[j].mcse,
+            (mean[j] - exact_mean).abs() <= 4.0 * d[j].mcse,
             "coordinate {j}: |{} − {exact_mean}| > 4·{}",
-            out.mean[j],
+            mean[j],
             d[j].mcse
         );
-        assert!((d[j].mean - out.mean[j]).abs() < 1e-12);
+        assert!((d[j].mean - mean[j]).abs() < 1e-12);
     }
     let short = b1_walk()
         .with_samples(100)
         .with_burn_in(0)
         .with_seed(11)
-        .run_chains(&mdp, &pairs, 2)
+        .with_chains(2)
+        .fit(&mdp, &pair_visits(&pairs))
         .unwrap();
     let d = short.diagnostics.unwrap();
     assert!(d.iter().any(|x| x.ess < MIN_ESS));
-    assert!(walk.run_chains(&mdp, &pairs, 0).is_err());
+    assert!(walk
+        .clone()
+        .with_chains(0)
+        .fit(&mdp, &pair_visits(&pairs))
+        .is_err());
 }
 
 /// Memory budget: a chain whose stored draws exceed the budget (10¹² samples) is refused
@@ -940,7 +996,8 @@ fn birl_refuses_chains_beyond_the_memory_budget() {
     let (mdp, pairs, ..) = b1_exact();
     let e = b1_walk()
         .with_samples(1_000_000_000_000)
-        .run_chains(&mdp, &pairs, 2)
+        .with_chains(2)
+        .fit(&mdp, &pair_visits(&pairs))
         .unwrap_err()
         .to_string();
     assert!(
@@ -959,13 +1016,13 @@ fn mlirl_objectives_are_named_apart_and_memory_is_bounded() {
     let mdp = featured_garnet(6, 2, 3, 0.9, 4);
     let visits = random_visits(&mdp, 5, 30, 8);
     let l2 = 0.7;
-    let fit = Mlirl::new()
+    let fit = Mlirl::default()
         .with_horizon(Horizon::Finite(5))
         .with_restarts(3)
         .with_l2(l2)
-        .fit(&mdp, &visits)
+        .fit(&mdp, &one(&visits))
         .unwrap();
-    let problem = Mlirl::new()
+    let problem = Mlirl::default()
         .with_horizon(Horizon::Finite(5))
         .problem(&mdp, &visits)
         .unwrap();
@@ -982,7 +1039,7 @@ fn mlirl_objectives_are_named_apart_and_memory_is_bounded() {
         .runs
         .iter()
         .all(|r| r.maximum.value <= fit.penalised_objective));
-    let e = Mlirl::new()
+    let e = Mlirl::default()
         .with_horizon(Horizon::Finite(1_000_000_000))
         .problem(&mdp, &visits)
         .unwrap_err()
@@ -991,21 +1048,21 @@ fn mlirl_objectives_are_named_apart_and_memory_is_bounded() {
         e.contains("horizon 1000000000") && e.contains("memory budget"),
         "{e}"
     );
-    let e = Mlirl::new()
+    let e = Mlirl::default()
         .with_horizon(Horizon::Finite(5))
         .with_restarts(1_000_000_000)
-        .fit(&mdp, &visits)
+        .fit(&mdp, &one(&visits))
         .unwrap_err()
         .to_string();
     assert!(e.contains("--restarts 1000000000"), "{e}");
 }
 
 /// Issue 11 item 7 (long runs show progress): the observer of
-/// `PolicyWalk::run_chains_observed` only watches. With 3 chains of 1 000 burn-in + 5 000 samples
+/// `PolicyWalk::fit_observed` only watches. With 3 chains of 1 000 burn-in + 5 000 samples
 /// it is called once per `PROGRESS_STEPS` = 1024 steps of each chain, i.e. ⌊6000/1024⌋ = 5 times
 /// per chain and 15 times in all, with the running total of steps done by all chains: the
 /// reported totals, sorted, are exactly 1024, 2048, …, 15·1024 (each call adds 1024 to a shared
-/// counter), never above 3·6000; and the chains are bit-for-bit those of `run_chains`.
+/// counter), never above 3·6000; and the chains are bit-for-bit those of `fit`.
 #[test]
 fn birl_progress_observer_counts_steps_and_changes_nothing() {
     use apprentice::irl::birl::PROGRESS_STEPS;
@@ -1017,9 +1074,19 @@ fn birl_progress_observer_counts_steps_and_changes_nothing() {
         .with_seed(3);
     let seen = Mutex::new(Vec::new());
     let observed = walk
-        .run_chains_observed(&mdp, &pairs, 3, &|d| seen.lock().unwrap().push(d))
+        .clone()
+        .with_chains(3)
+        .fit_observed(&mdp, &pair_visits(&pairs), &|d| {
+            seen.lock().unwrap().push(d)
+        })
         .unwrap();
-    assert_eq!(observed, walk.run_chains(&mdp, &pairs, 3).unwrap());
+    assert_eq!(
+        observed,
+        walk.clone()
+            .with_chains(3)
+            .fit(&mdp, &pair_visits(&pairs))
+            .unwrap()
+    );
     let mut seen = seen.into_inner().unwrap();
     seen.sort_unstable();
     let per_chain = 6_000 / PROGRESS_STEPS as u64;
@@ -1028,4 +1095,30 @@ fn birl_progress_observer_counts_steps_and_changes_nothing() {
         .collect();
     assert_eq!(seen, expected);
     assert!(*seen.last().unwrap() <= 3 * 6_000);
+}
+
+/// Issue 18: PolicyWalk's likelihood counts each observed pair once, so it accepts
+/// demonstrations, unit-weight visits or a deterministic policy, and refuses what it cannot
+/// count: weighted visits and feature expectations are `Error::Unsupported` naming the method
+/// (`birl`), before any chain runs. The refusals hold whatever the settings, so this uses B1.
+#[test]
+fn birl_refuses_weighted_visits_and_feature_expectations() {
+    use apprentice::irl::ExpertData;
+    use apprentice::Error;
+    let (mdp, pairs, ..) = b1_exact();
+    let walk = b1_walk().with_samples(10).with_burn_in(0);
+    let mut weighted = pair_visits(&pairs);
+    weighted[0][0].weight = 2.0;
+    let mu = vec![0.5; 3];
+    for (what, expert) in [
+        ("weighted visits", ExpertData::Visits(&weighted)),
+        ("feature expectations", ExpertData::FeatureExpectations(&mu)),
+    ] {
+        match walk.fit(&mdp, expert) {
+            Err(Error::Unsupported(m)) => assert!(m.contains("birl"), "{what}: {m}"),
+            other => panic!("{what}: expected Unsupported, got {other:?}"),
+        }
+    }
+    // Unit weights are accepted.
+    assert!(walk.fit(&mdp, &pair_visits(&pairs)).is_ok());
 }

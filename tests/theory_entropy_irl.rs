@@ -221,7 +221,7 @@ proptest! {
             let demo = random_policy(&mdp, &mut r);
             for model in MODELS {
                 let k = model.dim(&mdp).unwrap();
-                let settings = MaxCausalEntropy::new().with_reward(model);
+                let settings = MaxCausalEntropy::default().with_reward(model);
                 let x = match horizon {
                     Some(t) => discounted_rows(&mdp, &NonStationaryPolicy::repeat(demo.clone(), t), gamma),
                     None => occupancy(&mdp, &demo).unwrap().unnormalised_state_action(),
@@ -248,7 +248,7 @@ proptest! {
         let mdp = garnet(seed, 6, 3, 2, Some(5), 1.0);
         for model in MODELS {
             let k = model.dim(&mdp).unwrap();
-            let settings = MaxEnt::new().with_reward(model);
+            let settings = MaxEnt::default().with_reward(model);
             let target = normal_vec(&mut r, k, 1.0).iter().map(|x| x.abs()).collect::<Vec<_>>();
             let theta = normal_vec(&mut r, k, 1.0);
             let u = normal_vec(&mut r, k, 1.0);
@@ -272,7 +272,7 @@ proptest! {
             let mdp = garnet(seed, 6, 3, 3, horizon, gamma);
             for model in MODELS {
                 let k = model.dim(&mdp).unwrap();
-                let settings = MaxCausalEntropy::new().with_reward(model);
+                let settings = MaxCausalEntropy::default().with_reward(model);
                 let target = normal_vec(&mut r, k, 2.0);
                 let theta = normal_vec(&mut r, k, 2.0);
                 let u = normal_vec(&mut r, k, 1.0);
@@ -304,7 +304,7 @@ proptest! {
         let fh = finite_horizon_occupancy(&mdp, &pi_d).unwrap();
         let x = discounted_rows(&mdp, &pi_d, gamma);
         for model in MODELS {
-            let settings = MaxCausalEntropy::new().with_reward(model);
+            let settings = MaxCausalEntropy::default().with_reward(model);
             let theta = normal_vec(&mut r, model.dim(&mdp).unwrap(), 1.5);
             let g = settings.gradient(&mdp, &counts(&mdp, model, &x), &theta).unwrap().objective;
             let m = settings.evaluate(&mdp, &theta).unwrap();
@@ -323,7 +323,7 @@ proptest! {
         let pi = random_policy(&disc, &mut r);
         let xd = occupancy(&disc, &pi).unwrap().unnormalised_state_action();
         for model in MODELS {
-            let settings = MaxCausalEntropy::new().with_reward(model);
+            let settings = MaxCausalEntropy::default().with_reward(model);
             let theta = normal_vec(&mut r, model.dim(&disc).unwrap(), 1.5);
             let g = settings.gradient(&disc, &counts(&disc, model, &xd), &theta).unwrap().objective;
             let p = settings.evaluate(&disc, &theta).unwrap();
@@ -341,8 +341,8 @@ proptest! {
         let mdp = garnet(seed, 8, 3, 1, Some(6), 1.0);
         prop_assert_eq!(PathModel::of(&mdp), PathModel::Deterministic);
         let theta = normal_vec(&mut r, 8, 2.0);
-        let me = MaxEnt::new().evaluate(&mdp, &theta).unwrap();
-        let mce = MaxCausalEntropy::new().evaluate(&mdp, &theta).unwrap();
+        let me = MaxEnt::default().evaluate(&mdp, &theta).unwrap();
+        let mce = MaxCausalEntropy::default().evaluate(&mdp, &theta).unwrap();
         for t in 0..6 {
             for s in 0..8 {
                 for a in 0..3 {
@@ -354,7 +354,7 @@ proptest! {
         for (z, v) in me.log_partition_per_state.iter().zip(&mce.values) {
             prop_assert!((z - v).abs() < 1e-12 * v.abs().max(1.0));
         }
-        let dyn_forward = MaxEnt::new().with_forward(MaxEntForward::Dynamics).evaluate(&mdp, &theta).unwrap();
+        let dyn_forward = MaxEnt::default().with_forward(MaxEntForward::Dynamics).evaluate(&mdp, &theta).unwrap();
         for (a, b) in dyn_forward.visitation.iter().zip(&me.visitation) {
             prop_assert!((a - b).abs() < 1e-12);
         }
@@ -384,13 +384,16 @@ fn mce_fit_matches_the_target_features() {
                 None => occupancy(&mdp, &pi).unwrap().unnormalised_state_action(),
             };
             let target = counts(&mdp, RewardModel::Features, &x);
-            let settings = MaxCausalEntropy::new()
+            let settings = MaxCausalEntropy::default()
                 .with_reward(RewardModel::Features)
                 .with_gradient_tolerance(1e-8);
-            let fit = settings.fit_target(&mdp, &target).unwrap();
-            assert_eq!(fit.termination, OptimTermination::GradientTolerance);
+            let fit = settings.fit(&mdp, &target).unwrap();
+            assert_eq!(
+                fit.optimiser_termination,
+                OptimTermination::GradientTolerance
+            );
             let mu = settings
-                .evaluate(&mdp, &fit.theta)
+                .evaluate(&mdp, fit.theta())
                 .unwrap()
                 .expected_features;
             let gap = mu
@@ -401,7 +404,7 @@ fn mce_fit_matches_the_target_features() {
                 .sqrt();
             assert!(gap <= 1e-8, "seed {seed} {horizon:?}: ‖μ − f̃‖ = {gap}");
             assert!(matches!(
-                (&fit.policy, horizon),
+                (&fit.learner_policy, horizon),
                 (LearnerPolicy::NonStationary(_), Some(_)) | (LearnerPolicy::Stationary(_), None)
             ));
         }
@@ -435,7 +438,7 @@ fn family_m1_recovers_the_path_distribution() {
     let mdp = grid_m1();
     let mut r = rng(11);
     let theta_star = normal_vec(&mut r, 16, 1.0);
-    let star = MaxCausalEntropy::new()
+    let star = MaxCausalEntropy::default()
         .evaluate(&mdp, &theta_star)
         .unwrap()
         .non_stationary_policy()
@@ -447,20 +450,24 @@ fn family_m1_recovers_the_path_distribution() {
             *t += x;
         }
     }
-    let mce = MaxCausalEntropy::new()
+    let mce = MaxCausalEntropy::default()
         .with_gradient_tolerance(1e-9)
-        .fit_target(&mdp, &target)
+        .fit(&mdp, &target)
         .unwrap();
-    let me = MaxEnt::new()
+    let me = MaxEnt::default()
         .with_gradient_tolerance(1e-9)
-        .fit_target(&mdp, &target)
+        .fit(&mdp, &target)
         .unwrap();
-    let LearnerPolicy::NonStationary(mce_policy) = &mce.policy else {
+    let LearnerPolicy::NonStationary(mce_policy) = &mce.learner_policy else {
         panic!("finite horizon gives a non-stationary policy")
     };
     for (name, hat, mu) in [
         ("mce", mce_policy, &mce.model.expected_features),
-        ("maxent", &me.policy, &me.model.expected_features),
+        (
+            "maxent",
+            &me.non_stationary_policy,
+            &me.model.expected_features,
+        ),
     ] {
         let kl = path_kl(&mdp, &star, hat);
         assert!(
@@ -489,20 +496,20 @@ fn family_m1_recovers_the_path_distribution() {
 fn risky_lottery_gap() {
     let mdp = risky_lottery().unwrap();
     let theta = [0.0, 2.0, -10.0, 0.0];
-    let me = MaxEnt::new().evaluate(&mdp, &theta).unwrap();
+    let me = MaxEnt::default().evaluate(&mdp, &theta).unwrap();
     assert_eq!(me.path_model, PathModel::StochasticApproximation);
     let w = 0.5 * 2f64.exp() + 0.5 * (-10f64).exp();
     let p_noncausal = me.policy_prob(&mdp, 0, 0, 1);
     assert!((p_noncausal - w / (w + 1.0)).abs() < 1e-12);
     assert!((p_noncausal - 0.787).abs() < 5e-4, "{p_noncausal}");
-    let mce = MaxCausalEntropy::new().evaluate(&mdp, &theta).unwrap();
+    let mce = MaxCausalEntropy::default().evaluate(&mdp, &theta).unwrap();
     let p_causal = mce.policy_prob(&mdp, 0, 0, 1);
     let e4 = (-4f64).exp();
     assert!((p_causal - e4 / (1.0 + e4)).abs() < 1e-12);
     assert!((p_causal - 0.018).abs() < 5e-4, "{p_causal}");
     // The dynamics-only forward pass (Algorithm 1) puts ½ of the risky mass on each outcome,
     // the path model reweights by Z: the win gets ½e²/(½e² + ½e⁻¹⁰) of it.
-    let alg1 = MaxEnt::new()
+    let alg1 = MaxEnt::default()
         .with_forward(MaxEntForward::Dynamics)
         .evaluate(&mdp, &theta)
         .unwrap();
@@ -531,7 +538,7 @@ fn shaping_rows(mdp: &Mdp, phi: &[f64]) -> Vec<f64> {
 /// Potential shaping telescopes to −Φ(s_0), which the ρ·V term absorbs (docs/theory.md §4.8).
 #[test]
 fn mce_is_invariant_to_potential_shaping() {
-    let settings = MaxCausalEntropy::new().with_reward(RewardModel::StateActions);
+    let settings = MaxCausalEntropy::default().with_reward(RewardModel::StateActions);
     for seed in 0..4u64 {
         let mut r = rng(100 + seed);
         // (a) discounted
@@ -605,7 +612,7 @@ fn mce_is_invariant_to_potential_shaping() {
 /// does not telescope path by path.)
 #[test]
 fn maxent_is_invariant_to_potential_shaping_for_deterministic_dynamics() {
-    let settings = MaxEnt::new().with_reward(RewardModel::StateActions);
+    let settings = MaxEnt::default().with_reward(RewardModel::StateActions);
     for seed in 0..4u64 {
         let mut r = rng(200 + seed);
         let (layers, width) = (4, 3);
@@ -675,8 +682,8 @@ fn maxent_is_invariant_to_potential_shaping_for_deterministic_dynamics() {
 #[test]
 fn bad_input_is_a_typed_error() {
     let mdp = garnet(1, 5, 2, 2, Some(4), 1.0);
-    let mce = MaxCausalEntropy::new();
-    let me = MaxEnt::new();
+    let mce = MaxCausalEntropy::default();
+    let me = MaxEnt::default();
     let ok = vec![0.0; 5];
     let nan = vec![0.0, f64::NAN, 0.0, 0.0, 0.0];
     let inf = vec![0.0, 0.0, f64::INFINITY, 0.0, 0.0];
@@ -776,7 +783,7 @@ fn one_decision() -> Mdp {
 #[test]
 fn mce_log_likelihood_closed_form() {
     let mdp = one_decision();
-    let settings = MaxCausalEntropy::new();
+    let settings = MaxCausalEntropy::default();
     let model = settings.evaluate(&mdp, &[0.0, 1.0, 0.0]).unwrap();
     let demos = Demonstrations::new(vec![
         Trajectory::new(vec![0, 1, 1, 1], vec![0, 1, 0]).unwrap()
@@ -808,7 +815,7 @@ fn l2_selection_is_k_fold_held_out_likelihood() {
         .seed(4)
         .sample_non_stationary(&mdp, &expert)
         .unwrap();
-    let settings = MaxCausalEntropy::new().with_horizon(6);
+    let settings = MaxCausalEntropy::default().with_horizon(6);
     let candidates = [1e-2, 1e-1, 1.0];
     let k = 3;
     let chosen = select_l2(&settings, &mdp, &demos, &candidates, k).unwrap();
@@ -846,7 +853,7 @@ fn l2_selection_is_k_fold_held_out_likelihood() {
         .with_l2(chosen.l2)
         .fit(&mdp, &demos)
         .unwrap();
-    for (a, b) in refit.theta.iter().zip(&chosen.fit.theta) {
+    for (a, b) in refit.theta().iter().zip(chosen.fit.theta()) {
         assert!((a - b).abs() < 1e-12);
     }
     for (c, f) in [
@@ -987,7 +994,7 @@ fn discounted_mce_runs_at_high_discounts_and_meets_the_first_order_condition() {
     let l2 = 0.01;
     for (name, mdp) in models {
         let demos = expert_demos(&mdp, 20, 60, 1);
-        let fit = MaxCausalEntropy::new()
+        let fit = MaxCausalEntropy::default()
             .with_l2(l2)
             .fit(&mdp, &demos)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -996,7 +1003,7 @@ fn discounted_mce_runs_at_high_discounts_and_meets_the_first_order_condition() {
         // remaining increase; the run must still end near the optimum.
         assert!(
             matches!(
-                fit.termination,
+                fit.optimiser_termination,
                 OptimTermination::GradientTolerance | OptimTermination::NoProgress
             ),
             "{name}: {:?}",
@@ -1024,7 +1031,7 @@ fn discounted_mce_runs_at_high_discounts_and_meets_the_first_order_condition() {
         }
         let r: Vec<f64> = (0..n)
             .flat_map(|s| mdp.rows_of(s).map(move |_| s))
-            .map(|s| fit.theta[s])
+            .map(|s| fit.theta()[s])
             .collect();
         let pi = reference_soft_policy(&mdp, &r);
         let mu = reference_state_visitation(&mdp, &rho, &pi);
@@ -1032,7 +1039,7 @@ fn discounted_mce_runs_at_high_discounts_and_meets_the_first_order_condition() {
         // the inner tolerances and the two solves).
         let allowed = 1e-5 + fit.gradient_norm;
         for s in 0..n {
-            let residual = target[s] - mu[s] - l2 * fit.theta[s];
+            let residual = target[s] - mu[s] - l2 * fit.theta()[s];
             assert!(
                 residual.abs() < allowed,
                 "{name}: state {s}: f̃ − μ − λθ = {residual:e} (allowed {allowed:e})"
@@ -1079,7 +1086,7 @@ fn soft_policies_of_huge_values_sum_to_one() {
     }
     sol.policy.check(&mdp).unwrap();
     // MCE at θ giving the same per-row rewards.
-    let mce = MaxCausalEntropy::new().with_reward(RewardModel::StateActions);
+    let mce = MaxCausalEntropy::default().with_reward(RewardModel::StateActions);
     let model = mce.evaluate(&mdp, &r).unwrap();
     let p = model.stationary_policy().unwrap();
     p.check(&mdp).unwrap();
@@ -1089,7 +1096,7 @@ fn soft_policies_of_huge_values_sum_to_one() {
     }
     // MaxEnt over 5 steps: the last step's policy is the softmax of r alone.
     let fh = mdp.with_horizon(Some(5)).unwrap();
-    let me = MaxEnt::new().with_reward(RewardModel::StateActions);
+    let me = MaxEnt::default().with_reward(RewardModel::StateActions);
     let model = me.evaluate(&fh, &r).unwrap();
     let pol = model.local_policy();
     for step in &pol.steps {
@@ -1112,11 +1119,11 @@ fn huge_horizons_are_refused_before_allocating() {
         .unwrap();
     let demos = expert_demos(&mdp, 2, 5, 1);
     for e in [
-        MaxCausalEntropy::new()
+        MaxCausalEntropy::default()
             .with_horizon(1_000_000_000)
             .fit(&mdp, &demos)
             .unwrap_err(),
-        MaxEnt::new()
+        MaxEnt::default()
             .with_horizon(1_000_000_000)
             .fit(&mdp, &demos)
             .unwrap_err(),
@@ -1253,4 +1260,93 @@ fn normalised_evd_matches_the_hand_computation() {
     // All-zero rewards: every policy is as good as uniform, the ratio is undefined.
     let flat = mdp.with_rewards(vec![0.0; 4]).unwrap();
     assert!(apprentice::measure::normalised_evd(&flat, 0.0).is_err());
+}
+
+/// Issue 18: an expert given as feature expectations is the same expert as the demonstrations
+/// they were computed from. `fit(mdp, &demos)` maximises the dual for the demonstrations'
+/// empirical counts `f̃` on the model with their empirical start distribution; handing that
+/// `f̃` and that model to `fit` as `ExpertData::FeatureExpectations` is the same concave
+/// problem, so the rewards agree up to the optimiser's stopping point (λ = 0.1 makes the
+/// objective 0.1-strongly concave, so a gradient tolerance of 1e-10 leaves θ within 1e-9 of
+/// the maximiser; 1e-7 is asserted). The counts are computed independently of the library's
+/// empirical-count code: MaxEnt (state reward, undiscounted, first `T` recorded states) by
+/// hand; MCE (feature reward, discount γ, cut at `T`) by `ExpertData::feature_expectations`,
+/// whose model is the one with the demonstrations' empirical start.
+#[test]
+fn feature_expectations_expert_gives_the_demonstrations_reward() {
+    use apprentice::demos::{empirical_initial, Sampling};
+    use apprentice::irl::ExpertData;
+    let horizon = 5;
+    let base = Garnet::new(6, 2, 2)
+        .seed(9)
+        .build()
+        .unwrap()
+        .with_horizon(Some(horizon))
+        .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let phi: Vec<f64> = (0..6 * 3).map(|_| rng.random::<f64>()).collect();
+    let mdp = base
+        .with_features(Some(FeatureMap::states(6, 3, phi).unwrap()))
+        .unwrap();
+    let demos = Sampling::new(30, horizon)
+        .seed(8)
+        .sample(&mdp, &Policy::uniform(&mdp))
+        .unwrap();
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-7, "{what}: {x} vs {y}");
+        }
+    };
+
+    // MaxEnt, one reward per state: f̃(s) = (1/m) Σ_i #{t < T : s_t = s}.
+    let maxent = MaxEnt::default()
+        .with_l2(0.1)
+        .with_gradient_tolerance(1e-10);
+    let mut counts = vec![0.0; 6];
+    for t in demos.trajectories() {
+        for &s in t.states().iter().take(horizon) {
+            counts[s as usize] += 1.0;
+        }
+    }
+    counts
+        .iter_mut()
+        .for_each(|c| *c /= demos.n_trajectories() as f64);
+    let learn = mdp
+        .with_initial(empirical_initial(&mdp, &demos).unwrap())
+        .unwrap();
+    let from_demos = maxent.fit(&mdp, &demos).unwrap();
+    let from_counts = maxent.fit(&learn, &counts).unwrap();
+    close(
+        from_demos.reward.row_rewards(),
+        from_counts.reward.row_rewards(),
+        "maxent rewards",
+    );
+
+    // MCE, feature-linear reward: μ_E and the model from ExpertData's own conversion.
+    let mce = MaxCausalEntropy::default()
+        .with_reward(RewardModel::Features)
+        .with_l2(0.1)
+        .with_gradient_tolerance(1e-10);
+    let features = ExpertData::from(&demos)
+        .feature_expectations(&mdp, "test")
+        .unwrap();
+    let from_demos = mce.fit(&mdp, &demos).unwrap();
+    let from_mu = mce.fit(&features.model, &features.mu).unwrap();
+    close(
+        from_demos.reward.weights().unwrap(),
+        from_mu.reward.weights().unwrap(),
+        "mce weights",
+    );
+    close(
+        from_demos.reward.row_rewards(),
+        from_mu.reward.row_rewards(),
+        "mce rewards",
+    );
+    // Forms without an exact target are refused, naming the method.
+    let policy = Policy::uniform(&mdp);
+    match mce.fit(&mdp, &policy) {
+        Err(Error::Unsupported(m)) => assert!(m.contains("mce"), "{m}"),
+        other => panic!("expected Unsupported, got {other:?}"),
+    }
 }

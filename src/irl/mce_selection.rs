@@ -25,12 +25,12 @@
 //! let mdp = SlipperyGridworld::new(4).finite_horizon().build()?;
 //! let expert = BackwardInduction::default().solve(&mdp)?.policy();
 //! let demos = Sampling::new(16, 12).seed(1).sample_non_stationary(&mdp, &expert)?;
-//! let settings = MaxCausalEntropy::new().with_horizon(12);
+//! let settings = MaxCausalEntropy::default().with_horizon(12);
 //! let chosen = select_l2(&settings, &mdp, &demos, &[1e-2, 1e-1, 1.0], 4)?;
 //! assert_eq!(chosen.held_out.len(), 3);
 //! assert!(chosen.held_out.iter().all(|l| l.is_finite() && *l < 0.0));
 //! assert!([1e-2, 1e-1, 1.0].contains(&chosen.l2));
-//! assert_eq!(chosen.fit.theta.len(), mdp.n_states());
+//! assert_eq!(chosen.fit.theta().len(), mdp.n_states());
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
