@@ -94,6 +94,7 @@ use faer::Mat;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::penalty::{check_non_negative, check_positive};
 use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Policy};
@@ -139,20 +140,10 @@ pub enum Prior {
 impl Prior {
     /// Checks the parameters.
     pub fn check(&self) -> Result<()> {
-        let positive = |name: &'static str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::setting(
-                    name,
-                    format!("must be a positive finite number, got {x}"),
-                ))
-            }
-        };
         match *self {
             Prior::Uniform => Ok(()),
-            Prior::Gaussian { std_dev } => positive("prior.std_dev", std_dev),
-            Prior::Laplace { scale } => positive("prior.scale", scale),
+            Prior::Gaussian { std_dev } => check_positive("prior.std_dev", std_dev),
+            Prior::Laplace { scale } => check_positive("prior.scale", scale),
             Prior::Beta { a, b } => {
                 for (name, x) in [("prior.a", a), ("prior.b", b)] {
                     if !(x.is_finite() && x >= 1.0) {
@@ -342,13 +333,7 @@ fn log_likelihood_from_q(mdp: &Mdp, q: &[f64], counts: &PairCounts, alpha: f64) 
 }
 
 fn check_confidence(alpha: f64) -> Result<()> {
-    if !(alpha.is_finite() && alpha > 0.0) {
-        return Err(Error::setting(
-            "confidence",
-            format!("must be a positive finite number, got {alpha}"),
-        ));
-    }
-    Ok(())
+    check_positive("confidence", alpha)
 }
 
 /// The BIRL log-likelihood `Σ_i αQ*(s_i,a_i) − ln Z_i` of `pairs` under the model's own (per-row)
@@ -456,18 +441,8 @@ impl PolicyWalk {
         }
         check_confidence(self.confidence)?;
         self.prior.check()?;
-        if !(self.r_max.is_finite() && self.r_max > 0.0) {
-            return Err(Error::setting(
-                "r_max",
-                format!("must be a positive finite number, got {}", self.r_max),
-            ));
-        }
-        if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(Error::setting(
-                "step",
-                format!("must be a positive finite number, got {}", self.step),
-            ));
-        }
+        check_positive("r_max", self.r_max)?;
+        check_positive("step", self.step)?;
         let ratio = self.r_max / self.step;
         if ratio < 1.0 - 1e-12 {
             return Err(Error::setting(
@@ -490,15 +465,7 @@ impl PolicyWalk {
         if self.thin == 0 {
             return Err(Error::setting("thin", "must be at least 1"));
         }
-        if !(self.improvement_threshold.is_finite() && self.improvement_threshold >= 0.0) {
-            return Err(Error::setting(
-                "improvement_threshold",
-                format!(
-                    "must be finite and non-negative, got {}",
-                    self.improvement_threshold
-                ),
-            ));
-        }
+        check_non_negative("improvement_threshold", self.improvement_threshold)?;
         Ok((ratio * (1.0 + 1e-12)).floor() as i64)
     }
 

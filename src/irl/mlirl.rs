@@ -58,7 +58,7 @@ use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::penalty::{check_l2, penalise};
+use super::penalty::{check_l2, check_non_negative, check_positive, penalise};
 use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::features::FeatureDomain;
@@ -690,21 +690,8 @@ impl Mlirl {
     /// `≥ 1`. (The starting point's length and the visits are checked against the model by
     /// [`problem`](Self::problem).)
     pub fn check(&self) -> Result<()> {
-        if !(self.beta.is_finite() && self.beta > 0.0) {
-            return Err(Error::setting(
-                "beta",
-                format!("must be a positive finite number, got {}", self.beta),
-            ));
-        }
-        if !(self.fixed_point_tolerance.is_finite() && self.fixed_point_tolerance > 0.0) {
-            return Err(Error::setting(
-                "fixed_point_tolerance",
-                format!(
-                    "must be a positive finite number, got {}",
-                    self.fixed_point_tolerance
-                ),
-            ));
-        }
+        check_positive("beta", self.beta)?;
+        check_positive("fixed_point_tolerance", self.fixed_point_tolerance)?;
         check_l2(self.l2)?;
         if self.max_sweeps == 0 {
             return Err(Error::setting("max_sweeps", "must be at least 1"));
@@ -712,12 +699,7 @@ impl Mlirl {
         if self.restarts == 0 {
             return Err(Error::setting("restarts", "must be at least 1"));
         }
-        if !(self.init_scale.is_finite() && self.init_scale >= 0.0) {
-            return Err(Error::setting(
-                "init_scale",
-                format!("must be finite and non-negative, got {}", self.init_scale),
-            ));
-        }
+        check_non_negative("init_scale", self.init_scale)?;
         self.optimiser.check()?;
         if self.horizon == Horizon::Finite(0) {
             return Err(Error::setting("horizon", "must be at least 1"));

@@ -49,6 +49,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::mlirl::{Mlirl, Visit};
+use super::penalty::check_non_negative;
 use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Policy};
@@ -167,18 +168,8 @@ impl MlirlEm {
         if self.max_iterations == 0 {
             return Err(Error::setting("max_iterations", "must be at least 1"));
         }
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(Error::setting(
-                "tolerance",
-                format!("must be finite and non-negative, got {}", self.tolerance),
-            ));
-        }
-        if !(self.init_scale.is_finite() && self.init_scale >= 0.0) {
-            return Err(Error::setting(
-                "init_scale",
-                format!("must be finite and non-negative, got {}", self.init_scale),
-            ));
-        }
+        check_non_negative("tolerance", self.tolerance)?;
+        check_non_negative("init_scale", self.init_scale)?;
         Ok(())
     }
 

@@ -1,7 +1,8 @@
 //! The L2 penalty `(λ/2)‖θ‖²` of the likelihood-based fits (MaxEnt, MCE IRL, MLIRL). On
 //! sampled demonstrations their likelihoods often have no finite maximiser (the counts are not
 //! exactly achievable, or the expert is deterministic); a small `λ > 0` makes the maximiser
-//! unique and finite. `λ = 0` leaves the objective unchanged.
+//! unique and finite. `λ = 0` leaves the objective unchanged. Also the two range checks the
+//! probabilistic methods' settings share ([`check_positive`], [`check_non_negative`]).
 
 use crate::error::{Error, Result};
 use crate::numeric::dot;
@@ -14,6 +15,30 @@ pub(crate) fn check_l2(l2: f64) -> Result<()> {
         Err(Error::setting(
             "l2",
             format!("must be a finite number ≥ 0, got {l2}"),
+        ))
+    }
+}
+
+/// Checks a setting that must be a positive finite number.
+pub(crate) fn check_positive(name: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::setting(
+            name,
+            format!("must be a positive finite number, got {x}"),
+        ))
+    }
+}
+
+/// Checks a setting that must be finite and non-negative.
+pub(crate) fn check_non_negative(name: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::setting(
+            name,
+            format!("must be finite and non-negative, got {x}"),
         ))
     }
 }
