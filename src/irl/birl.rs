@@ -223,6 +223,7 @@ impl Default for PolicyWalk {
 
 /// One recorded step of the chain.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct WalkStep {
     /// The reward before the step.
     pub from: Vec<f64>,

@@ -10,7 +10,7 @@
 
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::features::FeatureDomain;
-use crate::mdp::Mdp;
+use crate::mdp::{FeatureMap, Mdp};
 
 /// How a learned reward is parameterised.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,6 +89,24 @@ impl LearnedReward {
         let phi = mdp.features().ok_or_else(|| {
             Error::Unsupported("a linear reward needs the model's features".into())
         })?;
+        Self::linear_in(mdp, phi, weights)
+    }
+
+    /// A reward linear in a given feature map `φ` over the model's states or state-action
+    /// rows, `r = w·φ` (for a learner that used features other than the model's; an error if
+    /// the map does not fit the model or the number of weights is wrong).
+    pub fn linear_in(mdp: &Mdp, phi: &FeatureMap, weights: Vec<f64>) -> Result<LearnedReward> {
+        let expected = match phi.domain() {
+            FeatureDomain::Rows => mdp.n_rows(),
+            FeatureDomain::States => mdp.n_states(),
+        };
+        if phi.len() != expected {
+            return Err(Error::Shape {
+                what: "feature map",
+                expected,
+                found: phi.len(),
+            });
+        }
         if weights.len() != phi.dim() {
             return Err(Error::Shape {
                 what: "reward weights",

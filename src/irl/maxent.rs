@@ -116,6 +116,7 @@ pub type MaxEnt = EntropyIrl<MaxEntOptions>;
 
 /// The log-likelihood and its gradient at one `θ`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MaxEntGradient {
     /// `L(θ) − (λ/2)‖θ‖²`.
     pub objective: f64,
@@ -127,6 +128,7 @@ pub struct MaxEntGradient {
 
 /// The MaxEnt path distribution of one `θ`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MaxEntModel {
     /// Which path model the dynamics give.
     pub path_model: PathModel,

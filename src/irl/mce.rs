@@ -152,6 +152,7 @@ pub type MaxCausalEntropy = EntropyIrl<MceOptions>;
 
 /// The dual value and gradient at one `θ`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MceGradient {
     /// `g(θ) − (λ/2)‖θ‖²`.
     pub objective: f64,
@@ -163,6 +164,7 @@ pub struct MceGradient {
 
 /// The soft-optimal model of one `θ`: values, policy, occupancy and expected features.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MceModel {
     /// `Some(T)` for the finite-horizon model, `None` for the discounted one.
     pub horizon: Option<usize>,

@@ -46,6 +46,7 @@ pub const L2_GRID: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
 
 /// The answer of [`select_l2`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct L2Selection {
     /// The candidates, in the order given.
     pub candidates: Vec<f64>,

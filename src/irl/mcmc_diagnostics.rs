@@ -43,6 +43,7 @@ pub const MIN_ESS: f64 = 400.0;
 
 /// The diagnostics of one scalar quantity.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Diagnostics {
     /// Mean of all draws.
     pub mean: f64,

@@ -85,6 +85,7 @@ pub enum Horizon {
 /// The Boltzmann-mean model at one `θ`: `Q`, log-policy and values, per step (finite horizon:
 /// `steps = T`, index `t·m + row`) or stationary (`steps = 1`).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct BoltzmannModel {
     /// Number of stored steps (`T`, or 1 for the discounted model).
     pub steps: usize,
@@ -192,6 +193,7 @@ impl Default for Mlirl {
 
 /// One optimiser run from one starting point.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MlirlRun {
     /// The starting point.
     pub start: Vec<f64>,
@@ -842,9 +844,7 @@ impl Mlirl {
     /// `r(s) = θ_s`.
     pub fn learned_reward(&self, mdp: &Mdp, theta: &[f64]) -> Result<LearnedReward> {
         match (&self.features, mdp.features()) {
-            (Some(f), _) => {
-                LearnedReward::linear(&mdp.with_features(Some(f.clone()))?, theta.to_vec())
-            }
+            (Some(f), _) => LearnedReward::linear_in(mdp, f, theta.to_vec()),
             (None, Some(_)) => LearnedReward::linear(mdp, theta.to_vec()),
             (None, None) => LearnedReward::state(mdp, theta.to_vec()),
         }
