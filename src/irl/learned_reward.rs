@@ -225,6 +225,7 @@ mod tests {
             .transition(0, 0, 0, 1.0)
             .transition(0, 1, 1, 1.0)
             .transition(1, 0, 1, 1.0)
+            .rewards(crate::mdp::Rewards::PerState(vec![0.0; 2]))
             .discount(0.5)
             .build()
             .unwrap()
