@@ -95,7 +95,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::penalty::{check_non_negative, check_positive};
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::plan::linear::{solve_discounted, LinearSolver};
@@ -789,21 +789,7 @@ impl PolicyWalk {
     }
 }
 
-impl IrlMethod for PolicyWalk {
-    fn name(&self) -> &'static str {
-        Self::NAME
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let fit = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: Self::NAME,
-            reward: fit.reward,
-            policy: fit.policy,
-            termination: fit.termination,
-            iterations: fit.iterations,
-        })
-    }
-}
+super::fit_method::impl_irl_method!(PolicyWalk);
 
 /// Every column of `(I − γP_π)⁻¹` by one dense LU, each checked by its true residual.
 fn dense_columns(mdp: &Mdp, policy: &[u32]) -> Result<Vec<Vec<f64>>> {

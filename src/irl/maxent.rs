@@ -50,7 +50,7 @@
 use super::entropy_settings::{EntropyIrl, EntropyOptions};
 use super::penalty::log_linear_dual;
 use super::soft_passes::Passes;
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{ensure_finite, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 use crate::measure::LearnerPolicy;
@@ -359,21 +359,7 @@ impl MaxEnt {
     }
 }
 
-impl IrlMethod for MaxEnt {
-    fn name(&self) -> &'static str {
-        Self::NAME
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let fit = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: Self::NAME,
-            reward: fit.reward,
-            policy: fit.policy,
-            termination: fit.termination,
-            iterations: fit.iterations,
-        })
-    }
-}
+super::fit_method::impl_irl_method!(MaxEnt);
 
 impl MaxEntFit {
     /// The full policy as a [`LearnerPolicy`] (always non-stationary).

@@ -71,7 +71,7 @@
 use super::entropy_settings::{EntropyIrl, EntropyOptions};
 use super::penalty::log_linear_dual;
 use super::soft_passes::{bytes_of, check_budget, Passes};
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward};
+use super::{ExpertData, LearnedReward};
 use crate::demos::Demonstrations;
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
@@ -632,18 +632,4 @@ impl MaxCausalEntropy {
     }
 }
 
-impl IrlMethod for MaxCausalEntropy {
-    fn name(&self) -> &'static str {
-        Self::NAME
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let fit = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: Self::NAME,
-            reward: fit.reward,
-            policy: fit.policy,
-            termination: fit.termination,
-            iterations: fit.iterations,
-        })
-    }
-}
+super::fit_method::impl_irl_method!(MaxCausalEntropy);

@@ -59,7 +59,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::penalty::{check_l2, check_non_negative, check_positive, penalise};
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::features::FeatureDomain;
 use crate::mdp::{FeatureMap, Mdp, NonStationaryPolicy, Policy};
@@ -851,18 +851,4 @@ impl Mlirl {
     }
 }
 
-impl IrlMethod for Mlirl {
-    fn name(&self) -> &'static str {
-        Self::NAME
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let fit = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: Self::NAME,
-            reward: fit.reward,
-            policy: fit.policy,
-            termination: fit.termination,
-            iterations: fit.iterations,
-        })
-    }
-}
+super::fit_method::impl_irl_method!(Mlirl);

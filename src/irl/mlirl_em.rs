@@ -50,7 +50,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::mlirl::{Mlirl, Visit};
 use super::penalty::check_non_negative;
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{Mdp, Policy};
 
@@ -367,18 +367,4 @@ struct EmRun {
     gradient_norm: f64,
 }
 
-impl IrlMethod for MlirlEm {
-    fn name(&self) -> &'static str {
-        Self::NAME
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let fit = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: Self::NAME,
-            reward: fit.reward,
-            policy: fit.policy,
-            termination: fit.termination,
-            iterations: fit.iterations,
-        })
-    }
-}
+super::fit_method::impl_irl_method!(MlirlEm);

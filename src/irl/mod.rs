@@ -20,6 +20,7 @@ pub mod apprenticeship;
 pub mod birl;
 pub mod entropy_settings;
 mod expert_data;
+mod fit_method;
 pub(crate) mod lane_passes;
 mod learned_reward;
 pub mod maxent;
