@@ -94,10 +94,10 @@ impl BatchFit {
     }
 
     fn optimiser(&self) -> Lbfgs {
-        Lbfgs::new()
-            .gradient_tolerance(self.gradient_tolerance)
-            .max_iterations(self.max_iterations)
-            .max_evaluations(self.max_iterations.saturating_mul(20).max(1))
+        Lbfgs::default()
+            .with_gradient_tolerance(self.gradient_tolerance)
+            .with_max_iterations(self.max_iterations)
+            .with_max_evaluations(self.max_iterations.saturating_mul(20).max(1))
     }
 
     /// Fits `class` to `examples` from `theta0` (default: `class.init(seed)`).
