@@ -32,7 +32,7 @@
 //!    the unclipped value, so the clipped `θᵢ` is the nearest point of the segment
 //!    `[μ̄, μ⁽ⁱ⁾]`: the distance still never increases and `λ` stays a probability vector.
 //! 4. **Stop** after the round whose `t⁽ⁱ⁾ ≤ ε` (certified: max-margin tests the upper
-//!    certificate), after `max_rounds` rounds, or when the observer asks to.
+//!    certificate), after `max_iterations` rounds, or when the observer asks to.
 //!
 //! **Output:** the found policies `π⁽⁰⁾…π⁽ᴺ⁾` with mixture weights `λ` — max-margin: the
 //! nearest point of `conv{μ⁽⁰⁾…μ⁽ᴺ⁾}` to `μ_E`, i.e. `min_λ ‖μ_E − Σᵢλᵢμ⁽ⁱ⁾‖₂` over the simplex,
@@ -57,7 +57,7 @@
 //! use apprentice::irl::abbeel_ng::AbbeelNg;
 //! use apprentice::mdp::{FeatureMap, Mdp, Policy, Rewards};
 //! use apprentice::measure::feature_expectations;
-//! use apprentice::plan::Termination;
+//! use apprentice::irl::Termination;
 //! // A start state 0 with two actions leading to absorbing states 1 and 2 (features e₁, e₂).
 //! let phi = FeatureMap::from_state_vectors(&[vec![0.0, 0.0], vec![1.0, 0.0], vec![0.0, 1.0]])?;
 //! let mdp = Mdp::builder(3, 2)
@@ -69,7 +69,7 @@
 //! // The expert always takes action 1: μ_E = (0, γ/(1−γ)) = (0, 9).
 //! let mu_e = feature_expectations(&mdp, &Policy::Deterministic(vec![1, 0, 0]))?;
 //! for method in [AbbeelNg::max_margin(), AbbeelNg::projection()] {
-//!     let out = method.with_epsilon(1e-6).run(&mdp, &mu_e)?;
+//!     let out = method.with_epsilon(1e-6).fit(&mdp, &mu_e)?;
 //!     assert_eq!(out.termination, Termination::Converged);
 //!     assert!(out.distance <= 1e-6);
 //!     // Round 1 starts from the uniform policy, μ⁽⁰⁾ = (4.5, 4.5): t⁽¹⁾ = 4.5·√2.
@@ -78,18 +78,19 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use std::ops::ControlFlow;
+
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SupportedConeT;
 
 use super::apprenticeship::{
-    checked_features, measure, norm2, sub, Mixture, Planner, RoundObserver,
+    checked_features, given_or_estimated, measure, norm2, sub, Mixture, Planner, RoundObserver,
 };
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::numeric::dot;
-use crate::plan::Termination;
+use crate::optim::conic::{check_positive, solve_conic, Acceptance, Conic};
 
 /// Which Abbeel–Ng variant runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -118,8 +119,11 @@ impl AbbeelNgMethod {
     }
 }
 
-/// Settings of Abbeel & Ng's apprenticeship learning (see the module docs).
+/// Settings of Abbeel & Ng's apprenticeship learning (see the module docs):
+/// `AbbeelNg::projection()` or `AbbeelNg::max_margin()`, then `with_*` setters and
+/// [`AbbeelNg::fit`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AbbeelNg {
     /// Max-margin or projection.
     pub method: AbbeelNgMethod,
@@ -127,7 +131,7 @@ pub struct AbbeelNg {
     /// positive; default 1e-2).
     pub epsilon: f64,
     /// Most rounds `N ≥ 1` (default 100); the mixture then has at most `N + 1` policies.
-    pub max_rounds: usize,
+    pub max_iterations: usize,
     /// Planner of each round (default: policy iteration, exact).
     pub planner: Planner,
     /// `π⁽⁰⁾` (default: the uniform random policy).
@@ -141,7 +145,7 @@ impl Default for AbbeelNg {
         AbbeelNg {
             method: AbbeelNgMethod::Projection,
             epsilon: 1e-2,
-            max_rounds: 100,
+            max_iterations: 100,
             planner: Planner::PolicyIteration,
             initial_policy: None,
             conic_tolerance: 1e-9,
@@ -185,8 +189,9 @@ pub struct AbbeelNgRound {
     pub solver_iterations: u32,
 }
 
-/// The answer of [`AbbeelNg::run`] with its evidence.
+/// The answer of [`AbbeelNg::fit`] with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AbbeelNgOutcome {
     /// Which variant ran.
     pub method: AbbeelNgMethod,
@@ -201,19 +206,20 @@ pub struct AbbeelNgOutcome {
     pub diameter: f64,
     /// `⌈D²/ε²⌉`: the round by which `t⁽ⁱ⁾ ≤ ε` is guaranteed (exact planning, achievable `μ_E`).
     pub round_bound: f64,
-    /// Converged (`t ≤ ε`), MaxIterations (`max_rounds`), or Stopped (observer).
+    /// Converged (`t ≤ ε`), MaxIterations (`max_iterations`), or Stopped (observer).
     pub termination: Termination,
+    /// The last round's reward `w⁽ᴺ⁾·φ` (a state reward), for which `π⁽ᴺ⁾` is optimal.
+    pub reward: LearnedReward,
+    /// The mixture's stationarised Markov policy ([`Mixture::stationary`]).
+    pub policy: Policy,
+    /// Rounds run (`rounds.len()`).
+    pub iterations: usize,
 }
 
 impl AbbeelNgOutcome {
     /// `t⁽¹⁾, t⁽²⁾, …` ([`AbbeelNgRound::margin`]).
     pub fn margins(&self) -> Vec<f64> {
         self.rounds.iter().map(|r| r.margin).collect()
-    }
-    /// The last round's reward weights `w⁽ᴺ⁾` (state reward `w⁽ᴺ⁾·φ`), for which `π⁽ᴺ⁾` is
-    /// optimal.
-    pub fn reward_weights(&self) -> &[f64] {
-        &self.rounds.last().expect("at least one round").weights
     }
 }
 
@@ -234,9 +240,9 @@ impl AbbeelNg {
         self.epsilon = epsilon;
         self
     }
-    /// Sets `max_rounds`.
-    pub fn with_max_rounds(mut self, rounds: usize) -> Self {
-        self.max_rounds = rounds;
+    /// Sets the most rounds.
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
         self
     }
     /// Sets the planner.
@@ -249,53 +255,42 @@ impl AbbeelNg {
         self.initial_policy = Some(policy);
         self
     }
-
-    /// Checks the settings and the inputs (features present, `expert` of length `k`, finite).
-    pub fn check(&self, mdp: &Mdp, expert: &[f64]) -> Result<()> {
-        self.check_settings(mdp)?;
-        checked_features(mdp, expert, self.method.name())?;
-        Ok(())
+    /// Sets clarabel's tolerance for the conic programs.
+    pub fn with_conic_tolerance(mut self, tolerance: f64) -> Self {
+        self.conic_tolerance = tolerance;
+        self
     }
 
-    fn check_settings(&self, mdp: &Mdp) -> Result<()> {
-        if !(self.epsilon.is_finite() && self.epsilon > 0.0) {
-            return Err(Error::setting(
-                "epsilon",
-                format!("must be a positive finite number, got {}", self.epsilon),
-            ));
+    /// Checks the settings (`epsilon`, `max_iterations`, `conic_tolerance`, the planner).
+    pub fn check(&self) -> Result<()> {
+        check_positive("epsilon", self.epsilon)?;
+        if self.max_iterations == 0 {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
         }
-        if self.max_rounds == 0 {
-            return Err(Error::setting("max_rounds", "must be at least 1"));
-        }
-        if !(self.conic_tolerance.is_finite() && self.conic_tolerance > 0.0) {
-            return Err(Error::setting(
-                "conic_tolerance",
-                format!(
-                    "must be a positive finite number, got {}",
-                    self.conic_tolerance
-                ),
-            ));
-        }
-        self.planner.check()?;
+        check_positive("conic_tolerance", self.conic_tolerance)?;
+        self.planner.check()
+    }
+
+    /// Runs the method on the expert's feature expectations (given, exact from a policy, or
+    /// estimated from demonstrations on the model with their empirical start distribution,
+    /// [`ExpertData::feature_expectations`]); see the module docs.
+    pub fn fit<'a>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'a>>) -> Result<AbbeelNgOutcome> {
+        self.fit_observed(mdp, expert, &mut |_| ControlFlow::Continue(()))
+    }
+
+    /// [`AbbeelNg::fit`], calling `observer` after every round (it may stop the run).
+    pub fn fit_observed<'a>(
+        &self,
+        mdp: &Mdp,
+        expert: impl Into<ExpertData<'a>>,
+        observer: RoundObserver<'_, AbbeelNgRound>,
+    ) -> Result<AbbeelNgOutcome> {
+        self.check()?;
+        let given = given_or_estimated(mdp, expert.into(), self.method.name())?;
+        let (mdp, expert): (&Mdp, &[f64]) = (&given.model, &given.mu);
         if let Some(p) = &self.initial_policy {
             p.check(mdp)?;
         }
-        Ok(())
-    }
-
-    /// Runs the method; see the module docs.
-    pub fn run(&self, mdp: &Mdp, expert: &[f64]) -> Result<AbbeelNgOutcome> {
-        self.run_observed(mdp, expert, &mut |_| std::ops::ControlFlow::Continue(()))
-    }
-
-    /// Runs the method, calling `observer` after every round (it may stop the run).
-    pub fn run_observed(
-        &self,
-        mdp: &Mdp,
-        expert: &[f64],
-        observer: RoundObserver<'_, AbbeelNgRound>,
-    ) -> Result<AbbeelNgOutcome> {
-        self.check_settings(mdp)?;
         let phi = checked_features(mdp, expert, self.method.name())?;
         let method = self.method.solver_name();
         let diameter = diameter(phi, mdp.discount());
@@ -371,7 +366,7 @@ impl AbbeelNg {
             if flow.is_break() {
                 break Termination::Stopped;
             }
-            if i >= self.max_rounds {
+            if i >= self.max_iterations {
                 break Termination::MaxIterations;
             }
         };
@@ -402,8 +397,12 @@ impl AbbeelNg {
         }
         let mixture = Mixture::new(mdp, policies, mus, &mixed, weights, method)?;
         let distance = norm2(&sub(expert, &mixture.feature_expectations));
+        let last = rounds.last().expect("at least one round").weights.clone();
         Ok(AbbeelNgOutcome {
             method: self.method,
+            reward: LearnedReward::linear(mdp, last)?,
+            policy: mixture.stationary.clone(),
+            iterations: rounds.len(),
             rounds,
             mixture,
             distance,
@@ -454,20 +453,7 @@ struct MarginStep {
 
 const MAX_MARGIN: &str = "abbeel-ng max-margin (clarabel)";
 
-fn clarabel_settings(tol: f64) -> Result<clarabel::solver::DefaultSettings<f64>> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(tol)
-        .tol_gap_rel(tol)
-        .tol_feas(tol)
-        .build()
-        .map_err(|e| Error::Solver {
-            method: MAX_MARGIN,
-            reason: format!("clarabel settings: {e}"),
-        })
-}
-
-fn solve_conic(
+fn solve_conic_program(
     p: &CscMatrix<f64>,
     q: &[f64],
     a: &CscMatrix<f64>,
@@ -476,33 +462,17 @@ fn solve_conic(
     tol: f64,
     what: &str,
 ) -> Result<(Vec<f64>, Vec<f64>, u32)> {
-    let settings = clarabel_settings(tol)?;
-    let mut solver =
-        DefaultSolver::new(p, q, a, b, cones, settings).map_err(|e| Error::Solver {
-            method: MAX_MARGIN,
-            reason: format!("{what}: {e}"),
-        })?;
-    solver.solve();
-    let sol = &solver.solution;
     // `AlmostSolved` (clarabel's reduced tolerances, met near degenerate optima such as μ_E on
     // the hull's boundary) is accepted because nothing downstream trusts the solver's accuracy:
     // t⁽ⁱ⁾ is reported through certificates computed from the returned w and duals, and the
-    // final distance from the returned λ. Every other status is an error.
-    if !matches!(
-        sol.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return Err(Error::Solver {
-            method: MAX_MARGIN,
-            reason: format!(
-                "{what}: solver status {:?} after {} iterations (only Solved and AlmostSolved are accepted; primal residual {:e}, dual residual {:e})",
-                sol.status, sol.iterations, sol.r_prim, sol.r_dual
-            ),
-        });
-    }
-    crate::error::ensure_finite(&sol.x, what)?;
-    crate::error::ensure_finite(&sol.z, what)?;
-    Ok((sol.x.clone(), sol.z.clone(), sol.iterations))
+    // final distance from the returned λ.
+    solve_conic(
+        Conic { p, q, a, b, cones },
+        tol,
+        Acceptance::Verified,
+        MAX_MARGIN,
+        what,
+    )
 }
 
 /// `max t s.t. w·Δ_j ≥ t (j < m), ‖w‖₂ ≤ 1` with `Δ_j = μ_E − μ⁽ʲ⁾`, in clarabel's form
@@ -555,7 +525,7 @@ fn max_margin_step(expert: &[f64], mus: &[Vec<f64>], tol: f64) -> Result<MarginS
         SupportedConeT::NonnegativeConeT(m),
         SupportedConeT::SecondOrderConeT(k + 1),
     ];
-    let (x, z, iterations) = solve_conic(&p, &q, &a, &b, &cones, tol, "max-margin SOCP")?;
+    let (x, z, iterations) = solve_conic_program(&p, &q, &a, &b, &cones, tol, "max-margin SOCP")?;
     let w = &x[..k];
     let nw = norm2(w);
     let weights: Vec<f64> = if nw > 1e-12 {
@@ -630,7 +600,7 @@ fn nearest_mixture(expert: &[f64], mus: &[Vec<f64>], tol: f64) -> Result<(Vec<f6
         SupportedConeT::NonnegativeConeT(m),
         SupportedConeT::SecondOrderConeT(k + 1),
     ];
-    let (x, _, iterations) = solve_conic(&p, &q, &a, &b, &cones, tol, "nearest mixture")?;
+    let (x, _, iterations) = solve_conic_program(&p, &q, &a, &b, &cones, tol, "nearest mixture")?;
     let lambda =
         super::apprenticeship::clean_simplex(x[..m].to_vec(), MAX_MARGIN, "nearest mixture")?;
     Ok((lambda, iterations))
@@ -670,5 +640,21 @@ mod tests {
             s.margin,
             s.upper
         );
+    }
+}
+
+impl IrlMethod for AbbeelNg {
+    fn name(&self) -> &'static str {
+        self.method.name()
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let out = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: self.name(),
+            reward: out.reward,
+            policy: out.policy,
+            termination: out.termination,
+            iterations: out.iterations,
+        })
     }
 }

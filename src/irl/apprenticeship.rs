@@ -8,8 +8,10 @@
 //! `x = d/(1−γ)`, so `J_w(π) = ρᵀV^π = w·μ(π)` for the state reward `R(s) = w·φ(s)`.
 
 use crate::numeric::dot;
+use std::borrow::Cow;
 use std::ops::ControlFlow;
 
+use super::{ExpertData, ExpertFeatures};
 use crate::error::{ensure_finite, Error, ModelError, Result};
 use crate::mdp::features::FeatureDomain;
 use crate::mdp::{FeatureMap, Mdp, Policy};
@@ -18,7 +20,7 @@ use crate::plan::{PolicyIteration, ValueIteration};
 
 /// An observer called after every round with that round's record; returning
 /// `ControlFlow::Break(())` stops the method, whose outcome then says
-/// [`Termination::Stopped`](crate::plan::Termination::Stopped) and is still a valid mixture.
+/// [`Termination::Stopped`](crate::irl::Termination::Stopped) and is still a valid mixture.
 pub type RoundObserver<'a, R> = &'a mut dyn FnMut(&R) -> ControlFlow<()>;
 
 /// How each round's policy is computed for the reward `R = w·φ`.
@@ -49,12 +51,7 @@ impl Planner {
     /// Checks the planner's settings (`tolerance` must be positive and finite).
     pub fn check(&self) -> Result<()> {
         if let Planner::ValueIteration { tolerance } = *self {
-            if !(tolerance.is_finite() && tolerance > 0.0) {
-                return Err(Error::setting(
-                    "planner_tolerance",
-                    format!("must be a positive finite number, got {tolerance}"),
-                ));
-            }
+            crate::optim::conic::check_positive("planner_tolerance", tolerance)?;
         }
         Ok(())
     }
@@ -127,6 +124,24 @@ pub(crate) fn checked_features<'a>(
         ));
     }
     Ok(phi)
+}
+
+/// The expert's feature expectations and the model to learn on: given ones as they are (the
+/// method checks them against the model with its own named errors), otherwise
+/// [`ExpertData::feature_expectations`] (exact from a policy; estimated from demonstrations, on
+/// the model with their empirical start distribution).
+pub(crate) fn given_or_estimated<'m>(
+    mdp: &'m Mdp,
+    expert: ExpertData<'_>,
+    method: &str,
+) -> Result<ExpertFeatures<'m>> {
+    match expert {
+        ExpertData::FeatureExpectations(mu) => Ok(ExpertFeatures {
+            mu: mu.to_vec(),
+            model: Cow::Borrowed(mdp),
+        }),
+        other => other.feature_expectations(mdp, method),
+    }
 }
 
 /// Exact feature expectations of one policy with the evidence needed by the guarantees.

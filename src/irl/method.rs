@@ -30,6 +30,9 @@ pub enum Termination {
     NoProgress,
     /// The observer asked to stop.
     Stopped,
+    /// An iterative method's step found no policy it had not already found, so the next step
+    /// would repeat the last (Ng–Russell's trajectory variant).
+    NoNewPolicy,
 }
 
 impl Termination {
@@ -43,6 +46,7 @@ impl Termination {
             Termination::MaxEvaluations => "max-evaluations",
             Termination::NoProgress => "no-progress",
             Termination::Stopped => "stopped",
+            Termination::NoNewPolicy => "no-new-policy",
         }
     }
 }
@@ -67,8 +71,9 @@ pub struct IrlFit {
     /// The learned reward.
     pub reward: LearnedReward,
     /// The policy the method returns with it (optimal, soft-optimal or the posterior's, as the
-    /// method defines; a mixture's most likely component for the apprenticeship methods, whose
-    /// full mixture is in their own outcome).
+    /// method defines; for the apprenticeship methods that return a mixture, its stationarised
+    /// Markov policy — the same occupancy on a discounted model — whose full mixture is in
+    /// their own outcome).
     pub policy: Policy,
     /// Why it stopped.
     pub termination: Termination,

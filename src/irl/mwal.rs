@@ -45,7 +45,7 @@
 //! // A uniformly random expert: μ_E = (1/6, 1/6). The best mixture is "always state 3":
 //! // v* = ½ − 1/6 = 1/3 (min_i μ_i ≤ the mean of μ₁, μ₂, which is at most ½).
 //! let mu_e = feature_expectations(&mdp, &Policy::uniform(&mdp))?;
-//! let out = Mwal::new(2000).run(&mdp, &mu_e)?;
+//! let out = Mwal::default().with_max_iterations(2000).fit(&mdp, &mu_e)?;
 //! let v_star = 1.0 / 3.0;
 //! assert!(out.margin <= v_star + 1e-9);
 //! assert!(out.margin >= out.lower_bound(v_star) && out.lower_bound(v_star) > 0.0);
@@ -54,17 +54,22 @@
 
 use std::ops::ControlFlow;
 
-use super::apprenticeship::{checked_features, measure, Mixture, Planner, RoundObserver};
+use super::apprenticeship::{
+    checked_features, given_or_estimated, measure, Mixture, Planner, RoundObserver,
+};
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{Error, ModelError, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::numeric::dot;
-use crate::plan::Termination;
 
-/// Settings of MWAL (see the module docs).
+/// Settings of MWAL (see the module docs): `Mwal::default().with_max_iterations(T)`, then
+/// [`Mwal::fit`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Mwal {
-    /// Number of rounds `T ≥ 1` (β is tuned to it). Default 500.
-    pub rounds: usize,
+    /// Number of rounds `T ≥ 1`: MWAL runs exactly `T` rounds (unless its observer stops it),
+    /// because β and the guarantee are tuned to `T`. Default 500.
+    pub max_iterations: usize,
     /// Planner of each round (default: policy iteration, exact).
     pub planner: Planner,
 }
@@ -72,7 +77,7 @@ pub struct Mwal {
 impl Default for Mwal {
     fn default() -> Self {
         Mwal {
-            rounds: 500,
+            max_iterations: 500,
             planner: Planner::PolicyIteration,
         }
     }
@@ -97,8 +102,9 @@ pub struct MwalRound {
     pub feature_error: f64,
 }
 
-/// The answer of [`Mwal::run`] with its evidence.
+/// The answer of [`Mwal::fit`] with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MwalOutcome {
     /// Rounds in order.
     pub rounds: Vec<MwalRound>,
@@ -123,9 +129,15 @@ pub struct MwalOutcome {
     pub slack: f64,
     /// A certified upper bound on `v*` from the game: `min_t (game_value_t + ε_P,t + ε_F,t)`.
     pub value_upper: f64,
-    /// [`Termination::MaxIterations`] when all `T` rounds ran (the normal end: MWAL has no
+    /// [`Termination::Completed`] when all `T` rounds ran (the normal end: MWAL has no
     /// tolerance, `T` fixes β and the slack) or [`Termination::Stopped`] (observer).
     pub termination: Termination,
+    /// The reward `w̄·φ` of the weight player's average strategy `w̄ = (1/T)Σ_t w⁽ᵗ⁾ ∈ Δ_k`.
+    pub reward: LearnedReward,
+    /// The mixture's stationarised Markov policy ([`Mixture::stationary`]).
+    pub policy: Policy,
+    /// Rounds run (`rounds.len()`).
+    pub iterations: usize,
 }
 
 impl MwalOutcome {
@@ -133,18 +145,19 @@ impl MwalOutcome {
     pub fn lower_bound(&self, game_value: f64) -> f64 {
         game_value - self.slack
     }
-    /// The weight player's average strategy `(1/T)Σ_t w⁽ᵗ⁾ ∈ Δ_k` (a reward `w̄·φ` for output).
-    pub fn reward_weights(&self) -> Vec<f64> {
-        let k = self.rounds.first().map_or(0, |r| r.weights.len());
-        let mut w = vec![0.0; k];
-        let c = 1.0 / self.rounds.len() as f64;
-        for r in &self.rounds {
-            for (o, x) in w.iter_mut().zip(&r.weights) {
-                *o += c * x;
-            }
+}
+
+/// The weight player's average strategy `(1/T)Σ_t w⁽ᵗ⁾ ∈ Δ_k`.
+fn average_weights(rounds: &[MwalRound]) -> Vec<f64> {
+    let k = rounds.first().map_or(0, |r| r.weights.len());
+    let mut w = vec![0.0; k];
+    let c = 1.0 / rounds.len() as f64;
+    for r in rounds {
+        for (o, x) in w.iter_mut().zip(&r.weights) {
+            *o += c * x;
         }
-        w
     }
+    w
 }
 
 /// `β = 1/(1 + √(2 ln k/T))`.
@@ -159,12 +172,10 @@ pub fn mwal_delta(k: usize, rounds: usize) -> f64 {
 }
 
 impl Mwal {
-    /// MWAL with `T` rounds and exact planning.
-    pub fn new(rounds: usize) -> Self {
-        Mwal {
-            rounds,
-            ..Mwal::default()
-        }
+    /// Sets the number of rounds `T`.
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
     }
     /// Sets the planner.
     pub fn with_planner(mut self, planner: Planner) -> Self {
@@ -172,13 +183,17 @@ impl Mwal {
         self
     }
 
-    /// Checks the settings and the inputs: state features in `[−1, 1]^k`, `expert` of length
-    /// `k` with `|μ_{E,i}| ≤ 1/(1−γ)`.
-    pub fn check(&self, mdp: &Mdp, expert: &[f64]) -> Result<()> {
-        if self.rounds == 0 {
-            return Err(Error::setting("rounds", "must be at least 1"));
+    /// Checks the settings (`max_iterations ≥ 1`, the planner).
+    pub fn check(&self) -> Result<()> {
+        if self.max_iterations == 0 {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
         }
-        self.planner.check()?;
+        self.planner.check()
+    }
+
+    /// Checks the inputs: state features in `[−1, 1]^k`, `expert` of length `k` with
+    /// `|μ_{E,i}| ≤ 1/(1−γ)`.
+    fn check_inputs(&self, mdp: &Mdp, expert: &[f64]) -> Result<()> {
         let phi = checked_features(mdp, expert, "mwal")?;
         let k = phi.dim();
         if let Some(i) = phi.data().iter().position(|x| x.abs() > 1.0) {
@@ -205,23 +220,28 @@ impl Mwal {
         Ok(())
     }
 
-    /// Runs MWAL.
-    pub fn run(&self, mdp: &Mdp, expert: &[f64]) -> Result<MwalOutcome> {
-        self.run_observed(mdp, expert, &mut |_| ControlFlow::Continue(()))
+    /// Runs MWAL on the expert's feature expectations (given, exact from a policy, or
+    /// estimated from demonstrations on the model with their empirical start distribution,
+    /// [`ExpertData::feature_expectations`]).
+    pub fn fit<'a>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'a>>) -> Result<MwalOutcome> {
+        self.fit_observed(mdp, expert, &mut |_| ControlFlow::Continue(()))
     }
 
-    /// Runs MWAL, calling `observer` after every round (it may stop the run).
-    pub fn run_observed(
+    /// [`Mwal::fit`], calling `observer` after every round (it may stop the run).
+    pub fn fit_observed<'a>(
         &self,
         mdp: &Mdp,
-        expert: &[f64],
+        expert: impl Into<ExpertData<'a>>,
         observer: RoundObserver<'_, MwalRound>,
     ) -> Result<MwalOutcome> {
-        self.check(mdp, expert)?;
+        self.check()?;
+        let given = given_or_estimated(mdp, expert.into(), "mwal")?;
+        let (mdp, expert): (&Mdp, &[f64]) = (&given.model, &given.mu);
+        self.check_inputs(mdp, expert)?;
         let phi = checked_features(mdp, expert, "mwal")?;
         let k = phi.dim();
         let g = mdp.discount();
-        let big_t = self.rounds;
+        let big_t = self.max_iterations;
         let beta = if k == 1 { 1.0 } else { mwal_beta(k, big_t) };
         let ln_beta = beta.ln();
         let mut log_w = vec![0.0f64; k];
@@ -284,7 +304,7 @@ impl Mwal {
             let flow = observer(&round);
             rounds.push(round);
             if t >= big_t {
-                break Termination::MaxIterations;
+                break Termination::Completed;
             }
             if flow.is_break() {
                 break Termination::Stopped;
@@ -311,7 +331,7 @@ impl Mwal {
         let delta = if k == 1 { 0.0 } else { mwal_delta(k, big_t) };
         let regret_bound = if k == 1 {
             0.0
-        } else if termination == Termination::MaxIterations {
+        } else if termination == Termination::Completed {
             delta
         } else {
             ((-ln_beta * l_min + (k as f64).ln()) / (1.0 - beta) - l_min) / done as f64
@@ -322,7 +342,11 @@ impl Mwal {
             .map(|r| r.feature_error)
             .fold(0.0f64, f64::max);
         let slack = planning_error + 2.0 * feature_error + 4.0 / (1.0 - g) * regret_bound;
+        let reward = LearnedReward::linear(mdp, average_weights(&rounds))?;
         Ok(MwalOutcome {
+            reward,
+            policy: mixture.stationary.clone(),
+            iterations: rounds.len(),
             rounds,
             mixture,
             beta,
@@ -334,6 +358,22 @@ impl Mwal {
             slack,
             value_upper,
             termination,
+        })
+    }
+}
+
+impl IrlMethod for Mwal {
+    fn name(&self) -> &'static str {
+        "mwal"
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let out = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: self.name(),
+            reward: out.reward,
+            policy: out.policy,
+            termination: out.termination,
+            iterations: out.iterations,
         })
     }
 }

@@ -14,9 +14,9 @@
 //! `V*_w`, so the dual is `min_w max_π w·(μ(π) − μ_E)`, and strong duality is the minimax
 //! theorem of the game. The optimal `w` are the duals of the feature constraints.
 //!
-//! Backends, both through good_lp: [`LpBackend::Clarabel`] (interior point; its raw status
-//! must be `Solved`, because good_lp reports success for `AlmostSolved`; the weights are the
-//! duals of the primal) and [`LpBackend::Microlp`] (simplex; no duals, so the dual LP is solved
+//! Backends, both through good_lp: [`LpBackend::Clarabel`] (interior point; the LP's answer is
+//! the result, so its raw status must be `Solved` by the crate's acceptance policy,
+//! `optim::conic`; the weights are the duals of the primal) and [`LpBackend::Microlp`] (simplex; no duals, so the dual LP is solved
 //! as a second problem).
 //!
 //! **Certified bracket, independent of the LP solver's accuracy:** the returned policy's exact
@@ -42,7 +42,7 @@
 //!     .initial(vec![1.0, 0.0, 0.0, 0.0]).features(phi).build()?;
 //! let mu_e = feature_expectations(&mdp, &Policy::uniform(&mdp))?;
 //! for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-//!     let out = Lpal::new(backend).solve(&mdp, &mu_e)?;
+//!     let out = Lpal::default().with_backend(backend).fit(&mdp, &mu_e)?;
 //!     assert!((out.value - 1.0 / 3.0).abs() < 1e-7);
 //!     assert!(out.lower_bound <= 1.0 / 3.0 + 1e-12 && 1.0 / 3.0 <= out.upper_bound + 1e-12);
 //!     assert!(out.upper_bound - out.lower_bound < 1e-6);
@@ -50,22 +50,22 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
-use good_lp::solvers::clarabel::ClarabelSolution;
-use good_lp::{
-    clarabel, constraint, microlp, variable, DualValues, Expression, ProblemVariables,
-    Solution as _, SolutionWithDual, SolverModel, Variable,
-};
+use good_lp::{constraint, variable, Expression, ProblemVariables};
 
-use super::apprenticeship::{checked_features, clean_simplex, measure};
+use super::apprenticeship::{checked_features, clean_simplex, given_or_estimated, measure};
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::policy_from_occupancy;
 use crate::numeric::dot;
+use crate::optim::conic::{solve_lp, Acceptance, ClarabelControl, Lp, LpRun, Sense};
 use crate::plan::lp::flow_residual;
 use crate::plan::{LpBackend, PolicyIteration};
 
-/// Settings of the LPAL linear program.
+/// Settings of the LPAL linear program: `Lpal::default().with_backend(b)`, then
+/// [`Lpal::fit`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct Lpal {
     /// Solver backend.
     pub backend: LpBackend,
@@ -76,6 +76,7 @@ pub struct Lpal {
 
 /// The LPAL answer with its certificates.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct LpalOutcome {
     /// `v*` as the LP's optimal objective.
     pub value: f64,
@@ -87,8 +88,13 @@ pub struct LpalOutcome {
     pub feature_expectations: Vec<f64>,
     /// Certified `min_i (μ(policy) − μ_E)_i − ε_F ≤ v*`.
     pub lower_bound: f64,
-    /// The game's optimal weights `w ∈ Δ_k` (the duals of the feature constraints).
-    pub weights: Vec<f64>,
+    /// The reward `w·φ` at the game's optimal weights `w ∈ Δ_k` (the duals of the feature
+    /// constraints; [`LearnedReward::weights`]).
+    pub reward: LearnedReward,
+    /// [`Termination::Solved`] (the LP returned an optimal solution; failures are errors).
+    pub termination: Termination,
+    /// Interior-point iterations of the primal (0 for microlp, which does not report them).
+    pub iterations: usize,
     /// Certified `max_π w·μ(π) − w·μ_E ≥ v*` at the returned `w` (policy iteration's upper
     /// bound on `V*_w`).
     pub upper_bound: f64,
@@ -99,12 +105,15 @@ pub struct LpalOutcome {
 }
 
 impl Lpal {
-    /// LPAL with the given backend.
-    pub fn new(backend: LpBackend) -> Self {
-        Lpal {
-            backend,
-            clarabel_tolerance: None,
-        }
+    /// Sets the backend.
+    pub fn with_backend(mut self, backend: LpBackend) -> Self {
+        self.backend = backend;
+        self
+    }
+    /// Sets clarabel's tolerances.
+    pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
+        self.clarabel_tolerance = Some(tolerance);
+        self
     }
 
     fn method(&self) -> &'static str {
@@ -114,30 +123,35 @@ impl Lpal {
         }
     }
 
-    /// Checks the settings and the inputs.
-    pub fn check(&self, mdp: &Mdp, expert: &[f64]) -> Result<()> {
-        if let Some(t) = self.clarabel_tolerance {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(Error::setting(
-                    "clarabel_tolerance",
-                    format!("must be a positive finite number, got {t}"),
-                ));
-            }
+    fn control(&self) -> ClarabelControl {
+        ClarabelControl {
+            tolerance: self.clarabel_tolerance,
+            max_iterations: None,
         }
-        checked_features(mdp, expert, "lpal")?;
-        Ok(())
     }
 
-    /// Solves the LP (and, for microlp, its dual), then certifies the bracket.
-    pub fn solve(&self, mdp: &Mdp, expert: &[f64]) -> Result<LpalOutcome> {
-        self.check(mdp, expert)?;
+    /// Checks the settings (`clarabel_tolerance` positive and finite when given).
+    pub fn check(&self) -> Result<()> {
+        self.control().check()
+    }
+
+    /// Solves the LP (and, for microlp, its dual) for the expert's feature expectations (given,
+    /// exact from a policy, or estimated from demonstrations on the model with their empirical
+    /// start distribution, [`ExpertData::feature_expectations`]), then certifies the bracket.
+    pub fn fit<'a>(&self, mdp: &Mdp, expert: impl Into<ExpertData<'a>>) -> Result<LpalOutcome> {
+        self.check()?;
+        let given = given_or_estimated(mdp, expert.into(), "lpal")?;
+        let (mdp, expert): (&Mdp, &[f64]) = (&given.model, &given.mu);
         let phi = checked_features(mdp, expert, "lpal")?;
         let method = self.method();
-        let PrimalAnswer {
-            value,
-            occupancy,
-            duals,
-        } = self.primal(mdp, phi, expert)?;
+        let (
+            PrimalAnswer {
+                value,
+                occupancy,
+                duals,
+            },
+            iterations,
+        ) = self.primal(mdp, phi, expert)?;
         ensure_finite(&occupancy, &format!("{method}: occupancy"))?;
         if !value.is_finite() {
             return Err(Error::NonFinite {
@@ -168,7 +182,9 @@ impl Lpal {
             policy,
             feature_expectations: measured.features,
             lower_bound,
-            weights,
+            reward: LearnedReward::linear(mdp, weights)?,
+            termination: Termination::Solved,
+            iterations,
             upper_bound,
             flow_residual,
             backend: self.backend,
@@ -176,7 +192,7 @@ impl Lpal {
     }
 
     /// The primal LP: `v`, `x`, and the duals of the feature constraints when available.
-    fn primal(&self, mdp: &Mdp, phi: &FeatureMap, expert: &[f64]) -> Result<PrimalAnswer> {
+    fn primal(&self, mdp: &Mdp, phi: &FeatureMap, expert: &[f64]) -> Result<(PrimalAnswer, usize)> {
         let n = mdp.n_states();
         let k = phi.dim();
         let g = mdp.discount();
@@ -207,62 +223,63 @@ impl Lpal {
             }
         }
         let rho = mdp.initial();
-        let method = self.method();
-        let read_x = |value: &dyn Fn(Variable) -> f64| -> Vec<f64> {
-            x.iter().map(|&xi| value(xi)).collect()
+        let mut constraints: Vec<_> = flows
+            .into_iter()
+            .zip(rho)
+            .map(|(e, &r)| constraint!(e == r))
+            .collect();
+        constraints.extend(
+            feats
+                .into_iter()
+                .zip(expert)
+                .map(|(e, &me)| constraint!(e <= -me)),
+        );
+        let mut wanted = x.clone();
+        wanted.push(v);
+        let lp = Lp {
+            vars,
+            sense: Sense::Maximise,
+            objective: v.into(),
+            constraints,
         };
-        match self.backend {
-            LpBackend::Clarabel => {
-                let mut pb = vars.maximise(v).using(clarabel);
-                if let Some(t) = self.clarabel_tolerance {
-                    pb.settings().tol_gap_abs(t).tol_gap_rel(t).tol_feas(t);
-                }
-                for (e, &r) in flows.into_iter().zip(rho) {
-                    pb.add_constraint(constraint!(e == r));
-                }
-                let refs: Vec<_> = feats
-                    .into_iter()
-                    .zip(expert)
-                    .map(|(e, &me)| pb.add_constraint(constraint!(e <= -me)))
-                    .collect();
-                let mut sol = pb.solve().map_err(|e| Error::Solver {
-                    method,
-                    reason: format!("primal: {e}"),
-                })?;
-                check_clarabel(&sol, method, "primal")?;
-                let value = sol.value(v);
-                let xs = read_x(&|var| sol.value(var));
-                let duals = sol.compute_dual();
-                // Shadow prices of `v − μ_i(x) ≤ −μ_{E,i}` in a maximisation: ≥ 0, and their sum
-                // is v's objective coefficient 1 (stationarity in v).
-                let w: Vec<f64> = refs.into_iter().map(|c| duals.dual(c)).collect();
-                Ok(PrimalAnswer {
-                    value,
-                    occupancy: xs,
-                    duals: Some(w),
-                })
-            }
-            LpBackend::Microlp => {
-                let mut pb = vars.maximise(v).using(microlp);
-                for (e, &r) in flows.into_iter().zip(rho) {
-                    pb.add_constraint(constraint!(e == r));
-                }
-                for (e, &me) in feats.into_iter().zip(expert) {
-                    pb.add_constraint(constraint!(e <= -me));
-                }
-                let sol = pb.solve().map_err(|e| Error::Solver {
-                    method,
-                    reason: format!("primal: {e}"),
-                })?;
-                let value = sol.value(v);
-                let xs = read_x(&|var| sol.value(var));
-                Ok(PrimalAnswer {
-                    value,
-                    occupancy: xs,
-                    duals: None,
-                })
-            }
-        }
+        let LpRun {
+            mut values,
+            duals,
+            iterations,
+            ..
+        } = self.solve(lp, &wanted, true, "primal")?;
+        let value = values.pop().expect("v is wanted");
+        // Shadow prices of `v − μ_i(x) ≤ −μ_{E,i}` in a maximisation: ≥ 0, and their sum is v's
+        // objective coefficient 1 (stationarity in v). They are the last k constraints.
+        let duals = duals.map(|d| d[n..].to_vec());
+        Ok((
+            PrimalAnswer {
+                value,
+                occupancy: values,
+                duals,
+            },
+            iterations as usize,
+        ))
+    }
+
+    /// [`solve_lp`] with this backend (the answer is the result: [`Acceptance::Solved`]).
+    fn solve(
+        &self,
+        lp: Lp,
+        wanted: &[good_lp::Variable],
+        duals: bool,
+        what: &str,
+    ) -> Result<LpRun> {
+        solve_lp(
+            lp,
+            wanted,
+            self.backend,
+            self.control(),
+            duals,
+            Acceptance::Solved,
+            self.method(),
+            what,
+        )
     }
 
     /// The dual LP `min ρᵀV − w·μ_E` over `w ∈ Δ_k`, free `V`, with
@@ -283,13 +300,11 @@ impl Lpal {
         for (i, &me) in expert.iter().enumerate() {
             obj.add_mul(-me, w[i]);
         }
-        let method = self.method();
-        let mut pb = vars.minimise(obj).using(microlp);
         let mut simplex = Expression::with_capacity(k);
         for &wi in &w {
             simplex.add_mul(1.0, wi);
         }
-        pb.add_constraint(constraint!(simplex == 1.0));
+        let mut constraints = vec![constraint!(simplex == 1.0)];
         for s in 0..n {
             let f = phi.row(s);
             for row in mdp.rows_of(s) {
@@ -304,14 +319,28 @@ impl Lpal {
                         e.add_mul(-fi, w[i]);
                     }
                 }
-                pb.add_constraint(constraint!(e >= 0.0));
+                constraints.push(constraint!(e >= 0.0));
             }
         }
-        let sol = pb.solve().map_err(|e| Error::Solver {
-            method,
-            reason: format!("dual: {e}"),
-        })?;
-        Ok(w.iter().map(|&wi| sol.value(wi)).collect())
+        let lp = Lp {
+            vars,
+            sense: Sense::Minimise,
+            objective: obj,
+            constraints,
+        };
+        // Solved with microlp whatever the backend (clarabel reads the weights as duals of the
+        // primal and never reaches here).
+        let run = solve_lp(
+            lp,
+            &w,
+            LpBackend::Microlp,
+            self.control(),
+            false,
+            Acceptance::Solved,
+            self.method(),
+            "dual",
+        )?;
+        Ok(run.values)
     }
 }
 
@@ -321,16 +350,18 @@ struct PrimalAnswer {
     duals: Option<Vec<f64>>,
 }
 
-fn check_clarabel(sol: &ClarabelSolution, method: &'static str, what: &str) -> Result<()> {
-    let raw = sol.inner();
-    if raw.status != ::clarabel::solver::SolverStatus::Solved {
-        return Err(Error::Solver {
-            method,
-            reason: format!(
-                "{what}: solver status {:?} after {} iterations (only Solved is accepted; primal residual {:e}, dual residual {:e})",
-                raw.status, raw.iterations, raw.r_prim, raw.r_dual
-            ),
-        });
+impl IrlMethod for Lpal {
+    fn name(&self) -> &'static str {
+        "lpal"
     }
-    Ok(())
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let out = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: self.name(),
+            reward: out.reward,
+            policy: out.policy,
+            termination: out.termination,
+            iterations: out.iterations,
+        })
+    }
 }

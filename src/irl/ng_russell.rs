@@ -17,7 +17,7 @@
 //! the smallest one with its `(state, action)`, and a proven bound on the rounding and solve
 //! error of the margins. Cost: one policy evaluation plus `O(nnz)`.
 //!
-//! **LP** ([`NgRussell::solve`]). With `t_s` and `u_i` auxiliary variables,
+//! **LP** ([`NgRussell::fit`]). With `t_s` and `u_i` auxiliary variables,
 //!
 //! ```text
 //! maximise    Σ_s t_s − λ Σ_i u_i
@@ -46,8 +46,8 @@
 //! **Evidence.** The returned reward is clamped into the box, then everything is recomputed from
 //! it, independently of the solver: the margins ([`Characterisation`]), the objective, and a
 //! re-solve by [`PolicyIteration`] comparing `Q*` at the expert's actions with the best
-//! ([`ResolveCheck`]). Clarabel's raw status must be `Solved` (good_lp reports success for
-//! `AlmostSolved` too).
+//! ([`ResolveCheck`]). The LP's answer is the result, so clarabel's status must be `Solved`
+//! (the crate's acceptance policy, `optim::conic`).
 //!
 //! **Cost.** Paper formulation: `O(n³)` for `N` (dense LU), then an LP with `n + |S₂|`
 //! variables (+ `n` for λ > 0; `S₂` = states with a second action) and `Σ_s (A(s) − 1)` dense
@@ -75,10 +75,12 @@
 //! let c = characterise(&mdp, &expert, RewardKind::State, &[0.0, 0.0, 1.0])?;
 //! assert!(c.holds());
 //! for backend in [LpBackend::Clarabel, LpBackend::Microlp] {
-//!     let out = NgRussell::new(backend).with_lambda(0.1).with_r_max(1.0).solve(&mdp, &expert)?;
+//!     let out = NgRussell::default().with_backend(backend).with_lambda(0.1).with_r_max(1.0)
+//!         .fit(&mdp, &expert)?;
 //!     assert!(out.resolve.optimal);                          // re-solved by policy iteration
-//!     assert!(out.reward.iter().all(|r| r.abs() <= 1.0));
-//!     assert!(out.reward[2] > out.reward[0]);                // the reward is at the end
+//!     let r = out.reward.state_rewards().unwrap();
+//!     assert!(r.iter().all(|r| r.abs() <= 1.0));
+//!     assert!(r[2] > r[0]);                                  // the reward is at the end
 //! }
 //! # Ok::<(), apprentice::Error>(())
 //! ```
@@ -88,13 +90,14 @@ use std::time::{Duration, Instant};
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseRowMat;
 use faer::Mat;
-use good_lp::{
-    clarabel, constraint, microlp, variable, Constraint, Expression, ProblemVariables,
-    Solution as _, SolverModel, Variable,
-};
+use good_lp::{constraint, variable, Constraint, Expression, ProblemVariables, Variable};
 
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, ModelError, PolicyError, Result};
 use crate::mdp::{Mdp, Policy};
+use crate::optim::conic::{
+    check_positive, solve_lp, Acceptance, ClarabelControl, Lp, LpRun, Sense,
+};
 use crate::plan::{q_from_v, LpBackend, PolicyEvaluation, PolicyIteration};
 
 /// What the reward is a function of.
@@ -429,8 +432,10 @@ fn reward_model(mdp: &Mdp, kind: RewardKind, reward: &[f64]) -> Result<Mdp> {
     })
 }
 
-/// Settings of the Ng–Russell LP.
+/// Settings of the Ng–Russell LP: `NgRussell::default().with_lambda(0.1)...`, then
+/// [`NgRussell::fit`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct NgRussell {
     /// Penalty weight `λ ≥ 0` on `‖R‖₁` (default 0).
     pub lambda: f64,
@@ -487,10 +492,17 @@ pub struct ResolveCheck {
 
 /// The LP's answer with its evidence.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct NgRussellOutcome {
-    /// Recovered reward, per state or per state-action row ([`NgRussellOutcome::kind`]),
-    /// clamped into `[−R_max, R_max]`.
-    pub reward: Vec<f64>,
+    /// Recovered reward, per state ([`LearnedReward::state`]) or per state-action row
+    /// ([`LearnedReward::state_action`]) as [`NgRussellOutcome::kind`] says, clamped into
+    /// `[−R_max, R_max]`; [`NgRussellOutcome::reward_values`] gives its entries.
+    pub reward: LearnedReward,
+    /// The planner's optimal policy for the recovered reward
+    /// ([`ResolveCheck::planner_policy`]; it may differ from the expert's where actions tie).
+    pub policy: Policy,
+    /// [`Termination::Solved`] (the LP returned an optimal solution; failures are errors).
+    pub termination: Termination,
     /// Reward kind.
     pub kind: RewardKind,
     /// `margin_term − λ·l1_norm`, recomputed from `reward`.
@@ -510,7 +522,7 @@ pub struct NgRussellOutcome {
     /// Raw solver status (`"Solved"` for clarabel, `"Optimal"` for microlp).
     pub status: String,
     /// Interior-point iterations (0 for microlp, which does not report them).
-    pub iterations: u32,
+    pub iterations: usize,
     /// Number of LP variables and constraints (variable bounds not counted).
     pub lp_size: (usize, usize),
     /// Wall time of the LP: building and solving (checks excluded).
@@ -521,6 +533,7 @@ pub struct NgRussellOutcome {
 
 /// The penalty threshold `λ₀`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Threshold {
     /// `λ₀ = margin_term(R̄)/‖R̄‖₁` at the maximiser `R̄` of the normalised LP, recomputed
     /// from `R̄`.
@@ -535,13 +548,22 @@ pub struct Threshold {
     pub status: String,
 }
 
-impl NgRussell {
-    /// Defaults with the given backend.
-    pub fn new(backend: LpBackend) -> Self {
-        NgRussell {
-            backend,
-            ..Default::default()
+impl NgRussellOutcome {
+    /// The recovered reward's entries: one per state ([`RewardKind::State`]) or per
+    /// state-action row ([`RewardKind::StateAction`]).
+    pub fn reward_values(&self) -> &[f64] {
+        match self.reward.form() {
+            super::RewardForm::State(v) => v,
+            _ => self.reward.row_rewards(),
         }
+    }
+}
+
+impl NgRussell {
+    /// Sets the LP backend.
+    pub fn with_backend(mut self, backend: LpBackend) -> Self {
+        self.backend = backend;
+        self
     }
     /// Sets `λ`.
     pub fn with_lambda(mut self, lambda: f64) -> Self {
@@ -568,22 +590,26 @@ impl NgRussell {
         self.clarabel_tolerance = Some(tolerance);
         self
     }
+    /// Sets clarabel's iteration limit.
+    pub fn with_clarabel_max_iterations(mut self, max_iterations: u32) -> Self {
+        self.clarabel_max_iterations = Some(max_iterations);
+        self
+    }
 
-    /// Checks the settings and the model (discounted, and `γ > 0` for state rewards).
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
+    /// Checks the settings (`λ ≥ 0` finite, `R_max > 0` finite, clarabel's settings).
+    pub fn check(&self) -> Result<()> {
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return Err(Error::setting(
                 "lambda",
                 format!("must be finite and non-negative, got {}", self.lambda),
             ));
         }
-        if !(self.r_max.is_finite() && self.r_max > 0.0) {
-            return Err(Error::setting(
-                "r_max",
-                format!("must be positive and finite, got {}", self.r_max),
-            ));
-        }
-        self.clarabel().check()?;
+        check_positive("r_max", self.r_max)?;
+        self.clarabel().check()
+    }
+
+    fn check_with(&self, mdp: &Mdp) -> Result<()> {
+        self.check()?;
         check_model(mdp, self.reward)
     }
 
@@ -594,6 +620,25 @@ impl NgRussell {
         }
     }
 
+    fn run_lp(
+        &self,
+        vars: ProblemVariables,
+        objective: Expression,
+        constraints: Vec<Constraint>,
+        wanted: &[Variable],
+        what: &str,
+    ) -> Result<LpRun> {
+        run_irl_lp(
+            vars,
+            objective,
+            constraints,
+            wanted,
+            self.backend,
+            self.clarabel(),
+            what,
+        )
+    }
+
     fn resolved_formulation(&self, mdp: &Mdp) -> Formulation {
         match self.formulation {
             Formulation::Auto if mdp.n_states() <= DENSE_MAX_STATES => Formulation::Paper,
@@ -602,10 +647,30 @@ impl NgRussell {
         }
     }
 
-    /// Solves the LP for the deterministic `expert` and checks the answer.
-    pub fn solve(&self, mdp: &Mdp, expert: &Policy) -> Result<NgRussellOutcome> {
+    /// Solves the LP for the expert's deterministic policy and checks the answer.
+    ///
+    /// Accepts [`ExpertData::Policy`] only: the characterisation needs the expert's action in
+    /// every state. Demonstrations and feature expectations are refused with
+    /// [`Error::Unsupported`]; the trajectory variant of the same paper,
+    /// [`NgRussellTrajectories`](super::ng_russell_trajectories::NgRussellTrajectories), learns
+    /// from them (and `apprentice irl ng-russell --demos` runs it).
+    pub fn fit<'a>(
+        &self,
+        mdp: &Mdp,
+        expert: impl Into<ExpertData<'a>>,
+    ) -> Result<NgRussellOutcome> {
         let start = Instant::now();
-        self.check(mdp)?;
+        self.check_with(mdp)?;
+        let expert = expert.into();
+        let expert = match expert {
+            ExpertData::Policy(p) => p,
+            other => {
+                return Err(other.unsupported(
+                    "ng-russell",
+                    "a policy (the trajectory variant NgRussellTrajectories learns from demonstrations or feature expectations)",
+                ))
+            }
+        };
         let actions = deterministic_expert(mdp, expert)?;
         let formulation = self.resolved_formulation(mdp);
         let lp_start = Instant::now();
@@ -625,15 +690,7 @@ impl NgRussell {
         let size = (lp.vars.len(), lp.constraints.len());
         let mut wanted = r.clone();
         wanted.extend(t.iter().map(|&(_, v)| v));
-        let run = run_lp(
-            lp.vars,
-            objective.clone(),
-            lp.constraints,
-            &wanted,
-            self.backend,
-            self.clarabel(),
-            "ng-russell",
-        )?;
+        let run = self.run_lp(lp.vars, objective, lp.constraints, &wanted, "ng-russell")?;
         let lp_elapsed = lp_start.elapsed();
         let (rv, tv) = run.values.split_at(r.len());
         ensure_finite(rv, "Ng–Russell LP reward")?;
@@ -647,7 +704,13 @@ impl NgRussell {
         let margin_term = characterisation.margin_term(mdp);
         let l1_norm: f64 = reward.iter().map(|x| x.abs()).sum();
         let resolve = resolve_check(mdp, &characterisation, &reward)?;
+        let learned = match self.reward {
+            RewardKind::State => LearnedReward::state(mdp, reward)?,
+            RewardKind::StateAction => LearnedReward::state_action(mdp, reward)?,
+        };
         Ok(NgRussellOutcome {
+            policy: Policy::Deterministic(resolve.planner_policy.clone()),
+            termination: Termination::Solved,
             kind: self.reward,
             objective: margin_term - self.lambda * l1_norm,
             margin_term,
@@ -660,10 +723,10 @@ impl NgRussell {
                 ..*self
             },
             status: run.status,
-            iterations: run.iterations,
+            iterations: run.iterations as usize,
             lp_size: size,
             lp_elapsed,
-            reward,
+            reward: learned,
             elapsed: start.elapsed(),
         })
     }
@@ -671,7 +734,7 @@ impl NgRussell {
     /// The penalty threshold `λ₀` for `expert` (λ and `R_max` are not used): the optimum of
     /// `max Σ_s t_s` subject to `m(s,a) ≥ t_s ≥ 0` and `‖R‖₁ ≤ 1` (`proofs/ng_russell.md`).
     pub fn threshold(&self, mdp: &Mdp, expert: &Policy) -> Result<Threshold> {
-        self.check(mdp)?;
+        self.check_with(mdp)?;
         let actions = deterministic_expert(mdp, expert)?;
         let formulation = self.resolved_formulation(mdp);
         let mut lp = MarginLp::new(mdp, &actions, self.reward, formulation)?;
@@ -687,13 +750,11 @@ impl NgRussell {
         lp.constraints.push(constraint!(total <= 1.0));
         let mut wanted = r.clone();
         wanted.extend(t.iter().map(|&(_, v)| v));
-        let run = run_lp(
+        let run = self.run_lp(
             lp.vars,
             objective,
             lp.constraints,
             &wanted,
-            self.backend,
-            self.clarabel(),
             "ng-russell threshold",
         )?;
         let (rv, tv) = run.values.split_at(r.len());
@@ -718,6 +779,55 @@ impl NgRussell {
             reward,
             a_priori_bound,
             status: run.status,
+        })
+    }
+}
+
+/// Maximises an IRL LP with the named backend through [`solve_lp`] (the answer is the result:
+/// [`Acceptance::Solved`]); shared with the trajectory variant.
+pub(crate) fn run_irl_lp(
+    vars: ProblemVariables,
+    objective: Expression,
+    constraints: Vec<Constraint>,
+    wanted: &[Variable],
+    backend: LpBackend,
+    control: ClarabelControl,
+    what: &str,
+) -> Result<LpRun> {
+    let method = match backend {
+        LpBackend::Clarabel => "irl lp (clarabel)",
+        LpBackend::Microlp => "irl lp (microlp)",
+    };
+    let lp = Lp {
+        vars,
+        sense: Sense::Maximise,
+        objective,
+        constraints,
+    };
+    solve_lp(
+        lp,
+        wanted,
+        backend,
+        control,
+        false,
+        Acceptance::Solved,
+        method,
+        what,
+    )
+}
+
+impl IrlMethod for NgRussell {
+    fn name(&self) -> &'static str {
+        "ng-russell"
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let out = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: self.name(),
+            reward: out.reward,
+            policy: out.policy,
+            termination: out.termination,
+            iterations: out.iterations,
         })
     }
 }
@@ -763,7 +873,7 @@ fn resolve_check(mdp: &Mdp, c: &Characterisation, reward: &[f64]) -> Result<Reso
     })
 }
 
-/// The LP's variables and margin constraints, shared by [`NgRussell::solve`] and
+/// The LP's variables and margin constraints, shared by [`NgRussell::fit`] and
 /// [`NgRussell::threshold`].
 struct MarginLp {
     vars: ProblemVariables,
@@ -936,99 +1046,6 @@ fn dense_resolvent_transposed(p_pi: &SparseRowMat<u32, f64>, g: f64) -> Result<M
         }
     }
     Ok(x)
-}
-
-/// Clarabel settings shared by the Ng–Russell LPs.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub(crate) struct ClarabelControl {
-    pub(crate) tolerance: Option<f64>,
-    pub(crate) max_iterations: Option<u32>,
-}
-
-impl ClarabelControl {
-    pub(crate) fn check(&self) -> Result<()> {
-        if let Some(t) = self.tolerance {
-            crate::plan::check_tolerance("clarabel_tolerance", t)?;
-        }
-        if self.max_iterations == Some(0) {
-            return Err(Error::setting(
-                "clarabel_max_iterations",
-                "must be at least 1",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// What an LP run returns: the values of the requested variables and the raw status.
-pub(crate) struct LpRun {
-    pub(crate) values: Vec<f64>,
-    pub(crate) status: String,
-    pub(crate) iterations: u32,
-}
-
-/// Maximises `objective` subject to `constraints` with the named backend. Clarabel's raw
-/// status must be `Solved`; microlp reports infeasible/unbounded problems as errors itself.
-pub(crate) fn run_lp(
-    vars: ProblemVariables,
-    objective: Expression,
-    constraints: Vec<Constraint>,
-    wanted: &[Variable],
-    backend: LpBackend,
-    control: ClarabelControl,
-    what: &str,
-) -> Result<LpRun> {
-    let method = match backend {
-        LpBackend::Clarabel => "irl lp (clarabel)",
-        LpBackend::Microlp => "irl lp (microlp)",
-    };
-    let fail = |e: good_lp::ResolutionError| Error::Solver {
-        method,
-        reason: format!("{what}: {e}"),
-    };
-    match backend {
-        LpBackend::Clarabel => {
-            let mut pb = vars.maximise(objective).using(clarabel);
-            let st = pb.settings();
-            if let Some(m) = control.max_iterations {
-                st.max_iter(m);
-            }
-            if let Some(t) = control.tolerance {
-                st.tol_gap_abs(t).tol_gap_rel(t).tol_feas(t);
-            }
-            for c in constraints {
-                pb.add_constraint(c);
-            }
-            let sol = pb.solve().map_err(fail)?;
-            let raw = sol.inner();
-            if raw.status != ::clarabel::solver::SolverStatus::Solved {
-                return Err(Error::Solver {
-                    method,
-                    reason: format!(
-                        "{what}: solver status {:?} after {} iterations (only Solved is accepted; primal residual {:e}, dual residual {:e})",
-                        raw.status, raw.iterations, raw.r_prim, raw.r_dual
-                    ),
-                });
-            }
-            Ok(LpRun {
-                values: wanted.iter().map(|&v| sol.value(v)).collect(),
-                status: "Solved".into(),
-                iterations: raw.iterations,
-            })
-        }
-        LpBackend::Microlp => {
-            let mut pb = vars.maximise(objective).using(microlp);
-            for c in constraints {
-                pb.add_constraint(c);
-            }
-            let sol = pb.solve().map_err(fail)?;
-            Ok(LpRun {
-                values: wanted.iter().map(|&v| sol.value(v)).collect(),
-                status: "Optimal".into(),
-                iterations: 0,
-            })
-        }
-    }
 }
 
 #[cfg(test)]

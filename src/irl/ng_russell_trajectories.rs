@@ -16,7 +16,7 @@
 //! `μ(π_i)` by simulation; here the model is known, so `μ(π_i)` is exact (an
 //! [occupancy solve](crate::measure::occupancy()); on a model with a horizon `T` the truncated
 //! `μ_T(π_i) = Σ_{t<T} γ^t E[φ(s_t)]` by forward DP, the quantity `T`-step demonstrations
-//! estimate, [`exact_feature_expectations`](crate::measure::exact_feature_expectations)). It stops after `iterations` rounds, or
+//! estimate, [`exact_feature_expectations`](crate::measure::exact_feature_expectations)). It stops after `max_iterations` rounds, or
 //! when the optimal policy for `w_k` is already in the set (the next LP would be the same).
 //! Every round's `w`, objective and policy are returned; the reward is the last round's `w·φ`,
 //! and [`TrajectoryOutcome::closest_policy`] names the policy whose `μ` is nearest `μ̂_E`.
@@ -38,10 +38,10 @@
 //!     .features(FeatureMap::one_hot_states(3)).build()?;
 //! let expert = Policy::Deterministic(vec![0, 0, 0]);
 //! let mu_e = feature_expectations(&mdp, &expert)?;     // in practice: from demonstrations
-//! let out = NgRussellTrajectories::default().solve(&mdp, &mu_e)?;
+//! let out = NgRussellTrajectories::default().fit(&mdp, &mu_e)?;
 //! let last = out.policies.last().unwrap();
 //! assert_eq!(last, &expert);                           // the expert's behaviour is found
-//! assert!(out.weights.iter().all(|w| w.abs() <= 1.0 + 1e-9));
+//! assert!(out.reward.weights().unwrap().iter().all(|w| w.abs() <= 1.0 + 1e-9));
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
@@ -49,17 +49,23 @@ use std::time::{Duration, Instant};
 
 use good_lp::{constraint, variable, Expression, ProblemVariables};
 
-use super::ng_russell::{run_lp, ClarabelControl};
+use super::apprenticeship::given_or_estimated;
+use super::ng_russell::run_irl_lp;
+use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::metrics::exact_feature_expectations;
+use crate::optim::conic::ClarabelControl;
 use crate::plan::{LpBackend, PolicyIteration};
 
-/// Settings of the trajectory-based Ng–Russell iteration.
+/// Settings of the trajectory-based Ng–Russell iteration:
+/// `NgRussellTrajectories::default().with_max_iterations(40)...`, then
+/// [`NgRussellTrajectories::fit`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct NgRussellTrajectories {
     /// Maximum number of rounds (LP solves), at least 1 (default 30).
-    pub iterations: usize,
+    pub max_iterations: usize,
     /// Slope of `p` on negative arguments, at least 1 so that `p` is concave (default 2, the
     /// paper's).
     pub penalty: f64,
@@ -76,7 +82,7 @@ pub struct NgRussellTrajectories {
 impl Default for NgRussellTrajectories {
     fn default() -> Self {
         NgRussellTrajectories {
-            iterations: 30,
+            max_iterations: 30,
             penalty: 2.0,
             initial_policy: None,
             backend: LpBackend::Clarabel,
@@ -103,18 +109,9 @@ pub struct TrajectoryRound {
     pub status: String,
 }
 
-/// Why the iteration stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TrajectoryTermination {
-    /// The optimal policy for the last `w` was already in the set.
-    NoNewPolicy,
-    /// `iterations` rounds were run.
-    MaxIterations,
-}
-
 /// The answer with every round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct TrajectoryOutcome {
     /// One entry per LP solve.
     pub rounds: Vec<TrajectoryRound>,
@@ -127,21 +124,55 @@ pub struct TrajectoryOutcome {
     /// Index of the policy with the smallest distance (the best match to the expert's
     /// estimated feature expectations; ties → earliest).
     pub closest_policy: usize,
-    /// The last round's `w`.
-    pub weights: Vec<f64>,
-    /// `w·φ(s)` per state for the last `w`.
-    pub reward: Vec<f64>,
-    /// Why it stopped.
-    pub termination: TrajectoryTermination,
+    /// The last round's linear reward `w·φ` ([`LearnedReward::weights`] is `w`).
+    pub reward: LearnedReward,
+    /// The policy returned with it: [`closest_policy`](TrajectoryOutcome::closest_policy)'s.
+    pub policy: Policy,
+    /// [`Termination::NoNewPolicy`] (the optimal policy for the last `w` was already in the
+    /// set) or [`Termination::MaxIterations`] (`max_iterations` rounds were run).
+    pub termination: Termination,
+    /// Rounds run (LP solves).
+    pub iterations: usize,
     /// Wall time.
     pub elapsed: Duration,
 }
 
 impl NgRussellTrajectories {
-    /// Checks the settings against the model and `μ̂_E`.
-    pub fn check(&self, mdp: &Mdp, expert_mu: &[f64]) -> Result<()> {
-        if self.iterations == 0 {
-            return Err(Error::setting("iterations", "must be at least 1"));
+    /// Sets the most rounds.
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+    /// Sets the slope of `p` on negative arguments.
+    pub fn with_penalty(mut self, penalty: f64) -> Self {
+        self.penalty = penalty;
+        self
+    }
+    /// Sets `π_1`.
+    pub fn with_initial_policy(mut self, policy: Policy) -> Self {
+        self.initial_policy = Some(policy);
+        self
+    }
+    /// Sets the LP backend.
+    pub fn with_backend(mut self, backend: LpBackend) -> Self {
+        self.backend = backend;
+        self
+    }
+    /// Sets clarabel's tolerances.
+    pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
+        self.clarabel_tolerance = Some(tolerance);
+        self
+    }
+    /// Sets clarabel's iteration limit.
+    pub fn with_clarabel_max_iterations(mut self, max_iterations: u32) -> Self {
+        self.clarabel_max_iterations = Some(max_iterations);
+        self
+    }
+
+    /// Checks the settings.
+    pub fn check(&self) -> Result<()> {
+        if self.max_iterations == 0 {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
         }
         if !(self.penalty.is_finite() && self.penalty >= 1.0) {
             return Err(Error::setting(
@@ -152,11 +183,18 @@ impl NgRussellTrajectories {
                 ),
             ));
         }
+        self.control().check()
+    }
+
+    fn control(&self) -> ClarabelControl {
         ClarabelControl {
             tolerance: self.clarabel_tolerance,
             max_iterations: self.clarabel_max_iterations,
         }
-        .check()?;
+    }
+
+    /// Checks the model and the expert's `μ̂_E` against each other.
+    fn check_inputs(&self, mdp: &Mdp, expert_mu: &[f64]) -> Result<()> {
         crate::plan::require_discounted(mdp, "Ng–Russell (trajectories)")?;
         let phi = features(mdp)?;
         if expert_mu.len() != phi.dim() {
@@ -176,10 +214,24 @@ impl NgRussellTrajectories {
         Ok(())
     }
 
-    /// Runs the iteration.
-    pub fn solve(&self, mdp: &Mdp, expert_mu: &[f64]) -> Result<TrajectoryOutcome> {
+    /// Runs the iteration on the expert's feature expectations: given, exact from a policy,
+    /// or estimated from demonstrations (then on the model with the demonstrations' empirical
+    /// start distribution, [`ExpertData::feature_expectations`]). Visits are refused.
+    pub fn fit<'a>(
+        &self,
+        mdp: &Mdp,
+        expert: impl Into<ExpertData<'a>>,
+    ) -> Result<TrajectoryOutcome> {
         let start = Instant::now();
-        self.check(mdp, expert_mu)?;
+        self.check()?;
+        let given = given_or_estimated(mdp, expert.into(), "ng-russell")?;
+        let mdp: &Mdp = &given.model;
+        let expert_mu: &[f64] = &given.mu;
+        self.check_inputs(mdp, expert_mu)?;
+        self.iterate(mdp, expert_mu, start)
+    }
+
+    fn iterate(&self, mdp: &Mdp, expert_mu: &[f64], start: Instant) -> Result<TrajectoryOutcome> {
         let phi = features(mdp)?;
         let first = self
             .initial_policy
@@ -188,10 +240,7 @@ impl NgRussellTrajectories {
         let mut policies = vec![first];
         let mut mus = vec![exact_feature_expectations(mdp, &policies[0])?];
         let mut rounds = Vec::new();
-        let control = ClarabelControl {
-            tolerance: self.clarabel_tolerance,
-            max_iterations: self.clarabel_max_iterations,
-        };
+        let control = self.control();
         let termination = loop {
             let (w, status) = self.lp(expert_mu, &mus, control)?;
             let objective = mus
@@ -225,10 +274,10 @@ impl NgRussellTrajectories {
                 status,
             });
             if !new_policy {
-                break TrajectoryTermination::NoNewPolicy;
+                break Termination::NoNewPolicy;
             }
-            if rounds.len() >= self.iterations {
-                break TrajectoryTermination::MaxIterations;
+            if rounds.len() >= self.max_iterations {
+                break Termination::MaxIterations;
             }
         };
         let distances = mus
@@ -244,14 +293,15 @@ impl NgRussellTrajectories {
         let closest_policy =
             crate::mdp::policy::argmax(&distances.iter().map(|d| -d).collect::<Vec<f64>>());
         let weights = rounds.last().map(|r| r.weights.clone()).unwrap_or_default();
-        let reward = phi.linear(&weights);
+        let reward = LearnedReward::linear(mdp, weights)?;
         Ok(TrajectoryOutcome {
+            iterations: rounds.len(),
             rounds,
+            policy: policies[closest_policy].clone(),
             policies,
             feature_expectations: mus,
             distances,
             closest_policy,
-            weights,
             reward,
             termination,
             elapsed: start.elapsed(),
@@ -292,7 +342,7 @@ impl NgRussellTrajectories {
             constraints.push(constraint!(zi - x2 <= 0.0));
         }
         let objective: Expression = z.iter().copied().sum();
-        let run = run_lp(
+        let run = run_irl_lp(
             vars,
             objective,
             constraints,
@@ -313,4 +363,20 @@ fn features(mdp: &Mdp) -> Result<&FeatureMap> {
             "Ng–Russell with trajectories needs state features φ, and the model has none (MdpBuilder::features)".into(),
         )
     })
+}
+
+impl IrlMethod for NgRussellTrajectories {
+    fn name(&self) -> &'static str {
+        "ng-russell-trajectories"
+    }
+    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
+        let out = self.fit(mdp, expert)?;
+        Ok(IrlFit {
+            method: self.name(),
+            reward: out.reward,
+            policy: out.policy,
+            termination: out.termination,
+            iterations: out.iterations,
+        })
+    }
 }

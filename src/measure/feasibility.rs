@@ -200,23 +200,15 @@ pub fn feasibility_gap(
         method: "feasibility gap (clarabel)",
         reason: e.to_string(),
     })?;
-    let raw = sol.inner();
     // `AlmostSolved` (clarabel's reduced accuracy) is accepted: the reported gap does not rest
     // on the solver's accuracy (it is the distance of an explicit policy's exact occupancy),
     // and `lp_value` is reported beside it.
-    use ::clarabel::solver::SolverStatus;
-    if !matches!(
-        raw.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return Err(Error::Solver {
-            method: "feasibility gap (clarabel)",
-            reason: format!(
-                "solver status {:?} after {} iterations (only Solved and AlmostSolved are accepted)",
-                raw.status, raw.iterations
-            ),
-        });
-    }
+    crate::optim::conic::check_solution(
+        sol.inner(),
+        crate::optim::conic::Acceptance::Verified,
+        "feasibility gap (clarabel)",
+        "feasibility LP",
+    )?;
     let lp_value = mass
         * (0..rows)
             .map(|r| sol.value(ep[r]) + sol.value(em[r]))

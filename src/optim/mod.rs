@@ -13,6 +13,7 @@
 //! need only this one optimiser, and keeping it here lets errors and diagnostics use the crate's
 //! types directly.
 
+pub(crate) mod conic;
 pub mod lbfgs;
 mod line_search;
 

@@ -79,43 +79,14 @@ use super::{Solution, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::Mdp;
 
-/// Which LP solver runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LpBackend {
-    /// Clarabel interior point (duals available; fast; ≈1e-9 accuracy).
-    #[default]
-    Clarabel,
-    /// microlp simplex (no duals: the dual LP is solved separately; ≈1e-12 accuracy).
-    Microlp,
-}
+pub use crate::optim::conic::LpBackend;
+use crate::optim::conic::{check_solution, Acceptance, ClarabelControl};
 
 impl LpBackend {
-    /// Short lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            LpBackend::Clarabel => "clarabel",
-            LpBackend::Microlp => "microlp",
-        }
-    }
     fn method(self) -> &'static str {
         match self {
             LpBackend::Clarabel => "lp (clarabel)",
             LpBackend::Microlp => "lp (microlp)",
-        }
-    }
-}
-
-impl std::str::FromStr for LpBackend {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "clarabel" => Ok(LpBackend::Clarabel),
-            "microlp" => Ok(LpBackend::Microlp),
-            _ => Err(Error::setting(
-                "backend",
-                format!("unknown LP backend {s:?} (expected \"clarabel\" or \"microlp\")"),
-            )),
         }
     }
 }
@@ -207,21 +178,13 @@ impl LinearProgramming {
 
     /// Checks the settings against the model (the LP needs `γ < 1`).
     pub fn check(&self, mdp: &Mdp) -> Result<()> {
-        if let Some(t) = self.clarabel_tolerance {
-            super::check_tolerance("clarabel_tolerance", t)?;
-        }
-        if self.clarabel_max_iterations == Some(0) {
-            return Err(Error::setting(
-                "clarabel_max_iterations",
-                "must be at least 1",
-            ));
-        }
+        self.clarabel_settings().check()?;
         super::require_discounted(mdp, "linear programming")
     }
 
-    fn clarabel_settings(&self) -> ClarabelSettings {
-        ClarabelSettings {
-            max_iter: self.clarabel_max_iterations,
+    fn clarabel_settings(&self) -> ClarabelControl {
+        ClarabelControl {
+            max_iterations: self.clarabel_max_iterations,
             tolerance: self.clarabel_tolerance,
         }
     }
@@ -348,17 +311,7 @@ fn primal_problem(mdp: &Mdp) -> (ProblemVariables, Vec<Variable>, Expression) {
 }
 
 fn check_clarabel_status(sol: &ClarabelSolution, what: &str) -> Result<u32> {
-    let raw = sol.inner();
-    if raw.status != ::clarabel::solver::SolverStatus::Solved {
-        return Err(Error::Solver {
-            method: "lp (clarabel)",
-            reason: format!(
-                "{what}: solver status {:?} after {} iterations (only Solved is accepted; primal residual {:e}, dual residual {:e})",
-                raw.status, raw.iterations, raw.r_prim, raw.r_dual
-            ),
-        });
-    }
-    Ok(raw.iterations)
+    check_solution(sol.inner(), Acceptance::Solved, "lp (clarabel)", what)
 }
 
 fn resolution_error(method: &'static str, what: &str, e: good_lp::ResolutionError) -> Error {
@@ -369,25 +322,7 @@ fn resolution_error(method: &'static str, what: &str, e: good_lp::ResolutionErro
 }
 
 /// Primal with clarabel: values, duals (= x) and iterations.
-#[derive(Debug, Clone, Copy)]
-struct ClarabelSettings {
-    max_iter: Option<u32>,
-    tolerance: Option<f64>,
-}
-
-impl ClarabelSettings {
-    fn apply(&self, pb: &mut good_lp::solvers::clarabel::ClarabelProblem) {
-        let st = pb.settings();
-        if let Some(m) = self.max_iter {
-            st.max_iter(m);
-        }
-        if let Some(t) = self.tolerance {
-            st.tol_gap_abs(t).tol_gap_rel(t).tol_feas(t);
-        }
-    }
-}
-
-fn primal_clarabel(mdp: &Mdp, cs: ClarabelSettings) -> Result<(Vec<f64>, Vec<f64>, usize)> {
+fn primal_clarabel(mdp: &Mdp, cs: ClarabelControl) -> Result<(Vec<f64>, Vec<f64>, usize)> {
     let (vars, v, obj) = primal_problem(mdp);
     let mut pb = vars.minimise(obj).using(clarabel);
     cs.apply(&mut pb);
@@ -423,7 +358,7 @@ fn primal_microlp(mdp: &Mdp) -> Result<Vec<f64>> {
 }
 
 /// The dual LP solved explicitly: returns `x` per row.
-fn dual_lp(mdp: &Mdp, backend: LpBackend, cs: ClarabelSettings) -> Result<Vec<f64>> {
+fn dual_lp(mdp: &Mdp, backend: LpBackend, cs: ClarabelControl) -> Result<Vec<f64>> {
     let n = mdp.n_states();
     let g = mdp.discount();
     let mut vars = ProblemVariables::new();

@@ -119,18 +119,20 @@ impl Method {
                     AbbeelNg::max_margin()
                 };
                 let out = an
-                    .with_max_rounds(rounds)
-                    .run(&task.learn, &task.expert_features)?;
+                    .with_max_iterations(rounds)
+                    .fit(&task.learn, &task.expert_features)?;
                 Learned {
                     components: mixture(&out.mixture),
-                    state_reward: Some(task.features.linear(out.reward_weights())),
+                    state_reward: Some(task.features.linear(linear_weights(&out.reward))),
                 }
             }
             Method::Mwal => {
-                let out = Mwal::new(rounds).run(&task.learn, &task.expert_features)?;
+                let out = Mwal::default()
+                    .with_max_iterations(rounds)
+                    .fit(&task.learn, &task.expert_features)?;
                 Learned {
                     components: mixture(&out.mixture),
-                    state_reward: Some(task.features.linear(&out.reward_weights())),
+                    state_reward: Some(task.features.linear(linear_weights(&out.reward))),
                 }
             }
             Method::Mlirl | Method::Mce => {
@@ -166,6 +168,12 @@ impl Method {
             },
         })
     }
+}
+
+/// The weights of a reward the apprenticeship methods learn (always linear).
+fn linear_weights(r: &crate::irl::LearnedReward) -> &[f64] {
+    r.weights()
+        .expect("the apprenticeship methods learn a linear reward")
 }
 
 /// Settings of the experiment.

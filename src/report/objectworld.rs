@@ -82,44 +82,50 @@ impl Method {
         rounds: usize,
     ) -> Result<f64> {
         let weights = match self {
-            Method::NgRussell => {
-                NgRussellTrajectories {
-                    iterations: rounds.min(20),
-                    ..Default::default()
-                }
-                .solve(learn, mu)?
-                .weights
-            }
+            Method::NgRussell => NgRussellTrajectories::default()
+                .with_max_iterations(rounds.min(20))
+                .fit(learn, mu)?
+                .reward
+                .weights()
+                .map(<[f64]>::to_vec),
             Method::Projection => AbbeelNg::projection()
-                .with_max_rounds(rounds)
-                .run(learn, mu)?
-                .reward_weights()
-                .to_vec(),
+                .with_max_iterations(rounds)
+                .fit(learn, mu)?
+                .reward
+                .weights()
+                .map(<[f64]>::to_vec),
             Method::MaxMargin => AbbeelNg::max_margin()
-                .with_max_rounds(rounds)
-                .run(learn, mu)?
-                .reward_weights()
-                .to_vec(),
-            Method::Mwal => Mwal::new(rounds).run(learn, mu)?.reward_weights(),
-            Method::Mlirl => {
+                .with_max_iterations(rounds)
+                .fit(learn, mu)?
+                .reward
+                .weights()
+                .map(<[f64]>::to_vec),
+            Method::Mwal => Mwal::default()
+                .with_max_iterations(rounds)
+                .fit(learn, mu)?
+                .reward
+                .weights()
+                .map(<[f64]>::to_vec),
+            Method::Mlirl => Some(
                 Mlirl::new()
                     .with_restarts(1)
                     .with_l2(LIKELIHOOD_L2)
                     .fit_demos(learn, demos)?
-                    .theta
-            }
-            Method::Mce => {
+                    .theta,
+            ),
+            Method::Mce => Some(
                 MaxCausalEntropy::new()
                     .with_reward(RewardModel::Features)
                     .with_l2(LIKELIHOOD_L2)
                     .fit(learn, demos)?
-                    .theta
-            }
+                    .theta,
+            ),
             Method::BehaviourCloning => {
                 let p = empirical_policy(mdp, demos, &Unvisited::Uniform)?;
                 return Ok(evd_of_policy(mdp, &p)?.uniform_start_value());
             }
         };
+        let weights = weights.expect("these methods learn a linear reward");
         Ok(ExpectedValueDifference::hard()
             .compute(mdp, &linear_rewards(mdp, &weights)?)?
             .uniform_start_value())
