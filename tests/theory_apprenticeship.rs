@@ -26,9 +26,10 @@ use apprentice::irl::abbeel_ng::{AbbeelNg, AbbeelNgMethod, AbbeelNgOutcome};
 use apprentice::irl::apprenticeship::{Mixture, Planner};
 use apprentice::irl::mwal::{mwal_beta, mwal_delta, Mwal};
 use apprentice::irl::mwal_lp::Lpal;
+use apprentice::irl::Termination;
 use apprentice::mdp::{FeatureMap, Mdp, Policy, Rewards};
 use apprentice::measure::{feature_expectations, mixture_feature_expectations, stationarise};
-use apprentice::plan::{evaluate_policy, LpBackend, PolicyIteration, Termination};
+use apprentice::plan::{evaluate_policy, LpBackend, PolicyIteration};
 use apprentice::Error;
 use proptest::prelude::*;
 use proptest::sample::select;
@@ -351,8 +352,8 @@ proptest! {
         let expert = random_stochastic(&mdp, &mut rng(seed, 1));
         let mu_e = feature_expectations(&mdp, &expert).unwrap();
         let d = (k as f64).sqrt() / (1.0 - g);
-        let out = AbbeelNg::max_margin().with_epsilon(1e-9 * d).with_max_rounds(12)
-            .run(&mdp, &mu_e).unwrap();
+        let out = AbbeelNg::max_margin().with_epsilon(1e-9 * d).with_max_iterations(12)
+            .fit(&mdp, &mu_e).unwrap();
         prop_assert!(out.diameter <= d * (1.0 + 1e-12));
         let rounds = &out.rounds;
         for (idx, r) in rounds.iter().enumerate() {
@@ -390,8 +391,8 @@ proptest! {
         let expert = random_stochastic(&mdp, &mut rng(seed, 2));
         let mu_e = feature_expectations(&mdp, &expert).unwrap();
         let d = (k as f64).sqrt() / (1.0 - g);
-        let out = AbbeelNg::projection().with_epsilon(1e-9 * d).with_max_rounds(25)
-            .run(&mdp, &mu_e).unwrap();
+        let out = AbbeelNg::projection().with_epsilon(1e-9 * d).with_max_iterations(25)
+            .fit(&mdp, &mu_e).unwrap();
         let mut point = out.mixture.component_features[0].clone();
         let mut prev_t = f64::INFINITY;
         for (idx, r) in out.rounds.iter().enumerate() {
@@ -439,8 +440,8 @@ fn mixture_features_are_weighted_sums_and_stationarisation_reproduces_them() {
         for method in [AbbeelNg::projection(), AbbeelNg::max_margin()] {
             let out = method
                 .with_epsilon(1e-9)
-                .with_max_rounds(8)
-                .run(&mdp, &mu_e)
+                .with_max_iterations(8)
+                .fit(&mdp, &mu_e)
                 .unwrap();
             check_mixture(&mdp, &out.mixture);
             assert_eq!(out.mixture.policies.len(), out.rounds.len() + 1);
@@ -476,8 +477,8 @@ fn max_margin_final_mixture_is_the_nearest_hull_point() {
         let d = (k as f64).sqrt() / (1.0 - g);
         let out = AbbeelNg::max_margin()
             .with_epsilon(1e-9)
-            .with_max_rounds(10)
-            .run(&mdp, &mu_e)
+            .with_max_iterations(10)
+            .fit(&mdp, &mu_e)
             .unwrap();
         let p = &out.mixture.feature_expectations;
         let to_expert = sub(&mu_e, p);
@@ -521,9 +522,9 @@ fn choice_star_margins_match_closed_form() {
         let tol = if is_projection { 1e-12 } else { 1e-9 };
         let out = method
             .with_epsilon(1e-6)
-            .with_max_rounds(20)
+            .with_max_iterations(20)
             .with_initial_policy(Policy::Deterministic(vec![0; k + 1]))
-            .run(&mdp, &mu_e)
+            .fit(&mdp, &mu_e)
             .unwrap();
         assert_eq!(out.termination, Termination::Converged);
         assert_eq!(
@@ -575,8 +576,8 @@ fn mixture_value_within_epsilon_of_expert_on_macro_cell_grid() {
     for method in [AbbeelNg::projection(), AbbeelNg::max_margin()] {
         let out = method
             .with_epsilon(eps)
-            .with_max_rounds(300)
-            .run(&mdp, &mu_e)
+            .with_max_iterations(300)
+            .fit(&mdp, &mu_e)
             .unwrap();
         assert_eq!(
             out.termination,
@@ -626,7 +627,7 @@ fn observer_can_stop_every_method() {
         let mut seen = 0;
         let out = method
             .with_epsilon(1e-12)
-            .run_observed(&mdp, &mu_e, &mut |r| {
+            .fit_observed(&mdp, &mu_e, &mut |r| {
                 seen = r.round;
                 if r.round >= 3 {
                     ControlFlow::Break(())
@@ -641,8 +642,9 @@ fn observer_can_stop_every_method() {
         );
         check_mixture(&mdp, &out.mixture);
     }
-    let out = Mwal::new(100)
-        .run_observed(&mdp, &mu_e, &mut |r| {
+    let out = Mwal::default()
+        .with_max_iterations(100)
+        .fit_observed(&mdp, &mu_e, &mut |r| {
             if r.round >= 3 {
                 ControlFlow::Break(())
             } else {
@@ -655,7 +657,10 @@ fn observer_can_stop_every_method() {
         (Termination::Stopped, 3)
     );
     check_mixture(&mdp, &out.mixture);
-    let lp = Lpal::new(LpBackend::Microlp).solve(&mdp, &mu_e).unwrap();
+    let lp = Lpal::default()
+        .with_backend(LpBackend::Microlp)
+        .fit(&mdp, &mu_e)
+        .unwrap();
     assert!(out.margin >= lp.lower_bound - out.slack);
 }
 
@@ -697,8 +702,8 @@ proptest! {
         let expert = random_stochastic(&mdp, &mut rng(seed, 7));
         let mu_e = feature_expectations(&mdp, &expert).unwrap();
         let scale = 1.0 / (1.0 - g);
-        let lc = Lpal::new(LpBackend::Clarabel).solve(&mdp, &mu_e).unwrap();
-        let lm = Lpal::new(LpBackend::Microlp).solve(&mdp, &mu_e).unwrap();
+        let lc = Lpal::default().with_backend(LpBackend::Clarabel).fit(&mdp, &mu_e).unwrap();
+        let lm = Lpal::default().with_backend(LpBackend::Microlp).fit(&mdp, &mu_e).unwrap();
         prop_assert!((lc.value - lm.value).abs() <= 1e-7 * scale, "{} vs {}", lc.value, lm.value);
         for lp in [&lc, &lm] {
             prop_assert!(lp.lower_bound <= lp.value + 1e-7 * scale);
@@ -710,8 +715,8 @@ proptest! {
         let v_lo = lc.lower_bound.max(lm.lower_bound);
         let v_hi = lc.upper_bound.min(lm.upper_bound);
         let big_t = 300;
-        let out = Mwal::new(big_t).run(&mdp, &mu_e).unwrap();
-        prop_assert_eq!(out.termination, Termination::MaxIterations);
+        let out = Mwal::default().with_max_iterations(big_t).fit(&mdp, &mu_e).unwrap();
+        prop_assert_eq!(out.termination, Termination::Completed);
         prop_assert_eq!(out.rounds.len(), big_t);
         let beta = 1.0 / (1.0 + (2.0 * (k as f64).ln() / big_t as f64).sqrt());
         let delta = (2.0 * (k as f64).ln() / big_t as f64).sqrt() + (k as f64).ln() / big_t as f64;
@@ -776,15 +781,24 @@ fn mwal_beats_expert_on_goal_mud_corridor() {
         right_margin > 0.0,
         "always-right dominates: {mu_right:?} vs {mu_e:?}"
     );
-    let lc = Lpal::new(LpBackend::Clarabel).solve(&mdp, &mu_e).unwrap();
-    let lm = Lpal::new(LpBackend::Microlp).solve(&mdp, &mu_e).unwrap();
+    let lc = Lpal::default()
+        .with_backend(LpBackend::Clarabel)
+        .fit(&mdp, &mu_e)
+        .unwrap();
+    let lm = Lpal::default()
+        .with_backend(LpBackend::Microlp)
+        .fit(&mdp, &mu_e)
+        .unwrap();
     assert!((lc.value - lm.value).abs() <= 1e-7 / (1.0 - g));
     let v_lo = lc.lower_bound.max(lm.lower_bound);
     assert!(
         v_lo >= right_margin - 1e-9 / (1.0 - g),
         "v* ≥ the always-right margin"
     );
-    let out = Mwal::new(4000).run(&mdp, &mu_e).unwrap();
+    let out = Mwal::default()
+        .with_max_iterations(4000)
+        .fit(&mdp, &mu_e)
+        .unwrap();
     let lower = out.lower_bound(v_lo);
     eprintln!(
         "goal/mud: μ_E = {mu_e:?}, v* ∈ [{v_lo:.6}, {:.6}], slack = {:.4}, v* − slack = {lower:.4}, margin = {:.6}",
@@ -829,18 +843,27 @@ fn mwal_beats_expert_on_goal_mud_grid() {
     let mdp = goal_mud_grid(6, 0.1, g, 5);
     let expert = Policy::uniform(&mdp);
     let mu_e = feature_expectations(&mdp, &expert).unwrap();
-    let lc = Lpal::new(LpBackend::Clarabel).solve(&mdp, &mu_e).unwrap();
-    let lm = Lpal::new(LpBackend::Microlp).solve(&mdp, &mu_e).unwrap();
+    let lc = Lpal::default()
+        .with_backend(LpBackend::Clarabel)
+        .fit(&mdp, &mu_e)
+        .unwrap();
+    let lm = Lpal::default()
+        .with_backend(LpBackend::Microlp)
+        .fit(&mdp, &mu_e)
+        .unwrap();
     assert!((lc.value - lm.value).abs() <= 1e-7 / (1.0 - g));
     let v_lo = lc.lower_bound.max(lm.lower_bound);
     let v_hi = lc.upper_bound.min(lm.upper_bound);
     assert!(v_hi - v_lo <= 1e-7 / (1.0 - g));
     assert!(
-        lm.weights.iter().all(|&w| w > 0.05),
+        lm.reward.weights().unwrap().iter().all(|&w| w > 0.05),
         "interior game weights {:?}",
-        lm.weights
+        lm.reward.weights()
     );
-    let out = Mwal::new(4000).run(&mdp, &mu_e).unwrap();
+    let out = Mwal::default()
+        .with_max_iterations(4000)
+        .fit(&mdp, &mu_e)
+        .unwrap();
     let mut distinct: Vec<&Policy> = Vec::new();
     for p in &out.mixture.policies {
         if !distinct.contains(&p) {
@@ -851,7 +874,7 @@ fn mwal_beats_expert_on_goal_mud_grid() {
     eprintln!(
         "goal/mud grid: μ_E = {mu_e:?}, v* ∈ [{v_lo:.6}, {v_hi:.6}], game weights {:?}, slack = {:.4}, \
          v* − slack = {lower:.4}, margin = {:.6}, {} distinct best responses",
-        lm.weights,
+        lm.reward.weights(),
         out.slack,
         out.margin,
         distinct.len()
@@ -891,13 +914,13 @@ fn bad_inputs_give_typed_errors() {
         other => panic!("expected a setting error naming {want}, got {other:?}"),
     };
     for method in [AbbeelNg::projection(), AbbeelNg::max_margin()] {
-        setting(method.run(&mdp, &mu_e[..2]).unwrap_err(), "expert_features");
+        setting(method.fit(&mdp, &mu_e[..2]).unwrap_err(), "expert_features");
         setting(
-            method.run(&mdp, &[mu_e[0], f64::NAN, mu_e[2]]).unwrap_err(),
+            method.fit(&mdp, &[mu_e[0], f64::NAN, mu_e[2]]).unwrap_err(),
             "expert_features",
         );
         assert!(matches!(
-            method.run(&bare, &mu_e),
+            method.fit(&bare, &mu_e),
             Err(Error::Unsupported(_))
         ));
         for eps in [0.0, -1.0, f64::NAN, f64::INFINITY] {
@@ -905,7 +928,7 @@ fn bad_inputs_give_typed_errors() {
                 method
                     .clone()
                     .with_epsilon(eps)
-                    .run(&mdp, &mu_e)
+                    .fit(&mdp, &mu_e)
                     .unwrap_err(),
                 "epsilon",
             );
@@ -913,55 +936,67 @@ fn bad_inputs_give_typed_errors() {
         setting(
             method
                 .clone()
-                .with_max_rounds(0)
-                .run(&mdp, &mu_e)
+                .with_max_iterations(0)
+                .fit(&mdp, &mu_e)
                 .unwrap_err(),
-            "max_rounds",
+            "max_iterations",
         );
         setting(
             method
                 .clone()
                 .with_planner(Planner::ValueIteration { tolerance: 0.0 })
-                .run(&mdp, &mu_e)
+                .fit(&mdp, &mu_e)
                 .unwrap_err(),
             "planner_tolerance",
         );
         let bad_start = method
             .clone()
             .with_initial_policy(Policy::Deterministic(vec![0; 5]));
-        assert!(matches!(bad_start.run(&mdp, &mu_e), Err(Error::Policy(_))));
-        let tol = AbbeelNg {
-            conic_tolerance: -1.0,
-            ..method.clone()
-        };
-        setting(tol.run(&mdp, &mu_e).unwrap_err(), "conic_tolerance");
+        assert!(matches!(bad_start.fit(&mdp, &mu_e), Err(Error::Policy(_))));
+        let tol = method.clone().with_conic_tolerance(-1.0);
+        setting(tol.fit(&mdp, &mu_e).unwrap_err(), "conic_tolerance");
     }
-    setting(Mwal::new(0).run(&mdp, &mu_e).unwrap_err(), "rounds");
     setting(
-        Mwal::new(10).run(&mdp, &mu_e[..1]).unwrap_err(),
-        "expert_features",
+        Mwal::default()
+            .with_max_iterations(0)
+            .fit(&mdp, &mu_e)
+            .unwrap_err(),
+        "max_iterations",
     );
-    assert!(matches!(
-        Mwal::new(10).run(&bare, &mu_e),
-        Err(Error::Unsupported(_))
-    ));
     setting(
-        Mwal::new(10).run(&mdp, &[11.0, 0.0, 0.0]).unwrap_err(),
-        "expert_features",
-    );
-    let wide = garnet_with_features(6, 2, 0.9, 1, 3, (0.0, 2.0));
-    assert!(matches!(
-        Mwal::new(10).run(&wide, &mu_e),
-        Err(Error::Model(apprentice::ModelError::BadFeatures { .. }))
-    ));
-    setting(
-        Lpal::new(LpBackend::Microlp)
-            .solve(&mdp, &mu_e[..2])
+        Mwal::default()
+            .with_max_iterations(10)
+            .fit(&mdp, &mu_e[..1])
             .unwrap_err(),
         "expert_features",
     );
     assert!(matches!(
-        Lpal::new(LpBackend::Clarabel).solve(&bare, &mu_e),
+        Mwal::default().with_max_iterations(10).fit(&bare, &mu_e),
+        Err(Error::Unsupported(_))
+    ));
+    setting(
+        Mwal::default()
+            .with_max_iterations(10)
+            .fit(&mdp, &[11.0, 0.0, 0.0])
+            .unwrap_err(),
+        "expert_features",
+    );
+    let wide = garnet_with_features(6, 2, 0.9, 1, 3, (0.0, 2.0));
+    assert!(matches!(
+        Mwal::default().with_max_iterations(10).fit(&wide, &mu_e),
+        Err(Error::Model(apprentice::ModelError::BadFeatures { .. }))
+    ));
+    setting(
+        Lpal::default()
+            .with_backend(LpBackend::Microlp)
+            .fit(&mdp, &mu_e[..2])
+            .unwrap_err(),
+        "expert_features",
+    );
+    assert!(matches!(
+        Lpal::default()
+            .with_backend(LpBackend::Clarabel)
+            .fit(&bare, &mu_e),
         Err(Error::Unsupported(_))
     ));
 }
@@ -997,22 +1032,22 @@ fn macro_cell_16x16_round_cost() {
     let (one, t_one) = timed(|| {
         AbbeelNg::max_margin()
             .with_epsilon(1e-9)
-            .with_max_rounds(1)
-            .run(&mdp, &mu_e)
+            .with_max_iterations(1)
+            .fit(&mdp, &mu_e)
             .unwrap()
     });
     let (ten, t_ten): (AbbeelNgOutcome, f64) = timed(|| {
         AbbeelNg::max_margin()
             .with_epsilon(1e-9)
-            .with_max_rounds(10)
-            .run(&mdp, &mu_e)
+            .with_max_iterations(10)
+            .fit(&mdp, &mu_e)
             .unwrap()
     });
     let (proj, t_proj) = timed(|| {
         AbbeelNg::projection()
             .with_epsilon(1e-9)
-            .with_max_rounds(10)
-            .run(&mdp, &mu_e)
+            .with_max_iterations(10)
+            .fit(&mdp, &mu_e)
             .unwrap()
     });
     let d = one.diameter;
@@ -1103,7 +1138,7 @@ fn finite_horizon_mixture_numbers_are_the_mixtures() {
             .sqrt()
     };
     for method in [AbbeelNg::projection(), AbbeelNg::max_margin()] {
-        let out = method.clone().with_epsilon(1e-3).run(&mdp, &mu_e).unwrap();
+        let out = method.clone().with_epsilon(1e-3).fit(&mdp, &mu_e).unwrap();
         let mu = mixed(&out.mixture.policies, &out.mixture.weights);
         for (a, b) in out.mixture.feature_expectations.iter().zip(&mu) {
             assert!((a - b).abs() <= 1e-12, "{a} vs {b}");
@@ -1115,7 +1150,10 @@ fn finite_horizon_mixture_numbers_are_the_mixtures() {
             assert!(gap > 1e-6, "stationarised μ_T equals the mixture's: {gap}");
         }
     }
-    let out = Mwal::new(50).run(&mdp, &mu_e).unwrap();
+    let out = Mwal::default()
+        .with_max_iterations(50)
+        .fit(&mdp, &mu_e)
+        .unwrap();
     let mu = mixed(&out.mixture.policies, &out.mixture.weights);
     let margin = mu
         .iter()

@@ -22,7 +22,8 @@ use apprentice::envs::Garnet;
 use apprentice::irl::ng_russell::{
     characterise, expert_from_pairs, Formulation, NgRussell, RewardKind,
 };
-use apprentice::irl::ng_russell_trajectories::{NgRussellTrajectories, TrajectoryTermination};
+use apprentice::irl::ng_russell_trajectories::NgRussellTrajectories;
+use apprentice::irl::Termination;
 use apprentice::mdp::{FeatureMap, Mdp, Policy, Rewards};
 use apprentice::measure::feature_expectations;
 use apprentice::plan::{q_from_v, LpBackend, PolicyIteration, Solution};
@@ -521,11 +522,11 @@ proptest! {
         for backend in BACKENDS {
             for kind in [RewardKind::State, RewardKind::StateAction] {
                 for (lambda, r_max) in [(0.0, 1.0), (0.05, 2.5), (0.5, 1.0)] {
-                    let out = NgRussell::new(backend).with_reward(kind).with_lambda(lambda)
-                        .with_r_max(r_max).solve(&mdp, &expert).unwrap();
-                    assert_lp_answer(&mdp, &pi, kind, &out.reward, r_max, accuracy(backend));
+                    let out = NgRussell::default().with_backend(backend).with_reward(kind).with_lambda(lambda)
+                        .with_r_max(r_max).fit(&mdp, &expert).unwrap();
+                    assert_lp_answer(&mdp, &pi, kind, out.reward_values(), r_max, accuracy(backend));
                     prop_assert!(out.resolve.optimal, "{backend:?} {kind:?} λ={lambda}: {:?}", out.resolve);
-                    prop_assert_eq!(out.reward.len(), kind.len(&mdp));
+                    prop_assert_eq!(out.reward_values().len(), kind.len(&mdp));
                 }
             }
         }
@@ -558,16 +559,16 @@ proptest! {
                 }
                 total - lambda * l1(r)
             };
-            let reference = NgRussell::new(LpBackend::Microlp).with_reward(kind)
+            let reference = NgRussell::default().with_backend(LpBackend::Microlp).with_reward(kind)
                 .with_lambda(lambda).with_formulation(Formulation::Paper)
-                .solve(&mdp, &expert).unwrap();
-            let f0 = objective(&reference.reward);
+                .fit(&mdp, &expert).unwrap();
+            let f0 = objective(reference.reward_values());
             prop_assert!((f0 - reference.objective).abs() <= 1e-9 * (1.0 + f0.abs()));
             for backend in BACKENDS {
                 for formulation in [Formulation::Paper, Formulation::Values] {
-                    let out = NgRussell::new(backend).with_reward(kind).with_lambda(lambda)
-                        .with_formulation(formulation).solve(&mdp, &expert).unwrap();
-                    let f = objective(&out.reward);
+                    let out = NgRussell::default().with_backend(backend).with_reward(kind).with_lambda(lambda)
+                        .with_formulation(formulation).fit(&mdp, &expert).unwrap();
+                    let f = objective(out.reward_values());
                     let tol = 2.0 * accuracy(backend) * (1.0 + n as f64 / (1.0 - g));
                     prop_assert!((f - f0).abs() <= tol,
                         "{backend:?} {formulation:?} {kind:?}: objective {f} vs {f0}");
@@ -619,7 +620,7 @@ fn l1_norm_non_increasing_and_zero_past_threshold() {
         );
         for backend in BACKENDS {
             let acc = accuracy(backend);
-            let lp = NgRussell::new(backend).with_r_max(r_max);
+            let lp = NgRussell::default().with_backend(backend).with_r_max(r_max);
             let th = lp.threshold(mdp, &expert).unwrap();
             assert!((th.a_priori_bound - a_priori).abs() <= 1e-12 * a_priori);
             assert!(
@@ -634,14 +635,24 @@ fn l1_norm_non_increasing_and_zero_past_threshold() {
             assert!((th.lambda0 - th.solver_objective).abs() <= acc * (1.0 + th.lambda0));
             // Bisection for the numerical threshold.
             let (mut lo, mut hi) = (0.0, a_priori);
-            let r_hi = lp.with_lambda(hi).solve(mdp, &expert).unwrap().reward;
+            let r_hi = lp
+                .with_lambda(hi)
+                .fit(mdp, &expert)
+                .unwrap()
+                .reward_values()
+                .to_vec();
             assert!(
                 l1(&r_hi) <= n * acc * r_max,
                 "case {ci}: R ≠ 0 at λ = n/(1−γ)"
             );
             for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
-                let r = lp.with_lambda(mid).solve(mdp, &expert).unwrap().reward;
+                let r = lp
+                    .with_lambda(mid)
+                    .fit(mdp, &expert)
+                    .unwrap()
+                    .reward_values()
+                    .to_vec();
                 if linf(&r) >= 0.5 * r_max {
                     lo = mid;
                 } else {
@@ -660,8 +671,8 @@ fn l1_norm_non_increasing_and_zero_past_threshold() {
             let delta = acc * (1.0 + n * r_max / (1.0 - g));
             let mut prev: Option<(f64, f64, f64)> = None;
             for &lambda in &lambdas {
-                let out = lp.with_lambda(lambda).solve(mdp, &expert).unwrap();
-                let norm = l1(&out.reward);
+                let out = lp.with_lambda(lambda).fit(mdp, &expert).unwrap();
+                let norm = l1(out.reward_values());
                 if let Some((pl, pn, pf)) = prev {
                     let tol = 2.0 * delta / (lambda - pl);
                     assert!(
@@ -683,9 +694,9 @@ fn l1_norm_non_increasing_and_zero_past_threshold() {
                     );
                 } else if lambda < lam0 * (1.0 - 1e-6) {
                     assert!(
-                        linf(&out.reward) >= r_max * (1.0 - acc),
+                        linf(out.reward_values()) >= r_max * (1.0 - acc),
                         "case {ci}: ‖R‖∞ = {} < R_max below λ₀",
-                        linf(&out.reward)
+                        linf(out.reward_values())
                     );
                 }
                 prev = Some((lambda, norm, out.margin_term));
@@ -710,24 +721,26 @@ fn gridworld_reward_peaks_at_goal() {
     let pi = optimal(&grid).policy;
     let expert = Policy::Deterministic(pi.clone());
     for backend in BACKENDS {
-        let lam0 = NgRussell::new(backend)
+        let lam0 = NgRussell::default()
+            .with_backend(backend)
             .threshold(&grid, &expert)
             .unwrap()
             .lambda0;
         for frac in [0.0, 0.1, 0.3, 0.5, 0.9] {
-            let out = NgRussell::new(backend)
+            let out = NgRussell::default()
+                .with_backend(backend)
                 .with_lambda(frac * lam0)
-                .solve(&grid, &expert)
+                .fit(&grid, &expert)
                 .unwrap();
             assert_lp_answer(
                 &grid,
                 &pi,
                 RewardKind::State,
-                &out.reward,
+                out.reward_values(),
                 1.0,
                 accuracy(backend),
             );
-            let r = &out.reward;
+            let r = out.reward_values();
             if frac < 0.3 {
                 continue;
             }
@@ -740,16 +753,17 @@ fn gridworld_reward_peaks_at_goal() {
                 );
             }
         }
-        let out = NgRussell::new(backend)
+        let out = NgRussell::default()
+            .with_backend(backend)
             .with_reward(RewardKind::StateAction)
             .with_lambda(0.5)
-            .solve(&grid, &expert)
+            .fit(&grid, &expert)
             .unwrap();
         assert_lp_answer(
             &grid,
             &pi,
             RewardKind::StateAction,
-            &out.reward,
+            out.reward_values(),
             1.0,
             accuracy(backend),
         );
@@ -779,19 +793,18 @@ fn trajectory_variant_improves_and_matches_expert_better() {
     let phi = grid.features().unwrap().clone();
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     for backend in BACKENDS {
-        let out = NgRussellTrajectories {
-            iterations: 40,
-            backend,
-            ..Default::default()
-        }
-        .solve(&grid, &mu_e)
-        .unwrap();
+        let out = NgRussellTrajectories::default()
+            .with_max_iterations(40)
+            .with_backend(backend)
+            .fit(&grid, &mu_e)
+            .unwrap();
         assert!(!out.rounds.is_empty());
         let new_count = out.rounds.iter().filter(|r| r.new_policy).count();
         assert_eq!(out.policies.len(), 1 + new_count);
         match out.termination {
-            TrajectoryTermination::NoNewPolicy => assert!(!out.rounds.last().unwrap().new_policy),
-            TrajectoryTermination::MaxIterations => assert_eq!(out.rounds.len(), 40),
+            Termination::NoNewPolicy => assert!(!out.rounds.last().unwrap().new_policy),
+            Termination::MaxIterations => assert_eq!(out.rounds.len(), 40),
+            other => panic!("unexpected termination {other:?}"),
         }
         let scale = 1.0 / (1.0 - grid.discount());
         for (k, round) in out.rounds.iter().enumerate() {
@@ -807,8 +820,17 @@ fn trajectory_variant_improves_and_matches_expert_better() {
                 );
             }
         }
-        assert_eq!(out.reward, phi.linear(&out.weights), "the reward is w·φ");
-        let w_final = &out.weights;
+        let w_final = out.reward.weights().unwrap();
+        assert_eq!(
+            out.reward.state_rewards().unwrap(),
+            phi.linear(w_final),
+            "the reward is w·φ"
+        );
+        assert_eq!(
+            w_final,
+            &out.rounds.last().unwrap().weights[..],
+            "the last round's w"
+        );
         let j = |i: usize| dot(w_final, &out.feature_expectations[i]);
         let last = out.rounds.last().unwrap().policy;
         assert!(
@@ -864,7 +886,7 @@ fn trajectory_variant_from_sampled_demonstrations() {
         }
     }
     let out = NgRussellTrajectories::default()
-        .solve(&grid, &mu_hat)
+        .fit(&grid, &mu_hat)
         .unwrap();
     let dist = |mu: &[f64]| {
         mu.iter()
@@ -899,7 +921,7 @@ fn bad_inputs_give_typed_errors() {
         (lp.with_r_max(f64::INFINITY), "r_max"),
         (lp.with_clarabel_tolerance(0.0), "clarabel_tolerance"),
     ] {
-        match s.solve(&mdp, &good) {
+        match s.fit(&mdp, &good) {
             Err(Error::Setting { name: n, .. }) => assert_eq!(n, name),
             other => panic!("expected a setting error for {name}, got {other:?}"),
         }
@@ -907,11 +929,11 @@ fn bad_inputs_give_typed_errors() {
     // Expert: non-deterministic, wrong length, action out of range.
     let mixed = Policy::uniform(&mdp);
     assert!(matches!(
-        lp.solve(&mdp, &mixed),
+        lp.fit(&mdp, &mixed),
         Err(Error::Policy(PolicyError::BadDistribution { state: 0, .. }))
     ));
     assert!(matches!(
-        lp.solve(&mdp, &Policy::Deterministic(vec![0; 4])),
+        lp.fit(&mdp, &Policy::Deterministic(vec![0; 4])),
         Err(Error::Policy(PolicyError::Length {
             expected: 5,
             found: 4,
@@ -919,7 +941,7 @@ fn bad_inputs_give_typed_errors() {
         }))
     ));
     assert!(matches!(
-        lp.solve(&mdp, &Policy::Deterministic(vec![0, 0, 2, 0, 0])),
+        lp.fit(&mdp, &Policy::Deterministic(vec![0, 0, 2, 0, 0])),
         Err(Error::Policy(PolicyError::ActionOutOfRange {
             state: 2,
             action: 2,
@@ -963,26 +985,26 @@ fn bad_inputs_give_typed_errors() {
     ));
     // γ = 0 for state rewards; no discount below 1.
     let g0 = mdp.with_discount(0.0).unwrap();
-    assert!(matches!(lp.solve(&g0, &good), Err(Error::Unsupported(_))));
+    assert!(matches!(lp.fit(&g0, &good), Err(Error::Unsupported(_))));
     assert!(lp
         .with_reward(RewardKind::StateAction)
-        .solve(&g0, &good)
+        .fit(&g0, &good)
         .is_ok());
     let fh = mdp
         .with_horizon(Some(3))
         .unwrap()
         .with_discount(1.0)
         .unwrap();
-    assert!(matches!(lp.solve(&fh, &good), Err(Error::Unsupported(_))));
+    assert!(matches!(lp.fit(&fh, &good), Err(Error::Unsupported(_))));
     // Trajectory variant.
     let grid = gridworld(3, 0.2);
     let t = NgRussellTrajectories::default();
     assert!(
-        matches!(t.solve(&mdp, &[0.0; 5]), Err(Error::Unsupported(_))),
+        matches!(t.fit(&mdp, &[0.0; 5]), Err(Error::Unsupported(_))),
         "no features"
     );
     assert!(matches!(
-        t.solve(&grid, &[0.0; 4]),
+        t.fit(&grid, &[0.0; 4]),
         Err(Error::Setting {
             name: "expert_feature_expectations",
             ..
@@ -990,35 +1012,27 @@ fn bad_inputs_give_typed_errors() {
     ));
     let mut nan = vec![0.0; 9];
     nan[3] = f64::INFINITY;
-    assert!(matches!(t.solve(&grid, &nan), Err(Error::NonFinite { .. })));
-    let zero_it = NgRussellTrajectories {
-        iterations: 0,
-        ..Default::default()
-    };
+    assert!(matches!(t.fit(&grid, &nan), Err(Error::NonFinite { .. })));
+    let zero_it = NgRussellTrajectories::default().with_max_iterations(0);
     assert!(matches!(
-        zero_it.solve(&grid, &[0.0; 9]),
+        zero_it.fit(&grid, &[0.0; 9]),
         Err(Error::Setting {
-            name: "iterations",
+            name: "max_iterations",
             ..
         })
     ));
-    let concave = NgRussellTrajectories {
-        penalty: 0.5,
-        ..Default::default()
-    };
+    let concave = NgRussellTrajectories::default().with_penalty(0.5);
     assert!(matches!(
-        concave.solve(&grid, &[0.0; 9]),
+        concave.fit(&grid, &[0.0; 9]),
         Err(Error::Setting {
             name: "penalty",
             ..
         })
     ));
-    let bad_start = NgRussellTrajectories {
-        initial_policy: Some(Policy::Deterministic(vec![7; 9])),
-        ..Default::default()
-    };
+    let bad_start =
+        NgRussellTrajectories::default().with_initial_policy(Policy::Deterministic(vec![7; 9]));
     assert!(matches!(
-        bad_start.solve(&grid, &[0.0; 9]),
+        bad_start.fit(&grid, &[0.0; 9]),
         Err(Error::Policy(_))
     ));
 }
@@ -1042,11 +1056,12 @@ fn timing_ng_russell_lp_10x10() {
                 let mut lp_times = Vec::new();
                 let mut last = None;
                 for _ in 0..5 {
-                    let out = NgRussell::new(backend)
+                    let out = NgRussell::default()
+                        .with_backend(backend)
                         .with_lambda(0.1)
                         .with_reward(kind)
                         .with_formulation(formulation)
-                        .solve(&grid, &expert)
+                        .fit(&grid, &expert)
                         .unwrap();
                     times.push(out.elapsed.as_secs_f64());
                     lp_times.push(out.lp_elapsed.as_secs_f64());
@@ -1083,23 +1098,27 @@ fn measure_solver_accuracy() {
         let expert = Policy::Deterministic(pi.clone());
         let sc = 1.0 / (1.0 - g);
         for kind in [RewardKind::State, RewardKind::StateAction] {
-            let reference = NgRussell::new(LpBackend::Microlp)
+            let reference = NgRussell::default()
+                .with_backend(LpBackend::Microlp)
                 .with_reward(kind)
                 .with_lambda(0.1)
                 .with_formulation(Formulation::Paper)
-                .solve(&mdp, &expert)
+                .fit(&mdp, &expert)
                 .unwrap();
             for (bi, backend) in BACKENDS.iter().enumerate() {
                 for formulation in [Formulation::Paper, Formulation::Values] {
-                    let out = NgRussell::new(*backend)
+                    let out = NgRussell::default()
+                        .with_backend(*backend)
                         .with_reward(kind)
                         .with_lambda(0.1)
                         .with_formulation(formulation)
-                        .solve(&mdp, &expert)
+                        .fit(&mdp, &expert)
                         .unwrap();
                     let m = match kind {
-                        RewardKind::State => dense_state_margins(&mdp, &pi, &out.reward),
-                        RewardKind::StateAction => dense_advantage_margins(&mdp, &pi, &out.reward),
+                        RewardKind::State => dense_state_margins(&mdp, &pi, out.reward_values()),
+                        RewardKind::StateAction => {
+                            dense_advantage_margins(&mdp, &pi, out.reward_values())
+                        }
                     };
                     worst_viol[bi] = worst_viol[bi].max(-min_margin(&mdp, &pi, &m) / sc);
                     worst_obj[bi] = worst_obj[bi].max(
@@ -1110,8 +1129,12 @@ fn measure_solver_accuracy() {
             }
         }
         for (bi, backend) in BACKENDS.iter().enumerate() {
-            let a = NgRussell::new(*backend).threshold(&mdp, &expert).unwrap();
-            let b = NgRussell::new(LpBackend::Microlp)
+            let a = NgRussell::default()
+                .with_backend(*backend)
+                .threshold(&mdp, &expert)
+                .unwrap();
+            let b = NgRussell::default()
+                .with_backend(LpBackend::Microlp)
                 .with_formulation(Formulation::Values)
                 .threshold(&mdp, &expert)
                 .unwrap();
@@ -1159,9 +1182,7 @@ fn trajectory_variant_uses_horizon_feature_expectations() {
     };
     // An expert target: the T-step features of "always action 1".
     let expert = mu_t(&Policy::Deterministic(vec![1; n]));
-    let out = NgRussellTrajectories::default()
-        .solve(&mdp, &expert)
-        .unwrap();
+    let out = NgRussellTrajectories::default().fit(&mdp, &expert).unwrap();
     assert_eq!(out.policies.len(), out.feature_expectations.len());
     for (p, mu) in out.policies.iter().zip(&out.feature_expectations) {
         for (a, b) in mu.iter().zip(mu_t(p)) {

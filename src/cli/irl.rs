@@ -1,7 +1,9 @@
 //! `apprentice irl METHOD --mdp MDP (--demos DEMOS | --policy SOLUTION) [options] --out REWARD`:
-//! inverse reinforcement learning by optimisation — `ng-russell`, `projection`, `max-margin`,
-//! `mwal` — writing `apprentice.reward/1` with the learned reward, the learned policy and the
-//! per-round diagnostics (margins t⁽ⁱ⁾, mixture weights λ).
+//! every method is a subcommand whose arguments are the shared [`IrlCommon`] and its family's
+//! own. This file dispatches (`maxent`, `mce` to `irl_entropy`; `mlirl`, `birl` to `irl_bayes`)
+//! and runs inverse reinforcement learning by optimisation — `ng-russell`, `projection`,
+//! `max-margin`, `mwal` — writing `apprentice.reward/1` with the learned reward, the learned
+//! policy and the per-round diagnostics (margins t⁽ⁱ⁾, mixture weights λ).
 //!
 //! The expert's feature expectations are exact when a policy is given and the empirical
 //! discounted ones (over the model's horizon when it has one) when demonstrations are given;
@@ -28,102 +30,95 @@
 
 use std::collections::HashMap;
 use std::ops::ControlFlow;
-use std::path::PathBuf;
 use std::time::Instant;
 
-use apprentice::demos::{empirical_initial, Demonstrations, FeatureEstimator};
+use apprentice::demos::Demonstrations;
 use apprentice::io::{self, MixtureComponent, PolicyProbs, RewardFile};
 use apprentice::irl::abbeel_ng::AbbeelNg;
 use apprentice::irl::mwal::Mwal;
 use apprentice::irl::ng_russell::NgRussell;
-use apprentice::irl::ng_russell_trajectories::{NgRussellTrajectories, TrajectoryTermination};
-use apprentice::measure::metrics::{exact_feature_expectations, optimal_values, policy_values};
-use apprentice::plan::lp::LpBackend;
-use apprentice::plan::{PolicyIteration, Termination};
+use apprentice::irl::ng_russell_trajectories::NgRussellTrajectories;
+use apprentice::irl::{ExpertData, ExpertFeatures, Termination};
+use apprentice::measure::metrics::exact_feature_expectations;
+use apprentice::plan::PolicyIteration;
 use apprentice::{Error, Mdp, Policy};
-use clap::{Args, ValueEnum};
+use clap::{Args, Subcommand};
+use serde::Serialize;
 use serde_json::{json, Map, Value};
 
+use super::irl_bayes::BayesCommand;
+use super::irl_common::{check_budget, per_state, return_of, IrlCommon, IrlMethod, TrueReward};
+use super::irl_entropy::{EntropyCommand, EntropyMethod};
 use super::output::{self, Failure, ProgressLine, Warnings};
 use super::solve::Backend;
 use super::Global;
 
-/// IRL methods.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum IrlMethod {
-    /// Ng & Russell (2000): LP over rewards that make the expert optimal (or, from
-    /// demonstrations, the trajectory-based linear-feature variant).
-    NgRussell,
-    /// Abbeel & Ng (2004), projection method.
-    Projection,
-    /// Abbeel & Ng (2004), max-margin (SOCP).
-    MaxMargin,
-    /// Syed & Schapire's multiplicative-weights apprenticeship learning.
-    Mwal,
-    /// Ziebart et al. (2008) maximum-entropy IRL (src/cli/irl_entropy.rs).
-    Maxent,
-    /// Ziebart et al. (2010) maximum-causal-entropy IRL (src/cli/irl_entropy.rs).
-    Mce,
-    /// Maximum-likelihood IRL (Babeş-Vroman et al. 2011), EM over --intentions K.
-    Mlirl,
-    /// Bayesian IRL by PolicyWalk (Ramachandran & Amir 2007).
-    Birl,
-}
-
-/// Arguments of `apprentice irl`.
+/// Arguments of `apprentice irl`: the method, as a subcommand with its own arguments.
 #[derive(Debug, Args)]
 pub struct IrlArgs {
     /// The method.
-    #[arg(value_enum)]
-    pub method: IrlMethod,
-    /// Model file (its rewards, if any, are taken as the true reward for EVD).
-    #[arg(long)]
-    pub mdp: PathBuf,
-    /// Expert demonstrations (apprentice.demos/1).
-    #[arg(long, conflicts_with = "policy", required_unless_present = "policy")]
-    pub demos: Option<PathBuf>,
-    /// Expert policy (apprentice.solution/1).
-    #[arg(long)]
-    pub policy: Option<PathBuf>,
+    #[command(subcommand)]
+    pub method: IrlCommand,
+}
+
+/// The methods of `apprentice irl`, each with its family's arguments.
+#[derive(Debug, Subcommand)]
+pub enum IrlCommand {
+    /// Ng & Russell (2000): LP over rewards that make the expert optimal (or, from
+    /// demonstrations, the trajectory-based linear-feature variant).
+    NgRussell(NgRussellArgs),
+    /// Abbeel & Ng (2004), projection method.
+    Projection(ApprenticeshipArgs),
+    /// Abbeel & Ng (2004), max-margin (SOCP).
+    MaxMargin(ApprenticeshipArgs),
+    /// Syed & Schapire's multiplicative-weights apprenticeship learning.
+    Mwal(ApprenticeshipArgs),
+    /// Ziebart et al. (2008) maximum-entropy IRL.
+    Maxent(EntropyCommand),
+    /// Ziebart et al. (2010) maximum-causal-entropy IRL.
+    Mce(EntropyCommand),
+    /// Maximum-likelihood IRL (Babeş-Vroman et al. 2011), EM over --intentions K.
+    Mlirl(BayesCommand),
+    /// Bayesian IRL by PolicyWalk (Ramachandran & Amir 2007).
+    Birl(BayesCommand),
+}
+
+/// Arguments of `irl ng-russell`.
+#[derive(Debug, Args)]
+pub struct NgRussellArgs {
+    /// The arguments of every `irl` method.
+    #[command(flatten)]
+    pub common: IrlCommon,
+    /// With --demos: most LP rounds of the trajectory variant (each adds the optimal policy
+    /// of its reward; it stops earlier when that policy is not new). Not used with --policy
+    /// (one LP).
+    #[arg(long = "max-iterations", alias = "iterations", default_value_t = 100)]
+    pub max_iterations: usize,
+    /// ℓ1 penalty λ of the LP (with --policy).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub lambda: f64,
+    /// Reward bound R_max of the LP (with --policy).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub rmax: f64,
+    /// LP backend.
+    #[arg(long, value_enum, default_value = "clarabel")]
+    pub lp_backend: Backend,
+}
+
+/// Arguments of `irl projection`, `irl max-margin` and `irl mwal`.
+#[derive(Debug, Args)]
+pub struct ApprenticeshipArgs {
+    /// The arguments of every `irl` method.
+    #[command(flatten)]
+    pub common: IrlCommon,
     /// Stop when the distance ‖μ − μ_E‖₂ is at most ε (projection, max-margin); mwal: warn
     /// when its certified gap (upper bound on the game value − margin) exceeds ε.
     #[arg(long, default_value_t = 1e-2, allow_negative_numbers = true)]
     pub epsilon: f64,
-    /// Most rounds (projection, max-margin: at most; mwal: exactly, β is tuned to it;
-    /// ng-russell with demos: at most; maxent, mce, mlirl: optimiser iterations, at most; not
-    /// birl, whose chains run exactly --burn-in + --samples steps). Requests
-    /// whose per-round storage exceeds the memory budget (APPRENTICE_MEMORY_BUDGET) are refused.
+    /// Rounds: projection, max-margin at most; mwal exactly (β is tuned to it). Requests whose
+    /// per-round storage exceeds the memory budget (APPRENTICE_MEMORY_BUDGET) are refused.
     #[arg(long = "max-iterations", alias = "iterations", default_value_t = 100)]
-    pub iterations: usize,
-    /// Accept demonstrations with steps of probability 0 under the model (deliberately
-    /// mismatched experiments); by default such a step is an error naming it.
-    #[arg(long)]
-    pub allow_impossible: bool,
-    /// ℓ1 penalty λ of the Ng–Russell LP.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub lambda: f64,
-    /// Reward bound R_max of the Ng–Russell LP.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub rmax: f64,
-    /// LP backend (ng-russell).
-    #[arg(long, value_enum, default_value = "clarabel")]
-    pub lp_backend: Backend,
-    /// Output file for the reward (JSON); standard output when absent or -.
-    #[arg(long, short)]
-    pub out: Option<PathBuf>,
-    /// Finite horizon T of maxent, mce and mlirl (maxent/mce default: the model's, and mce
-    /// without one is discounted; mlirl default: the model's, else the longest demonstration).
-    #[arg(long)]
-    pub horizon: Option<usize>,
-    /// L2 regularisation λ ≥ 0 of maxent, mce and mlirl (maximise objective − (λ/2)‖θ‖²).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub l2: f64,
-    /// Options of maxent and mce.
-    #[command(flatten)]
-    pub entropy: super::irl_entropy::EntropyArgs,
-    /// Options of mlirl and birl.
-    #[command(flatten)]
-    pub bayes: super::irl_bayes::BayesArgs,
+    pub max_iterations: usize,
 }
 
 /// The expert as given on the command line.
@@ -132,13 +127,14 @@ enum Expert {
     Demos(Demonstrations),
 }
 
-fn per_state(mdp: &Mdp, p: &Policy) -> Vec<Vec<f64>> {
-    (0..mdp.n_states())
-        .map(|s| p.action_probs(mdp, s))
-        .collect()
+impl Expert {
+    fn data(&self) -> ExpertData<'_> {
+        match self {
+            Expert::Policy(p) => ExpertData::from(p),
+            Expert::Demos(d) => ExpertData::from(d),
+        }
+    }
 }
-
-pub(super) use apprentice::budget::{check_budget, fmt_bytes as human_bytes};
 
 /// Estimated memory of one round of projection, max-margin or MWAL: the round's policy (one
 /// index per state), its normalised occupancy (one number per row, kept by projection and
@@ -154,98 +150,52 @@ fn round_bytes(mdp: &Mdp) -> u64 {
         .saturating_add(256)
 }
 
-/// `J(π) = ρᵀV^π` under the model's rewards (finite-horizon `V_0` on a model with a horizon).
-pub(super) fn return_of(mdp: &Mdp, p: &Policy) -> apprentice::Result<f64> {
-    Ok(policy_values(mdp, p)?.objective(mdp))
+/// The diagnostics of `irl ng-russell --policy` (the LP).
+#[derive(Serialize)]
+struct NgRussellDiagnostics {
+    objective: f64,
+    margin_term: f64,
+    l1_norm: f64,
+    status: String,
+    expert_optimal_under_reward: bool,
 }
 
-/// The model's rewards as the true reward of the evaluation (see the module docs): shared by
-/// every `irl` method.
-pub(super) enum TrueReward {
-    /// EVD is measured against the optimal return; `uniform` is the uniform policy's.
-    Available { optimal: f64, uniform: f64 },
-    /// No EVD, for the reason given.
-    Absent(String),
+/// The diagnostics of `irl ng-russell --demos` (the trajectory variant).
+#[derive(Serialize)]
+struct TrajectoryDiagnostics {
+    rounds: usize,
+    distances: Vec<f64>,
+    closest_policy: usize,
+    termination: Termination,
 }
 
-impl TrueReward {
-    /// From the model and whether its file had rewards ([`io::read_mdp_rewards_optional`]).
-    pub(super) fn new(mdp: &Mdp, rewards_given: bool) -> apprentice::Result<TrueReward> {
-        if !rewards_given {
-            return Ok(TrueReward::Absent(
-                "the model has no rewards, so there is no true reward to measure the expected value difference against".into(),
-            ));
-        }
-        let r = mdp.rewards();
-        if let Some(&first) = r.first() {
-            if r.iter().all(|x| *x == first) {
-                return Ok(TrueReward::Absent(format!(
-                    "the model's rewards are all {first}: every policy has the same value, so the expected value difference says nothing and is not reported"
-                )));
-            }
-        }
-        Ok(TrueReward::Available {
-            optimal: optimal_values(mdp)?.objective(mdp),
-            uniform: return_of(mdp, &Policy::uniform(mdp))?,
-        })
-    }
-
-    /// `evd = J* − j` (`None` without a true reward).
-    pub(super) fn evd(&self, j: f64) -> Option<f64> {
-        match self {
-            TrueReward::Available { optimal, .. } => Some(optimal - j),
-            TrueReward::Absent(_) => None,
-        }
-    }
-
-    /// Inserts `evd` and `evd_normalised` of a policy with return `j` (`None`: its evaluation
-    /// failed) into `into`, and `evd_note` when there is no true reward.
-    pub(super) fn insert(&self, into: &mut Map<String, Value>, j: Option<f64>) {
-        match self {
-            TrueReward::Absent(note) => {
-                into.insert("evd".into(), Value::Null);
-                into.insert("evd_normalised".into(), Value::Null);
-                into.insert("evd_note".into(), note.clone().into());
-            }
-            TrueReward::Available { optimal, uniform } => {
-                let evd = j.and_then(|j| self.evd(j));
-                into.insert("evd".into(), json!(evd));
-                into.insert(
-                    "evd_normalised".into(),
-                    json!(evd.and_then(|e| normalised_evd(e, *optimal, *uniform))),
-                );
-            }
-        }
-    }
+/// The diagnostics of `irl projection` and `irl max-margin`.
+#[derive(Serialize)]
+struct AbbeelNgDiagnostics {
+    rounds: usize,
+    margins: Vec<f64>,
+    mixture_weights: Vec<f64>,
+    distance: f64,
+    termination: Termination,
 }
 
-/// `EVD/(V* − V^uniform)` (both as returns `ρᵀV`): 0 for an optimal policy, 1 for one no better
-/// than uniform; `None` when the uniform policy is optimal (to 1e-9 relative), where it is
-/// undefined. The same ratio as `apprentice::measure::normalised_evd`, from the returns this
-/// command has already computed on the model as learned (its horizon included).
-fn normalised_evd(evd: f64, optimal: f64, uniform: f64) -> Option<f64> {
-    let den = optimal - uniform;
-    (den > 1e-9 * optimal.abs().max(uniform.abs())).then(|| evd / den)
+/// The diagnostics of `irl mwal`.
+#[derive(Serialize)]
+struct MwalDiagnostics {
+    rounds: usize,
+    margin: f64,
+    value_upper: f64,
+    gap: f64,
+    slack: f64,
+    game_values: Vec<f64>,
+    termination: Termination,
 }
 
-/// The expert's feature expectations and the model to learn on (see the module docs).
-fn expert_features(mdp: &Mdp, expert: &Expert) -> apprentice::Result<(Vec<f64>, Mdp)> {
-    match expert {
-        Expert::Policy(p) => Ok((exact_feature_expectations(mdp, p)?, mdp.clone())),
-        Expert::Demos(d) => {
-            let phi = mdp.features().ok_or_else(|| {
-                Error::Unsupported(
-                    "learning from demonstrations needs the model's state features".into(),
-                )
-            })?;
-            let mut est = FeatureEstimator::new(mdp.discount());
-            if let Some(h) = mdp.horizon() {
-                est = est.with_horizon(h);
-            }
-            let mu = est.estimate(mdp, d, phi)?.mean;
-            let learn = mdp.with_initial(empirical_initial(mdp, d)?)?;
-            Ok((mu, learn))
-        }
+/// A typed diagnostics record as the reward file's map (same keys and values).
+fn diagnostics_map(d: &impl Serialize) -> Map<String, Value> {
+    match serde_json::to_value(d) {
+        Ok(Value::Object(m)) => m,
+        _ => unreachable!("diagnostics serialise to a JSON object"),
     }
 }
 
@@ -283,11 +233,7 @@ fn distinct(policies: &[Policy], weights: &[f64]) -> Vec<(Policy, f64)> {
     out
 }
 
-fn termination_name(t: Termination) -> &'static str {
-    t.as_str()
-}
-
-/// What [`learn`] returns: the reward document (without the evaluation against the true
+/// What a method returns: the reward document (without the evaluation against the true
 /// reward), the policy written as `policy_probs`, and the mixture when the method returns one.
 struct Learned {
     file: RewardFile,
@@ -295,228 +241,221 @@ struct Learned {
     mixture: Option<LearnedMixture>,
 }
 
-/// Runs the method.
-fn learn(
+impl Learned {
+    /// A single learned policy with its document.
+    fn single(file: RewardFile, policy: Policy) -> Learned {
+        Learned {
+            file,
+            policy,
+            mixture: None,
+        }
+    }
+}
+
+/// Runs `irl ng-russell`: the LP with `--policy`, the trajectory variant with `--demos`.
+fn learn_ng_russell(
     mdp: &Mdp,
-    args: &IrlArgs,
+    args: &NgRussellArgs,
     expert: &Expert,
     global: Global,
     warnings: &mut Warnings,
 ) -> apprentice::Result<Learned> {
-    let backend = match args.lp_backend {
-        Backend::Clarabel => LpBackend::Clarabel,
-        Backend::Microlp => LpBackend::Microlp,
-    };
-    let mut diag = Map::new();
+    let backend = args.lp_backend.into();
     let mut file = RewardFile::default();
-    let mut mixture = None;
-    let name = method_name(args.method);
-    let mut progress = ProgressLine::new(global);
-    let learned = match (args.method, expert) {
-        (IrlMethod::NgRussell, Expert::Policy(p)) => {
-            let out = NgRussell::new(backend)
+    let policy = match expert {
+        Expert::Policy(p) => {
+            let out = NgRussell::default()
+                .with_backend(backend)
                 .with_lambda(args.lambda)
                 .with_r_max(args.rmax)
-                .solve(mdp, p)?;
-            diag.insert("objective".into(), json!(out.objective));
-            diag.insert("margin_term".into(), json!(out.margin_term));
-            diag.insert("l1_norm".into(), json!(out.l1_norm));
-            diag.insert("status".into(), json!(out.status));
-            diag.insert(
-                "expert_optimal_under_reward".into(),
-                json!(out.resolve.optimal),
-            );
-            file.state_rewards = Some(out.reward.clone());
-            Policy::Deterministic(out.resolve.planner_policy.clone())
+                .fit(mdp, p)?;
+            file.diagnostics = diagnostics_map(&NgRussellDiagnostics {
+                objective: out.objective,
+                margin_term: out.margin_term,
+                l1_norm: out.l1_norm,
+                status: out.status.clone(),
+                expert_optimal_under_reward: out.resolve.optimal,
+            });
+            file.state_rewards = Some(out.reward_values().to_vec());
+            out.policy
         }
-        (IrlMethod::NgRussell, Expert::Demos(_)) => {
-            let (mu, learn_mdp) = expert_features(mdp, expert)?;
+        Expert::Demos(_) => {
+            let ExpertFeatures { mu, model } =
+                expert.data().feature_expectations(mdp, "ng-russell")?;
+            let n = args.max_iterations;
             output::announce(
                 global,
                 &format!(
-                    "irl ng-russell: at most {} LP rounds on {} states",
-                    args.iterations,
+                    "irl ng-russell: at most {n} LP rounds on {} states",
                     mdp.n_states()
                 ),
             );
-            let out = NgRussellTrajectories {
-                iterations: args.iterations,
-                backend,
-                ..Default::default()
-            }
-            .solve(&learn_mdp, &mu)?;
-            diag.insert("rounds".into(), json!(out.rounds.len()));
-            diag.insert("distances".into(), json!(out.distances));
-            diag.insert("closest_policy".into(), json!(out.closest_policy));
-            let termination = match out.termination {
-                TrajectoryTermination::NoNewPolicy => "no-new-policy",
-                TrajectoryTermination::MaxIterations => {
-                    warnings.push(format!(
-                        "ng-russell stopped at --max-iterations {} while the LP still found new policies (raise --max-iterations)",
-                        args.iterations
-                    ));
-                    "max-iterations"
-                }
-            };
-            diag.insert("termination".into(), termination.into());
-            file.weights = Some(out.weights.clone());
-            file.state_rewards = Some(out.reward.clone());
-            out.policies[out.closest_policy].clone()
-        }
-        (IrlMethod::Projection | IrlMethod::MaxMargin, _) => {
-            let (mu, learn_mdp) = expert_features(mdp, expert)?;
-            let settings = if args.method == IrlMethod::Projection {
-                AbbeelNg::projection()
-            } else {
-                AbbeelNg::max_margin()
-            }
-            .with_epsilon(args.epsilon)
-            .with_max_rounds(args.iterations);
-            settings.check(&learn_mdp, &mu)?;
-            check_budget(
-                &format!("--max-iterations {}", args.iterations),
-                round_bytes(mdp).saturating_mul(args.iterations as u64 + 1),
-            )?;
-            output::announce(
-                global,
-                &format!(
-                    "irl {name}: at most {} rounds until ‖μ − μ_E‖₂ ≤ ε = {} ({} states, {} features{})",
-                    args.iterations,
-                    compact(args.epsilon),
-                    mdp.n_states(),
-                    mu.len(),
-                    horizon_text(mdp)
-                ),
-            );
-            let n = args.iterations;
-            let out = settings.run_observed(&learn_mdp, &mu, &mut |r| {
-                progress.message(&format!(
-                    "{name}: round {} of at most {n}, t = {:.3e}",
-                    r.round, r.margin_upper
-                ));
-                ControlFlow::Continue(())
-            })?;
-            progress.finish();
-            diag.insert("rounds".into(), json!(out.rounds.len()));
-            diag.insert("margins".into(), json!(out.margins()));
-            diag.insert("mixture_weights".into(), json!(out.mixture.weights));
-            diag.insert("distance".into(), json!(out.distance));
-            diag.insert(
-                "termination".into(),
-                termination_name(out.termination).into(),
-            );
+            let out = NgRussellTrajectories::default()
+                .with_max_iterations(n)
+                .with_backend(backend)
+                .fit(&model, &mu)?;
             if out.termination == Termination::MaxIterations {
                 warnings.push(format!(
-                    "{name} stopped at --max-iterations {n} with distance {:.4e} > ε = {} (raise --max-iterations or --epsilon)",
-                    out.distance,
-                    compact(args.epsilon)
+                    "ng-russell stopped at --max-iterations {n} while the LP still found new policies (raise --max-iterations)"
                 ));
             }
-            let w = out.reward_weights().to_vec();
-            file.state_rewards = Some(mdp.features().expect("checked by the method").linear(&w));
-            file.weights = Some(w);
-            mixture = Some(LearnedMixture {
-                components: distinct(&out.mixture.policies, &out.mixture.weights),
-                learn_mdp,
-                expert_mu: mu,
+            file.diagnostics = diagnostics_map(&TrajectoryDiagnostics {
+                rounds: out.rounds.len(),
+                distances: out.distances.clone(),
+                closest_policy: out.closest_policy,
+                termination: out.termination,
             });
-            out.mixture.stationary.clone()
-        }
-        (IrlMethod::Maxent | IrlMethod::Mce, _) => {
-            return Err(Error::Unsupported(
-                "maxent and mce run in irl_entropy".into(),
-            ))
-        }
-        (IrlMethod::Mwal, _) => {
-            let (mu, learn_mdp) = expert_features(mdp, expert)?;
-            let settings = Mwal {
-                rounds: args.iterations,
-                ..Mwal::new(args.iterations)
-            };
-            settings.check(&learn_mdp, &mu)?;
-            check_budget(
-                &format!("--max-iterations {}", args.iterations),
-                round_bytes(mdp).saturating_mul(args.iterations as u64),
-            )?;
-            output::announce(
-                global,
-                &format!(
-                    "irl mwal: {} rounds ({} states, {} features{})",
-                    args.iterations,
-                    mdp.n_states(),
-                    mu.len(),
-                    horizon_text(mdp)
-                ),
-            );
-            let n = args.iterations;
-            let out = settings.run_observed(&learn_mdp, &mu, &mut |r| {
-                progress.message(&format!(
-                    "mwal: round {} of {n}, game value {:.3e}",
-                    r.round, r.game_value
-                ));
-                ControlFlow::Continue(())
-            })?;
-            progress.finish();
-            // v* ≤ value_upper and margin ≤ v*: the gap bounds how far the mixture is from the
-            // game's optimum.
-            let gap = out.value_upper - out.margin;
-            diag.insert("rounds".into(), json!(out.rounds.len()));
-            diag.insert("margin".into(), json!(out.margin));
-            diag.insert("value_upper".into(), json!(out.value_upper));
-            diag.insert("gap".into(), json!(gap));
-            diag.insert("slack".into(), json!(out.slack));
-            diag.insert(
-                "game_values".into(),
-                json!(out.rounds.iter().map(|r| r.game_value).collect::<Vec<_>>()),
-            );
-            let termination = if gap <= args.epsilon {
-                "converged"
-            } else {
-                warnings.push(format!(
-                    "mwal ran its --max-iterations {n} rounds with a certified gap {gap:.4e} > ε = {} between its margin and the game value (raise --max-iterations)",
-                    compact(args.epsilon)
-                ));
-                "max-iterations"
-            };
-            diag.insert("termination".into(), termination.into());
-            let w = out.reward_weights();
-            file.state_rewards = Some(mdp.features().expect("checked by the method").linear(&w));
-            file.weights = Some(w);
-            mixture = Some(LearnedMixture {
-                components: distinct(&out.mixture.policies, &out.mixture.weights),
-                learn_mdp,
-                expert_mu: mu,
-            });
-            out.mixture.stationary.clone()
-        }
-        (IrlMethod::Mlirl | IrlMethod::Birl, e) => {
-            let demos = match e {
-                Expert::Demos(d) => Some(d),
-                Expert::Policy(_) => None,
-            };
-            super::irl_bayes::learn(mdp, args, demos, &mut diag, &mut file, global, warnings)?
+            file.weights = out.reward.weights().map(<[f64]>::to_vec);
+            file.state_rewards = out.reward.state_rewards();
+            out.policy
         }
     };
-    file.method = name.into();
-    file.diagnostics = diag;
+    Ok(Learned::single(file, policy))
+}
+
+/// Runs `irl projection`, `irl max-margin` or `irl mwal`.
+fn learn_apprenticeship(
+    mdp: &Mdp,
+    method: IrlMethod,
+    args: &ApprenticeshipArgs,
+    expert: &Expert,
+    global: Global,
+    warnings: &mut Warnings,
+) -> apprentice::Result<Learned> {
+    let name = method.name();
+    let n = args.max_iterations;
+    let ExpertFeatures {
+        mu,
+        model: learn_mdp,
+    } = expert.data().feature_expectations(mdp, name)?;
+    let learn_mdp = learn_mdp.into_owned();
+    let mut progress = ProgressLine::new(global);
+    let mut file = RewardFile::default();
+    let (policies, weights, stationary) = if method == IrlMethod::Mwal {
+        let settings = Mwal::default().with_max_iterations(n);
+        settings.check()?;
+        check_budget(
+            &format!("--max-iterations {n}"),
+            round_bytes(mdp).saturating_mul(n as u64),
+        )?;
+        output::announce(
+            global,
+            &format!(
+                "irl mwal: {n} rounds ({} states, {} features{})",
+                mdp.n_states(),
+                mu.len(),
+                horizon_text(mdp)
+            ),
+        );
+        let out = settings.fit_observed(&learn_mdp, &mu, &mut |r| {
+            progress.message(&format!(
+                "mwal: round {} of {n}, game value {:.3e}",
+                r.round, r.game_value
+            ));
+            ControlFlow::Continue(())
+        })?;
+        progress.finish();
+        // v* ≤ value_upper and margin ≤ v*: the gap bounds how far the mixture is from the
+        // game's optimum.
+        let gap = out.value_upper - out.margin;
+        let termination = if gap <= args.epsilon {
+            Termination::Converged
+        } else {
+            warnings.push(format!(
+                "mwal ran its --max-iterations {n} rounds with a certified gap {gap:.4e} > ε = {} between its margin and the game value (raise --max-iterations)",
+                compact(args.epsilon)
+            ));
+            Termination::MaxIterations
+        };
+        file.diagnostics = diagnostics_map(&MwalDiagnostics {
+            rounds: out.rounds.len(),
+            margin: out.margin,
+            value_upper: out.value_upper,
+            gap,
+            slack: out.slack,
+            game_values: out.rounds.iter().map(|r| r.game_value).collect(),
+            termination,
+        });
+        file.weights = out.reward.weights().map(<[f64]>::to_vec);
+        file.state_rewards = out.reward.state_rewards();
+        (out.mixture.policies, out.mixture.weights, out.policy)
+    } else {
+        let settings = if method == IrlMethod::Projection {
+            AbbeelNg::projection()
+        } else {
+            AbbeelNg::max_margin()
+        }
+        .with_epsilon(args.epsilon)
+        .with_max_iterations(n);
+        settings.check()?;
+        check_budget(
+            &format!("--max-iterations {n}"),
+            round_bytes(mdp).saturating_mul(n as u64 + 1),
+        )?;
+        output::announce(
+            global,
+            &format!(
+                "irl {name}: at most {n} rounds until ‖μ − μ_E‖₂ ≤ ε = {} ({} states, {} features{})",
+                compact(args.epsilon),
+                mdp.n_states(),
+                mu.len(),
+                horizon_text(mdp)
+            ),
+        );
+        let out = settings.fit_observed(&learn_mdp, &mu, &mut |r| {
+            progress.message(&format!(
+                "{name}: round {} of at most {n}, t = {:.3e}",
+                r.round, r.margin_upper
+            ));
+            ControlFlow::Continue(())
+        })?;
+        progress.finish();
+        file.diagnostics = diagnostics_map(&AbbeelNgDiagnostics {
+            rounds: out.rounds.len(),
+            margins: out.margins(),
+            mixture_weights: out.mixture.weights.clone(),
+            distance: out.distance,
+            termination: out.termination,
+        });
+        if out.termination == Termination::MaxIterations {
+            warnings.push(format!(
+                "{name} stopped at --max-iterations {n} with distance {:.4e} > ε = {} (raise --max-iterations or --epsilon)",
+                out.distance,
+                compact(args.epsilon)
+            ));
+        }
+        file.weights = out.reward.weights().map(<[f64]>::to_vec);
+        file.state_rewards = out.reward.state_rewards();
+        (out.mixture.policies, out.mixture.weights, out.policy)
+    };
     Ok(Learned {
         file,
-        policy: learned,
-        mixture,
+        policy: stationary,
+        mixture: Some(LearnedMixture {
+            components: distinct(&policies, &weights),
+            learn_mdp,
+            expert_mu: mu,
+        }),
     })
 }
 
-fn method_name(m: IrlMethod) -> &'static str {
-    match m {
-        IrlMethod::NgRussell => "ng-russell",
-        IrlMethod::Projection => "projection",
-        IrlMethod::MaxMargin => "max-margin",
-        IrlMethod::Mwal => "mwal",
-        IrlMethod::Maxent => "maxent",
-        IrlMethod::Mce => "mce",
-        IrlMethod::Mlirl => "mlirl",
-        IrlMethod::Birl => "birl",
-    }
+/// Runs `irl mlirl` or `irl birl` (`irl_bayes`).
+fn learn_bayes(
+    mdp: &Mdp,
+    args: &BayesCommand,
+    expert: &Expert,
+    global: Global,
+    warnings: &mut Warnings,
+) -> apprentice::Result<Learned> {
+    let demos = match expert {
+        Expert::Demos(d) => Some(d),
+        Expert::Policy(_) => None,
+    };
+    let mut file = RewardFile::default();
+    let mut diag = Map::new();
+    let policy = super::irl_bayes::learn(mdp, args, demos, &mut diag, &mut file, global, warnings)?;
+    file.diagnostics = diag;
+    Ok(Learned::single(file, policy))
 }
 
 /// A number for a message: plain when moderate, `1e-9` style otherwise.
@@ -534,40 +473,86 @@ fn horizon_text(mdp: &Mdp) -> String {
         .unwrap_or_default()
 }
 
-/// Runs `apprentice irl`.
-pub fn run(args: IrlArgs, global: Global) -> Result<(), Failure> {
-    use super::irl_entropy::{run as run_entropy, EntropyMethod};
-    match args.method {
-        IrlMethod::Maxent => return run_entropy(EntropyMethod::MaxEnt, &args, global),
-        IrlMethod::Mce => return run_entropy(EntropyMethod::Mce, &args, global),
-        _ => {}
-    }
-    if !(args.epsilon.is_finite() && args.epsilon > 0.0) {
+fn check_epsilon(epsilon: f64) -> Result<(), Failure> {
+    if !(epsilon.is_finite() && epsilon > 0.0) {
         return Err(Failure::msg(format!(
-            "--epsilon must be a positive finite number, got {}",
-            args.epsilon
+            "--epsilon must be a positive finite number, got {epsilon}"
         )));
     }
-    if args.iterations == 0 {
+    Ok(())
+}
+
+fn check_max_iterations(n: usize) -> Result<(), Failure> {
+    if n == 0 {
         return Err(Failure::msg("--max-iterations must be at least 1"));
     }
-    if args.method == IrlMethod::Birl && output::flag_given(&["--max-iterations", "--iterations"]) {
+    Ok(())
+}
+
+/// Runs `apprentice irl`.
+pub fn run(args: IrlArgs, global: Global) -> Result<(), Failure> {
+    match args.method {
+        IrlCommand::Maxent(a) => super::irl_entropy::run(EntropyMethod::MaxEnt, &a, global),
+        IrlCommand::Mce(a) => super::irl_entropy::run(EntropyMethod::Mce, &a, global),
+        IrlCommand::NgRussell(a) => {
+            check_max_iterations(a.max_iterations)?;
+            run_learned(&a.common, IrlMethod::NgRussell, global, |mdp, e, w| {
+                learn_ng_russell(mdp, &a, e, global, w)
+            })
+        }
+        IrlCommand::Projection(a) => run_apprenticeship(IrlMethod::Projection, &a, global),
+        IrlCommand::MaxMargin(a) => run_apprenticeship(IrlMethod::MaxMargin, &a, global),
+        IrlCommand::Mwal(a) => run_apprenticeship(IrlMethod::Mwal, &a, global),
+        IrlCommand::Mlirl(a) => run_bayes(IrlMethod::Mlirl, a, global),
+        IrlCommand::Birl(a) => run_bayes(IrlMethod::Birl, a, global),
+    }
+}
+
+fn run_apprenticeship(
+    method: IrlMethod,
+    args: &ApprenticeshipArgs,
+    global: Global,
+) -> Result<(), Failure> {
+    check_epsilon(args.epsilon)?;
+    check_max_iterations(args.max_iterations)?;
+    run_learned(&args.common, method, global, |mdp, e, w| {
+        learn_apprenticeship(mdp, method, args, e, global, w)
+    })
+}
+
+fn run_bayes(method: IrlMethod, mut args: BayesCommand, global: Global) -> Result<(), Failure> {
+    args.method = method;
+    check_max_iterations(args.iterations)?;
+    if method == IrlMethod::Birl && output::flag_given(&["--max-iterations", "--iterations"]) {
         return Err(Failure::msg(
             "--max-iterations does not apply to birl: its chains run exactly --burn-in + \
              --samples PolicyWalk steps each",
         ));
     }
+    run_learned(&args.common, method, global, |mdp, e, w| {
+        learn_bayes(mdp, &args, e, global, w)
+    })
+}
+
+/// Reads the model and the expert, runs `learn`, evaluates what it learned against the
+/// model's own reward and writes the reward document.
+fn run_learned(
+    common: &IrlCommon,
+    method: IrlMethod,
+    global: Global,
+    learn: impl FnOnce(&Mdp, &Expert, &mut Warnings) -> apprentice::Result<Learned>,
+) -> Result<(), Failure> {
     let (file, rewards_given) =
-        io::read_mdp_rewards_optional(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
+        io::read_mdp_rewards_optional(&common.mdp).map_err(|e| Failure::reading(&common.mdp, e))?;
     let mdp = &file.mdp;
-    let expert = match (&args.policy, &args.demos) {
+    let expert = match (&common.policy, &common.demos) {
         (Some(p), _) => {
             let sol = io::read_solution(p).map_err(|e| Failure::reading(p, e))?;
             Expert::Policy(sol.to_policy(mdp).map_err(|e| Failure::reading(p, e))?)
         }
         (None, Some(d)) => {
             let mut demos = io::read_demos(d).map_err(|e| Failure::reading(d, e))?;
-            if args.allow_impossible {
+            if common.allow_impossible {
                 demos = demos.allowing_impossible_transitions();
             }
             demos
@@ -583,14 +568,15 @@ pub fn run(args: IrlArgs, global: Global) -> Result<(), Failure> {
         file: mut doc,
         policy: learned,
         mixture,
-    } = learn(mdp, &args, &expert, global, &mut warnings)
-        .map_err(|e| Failure::reading(&args.mdp, e))?;
+    } = learn(mdp, &expert, &mut warnings).map_err(|e| Failure::reading(&common.mdp, e))?;
+    doc.method = method.name().into();
     let seconds = start.elapsed().as_secs_f64();
     doc.policy_probs = Some(per_state(mdp, &learned));
     // Against the model's own (true) reward.
-    let truth = TrueReward::new(mdp, rewards_given).map_err(|e| Failure::reading(&args.mdp, e))?;
+    let truth =
+        TrueReward::new(mdp, rewards_given).map_err(|e| Failure::reading(&common.mdp, e))?;
     let expert_return = match &expert {
-        Expert::Policy(p) => Some(return_of(mdp, p).map_err(|e| Failure::reading(&args.mdp, e))?),
+        Expert::Policy(p) => Some(return_of(mdp, p).map_err(|e| Failure::reading(&common.mdp, e))?),
         Expert::Demos(_) => None,
     };
     let performance = |j: f64| -> Option<f64> {
@@ -632,9 +618,9 @@ pub fn run(args: IrlArgs, global: Global) -> Result<(), Failure> {
             // The written stationarised policy, measured on its own.
             let mut stat = Map::new();
             let mu = exact_feature_expectations(&mix.learn_mdp, &learned)
-                .map_err(|e| Failure::reading(&args.mdp, e))?;
+                .map_err(|e| Failure::reading(&common.mdp, e))?;
             let diff: Vec<f64> = mu.iter().zip(&mix.expert_mu).map(|(a, b)| a - b).collect();
-            if args.method == IrlMethod::Mwal {
+            if method == IrlMethod::Mwal {
                 let margin = diff.iter().copied().fold(f64::INFINITY, f64::min);
                 stat.insert("margin".into(), json!(margin));
             } else {
@@ -677,7 +663,7 @@ pub fn run(args: IrlArgs, global: Global) -> Result<(), Failure> {
     warnings.check()?;
     doc.diagnostics
         .insert("warnings".into(), warnings.to_json());
-    output::write_result(args.out.as_deref(), |w| {
+    output::write_result(common.out.as_deref(), |w| {
         io::write_reward(w, &doc).map_err(|e| Error::Io {
             context: "writing the reward".into(),
             source: e,

@@ -37,7 +37,7 @@ use apprentice::{Error, Mdp, Policy};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Map, Value};
 
-use super::irl::{IrlArgs, IrlMethod};
+use super::irl_common::{IrlCommon, IrlMethod};
 use super::output::Warnings;
 use super::Global;
 
@@ -52,6 +52,41 @@ pub enum PriorKind {
     Laplace,
     /// Beta(a, a) rescaled to the box, a = --prior-shape.
     Beta,
+}
+
+/// Arguments of `irl mlirl` and `irl birl`: the shared ones (read through `Deref`, as
+/// `args.mdp`), the family's own, and [`BayesArgs`].
+#[derive(Debug, Args)]
+pub struct BayesCommand {
+    /// The arguments of every `irl` method.
+    #[command(flatten)]
+    pub common: IrlCommon,
+    /// Which of the two runs (set by the `irl` dispatch; not a flag).
+    #[arg(skip = IrlMethod::Mlirl)]
+    pub method: IrlMethod,
+    /// mlirl: finite horizon T (default: the model's, else the longest demonstration).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// mlirl: L2 regularisation λ ≥ 0 (maximise L(θ) − (λ/2)‖θ‖²).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub l2: f64,
+    /// birl: reward bound R_max of the grid.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub rmax: f64,
+    /// mlirl: most L-BFGS iterations per restart (K = 1) or EM iterations (K > 1). Not birl,
+    /// whose chains run exactly --burn-in + --samples steps (giving it is an error).
+    #[arg(long = "max-iterations", alias = "iterations", default_value_t = 100)]
+    pub iterations: usize,
+    /// Options of mlirl and birl.
+    #[command(flatten)]
+    pub bayes: BayesArgs,
+}
+
+impl std::ops::Deref for BayesCommand {
+    type Target = IrlCommon;
+    fn deref(&self) -> &IrlCommon {
+        &self.common
+    }
 }
 
 /// Options of `irl mlirl` and `irl birl`.
@@ -164,7 +199,7 @@ fn write_chains(
 /// Runs `birl`: the chains, their diagnostics and warnings, `--chain-out`.
 fn birl(
     mdp: &Mdp,
-    args: &IrlArgs,
+    args: &BayesCommand,
     demos: &Demonstrations,
     diag: &mut Map<String, Value>,
     file: &mut RewardFile,
@@ -332,7 +367,7 @@ fn birl(
 /// BIRL chain whose diagnostics fail) is pushed to `w`.
 pub fn learn(
     mdp: &Mdp,
-    args: &IrlArgs,
+    args: &BayesCommand,
     demos: Option<&Demonstrations>,
     diag: &mut Map<String, Value>,
     file: &mut RewardFile,

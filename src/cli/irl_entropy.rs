@@ -34,11 +34,11 @@ use apprentice::measure::{
     PolicyRef,
 };
 use apprentice::optim::OptimTermination;
-use apprentice::{Error, Mdp, Policy};
+use apprentice::{Error, Mdp};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Map};
 
-use super::irl::{IrlArgs, TrueReward};
+use super::irl_common::{per_state, IrlCommon, TrueReward};
 use super::output::{self, Failure, Warnings};
 use super::Global;
 
@@ -60,6 +60,34 @@ pub enum RewardArg {
     StateAction,
     /// One weight per feature of the model's state features.
     Features,
+}
+
+/// Arguments of `irl maxent` and `irl mce`: the shared ones (read through `Deref`, as
+/// `args.mdp`), the fit's horizon, penalty and iteration limit, and [`EntropyArgs`].
+#[derive(Debug, Args)]
+pub struct EntropyCommand {
+    /// The arguments of every `irl` method.
+    #[command(flatten)]
+    pub common: IrlCommon,
+    /// Finite horizon T (default: the model's; mce without one is discounted).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// L2 regularisation λ ≥ 0 (maximise objective − (λ/2)‖θ‖²).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub l2: f64,
+    /// Most L-BFGS iterations of the fit (optimiser iterations, at most).
+    #[arg(long = "max-iterations", alias = "iterations", default_value_t = 100)]
+    pub iterations: usize,
+    /// Options of maxent and mce.
+    #[command(flatten)]
+    pub entropy: EntropyArgs,
+}
+
+impl std::ops::Deref for EntropyCommand {
+    type Target = IrlCommon;
+    fn deref(&self) -> &IrlCommon {
+        &self.common
+    }
 }
 
 /// Options of `irl maxent` and `irl mce`.
@@ -91,17 +119,11 @@ struct Fitted {
     diagnostics: Map<String, serde_json::Value>,
 }
 
-fn per_state(mdp: &Mdp, p: &Policy) -> Vec<Vec<f64>> {
-    (0..mdp.n_states())
-        .map(|s| p.action_probs(mdp, s))
-        .collect()
-}
-
 fn first_step(mdp: &Mdp, p: &NonStationaryPolicy) -> Vec<Vec<f64>> {
     per_state(mdp, &p.steps[0])
 }
 
-/// Whether `--l2` was given on the command line: `IrlArgs::l2` has the default 0, so its
+/// Whether `--l2` was given on the command line: `EntropyCommand::l2` has the default 0, so its
 /// parsed value cannot tell an explicit `--l2 0` from nothing.
 fn l2_given() -> bool {
     output::flag_given(&["--l2"])
@@ -112,7 +134,7 @@ fn l2_given() -> bool {
 /// (then λ = 0 with a warning).
 fn folds(
     method: EntropyMethod,
-    args: &IrlArgs,
+    args: &EntropyCommand,
     demos: &apprentice::demos::Demonstrations,
     w: &mut Warnings,
 ) -> Option<usize> {
@@ -137,7 +159,7 @@ fn fit(
     method: EntropyMethod,
     mdp: &Mdp,
     demos: &apprentice::demos::Demonstrations,
-    args: &IrlArgs,
+    args: &EntropyCommand,
     w: &mut Warnings,
 ) -> apprentice::Result<Fitted> {
     let e = &args.entropy;
@@ -278,7 +300,7 @@ fn limit_warning(
 }
 
 /// Runs `apprentice irl maxent|mce` (the common arguments were parsed by `irl`).
-pub fn run(method: EntropyMethod, args: &IrlArgs, global: Global) -> Result<(), Failure> {
+pub fn run(method: EntropyMethod, args: &EntropyCommand, global: Global) -> Result<(), Failure> {
     let e = &args.entropy;
     if args.horizon == Some(0) {
         return Err(Failure::msg("--horizon must be at least 1"));

@@ -12,6 +12,7 @@ mod evaluate;
 mod imitate;
 mod irl;
 mod irl_bayes;
+mod irl_common;
 mod irl_entropy;
 mod output;
 mod report;

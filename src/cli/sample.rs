@@ -18,7 +18,7 @@ use apprentice::io::{self, PolicyProbs, SolutionFile};
 use apprentice::{Mdp, NonStationaryPolicy, Policy};
 use clap::Args;
 
-use super::irl::{check_budget, human_bytes};
+use super::irl_common::{check_budget, human_bytes};
 use super::output::{Failure, ProgressLine};
 use super::Global;
 

@@ -535,10 +535,7 @@ pub fn run(args: SolveArgs, global: Global) -> Result<(), Failure> {
         tolerance,
         certify: args.certify,
         temperature,
-        lp_backend: match args.lp_backend {
-            Backend::Clarabel => LpBackend::Clarabel,
-            Backend::Microlp => LpBackend::Microlp,
-        },
+        lp_backend: args.lp_backend.into(),
         problem,
         max_iterations: args.max_iterations.map(|m| m as usize),
     };
@@ -588,4 +585,14 @@ pub enum Backend {
     Clarabel,
     /// microlp simplex (slow beyond a few thousand rows; ≈1e-12).
     Microlp,
+}
+
+/// The one conversion of the command line's backend to the library's.
+impl From<Backend> for LpBackend {
+    fn from(b: Backend) -> LpBackend {
+        match b {
+            Backend::Clarabel => LpBackend::Clarabel,
+            Backend::Microlp => LpBackend::Microlp,
+        }
+    }
 }

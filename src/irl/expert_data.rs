@@ -98,6 +98,12 @@ impl<'a> From<&'a Vec<f64>> for ExpertData<'a> {
     }
 }
 
+impl<'a, const N: usize> From<&'a [f64; N]> for ExpertData<'a> {
+    fn from(mu: &'a [f64; N]) -> Self {
+        ExpertData::FeatureExpectations(mu)
+    }
+}
+
 impl<'a> From<&'a [Vec<Visit>]> for ExpertData<'a> {
     fn from(v: &'a [Vec<Visit>]) -> Self {
         ExpertData::Visits(v)
