@@ -4203,3 +4203,36 @@ fn birl_shows_progress_when_asked() {
         );
     }
 }
+
+/// Issue 18 (CLI by family): each `irl` method is a subcommand with only its family's flags, so
+/// a flag of another family is a usage error (status 2) naming it rather than silently
+/// ignored — `--lambda` (the Ng–Russell LP) given to projection, `--epsilon` (apprenticeship)
+/// to ng-russell, `--l2` (entropy, mlirl) to mwal — and `--max-iterations` is documented per
+/// family: rounds for the apprenticeship methods ("exactly" for mwal), L-BFGS iterations for
+/// maxent/mce, refused by birl.
+#[test]
+fn irl_flags_belong_to_their_family() {
+    for (method, flag) in [
+        ("projection", "--lambda"),
+        ("ng-russell", "--epsilon"),
+        ("mwal", "--l2"),
+        ("maxent", "--rmax"),
+    ] {
+        let o = run([
+            "irl", method, "--mdp", "m.json", "--policy", "p.json", flag, "1",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{method} {flag}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{method} {flag}: {}", stderr(&o));
+    }
+    let help = |method: &str| {
+        let o = run(["irl", method, "--help"]);
+        assert_ok(&o);
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    assert!(help("mwal").contains("mwal exactly"));
+    assert!(help("mce").contains("L-BFGS"));
+    assert!(help("birl").contains("Not birl"));
+    assert!(!help("projection").contains("--lambda"));
+    let top = help("ng-russell");
+    assert!(top.contains("--lambda") && top.contains("--lp-backend") && !top.contains("--l2"));
+}

@@ -1162,3 +1162,70 @@ fn finite_horizon_mixture_numbers_are_the_mixtures() {
         .fold(f64::INFINITY, f64::min);
     assert!((out.margin - margin).abs() <= 1e-12);
 }
+
+/// Issue 18 (one shape for every IRL method): the LP and apprenticeship methods through the
+/// common [`IrlMethod`] view. Given the expert's (deterministic) policy, each returns its own
+/// name, a reward on the model's states, a policy of the model and a termination its module
+/// documents (the LPs `Solved`, MWAL `Completed` after its `T` rounds, the iterative ones
+/// `Converged`/`NoNewPolicy`/`MaxIterations`). Given weighted visits — a form none of them can
+/// use, since they learn from the policy or from `μ_E` and visits determine neither — each
+/// refuses with `Error::Unsupported` naming itself. And the policy form is exactly the
+/// feature-expectation form at the policy's exact `μ_E` (the same reward, bit for bit: both
+/// paths feed the same numbers to the same computation).
+#[test]
+fn lp_family_methods_share_one_shape() {
+    use apprentice::irl::ng_russell::NgRussell;
+    use apprentice::irl::ng_russell_trajectories::NgRussellTrajectories;
+    use apprentice::irl::{ExpertData, IrlMethod, Visit};
+    use apprentice::measure::exact_feature_expectations;
+    let mdp = garnet_with_features(6, 2, 0.9, 1, 3, (0.0, 1.0));
+    let expert = Policy::Deterministic(PolicyIteration::default().solve(&mdp).unwrap().policy);
+    let methods: Vec<Box<dyn IrlMethod>> = vec![
+        Box::new(NgRussell::default()),
+        Box::new(NgRussellTrajectories::default()),
+        Box::new(AbbeelNg::projection().with_max_iterations(20)),
+        Box::new(AbbeelNg::max_margin().with_max_iterations(20)),
+        Box::new(Mwal::default().with_max_iterations(20)),
+        Box::new(Lpal::default()),
+    ];
+    let visits = vec![vec![Visit::new(0, 0, 0, 1.0)]];
+    for m in &methods {
+        let name = m.name();
+        let fit = m.fit_expert(&mdp, ExpertData::from(&expert)).unwrap();
+        assert_eq!(fit.method, name);
+        assert_eq!(fit.reward.n_states(), mdp.n_states(), "{name}");
+        assert_eq!(fit.reward.row_rewards().len(), mdp.n_rows(), "{name}");
+        fit.policy.check(&mdp).unwrap();
+        let expected: &[Termination] = match name {
+            "ng-russell" | "lpal" => &[Termination::Solved],
+            "mwal" => &[Termination::Completed],
+            "ng-russell-trajectories" => &[Termination::NoNewPolicy, Termination::MaxIterations],
+            _ => &[Termination::Converged, Termination::MaxIterations],
+        };
+        assert!(
+            expected.contains(&fit.termination),
+            "{name}: {:?}",
+            fit.termination
+        );
+        match m.fit_expert(&mdp, ExpertData::from(&visits)) {
+            Err(Error::Unsupported(msg)) => assert!(msg.contains(name), "{name}: {msg}"),
+            other => panic!("{name}: expected Unsupported, got {other:?}"),
+        }
+    }
+    // Ng–Russell's LP needs the expert's action in every state: μ_E alone is refused, naming
+    // the method and the variant that accepts it.
+    let mu_e = exact_feature_expectations(&mdp, &expert).unwrap();
+    match NgRussell::default().fit(&mdp, &mu_e) {
+        Err(Error::Unsupported(msg)) => {
+            assert!(
+                msg.contains("ng-russell") && msg.contains("NgRussellTrajectories"),
+                "{msg}"
+            )
+        }
+        other => panic!("expected Unsupported, got {other:?}"),
+    }
+    let from_policy = AbbeelNg::projection().fit(&mdp, &expert).unwrap();
+    let from_mu = AbbeelNg::projection().fit(&mdp, &mu_e).unwrap();
+    assert_eq!(from_policy.reward, from_mu.reward);
+    assert_eq!(from_policy.mixture, from_mu.mixture);
+}

@@ -86,7 +86,7 @@ use clarabel::solver::SupportedConeT;
 use super::apprenticeship::{
     checked_features, given_or_estimated, measure, norm2, sub, Mixture, Planner, RoundObserver,
 };
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::numeric::dot;
@@ -222,6 +222,8 @@ impl AbbeelNgOutcome {
         self.rounds.iter().map(|r| r.margin).collect()
     }
 }
+
+super::apprenticeship::impl_irl_method!(AbbeelNg, |s| s.method.name());
 
 impl AbbeelNg {
     /// The projection method with default settings.
@@ -640,21 +642,5 @@ mod tests {
             s.margin,
             s.upper
         );
-    }
-}
-
-impl IrlMethod for AbbeelNg {
-    fn name(&self) -> &'static str {
-        self.method.name()
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let out = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: self.name(),
-            reward: out.reward,
-            policy: out.policy,
-            termination: out.termination,
-            iterations: out.iterations,
-        })
     }
 }

@@ -18,6 +18,63 @@ use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::{occupancy, policy_from_occupancy};
 use crate::plan::{PolicyIteration, ValueIteration};
 
+/// `impl IrlMethod` for a settings type whose `fit(mdp, expert)` returns an outcome with
+/// `reward`, `policy`, `termination` and `iterations`; `$name` maps the settings to the name.
+macro_rules! impl_irl_method {
+    ($ty:ty, $name:expr) => {
+        impl $crate::irl::IrlMethod for $ty {
+            fn name(&self) -> &'static str {
+                let name: fn(&$ty) -> &'static str = $name;
+                name(self)
+            }
+            fn fit_expert(
+                &self,
+                mdp: &$crate::mdp::Mdp,
+                expert: $crate::irl::ExpertData<'_>,
+            ) -> $crate::error::Result<$crate::irl::IrlFit> {
+                let out = self.fit(mdp, expert)?;
+                Ok($crate::irl::IrlFit {
+                    method: $crate::irl::IrlMethod::name(self),
+                    reward: out.reward,
+                    policy: out.policy,
+                    termination: out.termination,
+                    iterations: out.iterations,
+                })
+            }
+        }
+    };
+}
+pub(crate) use impl_irl_method;
+
+/// The LP-backend setters shared by the settings types with fields `backend`,
+/// `clarabel_tolerance` and `clarabel_max_iterations`, and their `clarabel()` control.
+macro_rules! lp_solver_settings {
+    () => {
+        /// Sets the LP backend.
+        pub fn with_backend(mut self, backend: $crate::plan::LpBackend) -> Self {
+            self.backend = backend;
+            self
+        }
+        /// Sets clarabel's gap and feasibility tolerances.
+        pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
+            self.clarabel_tolerance = Some(tolerance);
+            self
+        }
+        /// Sets clarabel's iteration limit (hitting it is an error).
+        pub fn with_clarabel_max_iterations(mut self, max_iterations: u32) -> Self {
+            self.clarabel_max_iterations = Some(max_iterations);
+            self
+        }
+        fn clarabel(&self) -> $crate::optim::conic::ClarabelControl {
+            $crate::optim::conic::ClarabelControl {
+                tolerance: self.clarabel_tolerance,
+                max_iterations: self.clarabel_max_iterations,
+            }
+        }
+    };
+}
+pub(crate) use lp_solver_settings;
+
 /// An observer called after every round with that round's record; returning
 /// `ControlFlow::Break(())` stops the method, whose outcome then says
 /// [`Termination::Stopped`](crate::irl::Termination::Stopped) and is still a valid mixture.

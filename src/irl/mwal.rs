@@ -57,7 +57,7 @@ use std::ops::ControlFlow;
 use super::apprenticeship::{
     checked_features, given_or_estimated, measure, Mixture, Planner, RoundObserver,
 };
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{Error, ModelError, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::numeric::dot;
@@ -170,6 +170,8 @@ pub fn mwal_delta(k: usize, rounds: usize) -> f64 {
     let lk = (k as f64).ln();
     (2.0 * lk / rounds as f64).sqrt() + lk / rounds as f64
 }
+
+super::apprenticeship::impl_irl_method!(Mwal, |_| "mwal");
 
 impl Mwal {
     /// Sets the number of rounds `T`.
@@ -358,22 +360,6 @@ impl Mwal {
             slack,
             value_upper,
             termination,
-        })
-    }
-}
-
-impl IrlMethod for Mwal {
-    fn name(&self) -> &'static str {
-        "mwal"
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let out = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: self.name(),
-            reward: out.reward,
-            policy: out.policy,
-            termination: out.termination,
-            iterations: out.iterations,
         })
     }
 }

@@ -53,7 +53,7 @@
 use good_lp::{constraint, variable, Expression, ProblemVariables};
 
 use super::apprenticeship::{checked_features, clean_simplex, given_or_estimated, measure};
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::policy_from_occupancy;
@@ -103,6 +103,8 @@ pub struct LpalOutcome {
     /// Backend used.
     pub backend: LpBackend,
 }
+
+super::apprenticeship::impl_irl_method!(Lpal, |_| "lpal");
 
 impl Lpal {
     /// Sets the backend.
@@ -348,20 +350,4 @@ struct PrimalAnswer {
     value: f64,
     occupancy: Vec<f64>,
     duals: Option<Vec<f64>>,
-}
-
-impl IrlMethod for Lpal {
-    fn name(&self) -> &'static str {
-        "lpal"
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let out = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: self.name(),
-            reward: out.reward,
-            policy: out.policy,
-            termination: out.termination,
-            iterations: out.iterations,
-        })
-    }
 }

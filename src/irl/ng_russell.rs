@@ -92,7 +92,7 @@ use faer::sparse::SparseRowMat;
 use faer::Mat;
 use good_lp::{constraint, variable, Constraint, Expression, ProblemVariables, Variable};
 
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, ModelError, PolicyError, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::optim::conic::{
@@ -559,12 +559,10 @@ impl NgRussellOutcome {
     }
 }
 
+super::apprenticeship::impl_irl_method!(NgRussell, |_| "ng-russell");
+
 impl NgRussell {
-    /// Sets the LP backend.
-    pub fn with_backend(mut self, backend: LpBackend) -> Self {
-        self.backend = backend;
-        self
-    }
+    super::apprenticeship::lp_solver_settings!();
     /// Sets `λ`.
     pub fn with_lambda(mut self, lambda: f64) -> Self {
         self.lambda = lambda;
@@ -585,16 +583,6 @@ impl NgRussell {
         self.formulation = formulation;
         self
     }
-    /// Sets clarabel's tolerances.
-    pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
-        self.clarabel_tolerance = Some(tolerance);
-        self
-    }
-    /// Sets clarabel's iteration limit.
-    pub fn with_clarabel_max_iterations(mut self, max_iterations: u32) -> Self {
-        self.clarabel_max_iterations = Some(max_iterations);
-        self
-    }
 
     /// Checks the settings (`λ ≥ 0` finite, `R_max > 0` finite, clarabel's settings).
     pub fn check(&self) -> Result<()> {
@@ -611,13 +599,6 @@ impl NgRussell {
     fn check_with(&self, mdp: &Mdp) -> Result<()> {
         self.check()?;
         check_model(mdp, self.reward)
-    }
-
-    fn clarabel(&self) -> ClarabelControl {
-        ClarabelControl {
-            tolerance: self.clarabel_tolerance,
-            max_iterations: self.clarabel_max_iterations,
-        }
     }
 
     fn run_lp(
@@ -814,22 +795,6 @@ pub(crate) fn run_irl_lp(
         method,
         what,
     )
-}
-
-impl IrlMethod for NgRussell {
-    fn name(&self) -> &'static str {
-        "ng-russell"
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let out = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: self.name(),
-            reward: out.reward,
-            policy: out.policy,
-            termination: out.termination,
-            iterations: out.iterations,
-        })
-    }
 }
 
 /// Plans for `reward` and compares `Q*` at the expert's actions with the best (see

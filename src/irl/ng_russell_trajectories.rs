@@ -51,7 +51,7 @@ use good_lp::{constraint, variable, Expression, ProblemVariables};
 
 use super::apprenticeship::given_or_estimated;
 use super::ng_russell::run_irl_lp;
-use super::{ExpertData, IrlFit, IrlMethod, LearnedReward, Termination};
+use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::metrics::exact_feature_expectations;
@@ -137,6 +137,8 @@ pub struct TrajectoryOutcome {
     pub elapsed: Duration,
 }
 
+super::apprenticeship::impl_irl_method!(NgRussellTrajectories, |_| "ng-russell-trajectories");
+
 impl NgRussellTrajectories {
     /// Sets the most rounds.
     pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
@@ -153,21 +155,7 @@ impl NgRussellTrajectories {
         self.initial_policy = Some(policy);
         self
     }
-    /// Sets the LP backend.
-    pub fn with_backend(mut self, backend: LpBackend) -> Self {
-        self.backend = backend;
-        self
-    }
-    /// Sets clarabel's tolerances.
-    pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
-        self.clarabel_tolerance = Some(tolerance);
-        self
-    }
-    /// Sets clarabel's iteration limit.
-    pub fn with_clarabel_max_iterations(mut self, max_iterations: u32) -> Self {
-        self.clarabel_max_iterations = Some(max_iterations);
-        self
-    }
+    super::apprenticeship::lp_solver_settings!();
 
     /// Checks the settings.
     pub fn check(&self) -> Result<()> {
@@ -183,14 +171,7 @@ impl NgRussellTrajectories {
                 ),
             ));
         }
-        self.control().check()
-    }
-
-    fn control(&self) -> ClarabelControl {
-        ClarabelControl {
-            tolerance: self.clarabel_tolerance,
-            max_iterations: self.clarabel_max_iterations,
-        }
+        self.clarabel().check()
     }
 
     /// Checks the model and the expert's `μ̂_E` against each other.
@@ -224,7 +205,7 @@ impl NgRussellTrajectories {
     ) -> Result<TrajectoryOutcome> {
         let start = Instant::now();
         self.check()?;
-        let given = given_or_estimated(mdp, expert.into(), "ng-russell")?;
+        let given = given_or_estimated(mdp, expert.into(), "ng-russell-trajectories")?;
         let mdp: &Mdp = &given.model;
         let expert_mu: &[f64] = &given.mu;
         self.check_inputs(mdp, expert_mu)?;
@@ -240,7 +221,7 @@ impl NgRussellTrajectories {
         let mut policies = vec![first];
         let mut mus = vec![exact_feature_expectations(mdp, &policies[0])?];
         let mut rounds = Vec::new();
-        let control = self.control();
+        let control = self.clarabel();
         let termination = loop {
             let (w, status) = self.lp(expert_mu, &mus, control)?;
             let objective = mus
@@ -363,20 +344,4 @@ fn features(mdp: &Mdp) -> Result<&FeatureMap> {
             "Ng–Russell with trajectories needs state features φ, and the model has none (MdpBuilder::features)".into(),
         )
     })
-}
-
-impl IrlMethod for NgRussellTrajectories {
-    fn name(&self) -> &'static str {
-        "ng-russell-trajectories"
-    }
-    fn fit_expert(&self, mdp: &Mdp, expert: ExpertData<'_>) -> Result<IrlFit> {
-        let out = self.fit(mdp, expert)?;
-        Ok(IrlFit {
-            method: self.name(),
-            reward: out.reward,
-            policy: out.policy,
-            termination: out.termination,
-            iterations: out.iterations,
-        })
-    }
 }

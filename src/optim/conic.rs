@@ -367,19 +367,25 @@ mod tests {
         }
     }
 
+    /// `max x` subject to `x ≥ 1` and `x ≤ 0`, which cannot both hold.
+    fn infeasible_lp() -> (Lp, Variable) {
+        let mut vars = ProblemVariables::new();
+        let x = vars.add(variable());
+        let lp = Lp {
+            vars,
+            sense: Sense::Maximise,
+            objective: x.into(),
+            constraints: vec![constraint!(x >= 1.0), constraint!(x <= 0.0)],
+        };
+        (lp, x)
+    }
+
     /// `x ≥ 1` and `x ≤ 0` cannot both hold: clarabel reports `PrimalInfeasible`, which the
     /// policy refuses under both acceptances, naming the status; microlp refuses it itself.
     #[test]
     fn infeasible_lp_is_an_error_naming_the_status() {
         for acceptance in [Acceptance::Solved, Acceptance::Verified] {
-            let mut vars = ProblemVariables::new();
-            let x = vars.add(variable());
-            let lp = Lp {
-                vars,
-                sense: Sense::Maximise,
-                objective: x.into(),
-                constraints: vec![constraint!(x >= 1.0), constraint!(x <= 0.0)],
-            };
+            let (lp, x) = infeasible_lp();
             let err = solve_lp(
                 lp,
                 &[x],
@@ -400,14 +406,7 @@ mod tests {
                 other => panic!("expected a solver error, got {other:?}"),
             }
         }
-        let mut vars = ProblemVariables::new();
-        let x = vars.add(variable());
-        let lp = Lp {
-            vars,
-            sense: Sense::Maximise,
-            objective: x.into(),
-            constraints: vec![constraint!(x >= 1.0), constraint!(x <= 0.0)],
-        };
+        let (lp, x) = infeasible_lp();
         assert!(matches!(
             solve_lp(
                 lp,
