@@ -331,22 +331,36 @@ fn learn_apprenticeship(
     let learn_mdp = learn_mdp.into_owned();
     let mut progress = ProgressLine::new(global);
     let mut file = RewardFile::default();
-    let (policies, weights, stationary) = if method == IrlMethod::Mwal {
-        let settings = Mwal::default().with_max_iterations(n);
-        settings.check()?;
-        check_budget(
-            &format!("--max-iterations {n}"),
-            round_bytes(mdp).saturating_mul(n as u64),
-        )?;
-        output::announce(
-            global,
-            &format!(
+    // Projection and max-margin keep the initial policy and one per round; MWAL one per round.
+    let (stored, text) = if method == IrlMethod::Mwal {
+        (
+            n as u64,
+            format!(
                 "irl mwal: {n} rounds ({} states, {} features{})",
                 mdp.n_states(),
                 mu.len(),
                 horizon_text(mdp)
             ),
-        );
+        )
+    } else {
+        (
+            n as u64 + 1,
+            format!(
+                "irl {name}: at most {n} rounds until ‖μ − μ_E‖₂ ≤ ε = {} ({} states, {} features{})",
+                compact(args.epsilon),
+                mdp.n_states(),
+                mu.len(),
+                horizon_text(mdp)
+            ),
+        )
+    };
+    check_budget(
+        &format!("--max-iterations {n}"),
+        round_bytes(mdp).saturating_mul(stored),
+    )?;
+    output::announce(global, &text);
+    let (policies, weights, stationary) = if method == IrlMethod::Mwal {
+        let settings = Mwal::default().with_max_iterations(n);
         let out = settings.fit_observed(&learn_mdp, &mu, &mut |r| {
             progress.message(&format!(
                 "mwal: round {} of {n}, game value {:.3e}",
@@ -387,21 +401,6 @@ fn learn_apprenticeship(
         }
         .with_epsilon(args.epsilon)
         .with_max_iterations(n);
-        settings.check()?;
-        check_budget(
-            &format!("--max-iterations {n}"),
-            round_bytes(mdp).saturating_mul(n as u64 + 1),
-        )?;
-        output::announce(
-            global,
-            &format!(
-                "irl {name}: at most {n} rounds until ‖μ − μ_E‖₂ ≤ ε = {} ({} states, {} features{})",
-                compact(args.epsilon),
-                mdp.n_states(),
-                mu.len(),
-                horizon_text(mdp)
-            ),
-        );
         let out = settings.fit_observed(&learn_mdp, &mu, &mut |r| {
             progress.message(&format!(
                 "{name}: round {} of at most {n}, t = {:.3e}",

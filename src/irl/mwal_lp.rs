@@ -58,7 +58,7 @@ use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::policy_from_occupancy;
 use crate::numeric::dot;
-use crate::optim::conic::{solve_lp, Acceptance, ClarabelControl, Lp, LpRun, Sense};
+use crate::optim::conic::{solve_lp, Acceptance, Lp, LpRun, Sense};
 use crate::plan::lp::flow_residual;
 use crate::plan::{LpBackend, PolicyIteration};
 
@@ -72,6 +72,8 @@ pub struct Lpal {
     /// Clarabel's gap and feasibility tolerances (default: clarabel's 1e-8 gap and good_lp's
     /// 1e-9 feasibility).
     pub clarabel_tolerance: Option<f64>,
+    /// Clarabel's iteration limit (default clarabel's 200); hitting it is an error.
+    pub clarabel_max_iterations: Option<u32>,
 }
 
 /// The LPAL answer with its certificates.
@@ -107,16 +109,7 @@ pub struct LpalOutcome {
 super::apprenticeship::impl_irl_method!(Lpal, |_| "lpal");
 
 impl Lpal {
-    /// Sets the backend.
-    pub fn with_backend(mut self, backend: LpBackend) -> Self {
-        self.backend = backend;
-        self
-    }
-    /// Sets clarabel's tolerances.
-    pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
-        self.clarabel_tolerance = Some(tolerance);
-        self
-    }
+    super::apprenticeship::lp_solver_settings!();
 
     fn method(&self) -> &'static str {
         match self.backend {
@@ -125,16 +118,10 @@ impl Lpal {
         }
     }
 
-    fn control(&self) -> ClarabelControl {
-        ClarabelControl {
-            tolerance: self.clarabel_tolerance,
-            max_iterations: None,
-        }
-    }
-
-    /// Checks the settings (`clarabel_tolerance` positive and finite when given).
+    /// Checks the settings (`clarabel_tolerance` positive and finite, `clarabel_max_iterations`
+    /// at least 1, when given).
     pub fn check(&self) -> Result<()> {
-        self.control().check()
+        self.clarabel().check()
     }
 
     /// Solves the LP (and, for microlp, its dual) for the expert's feature expectations (given,
@@ -276,7 +263,7 @@ impl Lpal {
             lp,
             wanted,
             self.backend,
-            self.control(),
+            self.clarabel(),
             duals,
             Acceptance::Solved,
             self.method(),
@@ -336,7 +323,7 @@ impl Lpal {
             lp,
             &w,
             LpBackend::Microlp,
-            self.control(),
+            self.clarabel(),
             false,
             Acceptance::Solved,
             self.method(),
