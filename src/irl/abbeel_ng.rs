@@ -155,6 +155,7 @@ impl Default for AbbeelNg {
 
 /// The projection method's step in one round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ProjectionStep {
     /// `θᵢ` as used, clipped to `[0, 1]`.
     pub theta: f64,
@@ -166,6 +167,7 @@ pub struct ProjectionStep {
 
 /// One round's record.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AbbeelNgRound {
     /// `i = 1, 2, …`.
     pub round: usize,

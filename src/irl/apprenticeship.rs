@@ -270,6 +270,7 @@ pub(crate) fn measure(mdp: &Mdp, phi: &FeatureMap, policy: &Policy) -> Result<Me
 /// visits `s`) has exactly the same occupancy, hence the same `μ` and the same value for every
 /// reward (docs/theory.md §1.8; Syed, Bowling & Schapire 2008).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Mixture {
     /// The component policies `π_0, π_1, …` (deterministic).
     pub policies: Vec<Policy>,

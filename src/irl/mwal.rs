@@ -85,6 +85,7 @@ impl Default for Mwal {
 
 /// One MWAL round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MwalRound {
     /// `t = 1, 2, …`.
     pub round: usize,

@@ -176,6 +176,7 @@ impl std::str::FromStr for Formulation {
 
 /// One margin `m(s, a)` with its pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Margin {
     /// State `s`.
     pub state: usize,
@@ -187,6 +188,7 @@ pub struct Margin {
 
 /// The finite-state characterisation evaluated at one reward.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Characterisation {
     /// Reward kind, which fixes the meaning of the margins: `(P_π(s) − P_a(s))·V^π` for state
     /// rewards (the paper's, `= [Q^π(s,π(s)) − Q^π(s,a)]/γ`), `Q^π(s,π(s)) − Q^π(s,a)` for
@@ -470,6 +472,7 @@ impl Default for NgRussell {
 
 /// The re-solve check: plan for the recovered reward and compare `Q*` at the expert's actions.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ResolveCheck {
     /// The policy [`PolicyIteration`] returns for the recovered reward (ties → lowest action;
     /// it may differ from the expert's where actions tie, as weak optimality allows).

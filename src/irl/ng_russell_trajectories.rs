@@ -94,6 +94,7 @@ impl Default for NgRussellTrajectories {
 
 /// One round: the LP over the policies found so far, and the optimal policy for its `w`.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct TrajectoryRound {
     /// `w_k`.
     pub weights: Vec<f64>,
