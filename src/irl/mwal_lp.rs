@@ -58,7 +58,7 @@ use crate::error::{ensure_finite, Error, Result};
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::policy_from_occupancy;
 use crate::numeric::dot;
-use crate::optim::conic::{solve_lp, Acceptance, Lp, LpRun, Sense};
+use crate::optim::conic::{solve_lp, Acceptance, Lp, LpRun, LpSolver, Sense};
 use crate::plan::lp::flow_residual;
 use crate::plan::{LpBackend, PolicyIteration};
 
@@ -115,6 +115,16 @@ impl Lpal {
         match self.backend {
             LpBackend::Clarabel => "lpal (clarabel)",
             LpBackend::Microlp => "lpal (microlp)",
+        }
+    }
+
+    /// The LP solver with `backend` (the answer is the result: [`Acceptance::Solved`]).
+    fn solver(&self, backend: LpBackend) -> LpSolver {
+        LpSolver {
+            backend,
+            control: self.clarabel(),
+            acceptance: Acceptance::Solved,
+            method: self.method(),
         }
     }
 
@@ -251,7 +261,7 @@ impl Lpal {
         ))
     }
 
-    /// [`solve_lp`] with this backend (the answer is the result: [`Acceptance::Solved`]).
+    /// [`solve_lp`] with this backend.
     fn solve(
         &self,
         lp: Lp,
@@ -259,16 +269,7 @@ impl Lpal {
         duals: bool,
         what: &str,
     ) -> Result<LpRun> {
-        solve_lp(
-            lp,
-            wanted,
-            self.backend,
-            self.clarabel(),
-            duals,
-            Acceptance::Solved,
-            self.method(),
-            what,
-        )
+        solve_lp(lp, wanted, duals, self.solver(self.backend), what)
     }
 
     /// The dual LP `min ρᵀV − w·μ_E` over `w ∈ Δ_k`, free `V`, with
@@ -319,16 +320,7 @@ impl Lpal {
         };
         // Solved with microlp whatever the backend (clarabel reads the weights as duals of the
         // primal and never reaches here).
-        let run = solve_lp(
-            lp,
-            &w,
-            LpBackend::Microlp,
-            self.clarabel(),
-            false,
-            Acceptance::Solved,
-            self.method(),
-            "dual",
-        )?;
+        let run = solve_lp(lp, &w, false, self.solver(LpBackend::Microlp), "dual")?;
         Ok(run.values)
     }
 }

@@ -96,7 +96,7 @@ use super::{ExpertData, LearnedReward, Termination};
 use crate::error::{ensure_finite, Error, ModelError, PolicyError, Result};
 use crate::mdp::{Mdp, Policy};
 use crate::optim::conic::{
-    check_positive, solve_lp, Acceptance, ClarabelControl, Lp, LpRun, Sense,
+    check_positive, solve_lp, Acceptance, ClarabelControl, Lp, LpRun, LpSolver, Sense,
 };
 use crate::plan::{q_from_v, LpBackend, PolicyEvaluation, PolicyIteration};
 
@@ -788,16 +788,13 @@ pub(crate) fn run_irl_lp(
         objective,
         constraints,
     };
-    solve_lp(
-        lp,
-        wanted,
+    let solver = LpSolver {
         backend,
         control,
-        false,
-        Acceptance::Solved,
+        acceptance: Acceptance::Solved,
         method,
-        what,
-    )
+    };
+    solve_lp(lp, wanted, false, solver, what)
 }
 
 /// Plans for `reward` and compares `Q*` at the expert's actions with the best (see

@@ -194,18 +194,32 @@ pub(crate) struct LpRun {
     pub(crate) iterations: u32,
 }
 
-/// Solves `lp` with `backend` under the acceptance policy; errors are [`Error::Solver`] of
-/// `method` prefixed by `what`.
+/// How an LP is solved: the backend, clarabel's settings, the acceptance policy and the method
+/// named in errors.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LpSolver {
+    pub(crate) backend: LpBackend,
+    pub(crate) control: ClarabelControl,
+    pub(crate) acceptance: Acceptance,
+    pub(crate) method: &'static str,
+}
+
+/// Solves `lp` (returning the values of `wanted`, and with `duals` the constraints' duals when
+/// the backend has them) under the acceptance policy; errors are [`Error::Solver`] of the
+/// solver's method prefixed by `what`.
 pub(crate) fn solve_lp(
     lp: Lp,
     wanted: &[Variable],
-    backend: LpBackend,
-    control: ClarabelControl,
     duals: bool,
-    acceptance: Acceptance,
-    method: &'static str,
+    solver: LpSolver,
     what: &str,
 ) -> Result<LpRun> {
+    let LpSolver {
+        backend,
+        control,
+        acceptance,
+        method,
+    } = solver;
     let fail = |e: good_lp::ResolutionError| Error::Solver {
         method,
         reason: format!("{what}: {e}"),
@@ -315,6 +329,15 @@ mod tests {
     use super::*;
     use good_lp::{constraint, variable};
 
+    fn solver(backend: LpBackend, acceptance: Acceptance, method: &'static str) -> LpSolver {
+        LpSolver {
+            backend,
+            control: ClarabelControl::default(),
+            acceptance,
+            method,
+        }
+    }
+
     /// `max x + y` subject to `x + 2y ≤ 4`, `3x + y ≤ 6`, `x, y ≥ 0`. By hand: the optimum is
     /// at the vertex where both constraints bind, `x = 8/5`, `y = 6/5`, objective `14/5`
     /// (the other vertices `(0, 2)` and `(2, 0)` give 2).
@@ -341,11 +364,8 @@ mod tests {
             let run = solve_lp(
                 lp,
                 &v,
-                backend,
-                ClarabelControl::default(),
                 true,
-                Acceptance::Solved,
-                "test",
+                solver(backend, Acceptance::Solved, "test"),
                 "vertex",
             )
             .unwrap();
@@ -389,11 +409,8 @@ mod tests {
             let err = solve_lp(
                 lp,
                 &[x],
-                LpBackend::Clarabel,
-                ClarabelControl::default(),
                 false,
-                acceptance,
-                "test (clarabel)",
+                solver(LpBackend::Clarabel, acceptance, "test (clarabel)"),
                 "infeasible",
             )
             .unwrap_err();
@@ -411,11 +428,8 @@ mod tests {
             solve_lp(
                 lp,
                 &[x],
-                LpBackend::Microlp,
-                ClarabelControl::default(),
                 false,
-                Acceptance::Solved,
-                "test (microlp)",
+                solver(LpBackend::Microlp, Acceptance::Solved, "test (microlp)"),
                 "infeasible",
             ),
             Err(Error::Solver { .. })
