@@ -8,17 +8,76 @@
 //! `x = d/(1−γ)`, so `J_w(π) = ρᵀV^π = w·μ(π)` for the state reward `R(s) = w·φ(s)`.
 
 use crate::numeric::dot;
+use std::borrow::Cow;
 use std::ops::ControlFlow;
 
+use super::{ExpertData, ExpertFeatures};
 use crate::error::{ensure_finite, Error, ModelError, Result};
 use crate::mdp::features::FeatureDomain;
 use crate::mdp::{FeatureMap, Mdp, Policy};
 use crate::measure::{occupancy, policy_from_occupancy};
 use crate::plan::{PolicyIteration, ValueIteration};
 
+/// `impl IrlMethod` for a settings type whose `fit(mdp, expert)` returns an outcome with
+/// `reward`, `policy`, `termination` and `iterations`; `$name` maps the settings to the name.
+macro_rules! impl_irl_method {
+    ($ty:ty, $name:expr) => {
+        impl $crate::irl::IrlMethod for $ty {
+            fn name(&self) -> &'static str {
+                let name: fn(&$ty) -> &'static str = $name;
+                name(self)
+            }
+            fn fit_expert(
+                &self,
+                mdp: &$crate::mdp::Mdp,
+                expert: $crate::irl::ExpertData<'_>,
+            ) -> $crate::error::Result<$crate::irl::IrlFit> {
+                let out = self.fit(mdp, expert)?;
+                Ok($crate::irl::IrlFit {
+                    method: $crate::irl::IrlMethod::name(self),
+                    reward: out.reward,
+                    policy: out.policy,
+                    termination: out.termination,
+                    iterations: out.iterations,
+                })
+            }
+        }
+    };
+}
+pub(crate) use impl_irl_method;
+
+/// The LP-backend setters shared by the settings types with fields `backend`,
+/// `clarabel_tolerance` and `clarabel_max_iterations`, and their `clarabel()` control.
+macro_rules! lp_solver_settings {
+    () => {
+        /// Sets the LP backend.
+        pub fn with_backend(mut self, backend: $crate::plan::LpBackend) -> Self {
+            self.backend = backend;
+            self
+        }
+        /// Sets clarabel's gap and feasibility tolerances.
+        pub fn with_clarabel_tolerance(mut self, tolerance: f64) -> Self {
+            self.clarabel_tolerance = Some(tolerance);
+            self
+        }
+        /// Sets clarabel's iteration limit (hitting it is an error).
+        pub fn with_clarabel_max_iterations(mut self, max_iterations: u32) -> Self {
+            self.clarabel_max_iterations = Some(max_iterations);
+            self
+        }
+        fn clarabel(&self) -> $crate::optim::conic::ClarabelControl {
+            $crate::optim::conic::ClarabelControl {
+                tolerance: self.clarabel_tolerance,
+                max_iterations: self.clarabel_max_iterations,
+            }
+        }
+    };
+}
+pub(crate) use lp_solver_settings;
+
 /// An observer called after every round with that round's record; returning
 /// `ControlFlow::Break(())` stops the method, whose outcome then says
-/// [`Termination::Stopped`](crate::plan::Termination::Stopped) and is still a valid mixture.
+/// [`Termination::Stopped`](crate::irl::Termination::Stopped) and is still a valid mixture.
 pub type RoundObserver<'a, R> = &'a mut dyn FnMut(&R) -> ControlFlow<()>;
 
 /// How each round's policy is computed for the reward `R = w·φ`.
@@ -49,12 +108,7 @@ impl Planner {
     /// Checks the planner's settings (`tolerance` must be positive and finite).
     pub fn check(&self) -> Result<()> {
         if let Planner::ValueIteration { tolerance } = *self {
-            if !(tolerance.is_finite() && tolerance > 0.0) {
-                return Err(Error::setting(
-                    "planner_tolerance",
-                    format!("must be a positive finite number, got {tolerance}"),
-                ));
-            }
+            crate::optim::conic::check_positive("planner_tolerance", tolerance)?;
         }
         Ok(())
     }
@@ -129,6 +183,24 @@ pub(crate) fn checked_features<'a>(
     Ok(phi)
 }
 
+/// The expert's feature expectations and the model to learn on: given ones as they are (the
+/// method checks them against the model with its own named errors), otherwise
+/// [`ExpertData::feature_expectations`] (exact from a policy; estimated from demonstrations, on
+/// the model with their empirical start distribution).
+pub(crate) fn given_or_estimated<'m>(
+    mdp: &'m Mdp,
+    expert: ExpertData<'_>,
+    method: &str,
+) -> Result<ExpertFeatures<'m>> {
+    match expert {
+        ExpertData::FeatureExpectations(mu) => Ok(ExpertFeatures {
+            mu: mu.to_vec(),
+            model: Cow::Borrowed(mdp),
+        }),
+        other => other.feature_expectations(mdp, method),
+    }
+}
+
 /// Exact feature expectations of one policy with the evidence needed by the guarantees.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Measured {
@@ -198,6 +270,7 @@ pub(crate) fn measure(mdp: &Mdp, phi: &FeatureMap, policy: &Policy) -> Result<Me
 /// visits `s`) has exactly the same occupancy, hence the same `μ` and the same value for every
 /// reward (docs/theory.md §1.8; Syed, Bowling & Schapire 2008).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Mixture {
     /// The component policies `π_0, π_1, …` (deterministic).
     pub policies: Vec<Policy>,
