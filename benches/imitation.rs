@@ -27,8 +27,8 @@ use apprentice::envs::navigation::{Navigation, NavigationTask};
 use apprentice::imitate::common::LabelCost;
 use apprentice::imitate::problem::ObservationMap;
 use apprentice::imitate::{
-    BehaviourCloning, BetaSchedule, Dagger, Data, DeterministicExpert, FollowTheLeader,
-    ImitationProblem, LinearLoss, ObservationPolicy, OnlineLearner, TabularClassifier, Unvisited,
+    BehaviourCloning, BetaSchedule, Dagger, Data, DataAggregation, DeterministicExpert,
+    ImitationProblem, LinearLoss, ObservationPolicy, PolicyLearner, TabularClassifier, Unlabelled,
 };
 use apprentice::{Mdp, Policy};
 
@@ -122,14 +122,14 @@ fn main() {
             ..Default::default()
         };
         let _ = dagger
-            .run(&problem, &expert, &mut FollowTheLeader::new())
+            .run(&problem, &expert, &mut DataAggregation::default())
             .unwrap();
         let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..7 {
             let c0 = cpu_seconds();
             let start = Instant::now();
             let out = dagger
-                .run(&problem, &expert, &mut FollowTheLeader::new())
+                .run(&problem, &expert, &mut DataAggregation::default())
                 .unwrap();
             wall = wall.min(start.elapsed().as_secs_f64());
             if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
@@ -219,11 +219,11 @@ const SMOOTHING: f64 = 0.1;
 /// `ε = 0`), the online counterpart of BC's smoothed classifier.
 #[derive(Debug, Clone)]
 struct SmoothedLeader {
-    leader: FollowTheLeader,
+    leader: DataAggregation,
     smoothing: f64,
 }
 
-impl OnlineLearner for SmoothedLeader {
+impl PolicyLearner for SmoothedLeader {
     fn name(&self) -> &'static str {
         "smoothed ftl"
     }
@@ -256,7 +256,7 @@ impl Learner {
             smoothing: 0.0,
         };
         let (classifier, leader) = match self {
-            Learner::Uniform => (majority, FollowTheLeader::new()),
+            Learner::Uniform => (majority, DataAggregation::default()),
             Learner::Corridor | Learner::Position => {
                 let nn = if self == Learner::Corridor {
                     task.corridor_metric().unwrap()
@@ -265,24 +265,23 @@ impl Learner {
                 };
                 (
                     majority.with_nearest(nn.clone()),
-                    FollowTheLeader::new().with_nearest(nn),
+                    DataAggregation::default().with_nearest(nn),
                 )
             }
             Learner::Fixed => {
                 let map = problem.observations();
                 let forward = vec![0u32; map.n_observations()];
                 (
-                    majority.with_unvisited(Unvisited::Action(0)),
-                    FollowTheLeader::with_initial(
-                        ObservationPolicy::deterministic(map, &forward).unwrap(),
-                    ),
+                    majority.with_unvisited(Unlabelled::Action(0)),
+                    DataAggregation::default()
+                        .with_initial(ObservationPolicy::deterministic(map, &forward).unwrap()),
                 )
             }
             Learner::Smoothed => {
                 return (
                     TabularClassifier::log_loss(SMOOTHING),
                     SmoothedLeader {
-                        leader: FollowTheLeader::new(),
+                        leader: DataAggregation::default(),
                         smoothing: SMOOTHING,
                     },
                 )

@@ -22,9 +22,9 @@ use apprentice::envs::imitation::{
 use apprentice::envs::Garnet;
 use apprentice::imitate::{
     non_stationary_expert, Aggrevate, BehaviourCloning, BetaSchedule, ControlledError, Dagger,
-    DaggerOutcome, Data, DeterministicExpert, Expert, ExpertTable, FollowTheLeader,
+    DaggerOutcome, Data, DataAggregation, DeterministicExpert, Expert, ExpertTable,
     ForwardTraining, ImitationProblem, ObservationPolicy, PerObservation, Searn, Smile,
-    TabularClassifier, Unvisited,
+    TabularClassifier, Unlabelled,
 };
 use apprentice::mdp::{Mdp, NonStationaryPolicy, Policy};
 use apprentice::Error;
@@ -204,7 +204,7 @@ fn bc_slope_on_uniform_cliff_is_quadratic_while_t_eps_small() {
         let pb = problem(&il2.family);
         let bc = BehaviourCloning::new(
             TabularClassifier::controlled_error(vec![eps, 0.0])
-                .with_unvisited(Unvisited::Action(1)),
+                .with_unvisited(Unlabelled::Action(1)),
         )
         .fit(&pb, &expert(&il2.family))
         .unwrap();
@@ -394,7 +394,7 @@ fn smile_and_searn_mixture_weights() {
             alpha,
             iterations: n,
             classifier: TabularClassifier::controlled_error(vec![0.05, 0.05])
-                .with_unvisited(Unvisited::Action(1)),
+                .with_unvisited(Unlabelled::Action(1)),
             data: Data::Exact,
         }
         .fit(&pb, &ex)
@@ -488,7 +488,7 @@ fn searn_is_cost_sensitive_on_aliased_cliff_edge() {
 fn smile_slope_is_near_linear_on_uniform_cliff() {
     let eps = 1e-3;
     let classifier =
-        TabularClassifier::controlled_error(vec![eps, eps]).with_unvisited(Unvisited::Action(1));
+        TabularClassifier::controlled_error(vec![eps, eps]).with_unvisited(Unlabelled::Action(1));
     let mut smile_pts = Vec::new();
     let mut bc_pts = Vec::new();
     for horizon in [4usize, 8, 16, 32] {
@@ -699,7 +699,7 @@ fn dagger_theorem_4_1_chain_inequality_by_inequality() {
                 beta: beta.clone(),
                 ..Default::default()
             }
-            .run(&pb, &expert(f), &mut FollowTheLeader::new())
+            .run(&pb, &expert(f), &mut DataAggregation::default())
             .unwrap();
             assert_theorem_4_1_chain(f, &out);
             if let BetaSchedule::Exponential { p } = beta {
@@ -753,7 +753,7 @@ fn ftl_fails_on_oscillator() {
             iterations: n,
             ..Default::default()
         }
-        .run(&pb, &expert(&il4.family), &mut FollowTheLeader::new())
+        .run(&pb, &expert(&il4.family), &mut DataAggregation::default())
         .unwrap()
     };
     let five = run(5);
@@ -807,7 +807,7 @@ fn dagger_reaches_the_expert_on_realisable_uniform_cliff() {
     .run(
         &pb,
         &expert(&il2.family),
-        &mut FollowTheLeader::with_initial(init),
+        &mut DataAggregation::default().with_initial(init),
     )
     .unwrap();
     assert!(out.iterates[0].cost > 1.0, "the initial learner fails at b");
@@ -853,13 +853,13 @@ fn aggrevate_beats_dagger_on_aliased_cliff_edge() {
         iterations: n,
         ..Default::default()
     }
-    .run(&pb, &expert(f), &mut FollowTheLeader::new())
+    .run(&pb, &expert(f), &mut DataAggregation::default())
     .unwrap();
     let aggrevate = Aggrevate {
         iterations: n,
         ..Default::default()
     }
-    .run(&pb, &expert(f), &mut FollowTheLeader::new())
+    .run(&pb, &expert(f), &mut DataAggregation::default())
     .unwrap();
     for i in 1..n {
         assert_eq!(dagger.iterates[i].policy.prob(0, 0), 1.0, "DAgger q = 1");
@@ -908,9 +908,8 @@ fn aggrevate_beats_dagger_on_aliased_cliff_edge() {
     .run(
         &pb,
         &expert(f),
-        &mut FollowTheLeader::with_initial(
-            ObservationPolicy::deterministic(pb.observations(), &[1, 0]).unwrap(),
-        ),
+        &mut DataAggregation::default()
+            .with_initial(ObservationPolicy::deterministic(pb.observations(), &[1, 0]).unwrap()),
     )
     .unwrap();
     assert!((single.epsilon_class - (1.0 - p) * c_a).abs() <= 1e-12);
@@ -1073,7 +1072,7 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
             iterations: 1,
             ..Default::default()
         }
-        .run(&pb, &expert(&f), &mut FollowTheLeader::new())
+        .run(&pb, &expert(&f), &mut DataAggregation::default())
         .unwrap();
         let sampled = Dagger {
             iterations: 6,
@@ -1083,7 +1082,7 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
             },
             ..Default::default()
         }
-        .run(&pb, &expert(&f), &mut FollowTheLeader::new())
+        .run(&pb, &expert(&f), &mut DataAggregation::default())
         .unwrap();
         for (a, b) in exact.iterates[0]
             .loss
@@ -1104,7 +1103,7 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
             iterations: 1,
             ..Default::default()
         }
-        .run(&pb, &expert(&f), &mut FollowTheLeader::new())
+        .run(&pb, &expert(&f), &mut DataAggregation::default())
         .unwrap();
         let ag = Aggrevate {
             iterations: 1,
@@ -1114,7 +1113,7 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
             },
             ..Default::default()
         }
-        .run(&pb, &expert(&f), &mut FollowTheLeader::new())
+        .run(&pb, &expert(&f), &mut DataAggregation::default())
         .unwrap();
         let scale = f.horizon() as f64;
         for (a, b) in ag_exact.iterates[0]
@@ -1203,7 +1202,7 @@ fn settings_are_validated_with_typed_errors() {
             ..Default::default()
         };
         assert_eq!(
-            name(d.run(&pb, &ex, &mut FollowTheLeader::new()).map(|_| ())),
+            name(d.run(&pb, &ex, &mut DataAggregation::default()).map(|_| ())),
             "beta"
         );
         let a = Aggrevate {
@@ -1212,7 +1211,7 @@ fn settings_are_validated_with_typed_errors() {
             ..Default::default()
         };
         assert_eq!(
-            name(a.run(&pb, &ex, &mut FollowTheLeader::new()).map(|_| ())),
+            name(a.run(&pb, &ex, &mut DataAggregation::default()).map(|_| ())),
             "beta"
         );
     }
@@ -1221,7 +1220,10 @@ fn settings_are_validated_with_typed_errors() {
         ..Default::default()
     };
     assert_eq!(
-        name(d0.run(&pb, &ex, &mut FollowTheLeader::new()).map(|_| ())),
+        name(
+            d0.run(&pb, &ex, &mut DataAggregation::default())
+                .map(|_| ())
+        ),
         "iterations"
     );
     let de = Dagger {
@@ -1232,7 +1234,10 @@ fn settings_are_validated_with_typed_errors() {
         ..Default::default()
     };
     assert_eq!(
-        name(de.run(&pb, &ex, &mut FollowTheLeader::new()).map(|_| ())),
+        name(
+            de.run(&pb, &ex, &mut DataAggregation::default())
+                .map(|_| ())
+        ),
         "episodes"
     );
     // Policies for the wrong number of states.
@@ -1403,7 +1408,7 @@ proptest! {
         let steps = NonStationaryPolicy::repeat(Policy::Deterministic(ex.clone()), horizon);
         let general = non_stationary_expert(&mdp, &steps).unwrap();
         // Each run once with either expert (the learner restarts from the same initial policy).
-        let ftl = || FollowTheLeader::with_initial(initial.clone());
+        let ftl = || DataAggregation::default().with_initial(initial.clone());
         let sampled = Data::Sampled { episodes: 3, seed };
         let mut fast = None;
         for data in [Data::Exact, sampled] {
@@ -1547,7 +1552,7 @@ fn label_budget_stops_dagger_episodes_at_provable_cycles() {
     .run(
         &problem,
         &DeterministicExpert(task.expert.clone()),
-        &mut FollowTheLeader::with_initial(initial),
+        &mut DataAggregation::default().with_initial(initial),
     )
     .unwrap();
     assert_eq!(out.labels, 10);
@@ -1610,7 +1615,7 @@ fn label_budget_charges_expert_queries() {
         label_budget: Some(3),
         ..Default::default()
     }
-    .run(&problem, &expert, &mut FollowTheLeader::new());
+    .run(&problem, &expert, &mut DataAggregation::default());
     assert!(matches!(few, Err(Error::Setting { name, .. }) if name == "label_budget"));
 }
 
@@ -1685,7 +1690,7 @@ fn memoised_queries_charge_distinct_states() {
                 label_cost: LabelCost::PerDistinctState,
                 ..Default::default()
             }
-            .run(&problem, &expert, &mut FollowTheLeader::new())
+            .run(&problem, &expert, &mut DataAggregation::default())
             .unwrap();
             let weighted: Vec<usize> = (0..n)
                 .filter(|&s| dg.iterates.iter().any(|it| it.loss.weights[s] > 0.0))
@@ -1715,7 +1720,7 @@ fn memoised_queries_charge_distinct_states() {
         label_cost: LabelCost::PerDistinctState,
         ..Default::default()
     }
-    .run(&problem, &noisy, &mut FollowTheLeader::new());
+    .run(&problem, &noisy, &mut DataAggregation::default());
     assert!(matches!(dg, Err(Error::Setting { name, .. }) if name == "label_cost"));
     // The per-visit default accepts the stochastic expert.
     assert!(BehaviourCloning::new(TabularClassifier::majority())
@@ -1728,7 +1733,7 @@ fn memoised_queries_charge_distinct_states() {
 // ---------------------------------------------------------------------------------------------
 // The nearest-labelled-observation fallback (`imitate::nearest`, docs/navigation.md): a learner
 // that generalises, for BC (TabularClassifier::with_nearest) and DAgger
-// (FollowTheLeader::with_nearest) alike.
+// (DataAggregation::with_nearest) alike.
 // ---------------------------------------------------------------------------------------------
 
 /// A hand-built Euclidean example on the 16 observations (4 actions each) of the 2 × 2 maze:
@@ -1737,7 +1742,7 @@ fn memoised_queries_charge_distinct_states() {
 /// labelled, by hand: 1, 2 → 0 (distances 1, 2 against ≥ 3); 3, 4, 6 → 5; 7 is at distance 2
 /// from both 5 and 9, a tie broken to the lowest index, 5; 8, 10..14 → 9; 15 has no labelled
 /// observation in its group → the `unvisited` rule (uniform, or action 0 with
-/// `Unvisited::Action(0)`). So the majority policy is action 1 on {0, 1, 2}, 2 on {3..7}, 3 on
+/// `Unlabelled::Action(0)`). So the majority policy is action 1 on {0, 1, 2}, 2 on {3..7}, 3 on
 /// {8..14}. Labelled observations keep the plain classifier's rows (majority and log loss), and
 /// an unlabelled one gets its nearest's row exactly (log loss: `(1 − ε)·labels/weight + ε/K`
 /// at observation 5, i.e. (0.05, 0.05, 0.575, 0.325) with ε = 0.2).
@@ -1784,7 +1789,7 @@ fn nearest_labelled_fallback_copies_the_nearest_labelled_observation() {
     }
     let fixed = majority
         .clone()
-        .with_unvisited(Unvisited::Action(0))
+        .with_unvisited(Unlabelled::Action(0))
         .with_nearest(nn.clone())
         .fit(map, &data)
         .unwrap();
@@ -1810,7 +1815,7 @@ fn nearest_labelled_fallback_copies_the_nearest_labelled_observation() {
 /// fallback: its policy is, at every state, the expert's action at the reference nearest
 /// labelled state (the labelled states are those where plain majority BC on the same seed is
 /// one-hot: BC's episodes are the expert's, whatever the learner); (c) in DAgger with
-/// `FollowTheLeader::with_nearest`: `π̂_{N+1}` is the expert's action at the reference nearest
+/// `DataAggregation::with_nearest`: `π̂_{N+1}` is the expert's action at the reference nearest
 /// of the states with positive loss weight in some round (FTL's argmin of the aggregated 0-1
 /// losses is the expert's action where there is data), and every iterate after the first is
 /// deterministic (one-hot rows), so the β = 0 rounds execute a deterministic stationary policy.
@@ -1893,7 +1898,7 @@ fn corridor_metric_nearest_is_the_maze_cell_distance_within_a_heading() {
         .run(
             &problem,
             &expert,
-            &mut FollowTheLeader::new().with_nearest(nn.clone()),
+            &mut DataAggregation::default().with_nearest(nn.clone()),
         )
         .unwrap();
         assert_eq!(dg.labels, budget);
@@ -1915,7 +1920,7 @@ fn corridor_metric_nearest_is_the_maze_cell_distance_within_a_heading() {
 /// counts at finite distance (`Setting` naming `nearest`; separated by groups it is accepted).
 #[test]
 fn nearest_labelled_rejects_bad_input_with_typed_errors() {
-    use apprentice::imitate::{NearestLabelled, ObservationMap, OnlineLearner};
+    use apprentice::imitate::{NearestLabelled, ObservationMap, PolicyLearner};
     use apprentice::mdp::Rewards;
     let setting = |r: apprentice::Result<NearestLabelled>| match r {
         Err(Error::Setting { name, .. }) => name,
@@ -1967,7 +1972,7 @@ fn nearest_labelled_rejects_bad_input_with_typed_errors() {
         ),
         "{bc:?}"
     );
-    let mut ftl = FollowTheLeader::new().with_nearest(three.clone());
+    let mut ftl = DataAggregation::default().with_nearest(three.clone());
     assert!(matches!(
         ftl.reset(problem.observations()),
         Err(Error::Shape {
@@ -1983,7 +1988,7 @@ fn nearest_labelled_rejects_bad_input_with_typed_errors() {
         .build()
         .unwrap();
     let map = ObservationMap::identity(&mdp);
-    let mismatch = |nn: NearestLabelled| match nn.check(&map) {
+    let mismatch = |nn: NearestLabelled| match nn.check(&map.action_counts()) {
         Err(Error::Setting { name, .. }) => name,
         other => panic!("{other:?}"),
     };
@@ -1998,7 +2003,7 @@ fn nearest_labelled_rejects_bad_input_with_typed_errors() {
     );
     assert!(NearestLabelled::euclidean(&line, Some(vec![0, 1]))
         .unwrap()
-        .check(&map)
+        .check(&map.action_counts())
         .is_ok());
 }
 
@@ -2038,7 +2043,7 @@ fn aggrevate_sampled_bound_bounds_the_mixture() {
             .policy();
         let e = non_stationary_expert(&mdp, &optimal).unwrap();
         let out = settings
-            .run(&problem, &e, &mut FollowTheLeader::new())
+            .run(&problem, &e, &mut DataAggregation::default())
             .unwrap();
         let mix = mixture(&out);
         assert!(
@@ -2053,7 +2058,7 @@ fn aggrevate_sampled_bound_bounds_the_mixture() {
             .run(
                 &problem,
                 &DeterministicExpert(random),
-                &mut FollowTheLeader::new(),
+                &mut DataAggregation::default(),
             )
             .unwrap();
         let mix = mixture(&out);
@@ -2089,7 +2094,7 @@ fn dagger_sampled_theorem_chain_uses_exact_losses() {
         .run(
             &problem,
             &DeterministicExpert(ex.clone()),
-            &mut FollowTheLeader::new(),
+            &mut DataAggregation::default(),
         )
         .unwrap();
         let own: f64 = out
@@ -2162,7 +2167,7 @@ fn exact_expert_queries_and_memory_budget() {
     .run(
         &problem,
         &DeterministicExpert(ex),
-        &mut FollowTheLeader::new(),
+        &mut DataAggregation::default(),
     )
     .unwrap_err()
     .to_string();

@@ -29,7 +29,7 @@ use std::path::PathBuf;
 
 use apprentice::imitate::{
     non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, Dagger, Data,
-    Expert, FollowTheLeader, ForwardTraining, ImitationProblem, ObservationPolicy, Searn, Smile,
+    DataAggregation, Expert, ForwardTraining, ImitationProblem, ObservationPolicy, Searn, Smile,
     TabularClassifier,
 };
 use apprentice::io::{self, PolicyProbs, SolutionFile};
@@ -116,9 +116,9 @@ pub enum LearnerArg {
 fn aggregation_learner(
     which: LearnerArg,
     scale: f64,
-) -> apprentice::Result<Box<dyn apprentice::imitate::OnlineLearner>> {
+) -> apprentice::Result<Box<dyn apprentice::imitate::PolicyLearner>> {
     let named =
-        |name: &'static str| -> apprentice::Result<Box<dyn apprentice::imitate::OnlineLearner>> {
+        |name: &'static str| -> apprentice::Result<Box<dyn apprentice::imitate::PolicyLearner>> {
             Ok(Box::new(
                 apprentice::imitate::PerObservation::new(move |k| {
                     apprentice::online::LearnerSpec::build_named(name, k)
@@ -127,7 +127,7 @@ fn aggregation_learner(
             ))
         };
     match which {
-        LearnerArg::Ftl => Ok(Box::new(FollowTheLeader::new())),
+        LearnerArg::Ftl => Ok(Box::new(DataAggregation::default())),
         LearnerArg::Hedge => named("hedge"),
         LearnerArg::Ogd => named("ogd"),
     }

@@ -48,8 +48,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::gridworld::{check_discount, check_probability};
 use crate::error::{Error, Result};
-use crate::imitate::NearestLabelled;
 use crate::mdp::{FeatureMap, Mdp, Policy, Rewards};
+use crate::measure::NearestLabelled;
 
 /// Move one cell along the heading.
 pub const FORWARD: usize = 0;

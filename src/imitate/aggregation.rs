@@ -1,6 +1,12 @@
-//! Aggregation as online learning: the per-round linear losses of DAgger and AggreVaTe and a
-//! small learner trait with Follow-the-Leader as its implementation (the no-regret learners of
-//! `src/online/` can implement the same trait).
+//! Aggregation as online learning: the per-round linear losses of DAgger and AggreVaTe, the
+//! learner trait over policies on observations ([`PolicyLearner`]) and its two
+//! implementations: [`DataAggregation`] (Follow-the-Leader on the aggregated losses, i.e.
+//! training on the aggregated data set) and [`PerObservation`] (one no-regret learner of
+//! [`crate::online`] per observation).
+//!
+//! **Two traits, two jobs.** [`crate::online::OnlineLearner`] plays a point of a simplex or a box
+//! and is fed loss vectors; [`PolicyLearner`] plays a whole policy over observations and is fed a
+//! round's [`LinearLoss`]. [`PerObservation`] builds the second from the first.
 //!
 //! A round's loss is linear in the policy over observations:
 //! `ℓ_i(π) = Σ_{o,a} c_i(o, a) π(a|o)`, with `weight_i(o)` the mass of the round's data at `o`
@@ -8,7 +14,7 @@
 //! **Follow-the-Leader** plays `π̂_{i+1}(·|o) = 1[· = argmin_a Σ_{j ≤ i} c_j(o, a)]` (ties →
 //! lowest index) where the aggregated weight is positive and its initial policy elsewhere:
 //! training on the aggregated data set (docs/theory.md §2.5). With
-//! [`FollowTheLeader::with_nearest`] it plays, where it has no data, its choice at the nearest
+//! [`DataAggregation::with_nearest`] it plays, where it has no data, its choice at the nearest
 //! observation that has data ([`NearestLabelled`]), and the initial policy only where none is
 //! at finite distance. It is no-regret only for strongly convex
 //! losses; on linear losses it can have linear regret (docs/theory.md §3.2, family IL4).
@@ -16,8 +22,8 @@
 use crate::error::{Error, Result};
 
 use super::learner::{argmin, copy_nearest, ObservationPolicy};
-use super::nearest::NearestLabelled;
 use super::problem::ObservationMap;
+use crate::measure::nearest::NearestLabelled;
 
 /// A linear loss over policies on observations.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,8 +78,9 @@ impl LinearLoss {
     }
 }
 
-/// An online learner over policies on observations, fed one [`LinearLoss`] per round.
-pub trait OnlineLearner {
+/// An online learner over policies on observations, fed one [`LinearLoss`] per round (what
+/// DAgger and AggreVaTe aggregate their rounds with; module docs).
+pub trait PolicyLearner {
     /// A short name for reports.
     fn name(&self) -> &'static str;
     /// Starts a run on `map` (forgets earlier rounds).
@@ -84,9 +91,13 @@ pub trait OnlineLearner {
     fn update(&mut self, loss: &LinearLoss) -> Result<()>;
 }
 
-/// Follow-the-Leader over the aggregated losses (training on the aggregated data set).
+/// Follow-the-Leader over the aggregated losses (training on the aggregated data set), the
+/// aggregation of DAgger's and AggreVaTe's papers. Built as `DataAggregation::default()` (uniform
+/// where no data) and configured with [`with_initial`](Self::with_initial) and
+/// [`with_nearest`](Self::with_nearest). (Its one-simplex counterpart is
+/// [`crate::online::FollowTheLeader`].)
 #[derive(Debug, Clone, Default)]
-pub struct FollowTheLeader {
+pub struct DataAggregation {
     /// The policy played where no data has been seen (default: uniform).
     pub initial: Option<ObservationPolicy>,
     /// Where no data has been seen, play the leader's choice at the nearest observation with
@@ -95,31 +106,25 @@ pub struct FollowTheLeader {
     run: Option<(ObservationMap, LinearLoss)>,
 }
 
-impl FollowTheLeader {
-    /// FTL with a uniform initial policy.
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// FTL with a given initial policy (it must be for the run's map).
-    pub fn with_initial(initial: ObservationPolicy) -> Self {
-        FollowTheLeader {
-            initial: Some(initial),
-            ..Self::default()
-        }
+impl DataAggregation {
+    /// Plays `initial` where no data has been seen (it must be for the run's map).
+    pub fn with_initial(mut self, initial: ObservationPolicy) -> Self {
+        self.initial = Some(initial);
+        self
     }
     /// Generalises where there is no data: plays the leader's action of the nearest observation
     /// with positive aggregated weight under `metric` (ties → lowest index; the initial policy
     /// where none is at finite distance). For the 0-1 loss of DAgger the leader's action is the
     /// majority label, so this is [`TabularClassifier::with_nearest`](super::TabularClassifier::with_nearest)
     /// trained on the aggregated data. Adds one [`NearestLabelled::nearest`] call to
-    /// [`OnlineLearner::current`].
+    /// [`PolicyLearner::current`].
     ///
     /// ```
     /// use apprentice::envs::imitation::oscillator;
-    /// use apprentice::imitate::{FollowTheLeader, ImitationProblem, LinearLoss, NearestLabelled, OnlineLearner};
+    /// use apprentice::imitate::{DataAggregation, ImitationProblem, LinearLoss, NearestLabelled, PolicyLearner};
     /// let f = oscillator(3)?.family;
     /// let map = ImitationProblem::new(&f.mdp, None)?.observations().clone();
-    /// let mut ftl = FollowTheLeader::new().with_nearest(NearestLabelled::graph(2, &[(0, 1)])?);
+    /// let mut ftl = DataAggregation::default().with_nearest(NearestLabelled::graph(2, &[(0, 1)])?);
     /// ftl.reset(&map)?;
     /// // Data at observation 0 only, where action 1 has the lower aggregated cost.
     /// ftl.update(&LinearLoss { costs: vec![1.0, 0.0, 0.0, 0.0], weights: vec![1.0, 0.0] })?;
@@ -136,7 +141,7 @@ impl FollowTheLeader {
     }
 }
 
-impl OnlineLearner for FollowTheLeader {
+impl PolicyLearner for DataAggregation {
     fn name(&self) -> &'static str {
         "ftl"
     }
@@ -151,7 +156,7 @@ impl OnlineLearner for FollowTheLeader {
             }
         }
         if let Some(nn) = &self.nearest {
-            nn.check(map)?;
+            nn.check(&map.action_counts())?;
         }
         self.run = Some((map.clone(), LinearLoss::zero(map)));
         Ok(())
@@ -161,7 +166,7 @@ impl OnlineLearner for FollowTheLeader {
         let (map, total) = self
             .run
             .as_ref()
-            .ok_or_else(|| Error::Unsupported("FollowTheLeader: call reset first".into()))?;
+            .ok_or_else(|| Error::Unsupported("DataAggregation: call reset first".into()))?;
         let start = match &self.initial {
             Some(p) => p.clone(),
             None => ObservationPolicy::uniform(map),
@@ -187,7 +192,7 @@ impl OnlineLearner for FollowTheLeader {
         let (map, total) = self
             .run
             .as_mut()
-            .ok_or_else(|| Error::Unsupported("FollowTheLeader: call reset first".into()))?;
+            .ok_or_else(|| Error::Unsupported("DataAggregation: call reset first".into()))?;
         if loss.costs.len() != map.n_rows() || loss.weights.len() != map.n_observations() {
             return Err(Error::setting("loss", "does not fit the observation map"));
         }
@@ -203,7 +208,7 @@ pub type LearnerFactory =
 
 /// One [`crate::online`] learner per observation, playing the product of their distributions.
 ///
-/// **Rule.** At [`reset`](OnlineLearner::reset) a fresh learner over the `|A(o)|` actions of
+/// **Rule.** At [`reset`](PolicyLearner::reset) a fresh learner over the `|A(o)|` actions of
 /// each observation `o` is built (from a [`LearnerSpec`](crate::online::LearnerSpec) or a
 /// closure). The policy played is `π̂(·|o) = play_o` for every `o` (the product policy). A
 /// round's loss is fed to learner `o` as `ℓ_{i,o} = c_i(o, ·) / B`, with `B > 0` the
@@ -222,7 +227,7 @@ pub type LearnerFactory =
 /// `Σ_o R_o ≤ |O| ln|A|/η + (η/8) Σ_{i,o} b_{i,o}²`; with `B = 1` and `Σ_o b_{i,o}² ≤
 /// Σ_o weight_i(o)² ≤ 1` and `η = √(8|O| ln|A|/N)` this is docs/theory.md §2.5's
 /// `γ_N ≤ √(|O| ln|A| / (2N))`.
-/// On an [`update`](OnlineLearner::update) error (a loss outside a learner's range) the
+/// On an [`update`](PolicyLearner::update) error (a loss outside a learner's range) the
 /// learners of lower observations may already have been updated: reset before reusing it.
 pub struct PerObservation {
     factory: LearnerFactory,
@@ -307,7 +312,7 @@ impl PerObservation {
     }
 }
 
-impl OnlineLearner for PerObservation {
+impl PolicyLearner for PerObservation {
     fn name(&self) -> &'static str {
         self.learners()
             .first()
@@ -387,7 +392,7 @@ mod tests {
         let f = oscillator(3).unwrap().family;
         let p = ImitationProblem::new(&f.mdp, None).unwrap();
         let map = p.observations().clone();
-        let mut ftl = FollowTheLeader::new();
+        let mut ftl = DataAggregation::default();
         assert!(ftl.current().is_err(), "reset first");
         ftl.reset(&map).unwrap();
         assert_eq!(ftl.current().unwrap(), ObservationPolicy::uniform(&map));
@@ -428,7 +433,7 @@ mod tests {
         let map = il4_map();
         let mut ours = PerObservation::from_spec(crate::online::LearnerSpec::FollowTheLeader);
         assert!(ours.current().is_err(), "reset first");
-        let mut ftl = FollowTheLeader::new();
+        let mut ftl = DataAggregation::default();
         ours.reset(&map).unwrap();
         ftl.reset(&map).unwrap();
         // Observation 1 gets data from round 3 on; cumulative costs never tie.

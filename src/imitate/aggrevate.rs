@@ -5,7 +5,7 @@
 //! `t`, take an exploration action `a` at `s_t`, then let the expert act until `T`; the observed
 //! cost estimates `Q^E_t(s_t, a)`. The round's loss is the cost-sensitive
 //! `ℓ_i(π) = E_{t∼U, s∼d^t_{π_i}} E_{a∼π}[Q^E_t(s, a)] = Σ_{o,a} c_i(o,a) π(a|o)`, fed to an online
-//! learner (Follow-the-Leader = aggregation, or any [`OnlineLearner`]). Exact:
+//! learner (Follow-the-Leader = aggregation, or any [`PolicyLearner`]). Exact:
 //! `c_i(o,a) = (1/T) Σ_t Σ_{s: o(s)=o} d^t_{π_i}(s) Q^E_t(s,a)` with `Q^E` by backward DP.
 //! Sampled: `m` episodes per round, each at a uniform step `t`; [`Exploration::AllActions`] rolls
 //! out every action once (`c += Q̂(a)/m`), [`Exploration::Uniform`] one uniformly drawn action,
@@ -37,14 +37,14 @@
 //!
 //! ```
 //! use apprentice::envs::imitation::aliased_cliff_edge;
-//! use apprentice::imitate::{Aggrevate, DeterministicExpert, FollowTheLeader, ImitationProblem};
+//! use apprentice::imitate::{Aggrevate, DeterministicExpert, DataAggregation, ImitationProblem};
 //! let il5 = aliased_cliff_edge(20, 0.05, 0.1)?;
 //! let problem = ImitationProblem::new(&il5.family.mdp, None)?
 //!     .with_observation_map(il5.family.observation.clone())?;
 //! let out = Aggrevate::default().run(
 //!     &problem,
 //!     &DeterministicExpert(il5.family.expert.clone()),
-//!     &mut FollowTheLeader::new(),
+//!     &mut DataAggregation::default(),
 //! )?;
 //! assert!((out.iterates[out.best].cost - 1.9).abs() < 1e-9);  // J = T(1 − p)c_A
 //! # Ok::<(), apprentice::Error>(())
@@ -54,12 +54,12 @@ use rand::Rng;
 
 use crate::error::Result;
 
-use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{check_interactive, roll_in, roll_out, Data};
-use super::dagger::{BetaSchedule, FinalPolicy};
+use super::aggregation::{LinearLoss, PolicyLearner};
+use super::common::{roll_in, roll_out, Data};
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{
-    best_on_validation, mean, output, play_rounds, uniform_mixture, Settings,
+    best_on_validation, check_interactive, mean, output, play_rounds, uniform_mixture,
+    BetaSchedule, FinalPolicy, Settings,
 };
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -192,7 +192,7 @@ impl Aggrevate {
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
+        learner: &mut dyn PolicyLearner,
     ) -> Result<AggrevateOutcome> {
         self.run_with_progress(problem, expert, learner, &mut |_, _| {})
     }
@@ -202,7 +202,7 @@ impl Aggrevate {
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
+        learner: &mut dyn PolicyLearner,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<AggrevateOutcome> {
         self.check()?;

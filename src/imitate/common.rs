@@ -179,24 +179,6 @@ pub(crate) fn check_rounds_memory(problem: &ImitationProblem, iterations: usize)
     )
 }
 
-/// The settings check shared by the interactive reductions (DAgger, AggreVaTe): at least one
-/// iteration, a β schedule valid for that many, valid data, and at least one validation
-/// episode when the data are sampled.
-pub(crate) fn check_interactive(
-    iterations: usize,
-    beta: &super::dagger::BetaSchedule,
-    data: &Data,
-    validation_episodes: usize,
-) -> Result<()> {
-    check_iterations(iterations)?;
-    beta.check(iterations)?;
-    data.check()?;
-    if matches!(data, Data::Sampled { .. }) && validation_episodes == 0 {
-        return Err(Error::setting("validation_episodes", "must be at least 1"));
-    }
-    Ok(())
-}
-
 /// The per-step policies of a Markov policy: `at(t)` is the policy of step `t` (0-based). A
 /// stationary [`Policy`] is its own step at every `t`, so the stationary fast paths need no `T`
 /// copies of it.

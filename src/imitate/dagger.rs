@@ -8,7 +8,7 @@
 //! `ℓ_i(π) = Σ_{o,a} c_i(o,a) π(a|o)` with `c_i(o,a) = (1/T) Σ_t Σ_{s: o(s)=o} d^t_{π_i}(s)
 //! (1 − E_t(a|s))` (exact: forward DP; sampled: `m` trajectories of `π_i`, one expert label per
 //! visited state, each weighted `1/(mT)`). Aggregation (training on `D ← D ∪ D_i`) is
-//! Follow-the-Leader ([`FollowTheLeader`](super::FollowTheLeader)); any [`OnlineLearner`] can
+//! Follow-the-Leader ([`DataAggregation`](super::DataAggregation)); any [`PolicyLearner`] can
 //! be plugged in. β schedules: [`BetaSchedule`].
 //!
 //! **Label budget** ([`Dagger::label_budget`], sampled data only): `B` expert queries in all,
@@ -50,14 +50,14 @@
 //!
 //! ```
 //! use apprentice::envs::imitation::oscillator;
-//! use apprentice::imitate::{Dagger, DeterministicExpert, FollowTheLeader, ImitationProblem};
+//! use apprentice::imitate::{Dagger, DeterministicExpert, DataAggregation, ImitationProblem};
 //! let il4 = oscillator(20)?;
 //! let problem = ImitationProblem::new(&il4.family.mdp, None)?
 //!     .with_observation_map(il4.family.observation.clone())?;
 //! let out = Dagger { iterations: 40, ..Default::default() }.run(
 //!     &problem,
 //!     &DeterministicExpert(il4.family.expert.clone()),
-//!     &mut FollowTheLeader::new(),
+//!     &mut DataAggregation::default(),
 //! )?;
 //! // FTL oscillates between q = 1 and q = 0: its average regret does not vanish.
 //! assert!(out.regret > 0.4);
@@ -67,74 +67,18 @@
 
 use rand::Rng;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
-use super::aggregation::{LinearLoss, OnlineLearner};
+use super::aggregation::{LinearLoss, PolicyLearner};
 use super::common::{
-    check_interactive, check_label_budget, check_probability, sample_episode, sample_trajectory,
-    Data, LabelCost, Memo, Steps,
+    check_label_budget, sample_episode, sample_trajectory, Data, LabelCost, Memo, Steps,
 };
 use super::expert::{Expert, ExpertTable};
-use super::interactive::{output, play_rounds, uniform_mixture, Settings};
+use super::interactive::{
+    check_interactive, output, play_rounds, uniform_mixture, BetaSchedule, FinalPolicy, Settings,
+};
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
-
-/// The probability `β_i` that the expert acts in round `i` (1-based).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub enum BetaSchedule {
-    /// `β_1 = 1`, then `β_i = 0` (the paper's usual choice).
-    #[default]
-    FirstOnly,
-    /// `β_i = p^{i−1}` (docs/theory.md's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
-    Exponential { p: f64 },
-    /// `β_i = max(0, 1 − (i − 1)/k)`: from 1 down to 0 over `k ≥ 1` rounds.
-    Linear { rounds: usize },
-    /// `β_i = β` for every round.
-    Constant { beta: f64 },
-    /// `β_i = values[i − 1]` (one per round, each in `[0, 1]`).
-    Custom(Vec<f64>),
-}
-
-impl BetaSchedule {
-    /// Checks the schedule for `n` rounds; errors name `beta`.
-    pub fn check(&self, n: usize) -> Result<()> {
-        match self {
-            BetaSchedule::FirstOnly => Ok(()),
-            BetaSchedule::Exponential { p } => check_probability("beta", *p),
-            BetaSchedule::Linear { rounds } => {
-                if *rounds == 0 {
-                    Err(Error::setting(
-                        "beta",
-                        "a linear schedule needs at least 1 round",
-                    ))
-                } else {
-                    Ok(())
-                }
-            }
-            BetaSchedule::Constant { beta } => check_probability("beta", *beta),
-            BetaSchedule::Custom(v) => {
-                if v.len() < n {
-                    return Err(Error::setting(
-                        "beta",
-                        format!("{} values for {n} rounds", v.len()),
-                    ));
-                }
-                v.iter().try_for_each(|&b| check_probability("beta", b))
-            }
-        }
-    }
-
-    /// `β_i` for round `i ≥ 1`.
-    pub fn beta(&self, i: usize) -> f64 {
-        match self {
-            BetaSchedule::FirstOnly => f64::from(i == 1),
-            BetaSchedule::Exponential { p } => p.powi(i as i32 - 1),
-            BetaSchedule::Linear { rounds } => (1.0 - (i as f64 - 1.0) / *rounds as f64).max(0.0),
-            BetaSchedule::Constant { beta } => *beta,
-            BetaSchedule::Custom(v) => v[i - 1],
-        }
-    }
-}
 
 /// `n_β = max{n ≤ N : β_n > 1/T}` (0 if none) and the mixing term
 /// `(2ℓ_max/N)[n_β + T Σ_{i>n_β} β_i]` of Theorem 4.1, for a non-increasing schedule.
@@ -204,20 +148,6 @@ pub struct DaggerIterate {
     pub own_loss: f64,
     /// `‖d_{π_i} − d_{π̂_i}‖₁` (exact, averaged-over-steps distributions).
     pub shift: f64,
-}
-
-/// `π̂_{N+1}`: the learner's decision after the last round, trained on the data of all `N`
-/// rounds. It is never executed, so it is not among Theorem 4.1's `π̂_1..π̂_N`, but it is the
-/// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
-/// and returns the best `π̂_i` on validation).
-#[derive(Debug, Clone, PartialEq)]
-pub struct FinalPolicy {
-    /// `π̂_{N+1}`.
-    pub policy: ObservationPolicy,
-    /// `J(π̂_{N+1})` (exact).
-    pub cost: f64,
-    /// The validation estimate of `J(π̂_{N+1})` (equal to `cost` for exact data).
-    pub validation_cost: f64,
 }
 
 /// What DAgger returns, with every term of Theorem 4.1.
@@ -303,7 +233,7 @@ impl Dagger {
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
+        learner: &mut dyn PolicyLearner,
     ) -> Result<DaggerOutcome> {
         self.run_with_progress(problem, expert, learner, &mut |_, _| {})
     }
@@ -313,7 +243,7 @@ impl Dagger {
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
+        learner: &mut dyn PolicyLearner,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<DaggerOutcome> {
         self.check()?;

@@ -13,15 +13,105 @@
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::mdp::Policy;
 
-use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{forward_pass, mix_steps, sampled_cost, Data, Markov, Steps};
-use super::dagger::{BetaSchedule, FinalPolicy};
+use super::aggregation::{LinearLoss, PolicyLearner};
+use super::common::{
+    check_iterations, check_probability, forward_pass, mix_steps, sampled_cost, Data, Markov, Steps,
+};
 use super::expert::ExpertTable;
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
+
+/// The probability `β_i` that the expert acts in round `i` (1-based).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum BetaSchedule {
+    /// `β_1 = 1`, then `β_i = 0` (the paper's usual choice).
+    #[default]
+    FirstOnly,
+    /// `β_i = p^{i−1}` (docs/theory.md's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
+    Exponential { p: f64 },
+    /// `β_i = max(0, 1 − (i − 1)/k)`: from 1 down to 0 over `k ≥ 1` rounds.
+    Linear { rounds: usize },
+    /// `β_i = β` for every round.
+    Constant { beta: f64 },
+    /// `β_i = values[i − 1]` (one per round, each in `[0, 1]`).
+    Custom(Vec<f64>),
+}
+
+impl BetaSchedule {
+    /// Checks the schedule for `n` rounds; errors name `beta`.
+    pub fn check(&self, n: usize) -> Result<()> {
+        match self {
+            BetaSchedule::FirstOnly => Ok(()),
+            BetaSchedule::Exponential { p } => check_probability("beta", *p),
+            BetaSchedule::Linear { rounds } => {
+                if *rounds == 0 {
+                    Err(Error::setting(
+                        "beta",
+                        "a linear schedule needs at least 1 round",
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+            BetaSchedule::Constant { beta } => check_probability("beta", *beta),
+            BetaSchedule::Custom(v) => {
+                if v.len() < n {
+                    return Err(Error::setting(
+                        "beta",
+                        format!("{} values for {n} rounds", v.len()),
+                    ));
+                }
+                v.iter().try_for_each(|&b| check_probability("beta", b))
+            }
+        }
+    }
+
+    /// `β_i` for round `i ≥ 1`.
+    pub fn beta(&self, i: usize) -> f64 {
+        match self {
+            BetaSchedule::FirstOnly => f64::from(i == 1),
+            BetaSchedule::Exponential { p } => p.powi(i as i32 - 1),
+            BetaSchedule::Linear { rounds } => (1.0 - (i as f64 - 1.0) / *rounds as f64).max(0.0),
+            BetaSchedule::Constant { beta } => *beta,
+            BetaSchedule::Custom(v) => v[i - 1],
+        }
+    }
+}
+
+/// `π̂_{N+1}`: the learner's decision after the last round, trained on the data of all `N`
+/// rounds. It is never executed, so it is not among Theorem 4.1's `π̂_1..π̂_N`, but it is the
+/// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
+/// and returns the best `π̂_i` on validation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinalPolicy {
+    /// `π̂_{N+1}`.
+    pub policy: ObservationPolicy,
+    /// `J(π̂_{N+1})` (exact).
+    pub cost: f64,
+    /// The validation estimate of `J(π̂_{N+1})` (equal to `cost` for exact data).
+    pub validation_cost: f64,
+}
+
+/// The settings check shared by the interactive reductions (DAgger, AggreVaTe): at least one
+/// iteration, a β schedule valid for that many, valid data, and at least one validation
+/// episode when the data are sampled.
+pub(crate) fn check_interactive(
+    iterations: usize,
+    beta: &BetaSchedule,
+    data: &Data,
+    validation_episodes: usize,
+) -> Result<()> {
+    check_iterations(iterations)?;
+    beta.check(iterations)?;
+    data.check()?;
+    if matches!(data, Data::Sampled { .. }) && validation_episodes == 0 {
+        return Err(Error::setting("validation_episodes", "must be at least 1"));
+    }
+    Ok(())
+}
 
 /// The policies of round `i`.
 #[derive(Debug)]
@@ -41,7 +131,7 @@ impl Round {
     pub(crate) fn start(
         problem: &ImitationProblem,
         expert: &ExpertTable,
-        learner: &dyn OnlineLearner,
+        learner: &dyn PolicyLearner,
         schedule: &BetaSchedule,
         i: usize,
     ) -> Result<Round> {
@@ -131,7 +221,7 @@ impl Round {
         problem: &ImitationProblem,
         loss: &LinearLoss,
         cost: f64,
-        learner: &mut dyn OnlineLearner,
+        learner: &mut dyn PolicyLearner,
         total: &mut LinearLoss,
         settings: (&Data, usize),
         rng: &mut ChaCha8Rng,
@@ -202,7 +292,7 @@ impl<X> Rounds<X> {
 pub(crate) fn play_rounds<X>(
     problem: &ImitationProblem,
     expert: &ExpertTable,
-    learner: &mut dyn OnlineLearner,
+    learner: &mut dyn PolicyLearner,
     settings: Settings<'_>,
     mut round_data: impl FnMut(&Round, &mut LinearLoss, &mut ChaCha8Rng) -> Result<(f64, f64, X)>,
     progress: &mut dyn FnMut(usize, usize),
@@ -265,7 +355,7 @@ fn step_costs(problem: &ImitationProblem, policy: &Policy) -> Vec<f64> {
 /// as for the iterates) and its validation estimate.
 pub(crate) fn last_policy(
     problem: &ImitationProblem,
-    learner: &dyn OnlineLearner,
+    learner: &dyn PolicyLearner,
     settings: (&Data, usize),
     rng: &mut ChaCha8Rng,
 ) -> Result<FinalPolicy> {

@@ -7,8 +7,8 @@ use crate::mdp::policy::POLICY_SUM_TOLERANCE;
 use crate::mdp::{NonStationaryPolicy, Policy};
 
 use super::expert::ExpertTable;
-use super::nearest::NearestLabelled;
 use super::problem::{ImitationProblem, ObservationMap};
+use crate::measure::nearest::NearestLabelled;
 
 /// A stationary policy over observations, `π(a|o)`, stored observation-major (the rows of
 /// [`ObservationMap::rows_of`]). Acting in state `s` it uses `π(·|o(s))`.
@@ -216,7 +216,7 @@ impl LabelledData {
 
 /// What a classifier predicts at an observation it has no data for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Unvisited {
+pub enum Unlabelled {
     /// The uniform distribution.
     #[default]
     Uniform,
@@ -245,7 +245,7 @@ pub struct TabularClassifier {
     pub classifier: Classifier,
     /// Its answer where it has no data (and, with `nearest`, no labelled observation is at
     /// finite distance).
-    pub unvisited: Unvisited,
+    pub unvisited: Unlabelled,
     /// Where it has no data, copy the fitted row of the nearest labelled observation
     /// ([`NearestLabelled`]; default `None`: the `unvisited` rule everywhere without data).
     pub nearest: Option<NearestLabelled>,
@@ -255,7 +255,7 @@ impl Default for TabularClassifier {
     fn default() -> Self {
         TabularClassifier {
             classifier: Classifier::Majority,
-            unvisited: Unvisited::Uniform,
+            unvisited: Unlabelled::Uniform,
             nearest: None,
         }
     }
@@ -281,7 +281,7 @@ impl TabularClassifier {
         }
     }
     /// Sets the answer where there is no data.
-    pub fn with_unvisited(mut self, unvisited: Unvisited) -> Self {
+    pub fn with_unvisited(mut self, unvisited: Unlabelled) -> Self {
         self.unvisited = unvisited;
         self
     }
@@ -313,7 +313,7 @@ impl TabularClassifier {
     /// metric fitting the map ([`NearestLabelled::check`]).
     pub fn check(&self, map: &ObservationMap) -> Result<()> {
         if let Some(nn) = &self.nearest {
-            nn.check(map)?;
+            nn.check(&map.action_counts())?;
         }
         match &self.classifier {
             Classifier::Majority => {}
@@ -347,7 +347,7 @@ impl TabularClassifier {
                 }
             }
         }
-        if let Unvisited::Action(a) = self.unvisited {
+        if let Unlabelled::Action(a) = self.unvisited {
             if let Some(o) = (0..map.n_observations()).find(|&o| a as usize >= map.n_actions(o)) {
                 return Err(Error::setting(
                     "unvisited",
@@ -375,8 +375,8 @@ impl TabularClassifier {
             let w = data.weight[o];
             if w <= 0.0 {
                 match self.unvisited {
-                    Unvisited::Uniform => out.fill(1.0 / k as f64),
-                    Unvisited::Action(a) => out[a as usize] = 1.0,
+                    Unlabelled::Uniform => out.fill(1.0 / k as f64),
+                    Unlabelled::Action(a) => out[a as usize] = 1.0,
                 }
                 continue;
             }
@@ -561,7 +561,7 @@ mod tests {
         // State 1 has no data.
         assert_eq!(ce.action_probs(1), &[0.5, 0.5]);
         let ce = TabularClassifier::controlled_error(vec![0.1, 0.3])
-            .with_unvisited(Unvisited::Action(1))
+            .with_unvisited(Unlabelled::Action(1))
             .fit(&map, &data)
             .unwrap();
         assert_eq!(ce.action_probs(1), &[0.0, 1.0]);
@@ -569,7 +569,7 @@ mod tests {
             (TabularClassifier::log_loss(1.5), "smoothing"),
             (TabularClassifier::controlled_error(vec![0.1]), "error"),
             (
-                TabularClassifier::majority().with_unvisited(Unvisited::Action(2)),
+                TabularClassifier::majority().with_unvisited(Unlabelled::Action(2)),
                 "unvisited",
             ),
         ] {

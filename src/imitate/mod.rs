@@ -37,28 +37,28 @@ pub mod common;
 pub mod dagger;
 pub mod expert;
 pub mod forward_training;
-mod interactive;
+pub mod interactive;
 pub mod learner;
-pub mod nearest;
 pub mod problem;
 pub mod sampling;
 pub mod searn;
 pub mod smile;
 
-pub use aggregation::{FollowTheLeader, LearnerFactory, LinearLoss, OnlineLearner, PerObservation};
+pub use crate::measure::nearest::{NearestLabelled, ObservationMetric};
+pub use aggregation::{DataAggregation, LearnerFactory, LinearLoss, PerObservation, PolicyLearner};
 pub use aggrevate::{Aggrevate, AggrevateIterate, AggrevateOutcome, Exploration};
 pub use behaviour_cloning::{BcOutcome, BehaviourCloning};
 pub use common::Data;
-pub use dagger::{mixing_term, BetaSchedule, Dagger, DaggerIterate, DaggerOutcome, FinalPolicy};
+pub use dagger::{mixing_term, Dagger, DaggerIterate, DaggerOutcome};
 pub use expert::{
     non_stationary_expert, policy_expert, DeterministicExpert, Expert, ExpertTable, ExpertValues,
     NonStationaryExpert, PolicyExpert,
 };
 pub use forward_training::{ForwardOutcome, ForwardTraining};
+pub use interactive::{BetaSchedule, FinalPolicy};
 pub use learner::{
-    Classifier, ControlledError, LabelledData, ObservationPolicy, TabularClassifier, Unvisited,
+    Classifier, ControlledError, LabelledData, ObservationPolicy, TabularClassifier, Unlabelled,
 };
-pub use nearest::{NearestLabelled, ObservationMetric};
 pub use problem::{average_l1_distance, ImitationProblem, ObservationMap};
 pub use searn::{Searn, SearnOutcome};
 pub use smile::{Smile, SmileOutcome};

@@ -115,6 +115,13 @@ impl ObservationMap {
     pub fn n_actions(&self, o: usize) -> usize {
         self.inner.offsets[o + 1] - self.inner.offsets[o]
     }
+    /// The number of actions of every observation (what
+    /// [`NearestLabelled::check`](crate::measure::NearestLabelled::check) checks a metric against).
+    pub fn action_counts(&self) -> Vec<usize> {
+        (0..self.n_observations())
+            .map(|o| self.n_actions(o))
+            .collect()
+    }
     /// Number of observation-action pairs (rows of an observation-major table).
     pub fn n_rows(&self) -> usize {
         *self.inner.offsets.last().unwrap()
@@ -154,17 +161,17 @@ impl ImitationProblem {
     ///
     /// Memory: the algorithms keep per-step tables (`Q^E_t`, `V^E_t`, `d^t`, a non-stationary
     /// expert), about `8·(T + 1)·(2·rows + 2·states)` bytes; a horizon for which that exceeds
-    /// the memory budget ([`super::common::check_budget`]) is refused here, before anything is
+    /// the memory budget ([`crate::budget::check_budget`]) is refused here, before anything is
     /// allocated, so every caller is protected.
     pub fn new(mdp: &Mdp, horizon: Option<usize>) -> Result<ImitationProblem> {
         if let Some(t) = horizon.or(mdp.horizon()) {
-            super::common::check_budget(
+            crate::budget::check_budget(
                 &format!(
                     "imitation with horizon {t} on {} states and {} state-action rows (8·(horizon + 1)·(2·rows + 2·states) bytes of per-step tables)",
                     mdp.n_states(),
                     mdp.n_rows()
                 ),
-                super::common::bytes_of(&[
+                crate::budget::product(&[
                     t.saturating_add(1),
                     2 * (mdp.n_rows() + mdp.n_states()),
                     8,

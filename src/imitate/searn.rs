@@ -40,7 +40,7 @@ use super::common::{
     check_iterations, check_probability, mixed_and_costed, mixture_output, roll_in, roll_out, Data,
 };
 use super::expert::{Expert, ExpertTable};
-use super::learner::{ObservationPolicy, Unvisited};
+use super::learner::{ObservationPolicy, Unlabelled};
 use super::problem::ImitationProblem;
 use rand::Rng;
 
@@ -52,7 +52,7 @@ pub struct Searn {
     /// Iterations `N ≥ 1`.
     pub iterations: usize,
     /// The classifier's answer where it has no data.
-    pub unvisited: Unvisited,
+    pub unvisited: Unlabelled,
     /// Exact or sampled data.
     pub data: Data,
 }
@@ -63,7 +63,7 @@ impl Default for Searn {
         Searn {
             beta: 0.1,
             iterations: 10,
-            unvisited: Unvisited::Uniform,
+            unvisited: Unlabelled::Uniform,
             data: Data::Exact,
         }
     }
@@ -225,7 +225,7 @@ impl Searn {
 pub(crate) fn cost_sensitive_fit(
     map: &super::problem::ObservationMap,
     loss: &LinearLoss,
-    unvisited: Unvisited,
+    unvisited: Unlabelled,
 ) -> Result<ObservationPolicy> {
     let best = loss.minimiser(map);
     let mut probs = vec![0.0; map.n_rows()];
@@ -237,8 +237,8 @@ pub(crate) fn cost_sensitive_fit(
             out[best[o] as usize] = 1.0;
         } else {
             match unvisited {
-                Unvisited::Uniform => out.fill(1.0 / k as f64),
-                Unvisited::Action(a) => out[a as usize] = 1.0,
+                Unlabelled::Uniform => out.fill(1.0 / k as f64),
+                Unlabelled::Action(a) => out[a as usize] = 1.0,
             }
         }
     }

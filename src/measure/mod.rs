@@ -9,12 +9,15 @@
 //! performance, feature-expectation distance, misprediction rate, policy ℓ₁ and reward ℓ₂
 //! distances), [`evd_normalised`] (EVD as a fraction of the optimal-over-uniform value),
 //! [`feasibility`] (the distance from counts to the occupancy measures), [`epic`] (the EPIC
-//! pseudometric) and [`shaping`] (potential-based shaping).
+//! pseudometric) and [`shaping`] (potential-based shaping). [`nearest`] is a metric on
+//! observations (graph or Euclidean) with its nearest-labelled search, defined by worlds and used
+//! by the imitation learners.
 
 pub mod epic;
 pub mod evd_normalised;
 pub mod feasibility;
 pub mod metrics;
+pub mod nearest;
 pub mod occupancy;
 pub mod shaping;
 
@@ -28,6 +31,7 @@ pub use metrics::{
     state_weights, Evd, ExpectedValueDifference, Learner, LearnerPolicy, Performance, PolicyRef,
     RewardDistances, StateWeights, Values,
 };
+pub use nearest::{NearestLabelled, ObservationMetric};
 pub use occupancy::{
     feature_expectations, finite_horizon_occupancy, mixture_feature_expectations,
     mixture_occupancy, occupancy, policy_from_occupancy, stationarise, FiniteHorizonOccupancy,

@@ -33,10 +33,11 @@
 //! ```
 
 use super::domain::Domain;
+use super::learner::OnlineLearner;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
-use super::OnlineLearner;
+use super::regret::RegretTracker;
 use crate::error::Result;
+use crate::numeric::Sum;
 
 /// Follow-the-Leader (module docs).
 #[derive(Debug, Clone)]

@@ -40,10 +40,11 @@
 
 use super::domain::Domain;
 use super::hedge::gibbs;
+use super::learner::OnlineLearner;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
-use super::OnlineLearner;
+use super::regret::RegretTracker;
 use crate::error::{Error, Result};
+use crate::numeric::Sum;
 
 /// The regulariser of [`Ftrl`] and its scale η > 0.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -48,10 +48,11 @@
 //! ```
 
 use super::domain::Domain;
+use super::learner::OnlineLearner;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
-use super::OnlineLearner;
+use super::regret::RegretTracker;
 use crate::error::{Error, Result};
+use crate::numeric::Sum;
 
 /// Relative slack on the loss range `[0, B]`: entries in `[−τB, (1+τ)B]` are accepted, with
 /// τ = 1e−12 (sums of probabilities can exceed 1 by a few ulps). The data-dependent bounds use

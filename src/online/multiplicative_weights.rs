@@ -32,9 +32,9 @@
 //! ```
 
 use super::hedge::{Hedge, HedgeRate};
+use super::learner::OnlineLearner;
 use super::loss::Loss;
 use super::regret::RegretTracker;
-use super::OnlineLearner;
 use crate::error::{Error, Result};
 
 /// Multiplicative weights `W ← W·β^ℓ` over K actions, losses in `[0, 1]` (module docs).

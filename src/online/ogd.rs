@@ -45,10 +45,11 @@
 //! ```
 
 use super::domain::Domain;
+use super::learner::OnlineLearner;
 use super::loss::Loss;
-use super::regret::{RegretTracker, Sum};
-use super::OnlineLearner;
+use super::regret::RegretTracker;
 use crate::error::{Error, Result};
+use crate::numeric::Sum;
 
 /// Relative slack on a declared Lipschitz bound G.
 const LIPSCHITZ_TOLERANCE: f64 = 1e-12;

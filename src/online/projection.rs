@@ -20,7 +20,7 @@
 //! assert!((v[0] - 0.65).abs() < 1e-15 && (v[1] - 0.35).abs() < 1e-15 && v[2] == 0.0);
 //! ```
 
-use super::regret::Sum;
+use crate::numeric::Sum;
 
 /// Projects `v` (finite entries, at least one) onto the probability simplex in place.
 ///

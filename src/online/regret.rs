@@ -20,28 +20,7 @@
 use super::domain::Domain;
 use super::loss::Loss;
 use crate::error::Result;
-
-/// Neumaier's compensated sum (error ≈ 2u·Σ|x| independently of the number of terms).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct Sum {
-    hi: f64,
-    lo: f64,
-}
-
-impl Sum {
-    pub(crate) fn add(&mut self, x: f64) {
-        let t = self.hi + x;
-        if self.hi.abs() >= x.abs() {
-            self.lo += (self.hi - t) + x;
-        } else {
-            self.lo += (x - t) + self.hi;
-        }
-        self.hi = t;
-    }
-    pub(crate) fn value(&self) -> f64 {
-        self.hi + self.lo
-    }
-}
+use crate::numeric::Sum;
 
 /// The regret of a learner after some rounds.
 #[derive(Debug, Clone, PartialEq)]

@@ -14,8 +14,8 @@ use super::stats::loglog_slope;
 use super::{num, nums, table, Event, Figure, Observer, Section, Settings};
 use crate::envs::imitation::{absorbing_cliff, recovery_chain, uniform_cliff, ImitationFamily};
 use crate::imitate::{
-    Aggrevate, BehaviourCloning, Dagger, DeterministicExpert, FollowTheLeader, ForwardTraining,
-    ImitationProblem, TabularClassifier, Unvisited,
+    Aggrevate, BehaviourCloning, Dagger, DataAggregation, DeterministicExpert, ForwardTraining,
+    ImitationProblem, TabularClassifier, Unlabelled,
 };
 use crate::Result;
 
@@ -40,7 +40,7 @@ fn bc_il2(t: usize, eps: f64) -> Result<f64> {
     let f = uniform_cliff(t, eps)?;
     let p = ImitationProblem::new(&f.family.mdp, None)?;
     let out = BehaviourCloning::new(
-        TabularClassifier::controlled_error(vec![eps, 0.0]).with_unvisited(Unvisited::Action(1)),
+        TabularClassifier::controlled_error(vec![eps, 0.0]).with_unvisited(Unlabelled::Action(1)),
     )
     .fit(&p, &DeterministicExpert(f.family.expert.clone()))?;
     Ok(out.cost - out.expert_cost)
@@ -69,7 +69,7 @@ fn forward_il3b(t: usize, eps: f64) -> Result<f64> {
 fn interactive_gap(f: &ImitationFamily, aggrevate: bool) -> Result<f64> {
     let p = ImitationProblem::new(&f.mdp, None)?;
     let e = DeterministicExpert(f.expert.clone());
-    let mut ftl = FollowTheLeader::new();
+    let mut ftl = DataAggregation::default();
     Ok(if aggrevate {
         let out = Aggrevate::default().run(&p, &e, &mut ftl)?;
         out.mixture_cost - out.expert_cost

@@ -14,7 +14,7 @@ use super::stats::{fixed, mean_se, pm};
 use super::{nums, table, Event, Figure, Observer, Section, Settings};
 use crate::envs::navigation::{Navigation, NavigationTask};
 use crate::imitate::{
-    BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
+    BehaviourCloning, Dagger, Data, DataAggregation, DeterministicExpert, ImitationProblem,
     NearestLabelled, TabularClassifier,
 };
 use crate::{Policy, Result};
@@ -119,9 +119,9 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
             let (classifier, mut ftl) = match nn {
                 Some(nn) => (
                     TabularClassifier::majority().with_nearest(nn.clone()),
-                    FollowTheLeader::new().with_nearest(nn.clone()),
+                    DataAggregation::default().with_nearest(nn.clone()),
                 ),
-                None => (TabularClassifier::majority(), FollowTheLeader::new()),
+                None => (TabularClassifier::majority(), DataAggregation::default()),
             };
             let bc = BehaviourCloning::new(classifier)
                 .with_data(data)

@@ -1,12 +1,12 @@
 //! The nearest-labelled-observation fallback: a learner that generalises across observations.
 //!
-//! The tabular classifiers of [`super::learner`] answer at an observation without data by a
-//! fixed rule ([`super::Unvisited`]: uniform, or one action). [`NearestLabelled`] instead
+//! The tabular classifiers of [`crate::imitate::learner`] answer at an observation without data
+//! by a fixed rule ([`crate::imitate::Unlabelled`]: uniform, or one action). [`NearestLabelled`] instead
 //! copies the prediction of the **nearest observation that has data**, under a metric the user
 //! supplies: a one-nearest-neighbour classifier on top of the per-observation fit. Labelled
 //! observations keep their own fit (the majority label for the 0-1 loss), so the fallback
-//! changes only the unlabelled ones. Used by [`super::TabularClassifier::with_nearest`]
-//! (behaviour cloning, forward training) and [`super::FollowTheLeader::with_nearest`] (DAgger,
+//! changes only the unlabelled ones. Used by [`crate::imitate::TabularClassifier::with_nearest`]
+//! (behaviour cloning, forward training) and [`crate::imitate::DataAggregation::with_nearest`] (DAgger,
 //! AggreVaTe), so both sides of a comparison can use the same learner.
 //!
 //! **Rule.** With `L` the labelled observations (positive data weight), observation `o` gets
@@ -27,14 +27,16 @@
 //!   observations, infinite between components (e.g. the maze's corridors).
 //!
 //! Observations at finite distance must have the same number of actions (checked against the
-//! map by [`NearestLabelled::check`]): a copied row must fit.
+//! action counts by [`NearestLabelled::check`]): a copied row must fit. The metric lives in
+//! `measure` because worlds define it on their states ([`crate::envs::navigation`]) and the
+//! imitation learners use it: neither knows the other.
 //!
 //! **Cost** of one [`NearestLabelled::nearest`] call: Euclidean O(Σ_g |O_g|·|L_g|·dim) (brute
 //! force within each group `g`); graph O(|O| + |E|) (one multi-source breadth-first search).
 //! Memory O(|O|·dim) or O(|O| + |E|).
 //!
 //! ```
-//! use apprentice::imitate::NearestLabelled;
+//! use apprentice::measure::NearestLabelled;
 //! // Three observations on a line at 0, 1 and 3; only 0 and 2 are labelled.
 //! let nn = NearestLabelled::euclidean(&[vec![0.0], vec![1.0], vec![3.0]], None)?;
 //! assert_eq!(nn.nearest(&[true, false, true])?, vec![Some(0), Some(0), Some(2)]);
@@ -45,8 +47,6 @@
 //! ```
 
 use crate::error::{Error, Result};
-
-use super::problem::ObservationMap;
 
 /// The metric on observations of a [`NearestLabelled`] fallback.
 #[derive(Debug, Clone, PartialEq)]
@@ -182,17 +182,26 @@ impl NearestLabelled {
         &self.metric
     }
 
-    /// Checks the fallback against a map: one entry per observation (`Error::Shape`, `what =
-    /// "nearest"`), and the same number of actions at any two observations at finite distance
-    /// (same group, or joined by an edge; `Error::Setting` naming `nearest`).
-    pub fn check(&self, map: &ObservationMap) -> Result<()> {
-        if self.n != map.n_observations() {
+    /// Checks the fallback against the action counts of the observations (`n_actions[o]`, e.g.
+    /// [`ObservationMap::action_counts`](crate::imitate::ObservationMap::action_counts)): one
+    /// entry per observation (`Error::Shape`, `what = "nearest"`), and the same number of actions
+    /// at any two observations at finite distance (same group, or joined by an edge;
+    /// `Error::Setting` naming `nearest`).
+    pub fn check(&self, n_actions: &[usize]) -> Result<()> {
+        if self.n != n_actions.len() {
             return Err(Error::Shape {
                 what: "nearest",
-                expected: map.n_observations(),
+                expected: n_actions.len(),
                 found: self.n,
             });
         }
+        struct Counts<'a>(&'a [usize]);
+        impl Counts<'_> {
+            fn n_actions(&self, o: usize) -> usize {
+                self.0[o]
+            }
+        }
+        let map = Counts(n_actions);
         let mismatch = |a: usize, b: usize| {
             Error::setting(
                 "nearest",
