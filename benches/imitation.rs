@@ -117,10 +117,7 @@ fn main() {
     // expert's J and u by one backward DP) is amortised in `time(N)/N` and removed in the
     // marginal `(time(20) − time(10))/10`.
     let time = |iterations: usize| {
-        let dagger = Dagger {
-            iterations,
-            ..Default::default()
-        };
+        let dagger = Dagger::default().with_max_iterations(iterations);
         let _ = dagger
             .run(&problem, &expert, &mut DataAggregation::default())
             .unwrap();
@@ -272,7 +269,7 @@ impl Learner {
                 let map = problem.observations();
                 let forward = vec![0u32; map.n_observations()];
                 (
-                    majority.with_unvisited(Unlabelled::Action(0)),
+                    majority.with_unlabelled(Unlabelled::Action(0)),
                     DataAggregation::default()
                         .with_initial(ObservationPolicy::deterministic(map, &forward).unwrap()),
                 )
@@ -338,7 +335,8 @@ fn navigation_table(
             for seed in 0..seeds {
                 let data = Data::Sampled { episodes: 1, seed };
                 let bc_with = |classifier: TabularClassifier| {
-                    BehaviourCloning::new(classifier)
+                    BehaviourCloning::default()
+                        .with_classifier(classifier)
                         .with_data(data)
                         .with_label_budget(b)
                         .with_label_cost(cost)
@@ -346,16 +344,14 @@ fn navigation_table(
                         .unwrap()
                 };
                 let bc = bc_with(classifier.clone());
-                let dg = Dagger {
-                    iterations: protocol.rounds,
-                    beta: protocol.beta.clone(),
-                    data,
-                    label_budget: Some(b),
-                    label_cost: cost,
-                    ..Default::default()
-                }
-                .run(&problem, &expert, &mut ftl.clone())
-                .unwrap();
+                let dg = Dagger::default()
+                    .with_max_iterations(protocol.rounds)
+                    .with_beta(protocol.beta.clone())
+                    .with_data(data)
+                    .with_label_budget(b)
+                    .with_label_cost(cost)
+                    .run(&problem, &expert, &mut ftl.clone())
+                    .unwrap();
                 match cost {
                     LabelCost::PerVisit => {
                         assert_eq!((bc.labels, dg.labels), (b, b), "equal label budgets")

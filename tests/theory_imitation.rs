@@ -155,7 +155,8 @@ fn bc_refined_bound_attained_on_start_cliff() {
         let t = horizon as f64;
         let p = t * eps;
         let pb = problem(&il1.family);
-        let bc = BehaviourCloning::new(TabularClassifier::controlled_error(vec![p, 0.0, 0.0]))
+        let bc = BehaviourCloning::default()
+            .with_classifier(TabularClassifier::controlled_error(vec![p, 0.0, 0.0]))
             .fit(&pb, &expert(&il1.family))
             .unwrap();
         let tol = 1e-12 * t * t;
@@ -202,12 +203,13 @@ fn bc_slope_on_uniform_cliff_is_quadratic_while_t_eps_small() {
     let run = |horizon: usize, eps: f64| {
         let il2 = uniform_cliff(horizon, eps).unwrap();
         let pb = problem(&il2.family);
-        let bc = BehaviourCloning::new(
-            TabularClassifier::controlled_error(vec![eps, 0.0])
-                .with_unvisited(Unlabelled::Action(1)),
-        )
-        .fit(&pb, &expert(&il2.family))
-        .unwrap();
+        let bc = BehaviourCloning::default()
+            .with_classifier(
+                TabularClassifier::controlled_error(vec![eps, 0.0])
+                    .with_unlabelled(Unlabelled::Action(1)),
+            )
+            .fit(&pb, &expert(&il2.family))
+            .unwrap();
         let t = horizon as f64;
         let direct: f64 = (1..=horizon)
             .map(|k| 1.0 - (1.0 - eps).powi(k as i32))
@@ -302,8 +304,9 @@ fn forward_bound_attained_with_slope_one_on_recovery_chain() {
     for horizon in [8usize, 16, 32, 64, 128] {
         let il3 = recovery_chain(horizon, eps).unwrap();
         let pb = problem(&il3.family);
-        let out = ForwardTraining::new(TabularClassifier::controlled_error(vec![eps, eps]))
-            .fit(&pb, &expert(&il3.family))
+        let out = ForwardTraining::default()
+            .with_classifier(TabularClassifier::controlled_error(vec![eps, eps]))
+            .run(&pb, &expert(&il3.family))
             .unwrap();
         let t = horizon as f64;
         let (q, v) = expert_q(&il3.family.mdp, horizon, &il3.family.expert);
@@ -340,8 +343,9 @@ fn forward_bound_on_absorbing_cliff_has_slope_two() {
     for horizon in [8usize, 16, 32, 64, 128] {
         let il3p = absorbing_cliff(horizon, eps).unwrap();
         let pb = problem(&il3p.family);
-        let out = ForwardTraining::new(TabularClassifier::controlled_error(vec![eps, 0.0]))
-            .fit(&pb, &expert(&il3p.family))
+        let out = ForwardTraining::default()
+            .with_classifier(TabularClassifier::controlled_error(vec![eps, 0.0]))
+            .run(&pb, &expert(&il3p.family))
             .unwrap();
         let t = horizon as f64;
         let j: f64 = (1..=horizon)
@@ -390,15 +394,16 @@ fn smile_and_searn_mixture_weights() {
     let ex = expert(&il2.family);
     let mdp = &il2.family.mdp;
     for (alpha, n) in [(0.1f64, 5usize), (0.3, 20), (1.0, 3), (0.5, 1)] {
-        let out = Smile {
-            alpha,
-            iterations: n,
-            classifier: TabularClassifier::controlled_error(vec![0.05, 0.05])
-                .with_unvisited(Unlabelled::Action(1)),
-            data: Data::Exact,
-        }
-        .fit(&pb, &ex)
-        .unwrap();
+        let out = Smile::default()
+            .with_alpha(alpha)
+            .with_max_iterations(n)
+            .with_classifier(
+                TabularClassifier::controlled_error(vec![0.05, 0.05])
+                    .with_unlabelled(Unlabelled::Action(1)),
+            )
+            .with_data(Data::Exact)
+            .run(&pb, &ex)
+            .unwrap();
         let ew = (1.0 - alpha).powi(n as i32);
         assert!((out.expert_weight - ew).abs() <= 1e-12);
         let mut total = ew;
@@ -431,13 +436,11 @@ fn smile_and_searn_mixture_weights() {
         assert!((out.mixture_costs[0] - 0.0).abs() <= 1e-12, "π_0 = π*");
     }
     for (beta, n) in [(0.1f64, 6usize), (0.5, 4), (1.0, 2)] {
-        let out = Searn {
-            beta,
-            iterations: n,
-            ..Default::default()
-        }
-        .fit(&pb, &ex)
-        .unwrap();
+        let out = Searn::default()
+            .with_beta(beta)
+            .with_max_iterations(n)
+            .run(&pb, &ex)
+            .unwrap();
         assert!((out.expert_weight - (1.0 - beta).powi(n as i32)).abs() <= 1e-12);
         for j in 1..=n {
             let w = beta * (1.0 - beta).powi((n - j) as i32);
@@ -462,13 +465,11 @@ fn smile_and_searn_mixture_weights() {
 fn searn_is_cost_sensitive_on_aliased_cliff_edge() {
     let il5 = aliased_cliff_edge(20, 0.05, 0.1).unwrap();
     let pb = problem(&il5.family);
-    let out = Searn {
-        beta: 0.3,
-        iterations: 10,
-        ..Default::default()
-    }
-    .fit(&pb, &expert(&il5.family))
-    .unwrap();
+    let out = Searn::default()
+        .with_beta(0.3)
+        .with_max_iterations(10)
+        .run(&pb, &expert(&il5.family))
+        .unwrap();
     for l in &out.learners {
         assert_eq!(l.prob(0, 0), 0.0);
     }
@@ -488,23 +489,23 @@ fn searn_is_cost_sensitive_on_aliased_cliff_edge() {
 fn smile_slope_is_near_linear_on_uniform_cliff() {
     let eps = 1e-3;
     let classifier =
-        TabularClassifier::controlled_error(vec![eps, eps]).with_unvisited(Unlabelled::Action(1));
+        TabularClassifier::controlled_error(vec![eps, eps]).with_unlabelled(Unlabelled::Action(1));
     let mut smile_pts = Vec::new();
     let mut bc_pts = Vec::new();
     for horizon in [4usize, 8, 16, 32] {
         let il2 = uniform_cliff(horizon, eps).unwrap();
         let pb = problem(&il2.family);
         let t = horizon as f64;
-        let out = Smile {
-            alpha: 1.0 / (t * t),
-            iterations: (t * t * t.ln()).ceil() as usize,
-            classifier: classifier.clone(),
-            data: Data::Exact,
-        }
-        .fit(&pb, &expert(&il2.family))
-        .unwrap();
+        let out = Smile::default()
+            .with_alpha(1.0 / (t * t))
+            .with_max_iterations((t * t * t.ln()).ceil() as usize)
+            .with_classifier(classifier.clone())
+            .with_data(Data::Exact)
+            .run(&pb, &expert(&il2.family))
+            .unwrap();
         smile_pts.push((t, out.cost));
-        let bc = BehaviourCloning::new(classifier.clone())
+        let bc = BehaviourCloning::default()
+            .with_classifier(classifier.clone())
             .fit(&pb, &expert(&il2.family))
             .unwrap();
         bc_pts.push((t, bc.cost));
@@ -694,13 +695,11 @@ fn dagger_theorem_4_1_chain_inequality_by_inequality() {
     for f in &families {
         let pb = problem(f);
         for beta in &schedules {
-            let out = Dagger {
-                iterations: 12,
-                beta: beta.clone(),
-                ..Default::default()
-            }
-            .run(&pb, &expert(f), &mut DataAggregation::default())
-            .unwrap();
+            let out = Dagger::default()
+                .with_max_iterations(12)
+                .with_beta(beta.clone())
+                .run(&pb, &expert(f), &mut DataAggregation::default())
+                .unwrap();
             assert_theorem_4_1_chain(f, &out);
             if let BetaSchedule::Exponential { p } = beta {
                 let alpha = 1.0 - p;
@@ -749,12 +748,10 @@ fn ftl_fails_on_oscillator() {
     let il4 = oscillator(20).unwrap();
     let pb = problem(&il4.family);
     let run = |n: usize| {
-        Dagger {
-            iterations: n,
-            ..Default::default()
-        }
-        .run(&pb, &expert(&il4.family), &mut DataAggregation::default())
-        .unwrap()
+        Dagger::default()
+            .with_max_iterations(n)
+            .run(&pb, &expert(&il4.family), &mut DataAggregation::default())
+            .unwrap()
     };
     let five = run(5);
     assert!((five.epsilon_n - 0.48).abs() <= 1e-12 && (five.regret - 0.4).abs() <= 1e-12);
@@ -799,17 +796,15 @@ fn dagger_reaches_the_expert_on_realisable_uniform_cliff() {
     let il2 = uniform_cliff(16, 0.0).unwrap();
     let pb = problem(&il2.family);
     let init = ObservationPolicy::new(pb.observations(), vec![0.9, 0.1, 0.0, 1.0]).unwrap();
-    let out = Dagger {
-        iterations: 8,
-        beta: BetaSchedule::Exponential { p: 0.5 },
-        ..Default::default()
-    }
-    .run(
-        &pb,
-        &expert(&il2.family),
-        &mut DataAggregation::default().with_initial(init),
-    )
-    .unwrap();
+    let out = Dagger::default()
+        .with_max_iterations(8)
+        .with_beta(BetaSchedule::Exponential { p: 0.5 })
+        .run(
+            &pb,
+            &expert(&il2.family),
+            &mut DataAggregation::default().with_initial(init),
+        )
+        .unwrap();
     assert!(out.iterates[0].cost > 1.0, "the initial learner fails at b");
     for it in &out.iterates[1..] {
         assert!(it.cost.abs() <= 1e-12, "copies the expert");
@@ -849,18 +844,14 @@ fn aggrevate_beats_dagger_on_aliased_cliff_edge() {
     };
     assert!((jq(1.0) - 7.170).abs() < 5e-4 && (jq(0.0) - 1.9).abs() < 1e-12);
     let n = 10;
-    let dagger = Dagger {
-        iterations: n,
-        ..Default::default()
-    }
-    .run(&pb, &expert(f), &mut DataAggregation::default())
-    .unwrap();
-    let aggrevate = Aggrevate {
-        iterations: n,
-        ..Default::default()
-    }
-    .run(&pb, &expert(f), &mut DataAggregation::default())
-    .unwrap();
+    let dagger = Dagger::default()
+        .with_max_iterations(n)
+        .run(&pb, &expert(f), &mut DataAggregation::default())
+        .unwrap();
+    let aggrevate = Aggrevate::default()
+        .with_max_iterations(n)
+        .run(&pb, &expert(f), &mut DataAggregation::default())
+        .unwrap();
     for i in 1..n {
         assert_eq!(dagger.iterates[i].policy.prob(0, 0), 1.0, "DAgger q = 1");
         assert!((dagger.iterates[i].cost - jq(1.0)).abs() <= 1e-9 * t);
@@ -901,17 +892,16 @@ fn aggrevate_beats_dagger_on_aliased_cliff_edge() {
     assert_eq!(aggrevate.mixing_term, 0.0);
     // The converged policy alone: J(q = 0) = T·ε_class of its own roll-in, which never crashes:
     // E_{t,s}[Q^E_t(s, π) − min_a Q^E_t(s, a)] = (1 − p)c_A.
-    let single = Aggrevate {
-        iterations: 1,
-        ..Default::default()
-    }
-    .run(
-        &pb,
-        &expert(f),
-        &mut DataAggregation::default()
-            .with_initial(ObservationPolicy::deterministic(pb.observations(), &[1, 0]).unwrap()),
-    )
-    .unwrap();
+    let single = Aggrevate::default()
+        .with_max_iterations(1)
+        .run(
+            &pb,
+            &expert(f),
+            &mut DataAggregation::default().with_initial(
+                ObservationPolicy::deterministic(pb.observations(), &[1, 0]).unwrap(),
+            ),
+        )
+        .unwrap();
     assert!((single.epsilon_class - (1.0 - p) * c_a).abs() <= 1e-12);
     assert!((single.iterates[0].cost - t * single.epsilon_class).abs() <= 1e-9 * t);
     assert!(single.epsilon_regret.abs() <= 1e-12);
@@ -1068,22 +1058,18 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
         aliased_cliff_edge(20, 0.05, 0.1).unwrap().family,
     ] {
         let pb = problem(&f);
-        let exact = Dagger {
-            iterations: 1,
-            ..Default::default()
-        }
-        .run(&pb, &expert(&f), &mut DataAggregation::default())
-        .unwrap();
-        let sampled = Dagger {
-            iterations: 6,
-            data: Data::Sampled {
+        let exact = Dagger::default()
+            .with_max_iterations(1)
+            .run(&pb, &expert(&f), &mut DataAggregation::default())
+            .unwrap();
+        let sampled = Dagger::default()
+            .with_max_iterations(6)
+            .with_data(Data::Sampled {
                 episodes: m,
                 seed: 3,
-            },
-            ..Default::default()
-        }
-        .run(&pb, &expert(&f), &mut DataAggregation::default())
-        .unwrap();
+            })
+            .run(&pb, &expert(&f), &mut DataAggregation::default())
+            .unwrap();
         for (a, b) in exact.iterates[0]
             .loss
             .costs
@@ -1099,22 +1085,18 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
                 <= sampled.epsilon_n + sampled.regret + sampled.mixing_term + slack,
             "Theorem 4.2"
         );
-        let ag_exact = Aggrevate {
-            iterations: 1,
-            ..Default::default()
-        }
-        .run(&pb, &expert(&f), &mut DataAggregation::default())
-        .unwrap();
-        let ag = Aggrevate {
-            iterations: 1,
-            data: Data::Sampled {
+        let ag_exact = Aggrevate::default()
+            .with_max_iterations(1)
+            .run(&pb, &expert(&f), &mut DataAggregation::default())
+            .unwrap();
+        let ag = Aggrevate::default()
+            .with_max_iterations(1)
+            .with_data(Data::Sampled {
                 episodes: m,
                 seed: 5,
-            },
-            ..Default::default()
-        }
-        .run(&pb, &expert(&f), &mut DataAggregation::default())
-        .unwrap();
+            })
+            .run(&pb, &expert(&f), &mut DataAggregation::default())
+            .unwrap();
         let scale = f.horizon() as f64;
         for (a, b) in ag_exact.iterates[0]
             .loss
@@ -1140,25 +1122,21 @@ fn sampled_losses_concentrate_on_the_exact_ones() {
     assert_eq!(bc_e.policy.action_probs(0), bc_s.policy.action_probs(0));
     let fw_s = ForwardTraining::default()
         .with_data(data)
-        .fit(&pb, &expert(&f))
+        .run(&pb, &expert(&f))
         .unwrap();
-    let fw_e = ForwardTraining::default().fit(&pb, &expert(&f)).unwrap();
+    let fw_e = ForwardTraining::default().run(&pb, &expert(&f)).unwrap();
     assert!((fw_s.steps[0].prob(0, 0) - fw_e.steps[0].prob(0, 0)).abs() <= 1e-15);
-    let sm = Smile {
-        data,
-        iterations: 3,
-        ..Default::default()
-    }
-    .fit(&pb, &expert(&f))
-    .unwrap();
+    let sm = Smile::default()
+        .with_data(data)
+        .with_max_iterations(3)
+        .run(&pb, &expert(&f))
+        .unwrap();
     assert_eq!(sm.learners[0].action_probs(0), bc_e.policy.action_probs(0));
-    let se = Searn {
-        data,
-        iterations: 2,
-        ..Default::default()
-    }
-    .fit(&pb, &expert(&f))
-    .unwrap();
+    let se = Searn::default()
+        .with_data(data)
+        .with_max_iterations(2)
+        .run(&pb, &expert(&f))
+        .unwrap();
     assert!(se.rollouts > 0);
 }
 
@@ -1196,29 +1174,20 @@ fn settings_are_validated_with_typed_errors() {
         BetaSchedule::Custom(vec![0.5]),
         BetaSchedule::Linear { rounds: 0 },
     ] {
-        let d = Dagger {
-            iterations: 3,
-            beta: beta.clone(),
-            ..Default::default()
-        };
+        let d = Dagger::default()
+            .with_max_iterations(3)
+            .with_beta(beta.clone());
         assert_eq!(
             name(d.run(&pb, &ex, &mut DataAggregation::default()).map(|_| ())),
             "beta"
         );
-        let a = Aggrevate {
-            iterations: 3,
-            beta,
-            ..Default::default()
-        };
+        let a = Aggrevate::default().with_max_iterations(3).with_beta(beta);
         assert_eq!(
             name(a.run(&pb, &ex, &mut DataAggregation::default()).map(|_| ())),
             "beta"
         );
     }
-    let d0 = Dagger {
-        iterations: 0,
-        ..Default::default()
-    };
+    let d0 = Dagger::default().with_max_iterations(0);
     assert_eq!(
         name(
             d0.run(&pb, &ex, &mut DataAggregation::default())
@@ -1226,13 +1195,10 @@ fn settings_are_validated_with_typed_errors() {
         ),
         "iterations"
     );
-    let de = Dagger {
-        data: Data::Sampled {
-            episodes: 0,
-            seed: 0,
-        },
-        ..Default::default()
-    };
+    let de = Dagger::default().with_data(Data::Sampled {
+        episodes: 0,
+        seed: 0,
+    });
     assert_eq!(
         name(
             de.run(&pb, &ex, &mut DataAggregation::default())
@@ -1282,30 +1248,17 @@ fn settings_are_validated_with_typed_errors() {
     );
     // Other settings.
     assert_eq!(
-        name(
-            Smile {
-                alpha: 0.0,
-                ..Default::default()
-            }
-            .fit(&pb, &ex)
-            .map(|_| ())
-        ),
+        name(Smile::default().with_alpha(0.0).run(&pb, &ex).map(|_| ())),
         "alpha"
     );
     assert_eq!(
-        name(
-            Searn {
-                beta: 2.0,
-                ..Default::default()
-            }
-            .fit(&pb, &ex)
-            .map(|_| ())
-        ),
+        name(Searn::default().with_beta(2.0).run(&pb, &ex).map(|_| ())),
         "beta"
     );
     assert_eq!(
         name(
-            BehaviourCloning::new(TabularClassifier::log_loss(2.0))
+            BehaviourCloning::default()
+                .with_classifier(TabularClassifier::log_loss(2.0))
                 .fit(&pb, &ex)
                 .map(|_| ())
         ),
@@ -1335,12 +1288,10 @@ fn hedge_per_observation_is_no_regret_on_oscillator() {
         let mut hedge = PerObservation::new(move |k| {
             Ok(Box::new(apprentice::online::Hedge::with_eta(k, eta)?) as Box<_>)
         });
-        let out = Dagger {
-            iterations: n,
-            ..Default::default()
-        }
-        .run(&pb, &expert(&il4.family), &mut hedge)
-        .unwrap();
+        let out = Dagger::default()
+            .with_max_iterations(n)
+            .run(&pb, &expert(&il4.family), &mut hedge)
+            .unwrap();
         let bound = (n_obs * n_actions.ln() / (2.0 * nf)).sqrt();
         assert!(
             (out.regret - hedge.regret() / nf).abs() <= 1e-12,
@@ -1412,14 +1363,12 @@ proptest! {
         let sampled = Data::Sampled { episodes: 3, seed };
         let mut fast = None;
         for data in [Data::Exact, sampled] {
-            let dagger = Dagger { iterations, beta: beta.clone(), data, validation_episodes: 5, label_budget: None, ..Default::default() };
+            let dagger = Dagger::default().with_max_iterations(iterations).with_beta(beta.clone()).with_data(data).with_validation_episodes(5);
             let on = |e: &dyn Expert| dagger.run(&problem, e, &mut ftl()).unwrap();
             let out = on(&stationary);
             prop_assert_eq!(&out, &on(&general));
             fast.get_or_insert(out);
-            let aggrevate = Aggrevate {
-                iterations, beta: beta.clone(), data, validation_episodes: 5, ..Default::default()
-            };
+            let aggrevate = Aggrevate::default().with_max_iterations(iterations).with_beta(beta.clone()).with_data(data).with_validation_episodes(5);
             let on = |e: &dyn Expert| aggrevate.run(&problem, e, &mut ftl()).unwrap();
             prop_assert_eq!(on(&stationary), on(&general));
         }
@@ -1539,22 +1488,20 @@ fn label_budget_stops_dagger_episodes_at_provable_cycles() {
         probs[4 * s + TURN_LEFT] = 1.0;
     }
     let initial = ObservationPolicy::new(map, probs).unwrap();
-    let out = Dagger {
-        iterations: 1,
-        beta: BetaSchedule::Constant { beta: 0.0 },
-        data: Data::Sampled {
+    let out = Dagger::default()
+        .with_max_iterations(1)
+        .with_beta(BetaSchedule::Constant { beta: 0.0 })
+        .with_data(Data::Sampled {
             episodes: 1,
             seed: 5,
-        },
-        label_budget: Some(10),
-        ..Default::default()
-    }
-    .run(
-        &problem,
-        &DeterministicExpert(task.expert.clone()),
-        &mut DataAggregation::default().with_initial(initial),
-    )
-    .unwrap();
+        })
+        .with_label_budget(10)
+        .run(
+            &problem,
+            &DeterministicExpert(task.expert.clone()),
+            &mut DataAggregation::default().with_initial(initial),
+        )
+        .unwrap();
     assert_eq!(out.labels, 10);
     let w = &out.iterates[0].loss.weights;
     let total: f64 = w.iter().sum();
@@ -1586,7 +1533,8 @@ fn label_budget_charges_expert_queries() {
             .collect()
     };
     for budget in [1usize, 7, 150] {
-        let bc = BehaviourCloning::new(TabularClassifier::majority())
+        let bc = BehaviourCloning::default()
+            .with_classifier(TabularClassifier::majority())
             .with_data(Data::Sampled {
                 episodes: 1,
                 seed: 3,
@@ -1602,20 +1550,19 @@ fn label_budget_charges_expert_queries() {
             assert_eq!(labelled.len(), 1);
         }
     }
-    let exact = BehaviourCloning::new(TabularClassifier::majority())
+    let exact = BehaviourCloning::default()
+        .with_classifier(TabularClassifier::majority())
         .with_label_budget(10)
         .fit(&problem, &expert);
     assert!(matches!(exact, Err(Error::Setting { name, .. }) if name == "label_budget"));
-    let few = Dagger {
-        iterations: 4,
-        data: Data::Sampled {
+    let few = Dagger::default()
+        .with_max_iterations(4)
+        .with_data(Data::Sampled {
             episodes: 1,
             seed: 0,
-        },
-        label_budget: Some(3),
-        ..Default::default()
-    }
-    .run(&problem, &expert, &mut DataAggregation::default());
+        })
+        .with_label_budget(3)
+        .run(&problem, &expert, &mut DataAggregation::default());
     assert!(matches!(few, Err(Error::Setting { name, .. }) if name == "label_budget"));
 }
 
@@ -1660,7 +1607,8 @@ fn memoised_queries_charge_distinct_states() {
     };
     for (budget, seed) in [(1usize, 0u64), (7, 1), (40, 2), (100, 3), (1000, 4)] {
         let data = Data::Sampled { episodes: 1, seed };
-        let bc = BehaviourCloning::new(TabularClassifier::majority())
+        let bc = BehaviourCloning::default()
+            .with_classifier(TabularClassifier::majority())
             .with_data(data)
             .with_label_budget(budget)
             .with_label_cost(LabelCost::PerDistinctState)
@@ -1673,7 +1621,8 @@ fn memoised_queries_charge_distinct_states() {
         assert!(bc.visits >= bc.labels);
         assert!(labelled.iter().all(|&s| task.cell_of(s) != task.goal));
         // (b)
-        let replay = BehaviourCloning::new(TabularClassifier::majority())
+        let replay = BehaviourCloning::default()
+            .with_classifier(TabularClassifier::majority())
             .with_data(data)
             .with_label_budget(bc.visits)
             .fit(&problem, &expert)
@@ -1683,15 +1632,13 @@ fn memoised_queries_charge_distinct_states() {
         assert_eq!(replay.cost, bc.cost);
         // (a) for DAgger, N = 4 rounds.
         if budget >= 4 {
-            let dg = Dagger {
-                iterations: 4,
-                data,
-                label_budget: Some(budget),
-                label_cost: LabelCost::PerDistinctState,
-                ..Default::default()
-            }
-            .run(&problem, &expert, &mut DataAggregation::default())
-            .unwrap();
+            let dg = Dagger::default()
+                .with_max_iterations(4)
+                .with_data(data)
+                .with_label_budget(budget)
+                .with_label_cost(LabelCost::PerDistinctState)
+                .run(&problem, &expert, &mut DataAggregation::default())
+                .unwrap();
             let weighted: Vec<usize> = (0..n)
                 .filter(|&s| dg.iterates.iter().any(|it| it.loss.weights[s] > 0.0))
                 .collect();
@@ -1707,23 +1654,23 @@ fn memoised_queries_charge_distinct_states() {
         episodes: 1,
         seed: 0,
     };
-    let bc = BehaviourCloning::new(TabularClassifier::majority())
+    let bc = BehaviourCloning::default()
+        .with_classifier(TabularClassifier::majority())
         .with_data(data)
         .with_label_budget(10)
         .with_label_cost(LabelCost::PerDistinctState)
         .fit(&problem, &noisy);
     assert!(matches!(bc, Err(Error::Setting { name, .. }) if name == "label_cost"));
-    let dg = Dagger {
-        iterations: 2,
-        data,
-        label_budget: Some(10),
-        label_cost: LabelCost::PerDistinctState,
-        ..Default::default()
-    }
-    .run(&problem, &noisy, &mut DataAggregation::default());
+    let dg = Dagger::default()
+        .with_max_iterations(2)
+        .with_data(data)
+        .with_label_budget(10)
+        .with_label_cost(LabelCost::PerDistinctState)
+        .run(&problem, &noisy, &mut DataAggregation::default());
     assert!(matches!(dg, Err(Error::Setting { name, .. }) if name == "label_cost"));
     // The per-visit default accepts the stochastic expert.
-    assert!(BehaviourCloning::new(TabularClassifier::majority())
+    assert!(BehaviourCloning::default()
+        .with_classifier(TabularClassifier::majority())
         .with_data(data)
         .with_label_budget(10)
         .fit(&problem, &noisy)
@@ -1789,7 +1736,7 @@ fn nearest_labelled_fallback_copies_the_nearest_labelled_observation() {
     }
     let fixed = majority
         .clone()
-        .with_unvisited(Unlabelled::Action(0))
+        .with_unlabelled(Unlabelled::Action(0))
         .with_nearest(nn.clone())
         .fit(map, &data)
         .unwrap();
@@ -1874,7 +1821,8 @@ fn corridor_metric_nearest_is_the_maze_cell_distance_within_a_heading() {
     for (budget, seed) in [(30usize, 0u64), (120, 1)] {
         let data = Data::Sampled { episodes: 1, seed };
         let bc = |c: TabularClassifier| {
-            BehaviourCloning::new(c)
+            BehaviourCloning::default()
+                .with_classifier(c)
                 .with_data(data)
                 .with_label_budget(budget)
                 .fit(&problem, &expert)
@@ -1889,18 +1837,16 @@ fn corridor_metric_nearest_is_the_maze_cell_distance_within_a_heading() {
         assert_eq!(general.labels, budget);
         copies_expert(&general.policy, &labelled);
         // (c)
-        let dg = Dagger {
-            iterations: 3,
-            data,
-            label_budget: Some(budget),
-            ..Default::default()
-        }
-        .run(
-            &problem,
-            &expert,
-            &mut DataAggregation::default().with_nearest(nn.clone()),
-        )
-        .unwrap();
+        let dg = Dagger::default()
+            .with_max_iterations(3)
+            .with_data(data)
+            .with_label_budget(budget)
+            .run(
+                &problem,
+                &expert,
+                &mut DataAggregation::default().with_nearest(nn.clone()),
+            )
+            .unwrap();
         assert_eq!(dg.labels, budget);
         let weighted: Vec<bool> = (0..n)
             .map(|s| dg.iterates.iter().any(|it| it.loss.weights[s] > 0.0))
@@ -1960,7 +1906,8 @@ fn nearest_labelled_rejects_bad_input_with_typed_errors() {
     let f = oscillator(3).unwrap().family;
     let problem = ImitationProblem::new(&f.mdp, None).unwrap();
     let three = NearestLabelled::graph(3, &[(0, 1)]).unwrap();
-    let bc = BehaviourCloning::new(TabularClassifier::majority().with_nearest(three.clone()))
+    let bc = BehaviourCloning::default()
+        .with_classifier(TabularClassifier::majority().with_nearest(three.clone()))
         .fit(&problem, &DeterministicExpert(f.expert.clone()));
     assert!(
         matches!(
@@ -2021,11 +1968,9 @@ fn aggrevate_sampled_bound_bounds_the_mixture() {
     for seed in 0..6u64 {
         let mdp = garnet_problem(8, 3, horizon, seed);
         let problem = ImitationProblem::new(&mdp, None).unwrap();
-        let settings = Aggrevate {
-            iterations: 5,
-            data: Data::Sampled { episodes: 2, seed },
-            ..Default::default()
-        };
+        let settings = Aggrevate::default()
+            .with_max_iterations(5)
+            .with_data(Data::Sampled { episodes: 2, seed });
         let mixture = |out: &apprentice::imitate::AggrevateOutcome| {
             out.iterates
                 .iter()
@@ -2083,20 +2028,18 @@ fn dagger_sampled_theorem_chain_uses_exact_losses() {
         let problem = ImitationProblem::new(&mdp, None).unwrap();
         let mut r = ChaCha8Rng::seed_from_u64(seed + 7);
         let ex: Vec<u32> = (0..7).map(|_| r.random_range(0..3)).collect();
-        let out = Dagger {
-            iterations: 6,
-            data: Data::Sampled {
+        let out = Dagger::default()
+            .with_max_iterations(6)
+            .with_data(Data::Sampled {
                 episodes: 1 + seed as usize % 3,
                 seed,
-            },
-            ..Default::default()
-        }
-        .run(
-            &problem,
-            &DeterministicExpert(ex.clone()),
-            &mut DataAggregation::default(),
-        )
-        .unwrap();
+            })
+            .run(
+                &problem,
+                &DeterministicExpert(ex.clone()),
+                &mut DataAggregation::default(),
+            )
+            .unwrap();
         let own: f64 = out
             .iterates
             .iter()
@@ -2135,7 +2078,8 @@ fn exact_expert_queries_and_memory_budget() {
     let mdp = garnet_problem(9, 2, horizon, 3);
     let problem = ImitationProblem::new(&mdp, None).unwrap();
     let ex: Vec<u32> = (0..9).map(|s| (s % 2) as u32).collect();
-    let out = BehaviourCloning::new(TabularClassifier::majority())
+    let out = BehaviourCloning::default()
+        .with_classifier(TabularClassifier::majority())
         .fit(&problem, &DeterministicExpert(ex.clone()))
         .unwrap();
     let d = forward(&mdp, horizon, &|_, s, a| f64::from(ex[s] as usize == a));
@@ -2145,7 +2089,8 @@ fn exact_expert_queries_and_memory_budget() {
         .sum();
     assert_eq!(out.expert_queries, support);
     assert!(support >= horizon);
-    let sampled = BehaviourCloning::new(TabularClassifier::majority())
+    let sampled = BehaviourCloning::default()
+        .with_classifier(TabularClassifier::majority())
         .with_data(Data::Sampled {
             episodes: 3,
             seed: 1,
@@ -2160,17 +2105,15 @@ fn exact_expert_queries_and_memory_budget() {
         e.contains("horizon 1000000000") && e.contains("memory budget"),
         "{e}"
     );
-    let e = Dagger {
-        iterations: 1_000_000_000_000,
-        ..Default::default()
-    }
-    .run(
-        &problem,
-        &DeterministicExpert(ex),
-        &mut DataAggregation::default(),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = Dagger::default()
+        .with_max_iterations(1_000_000_000_000)
+        .run(
+            &problem,
+            &DeterministicExpert(ex),
+            &mut DataAggregation::default(),
+        )
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("1000000000000") && e.contains("memory budget"),
         "{e}"

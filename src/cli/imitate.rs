@@ -288,7 +288,8 @@ fn learn(
     };
     Ok(match args.method {
         ImitateMethod::Bc => {
-            let out = BehaviourCloning::new(TabularClassifier::majority())
+            let out = BehaviourCloning::default()
+                .with_classifier(TabularClassifier::majority())
                 .with_data(data)
                 .fit(problem, expert)?;
             Report {
@@ -308,9 +309,10 @@ fn learn(
             }
         }
         ImitateMethod::Forward => {
-            let out = ForwardTraining::new(TabularClassifier::majority())
+            let out = ForwardTraining::default()
+                .with_classifier(TabularClassifier::majority())
                 .with_data(data)
-                .fit(problem, expert)?;
+                .run(problem, expert)?;
             let probs = out.policy.steps.iter().map(|p| rows(mdp, p)).collect();
             Report {
                 probs: PolicyProbs::NonStationary(probs),
@@ -327,13 +329,12 @@ fn learn(
             }
         }
         ImitateMethod::Smile => {
-            let out = Smile {
-                alpha: single(0.1)?,
-                iterations: args.iterations,
-                classifier: TabularClassifier::majority(),
-                data,
-            }
-            .fit_with_progress(problem, expert, progress)?;
+            let out = Smile::default()
+                .with_alpha(single(0.1)?)
+                .with_max_iterations(args.iterations)
+                .with_classifier(TabularClassifier::majority())
+                .with_data(data)
+                .run_observed(problem, expert, progress)?;
             stationary_report(
                 mdp,
                 &out.policy,
@@ -350,13 +351,11 @@ fn learn(
             )
         }
         ImitateMethod::Searn => {
-            let out = Searn {
-                beta: single(0.1)?,
-                iterations: args.iterations,
-                data,
-                ..Default::default()
-            }
-            .fit_with_progress(problem, expert, progress)?;
+            let out = Searn::default()
+                .with_beta(single(0.1)?)
+                .with_max_iterations(args.iterations)
+                .with_data(data)
+                .run_observed(problem, expert, progress)?;
             stationary_report(
                 mdp,
                 &out.policy,
@@ -374,13 +373,11 @@ fn learn(
         }
         ImitateMethod::Dagger => {
             let mut learner = aggregation_learner(args.learner, 1.0)?;
-            let out = Dagger {
-                iterations: args.iterations,
-                beta: sched(BetaSchedule::FirstOnly)?,
-                data,
-                ..Default::default()
-            }
-            .run_with_progress(problem, expert, learner.as_mut(), progress)?;
+            let out = Dagger::default()
+                .with_max_iterations(args.iterations)
+                .with_beta(sched(BetaSchedule::FirstOnly)?)
+                .with_data(data)
+                .run_observed(problem, expert, learner.as_mut(), progress)?;
             let (policy, cost) = out.output();
             Report {
                 bound_on: Some("mixture_cost"),
@@ -404,13 +401,11 @@ fn learn(
         }
         ImitateMethod::Aggrevate => {
             let mut learner = aggregation_learner(args.learner, problem.horizon() as f64)?;
-            let out = Aggrevate {
-                iterations: args.iterations,
-                beta: sched(BetaSchedule::Constant { beta: 0.0 })?,
-                data,
-                ..Default::default()
-            }
-            .run_with_progress(problem, expert, learner.as_mut(), progress)?;
+            let out = Aggrevate::default()
+                .with_max_iterations(args.iterations)
+                .with_beta(sched(BetaSchedule::Constant { beta: 0.0 })?)
+                .with_data(data)
+                .run_observed(problem, expert, learner.as_mut(), progress)?;
             let (policy, cost) = out.output();
             Report {
                 bound_on: Some("mixture_cost"),

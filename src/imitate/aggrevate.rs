@@ -58,8 +58,8 @@ use super::aggregation::{LinearLoss, PolicyLearner};
 use super::common::{roll_in, roll_out, Data};
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{
-    best_on_validation, check_interactive, mean, output, play_rounds, uniform_mixture,
-    BetaSchedule, FinalPolicy, Settings,
+    best_on_validation, interactive_outcome, interactive_settings, mean, output, play_rounds,
+    uniform_mixture, BetaSchedule, FinalPolicy, Settings,
 };
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -74,11 +74,13 @@ pub enum Exploration {
     Uniform,
 }
 
-/// Settings of AggreVaTe.
+/// Settings of AggreVaTe: `Aggrevate::default()` and the `with_*` setters; [`Aggrevate::run`]
+/// checks them ([`Aggrevate::check`]).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Aggrevate {
-    /// Rounds `N ≥ 1`.
-    pub iterations: usize,
+    /// Rounds `N ≥ 1` (all played: no early stop).
+    pub max_iterations: usize,
     /// The β schedule.
     pub beta: BetaSchedule,
     /// Exact or sampled data.
@@ -93,7 +95,7 @@ impl Default for Aggrevate {
     /// `N = 10`, `β ≡ 0` (the exact identity's setting), exact data.
     fn default() -> Self {
         Aggrevate {
-            iterations: 10,
+            max_iterations: 10,
             beta: BetaSchedule::Constant { beta: 0.0 },
             data: Data::Exact,
             exploration: Exploration::AllActions,
@@ -104,6 +106,7 @@ impl Default for Aggrevate {
 
 /// One AggreVaTe round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AggrevateIterate {
     /// `π̂_i`.
     pub policy: ObservationPolicy,
@@ -127,6 +130,7 @@ pub struct AggrevateIterate {
 
 /// What AggreVaTe returns, with the terms of its bound.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AggrevateOutcome {
     /// Every iterate.
     pub iterates: Vec<AggrevateIterate>,
@@ -159,32 +163,14 @@ pub struct AggrevateOutcome {
     pub rollouts: usize,
 }
 
-impl AggrevateOutcome {
-    /// The best iterate on validation.
-    pub fn best_policy(&self) -> &ObservationPolicy {
-        &self.iterates[self.best].policy
-    }
-    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`.
-    pub fn output(&self) -> (&ObservationPolicy, f64) {
-        let b = &self.iterates[self.best];
-        output((&b.policy, b.validation_cost, b.cost), &self.last)
-    }
-    /// The uniform per-episode mixture: each iterate with weight `1/N` (not a Markov policy;
-    /// its `J` is [`AggrevateOutcome::mixture_cost`]).
-    pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
-    }
-}
+interactive_outcome!(AggrevateOutcome);
+interactive_settings!(Aggrevate);
 
 impl Aggrevate {
-    /// Checks the settings (`iterations`, `beta`, `episodes`, `validation_episodes`).
-    pub fn check(&self) -> Result<()> {
-        check_interactive(
-            self.iterations,
-            &self.beta,
-            &self.data,
-            self.validation_episodes,
-        )
+    /// Sets the exploration of the sampled variant ([`Exploration`]).
+    pub fn with_exploration(mut self, exploration: Exploration) -> Self {
+        self.exploration = exploration;
+        self
     }
 
     /// Runs AggreVaTe with an online learner (reset at the start).
@@ -194,11 +180,11 @@ impl Aggrevate {
         expert: &dyn Expert,
         learner: &mut dyn PolicyLearner,
     ) -> Result<AggrevateOutcome> {
-        self.run_with_progress(problem, expert, learner, &mut |_, _| {})
+        self.run_observed(problem, expert, learner, &mut |_, _| {})
     }
 
     /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
-    pub fn run_with_progress(
+    pub fn run_observed(
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
@@ -212,12 +198,7 @@ impl Aggrevate {
         let mut rollouts = 0;
         let scale = 1.0 / horizon as f64;
         let exact = self.data == Data::Exact;
-        let settings = Settings {
-            iterations: self.iterations,
-            beta: &self.beta,
-            data: &self.data,
-            validation_episodes: self.validation_episodes,
-        };
+        let settings = self.settings();
         let rounds = play_rounds(
             problem,
             &expert,
@@ -302,7 +283,7 @@ impl Aggrevate {
             })
             .collect();
         let (total, last) = (rounds.total, rounds.last);
-        let n = self.iterations as f64;
+        let n = self.max_iterations as f64;
         let t = horizon as f64;
         let online_best = total.minimum(map);
         let online_regret =
@@ -338,7 +319,7 @@ impl Aggrevate {
                 .sum::<f64>();
         let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
         let best = best_on_validation(&validation);
-        let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.iterations);
+        let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.max_iterations);
         Ok(AggrevateOutcome {
             best,
             last,

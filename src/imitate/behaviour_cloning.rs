@@ -41,13 +41,18 @@
 
 use crate::error::Result;
 
-use super::common::{check_label_budget, sample_episode, sample_trajectory, Data, LabelCost, Memo};
+use super::common::{
+    check_budget_setting, check_label_budget, sample_episode, sample_trajectory, Data, LabelCost,
+    Memo,
+};
 use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
 
-/// Settings of behaviour cloning.
+/// Settings of behaviour cloning: `BehaviourCloning::default()` and the `with_*` setters;
+/// [`BehaviourCloning::fit`] checks them.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct BehaviourCloning {
     /// The classifier (default: 0-1 majority, uniform where unvisited).
     pub classifier: TabularClassifier,
@@ -61,6 +66,7 @@ pub struct BehaviourCloning {
 
 /// What behaviour cloning returns, with the terms of its bound.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct BcOutcome {
     /// The learned policy `π̂(a|o)`.
     pub policy: ObservationPolicy,
@@ -90,14 +96,10 @@ pub struct BcOutcome {
 }
 
 impl BehaviourCloning {
-    /// BC with a given classifier and exact data.
-    pub fn new(classifier: TabularClassifier) -> Self {
-        BehaviourCloning {
-            classifier,
-            data: Data::Exact,
-            label_budget: None,
-            label_cost: LabelCost::PerVisit,
-        }
+    /// Sets the classifier (default: 0-1 majority, uniform where unlabelled).
+    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
+        self.classifier = classifier;
+        self
     }
     /// Sets what the label budget charges ([`LabelCost`]); memoised queries need a
     /// deterministic stationary expert (checked by [`BehaviourCloning::fit`]).
@@ -117,18 +119,24 @@ impl BehaviourCloning {
         self
     }
 
-    /// Checks the settings against the problem.
-    pub fn check(&self, problem: &ImitationProblem) -> Result<()> {
+    /// Checks the settings (`episodes`; a `label_budget` needs sampled data and at least one
+    /// label). What depends on the problem (the classifier against its observation map, a start
+    /// distribution not entirely on terminal states) is checked by [`fit`](Self::fit).
+    pub fn check(&self) -> Result<()> {
         self.data.check()?;
+        if let Some(b) = self.label_budget {
+            check_budget_setting(&self.data, b, 1)?;
+        }
+        Ok(())
+    }
+
+    /// Runs behaviour cloning: fits the classifier once on the expert's state distribution.
+    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<BcOutcome> {
+        self.check()?;
         if let Some(b) = self.label_budget {
             check_label_budget(problem, &self.data, b, 1)?;
         }
-        self.classifier.check(problem.observations())
-    }
-
-    /// Runs behaviour cloning.
-    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<BcOutcome> {
-        self.check(problem)?;
+        self.classifier.check(problem.observations())?;
         let expert = ExpertTable::new(problem, expert)?;
         self.label_cost.check(&expert)?;
         let horizon = problem.horizon();

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::mdp::{Mdp, NonStationaryPolicy, Policy};
 
 use super::expert::ExpertTable;
+use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
 use super::sampling;
 
@@ -18,7 +19,12 @@ pub enum Data {
     #[default]
     Exact,
     /// `episodes` seeded trajectories per iteration (ChaCha8, `seed`).
-    Sampled { episodes: usize, seed: u64 },
+    Sampled {
+        /// Trajectories per iteration (`≥ 1`).
+        episodes: usize,
+        /// Seed of the ChaCha8 generator.
+        seed: u64,
+    },
 }
 
 impl Data {
@@ -376,24 +382,82 @@ pub(crate) fn mixed_and_costed(
     Ok(current)
 }
 
+/// What the mixing reductions return (SMILe and SEARN): the learners, their weights in the
+/// final per-step mixture `π_N = expert_weight·π* + Σ_j weights[j]·π̂_j`, the output with the
+/// expert removed, and the costs.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct MixingOutcome {
+    /// The learned policies `π̂_1, …, π̂_N` (SMILe's classifiers, SEARN's cost-sensitive
+    /// classifiers `h'_j`).
+    pub learners: Vec<ObservationPolicy>,
+    /// Their weights in `π_N`: SMILe `α(1−α)^{j−1}`, SEARN `β(1−β)^{N−j}`.
+    pub weights: Vec<f64>,
+    /// The expert's (reference policy's) weight in `π_N`: `(1−α)^N`, `(1−β)^N`.
+    pub expert_weight: f64,
+    /// The renormalised weights of the output: `weights[j] / (1 − expert_weight)`.
+    pub normalised_weights: Vec<f64>,
+    /// The output `π̃_N = Σ_j normalised_weights[j]·π̂_j` (the expert removed): a stationary
+    /// policy over observations.
+    pub policy: ObservationPolicy,
+    /// `J(π̃_N)` (exact).
+    pub cost: f64,
+    /// `J(π_n)` for `n = 0..=N` (`π_0 = π*`; the expert still acts with probability
+    /// `expert_weight` after `N` iterations).
+    pub mixture_costs: Vec<f64>,
+    /// `J(π*)`.
+    pub expert_cost: f64,
+    /// Expert labels drawn (SMILe's sampled variant; 0 for exact data and for SEARN, which
+    /// reads the expert only through roll-outs of the current mixture).
+    pub labels: usize,
+    /// Expert answers SMILe's fits used: `labels` for sampled data; for exact data one per
+    /// (iteration, step, state) with positive probability under the iteration's policy (0 for
+    /// SEARN).
+    pub expert_queries: usize,
+    /// Roll-outs performed (SEARN's sampled variant; 0 otherwise).
+    pub rollouts: usize,
+    /// Iterations run (`max_iterations`: there is no early stop).
+    pub iterations: usize,
+}
+
+/// The counters of a mixing run: `(labels, expert_queries, rollouts)`.
+pub(crate) type Counters = (usize, usize, usize);
+
 /// The output of the mixing reductions (SMILe, SEARN): the learners' mixture
-/// `π̃ = Σ_j w_j π̂_j` (expert removed, `weights` summing to 1), with `J` of the final mixture
-/// `expert_weight·π* + (1 − expert_weight) π̃` appended to `mixture_costs`. Returns `π̃`,
-/// `J(π̃)` and `J(π*)`.
+/// `π̃ = Σ_j w_j π̂_j` (expert removed, `normalised_weights` summing to 1; `exact_weights` are
+/// the same renormalised by their computed sum), with `J` of the final mixture
+/// `expert_weight·π* + (1 − expert_weight) π̃` appended to `mixture_costs`, `J(π̃)` and `J(π*)`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn mixture_output(
     problem: &ImitationProblem,
     expert: &ExpertTable,
-    learners: &[super::learner::ObservationPolicy],
-    weights: &[f64],
+    learners: Vec<ObservationPolicy>,
+    weights: Vec<f64>,
+    normalised_weights: Vec<f64>,
+    exact_weights: &[f64],
     expert_weight: f64,
-    mixture_costs: &mut Vec<f64>,
-) -> Result<(super::learner::ObservationPolicy, f64, f64)> {
-    let policy = super::learner::ObservationPolicy::mixture(learners, weights)?;
+    mut mixture_costs: Vec<f64>,
+    (labels, expert_queries, rollouts): Counters,
+) -> Result<MixingOutcome> {
+    let policy = ObservationPolicy::mixture(&learners, exact_weights)?;
     let lifted = policy.lift();
-    mixed_and_costed(problem, expert, expert_weight, &lifted, mixture_costs)?;
+    mixed_and_costed(problem, expert, expert_weight, &lifted, &mut mixture_costs)?;
     let cost = problem.cost(&problem.repeat(&lifted)?)?;
     let expert_cost = problem.cost(&expert.policy())?;
-    Ok((policy, cost, expert_cost))
+    Ok(MixingOutcome {
+        iterations: learners.len(),
+        learners,
+        weights,
+        expert_weight,
+        normalised_weights,
+        policy,
+        cost,
+        mixture_costs,
+        expert_cost,
+        labels,
+        expert_queries,
+        rollouts,
+    })
 }
 
 /// Samples the state at step `t` (0-based) of a roll-in with `policy`.
@@ -543,6 +607,21 @@ pub(crate) fn check_label_budget(
     budget: usize,
     min: usize,
 ) -> Result<Vec<bool>> {
+    check_budget_setting(data, budget, min)?;
+    let terminal = terminal_states(problem);
+    let rho = problem.mdp().initial();
+    if !rho.iter().zip(&terminal).any(|(&p, &t)| p > 0.0 && !t) {
+        return Err(Error::setting(
+            "label_budget",
+            "every start state is terminal: no expert query is possible",
+        ));
+    }
+    Ok(terminal)
+}
+
+/// The part of [`check_label_budget`] that needs no problem: sampled data and at least `min`
+/// labels.
+pub(crate) fn check_budget_setting(data: &Data, budget: usize, min: usize) -> Result<()> {
     if !matches!(data, Data::Sampled { .. }) {
         return Err(Error::setting(
             "label_budget",
@@ -555,13 +634,5 @@ pub(crate) fn check_label_budget(
             format!("must be at least {}, got {budget}", min.max(1)),
         ));
     }
-    let terminal = terminal_states(problem);
-    let rho = problem.mdp().initial();
-    if !rho.iter().zip(&terminal).any(|(&p, &t)| p > 0.0 && !t) {
-        return Err(Error::setting(
-            "label_budget",
-            "every start state is terminal: no expert query is possible",
-        ));
-    }
-    Ok(terminal)
+    Ok(())
 }

@@ -54,7 +54,7 @@
 //! let il4 = oscillator(20)?;
 //! let problem = ImitationProblem::new(&il4.family.mdp, None)?
 //!     .with_observation_map(il4.family.observation.clone())?;
-//! let out = Dagger { iterations: 40, ..Default::default() }.run(
+//! let out = Dagger::default().with_max_iterations(40).run(
 //!     &problem,
 //!     &DeterministicExpert(il4.family.expert.clone()),
 //!     &mut DataAggregation::default(),
@@ -75,7 +75,8 @@ use super::common::{
 };
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{
-    check_interactive, output, play_rounds, uniform_mixture, BetaSchedule, FinalPolicy, Settings,
+    interactive_outcome, interactive_settings, output, play_rounds, uniform_mixture, BetaSchedule,
+    FinalPolicy, Settings,
 };
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -96,11 +97,13 @@ pub fn mixing_term(betas: &[f64], horizon: usize, loss_max: f64) -> (usize, f64)
     )
 }
 
-/// Settings of DAgger.
+/// Settings of DAgger: `Dagger::default()` and the `with_*` setters; [`Dagger::run`] checks
+/// them ([`Dagger::check`]).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Dagger {
-    /// Rounds `N ≥ 1`.
-    pub iterations: usize,
+    /// Rounds `N ≥ 1` (all played: no early stop).
+    pub max_iterations: usize,
     /// The β schedule.
     pub beta: BetaSchedule,
     /// Exact or sampled data.
@@ -119,7 +122,7 @@ impl Default for Dagger {
     /// (per-visit accounting when one is set).
     fn default() -> Self {
         Dagger {
-            iterations: 10,
+            max_iterations: 10,
             beta: BetaSchedule::FirstOnly,
             data: Data::Exact,
             validation_episodes: 100,
@@ -131,6 +134,7 @@ impl Default for Dagger {
 
 /// One DAgger round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DaggerIterate {
     /// `π̂_i`.
     pub policy: ObservationPolicy,
@@ -152,6 +156,7 @@ pub struct DaggerIterate {
 
 /// What DAgger returns, with every term of Theorem 4.1.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DaggerOutcome {
     /// Every iterate.
     pub iterates: Vec<DaggerIterate>,
@@ -197,35 +202,20 @@ pub struct DaggerOutcome {
     pub expert_deterministic: bool,
 }
 
-impl DaggerOutcome {
-    /// The best iterate on validation.
-    pub fn best_policy(&self) -> &ObservationPolicy {
-        &self.iterates[self.best].policy
-    }
-
-    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`
-    /// (the best iterate unless [`DaggerOutcome::last`] is strictly better on validation).
-    pub fn output(&self) -> (&ObservationPolicy, f64) {
-        let b = &self.iterates[self.best];
-        output((&b.policy, b.validation_cost, b.cost), &self.last)
-    }
-
-    /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per episode
-    /// and keep it; not a Markov policy — its `J` is [`DaggerOutcome::mixture_cost`]).
-    pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
-    }
-}
+interactive_outcome!(DaggerOutcome);
+interactive_settings!(Dagger);
 
 impl Dagger {
-    /// Checks the settings (`iterations`, `beta`, `episodes`, `validation_episodes`).
-    pub fn check(&self) -> Result<()> {
-        check_interactive(
-            self.iterations,
-            &self.beta,
-            &self.data,
-            self.validation_episodes,
-        )
+    /// Spends exactly `labels` expert queries, split evenly over the rounds (sampled data only,
+    /// `labels ≥ N`; module docs).
+    pub fn with_label_budget(mut self, labels: usize) -> Self {
+        self.label_budget = Some(labels);
+        self
+    }
+    /// Sets what the label budget charges ([`LabelCost`]).
+    pub fn with_label_cost(mut self, cost: LabelCost) -> Self {
+        self.label_cost = cost;
+        self
     }
 
     /// Runs DAgger with an online learner (reset at the start).
@@ -235,11 +225,11 @@ impl Dagger {
         expert: &dyn Expert,
         learner: &mut dyn PolicyLearner,
     ) -> Result<DaggerOutcome> {
-        self.run_with_progress(problem, expert, learner, &mut |_, _| {})
+        self.run_observed(problem, expert, learner, &mut |_, _| {})
     }
 
     /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
-    pub fn run_with_progress(
+    pub fn run_observed(
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
@@ -248,7 +238,12 @@ impl Dagger {
     ) -> Result<DaggerOutcome> {
         self.check()?;
         let terminal = match self.label_budget {
-            Some(b) => Some(check_label_budget(problem, &self.data, b, self.iterations)?),
+            Some(b) => Some(check_label_budget(
+                problem,
+                &self.data,
+                b,
+                self.max_iterations,
+            )?),
             None => None,
         };
         let expert = ExpertTable::new(problem, expert)?;
@@ -292,7 +287,7 @@ impl Dagger {
                 )?;
                 round_index += 1;
                 if let (Some(budget), Some(terminal)) = (self.label_budget, &terminal) {
-                    let n = self.iterations;
+                    let n = self.max_iterations;
                     let b = budget / n + usize::from(round_index <= budget % n);
                     let mut examples = Vec::with_capacity(b);
                     let mut used = 0;
@@ -337,7 +332,7 @@ impl Dagger {
             },
             progress,
         )?;
-        let n = self.iterations as f64;
+        let n = self.max_iterations as f64;
         let online_epsilon = rounds.total.minimum(map) / n;
         let online_regret = rounds.mean(|p| p.online_loss) - online_epsilon;
         let (epsilon_n, regret) = if exact {
@@ -393,15 +388,6 @@ impl Dagger {
                 })
                 .collect(),
         })
-    }
-
-    fn settings(&self) -> Settings<'_> {
-        Settings {
-            iterations: self.iterations,
-            beta: &self.beta,
-            data: &self.data,
-            validation_episodes: self.validation_episodes,
-        }
     }
 }
 

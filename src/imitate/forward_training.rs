@@ -20,8 +20,8 @@
 //! let il3 = recovery_chain(20, 0.01)?;
 //! let problem = ImitationProblem::new(&il3.family.mdp, None)?;
 //! // A classifier that errs with probability ε wherever it has data.
-//! let out = ForwardTraining::new(TabularClassifier::controlled_error(vec![0.01, 0.01]))
-//!     .fit(&problem, &DeterministicExpert(il3.family.expert.clone()))?;
+//! let out = ForwardTraining::default().with_classifier(TabularClassifier::controlled_error(vec![0.01, 0.01]))
+//!     .run(&problem, &DeterministicExpert(il3.family.expert.clone()))?;
 //! assert!((out.cost - 20.0 * 0.01).abs() < 1e-12);      // J − J* = Tε
 //! assert!((out.bound - out.cost).abs() < 1e-12);         // = uTε with u = 1: attained
 //! # Ok::<(), apprentice::Error>(())
@@ -37,8 +37,10 @@ use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
 
-/// Settings of forward training.
+/// Settings of forward training: `ForwardTraining::default()` and the `with_*` setters;
+/// [`ForwardTraining::run`] checks them.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct ForwardTraining {
     /// The classifier fitted at every step.
     pub classifier: TabularClassifier,
@@ -48,6 +50,7 @@ pub struct ForwardTraining {
 
 /// What forward training returns, with the terms of its bound.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ForwardOutcome {
     /// `π_t(a|o)` for steps `t = 1..T` (indices `0..T`).
     pub steps: Vec<ObservationPolicy>,
@@ -75,27 +78,26 @@ pub struct ForwardOutcome {
 }
 
 impl ForwardTraining {
-    /// Forward training with a classifier and exact data.
-    pub fn new(classifier: TabularClassifier) -> Self {
-        ForwardTraining {
-            classifier,
-            data: Data::Exact,
-        }
+    /// Sets the classifier fitted at every step.
+    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
+        self.classifier = classifier;
+        self
     }
     /// Uses `data`.
     pub fn with_data(mut self, data: Data) -> Self {
         self.data = data;
         self
     }
-    /// Checks the settings against the problem.
-    pub fn check(&self, problem: &ImitationProblem) -> Result<()> {
-        self.data.check()?;
-        self.classifier.check(problem.observations())
+    /// Checks the settings (`episodes`); the classifier is checked against the problem's
+    /// observation map by [`run`](Self::run).
+    pub fn check(&self) -> Result<()> {
+        self.data.check()
     }
 
-    /// Runs forward training.
-    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<ForwardOutcome> {
-        self.check(problem)?;
+    /// Runs forward training (it queries the expert on each step's roll-in distribution).
+    pub fn run(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<ForwardOutcome> {
+        self.check()?;
+        self.classifier.check(problem.observations())?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let mut steps = Vec::with_capacity(horizon);

@@ -1,4 +1,6 @@
-//! The round loop shared by the interactive reductions (DAgger, AggreVaTe): the round's
+//! The round loop shared by the interactive reductions (DAgger, AggreVaTe), with the types it
+//! owns — the β schedule ([`BetaSchedule`]) and the final decision `π̂_{N+1}`
+//! ([`FinalPolicy`]) — and the settings and outcome methods both reductions share: the round's
 //! policies `π̂_i` and `π_i = β_i π* + (1 − β_i) π̂_i`, their distributions by one forward pass
 //! each (one in all when `β_i = 0`), the learner's update, and the exact and validation costs of
 //! `π̂_i`.
@@ -86,6 +88,7 @@ impl BetaSchedule {
 /// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
 /// and returns the best `π̂_i` on validation).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct FinalPolicy {
     /// `π̂_{N+1}`.
     pub policy: ObservationPolicy,
@@ -96,22 +99,89 @@ pub struct FinalPolicy {
 }
 
 /// The settings check shared by the interactive reductions (DAgger, AggreVaTe): at least one
-/// iteration, a β schedule valid for that many, valid data, and at least one validation
-/// episode when the data are sampled.
-pub(crate) fn check_interactive(
-    iterations: usize,
-    beta: &BetaSchedule,
-    data: &Data,
-    validation_episodes: usize,
-) -> Result<()> {
-    check_iterations(iterations)?;
-    beta.check(iterations)?;
-    data.check()?;
-    if matches!(data, Data::Sampled { .. }) && validation_episodes == 0 {
+/// round, a β schedule valid for that many, valid data, and at least one validation episode
+/// when the data are sampled. Errors name `max_iterations`, `beta`, `episodes` or
+/// `validation_episodes`.
+fn check_interactive(settings: &Settings<'_>) -> Result<()> {
+    check_iterations(settings.iterations)?;
+    settings.beta.check(settings.iterations)?;
+    settings.data.check()?;
+    if matches!(settings.data, Data::Sampled { .. }) && settings.validation_episodes == 0 {
         return Err(Error::setting("validation_episodes", "must be at least 1"));
     }
     Ok(())
 }
+
+/// The settings shared by DAgger and AggreVaTe: fields `max_iterations`, `beta`, `data` and
+/// `validation_episodes`, their `with_*` setters and the one `check()`.
+macro_rules! interactive_settings {
+    ($t:ty) => {
+        impl $t {
+            /// Sets the number of rounds `N ≥ 1` (every round is played: there is no early
+            /// stop, so this is also the limit).
+            pub fn with_max_iterations(mut self, rounds: usize) -> Self {
+                self.max_iterations = rounds;
+                self
+            }
+            /// Sets the β schedule ([`BetaSchedule`]).
+            pub fn with_beta(mut self, beta: BetaSchedule) -> Self {
+                self.beta = beta;
+                self
+            }
+            /// Sets exact or sampled data ([`Data`]).
+            pub fn with_data(mut self, data: Data) -> Self {
+                self.data = data;
+                self
+            }
+            /// Sets the episodes per candidate of the sampled validation (`≥ 1`).
+            pub fn with_validation_episodes(mut self, episodes: usize) -> Self {
+                self.validation_episodes = episodes;
+                self
+            }
+            /// Checks the settings (`max_iterations ≥ 1`, `beta` valid for that many rounds,
+            /// `episodes`, `validation_episodes ≥ 1` for sampled data); called by `run`.
+            pub fn check(&self) -> Result<()> {
+                self.settings().check()
+            }
+            fn settings(&self) -> Settings<'_> {
+                Settings {
+                    iterations: self.max_iterations,
+                    beta: &self.beta,
+                    data: &self.data,
+                    validation_episodes: self.validation_episodes,
+                }
+            }
+        }
+    };
+}
+pub(crate) use interactive_settings;
+
+/// What the outcomes of DAgger and AggreVaTe share: fields `iterates` (each with `policy`,
+/// `validation_cost`, `cost`), `best` and `last`, and the methods `best_policy`, `output` and
+/// `mixture`.
+macro_rules! interactive_outcome {
+    ($t:ty) => {
+        impl $t {
+            /// The best iterate on validation (among `π̂_1..π̂_N`, the theorem's candidates).
+            pub fn best_policy(&self) -> &ObservationPolicy {
+                &self.iterates[self.best].policy
+            }
+            /// The returned policy and its exact `J`: the best on validation among
+            /// `π̂_1..π̂_{N+1}` (the best iterate unless `last` is strictly better on
+            /// validation).
+            pub fn output(&self) -> (&ObservationPolicy, f64) {
+                let b = &self.iterates[self.best];
+                output((&b.policy, b.validation_cost, b.cost), &self.last)
+            }
+            /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per
+            /// episode and keep it; not a Markov policy — its `J` is `mixture_cost`).
+            pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
+                uniform_mixture(self.iterates.iter().map(|it| &it.policy))
+            }
+        }
+    };
+}
+pub(crate) use interactive_outcome;
 
 /// The policies of round `i`.
 #[derive(Debug)]
@@ -238,7 +308,7 @@ impl Round {
     }
 }
 
-/// The settings every interactive reduction shares.
+/// The settings every interactive reduction shares (a view of DAgger's or AggreVaTe's).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Settings<'a> {
     /// Rounds `N`.
@@ -249,6 +319,13 @@ pub(crate) struct Settings<'a> {
     pub(crate) data: &'a Data,
     /// Validation episodes per candidate (sampled data).
     pub(crate) validation_episodes: usize,
+}
+
+impl Settings<'_> {
+    /// [`check_interactive`].
+    pub(crate) fn check(&self) -> Result<()> {
+        check_interactive(self)
+    }
 }
 
 /// What every interactive reduction records of a round, plus the algorithm's own `extra`.

@@ -245,9 +245,9 @@ pub struct TabularClassifier {
     pub classifier: Classifier,
     /// Its answer where it has no data (and, with `nearest`, no labelled observation is at
     /// finite distance).
-    pub unvisited: Unlabelled,
+    pub unlabelled: Unlabelled,
     /// Where it has no data, copy the fitted row of the nearest labelled observation
-    /// ([`NearestLabelled`]; default `None`: the `unvisited` rule everywhere without data).
+    /// ([`NearestLabelled`]; default `None`: the `unlabelled` rule everywhere without data).
     pub nearest: Option<NearestLabelled>,
 }
 
@@ -255,7 +255,7 @@ impl Default for TabularClassifier {
     fn default() -> Self {
         TabularClassifier {
             classifier: Classifier::Majority,
-            unvisited: Unlabelled::Uniform,
+            unlabelled: Unlabelled::Uniform,
             nearest: None,
         }
     }
@@ -281,12 +281,12 @@ impl TabularClassifier {
         }
     }
     /// Sets the answer where there is no data.
-    pub fn with_unvisited(mut self, unvisited: Unlabelled) -> Self {
-        self.unvisited = unvisited;
+    pub fn with_unlabelled(mut self, unvisited: Unlabelled) -> Self {
+        self.unlabelled = unvisited;
         self
     }
     /// Generalises: where there is no data, predicts as at the nearest labelled observation
-    /// under `metric` (ties → lowest index), falling back to the `unvisited` rule where none is
+    /// under `metric` (ties → lowest index), falling back to the `unlabelled` rule where none is
     /// at finite distance. Labelled observations keep their own fit. Adds the cost of one
     /// [`NearestLabelled::nearest`] call to [`TabularClassifier::fit`].
     ///
@@ -309,7 +309,7 @@ impl TabularClassifier {
     }
 
     /// Checks the settings against a map: `smoothing` and `error` entries in `[0, 1]`, one error
-    /// per observation, the `unvisited` action present at every observation, the `nearest`
+    /// per observation, the `unlabelled` action present at every observation, the `nearest`
     /// metric fitting the map ([`NearestLabelled::check`]).
     pub fn check(&self, map: &ObservationMap) -> Result<()> {
         if let Some(nn) = &self.nearest {
@@ -347,10 +347,10 @@ impl TabularClassifier {
                 }
             }
         }
-        if let Unlabelled::Action(a) = self.unvisited {
+        if let Unlabelled::Action(a) = self.unlabelled {
             if let Some(o) = (0..map.n_observations()).find(|&o| a as usize >= map.n_actions(o)) {
                 return Err(Error::setting(
-                    "unvisited",
+                    "unlabelled",
                     format!("action {a} does not exist at observation {o}"),
                 ));
             }
@@ -374,7 +374,7 @@ impl TabularClassifier {
             let out = &mut probs[rows.clone()];
             let w = data.weight[o];
             if w <= 0.0 {
-                match self.unvisited {
+                match self.unlabelled {
                     Unlabelled::Uniform => out.fill(1.0 / k as f64),
                     Unlabelled::Action(a) => out[a as usize] = 1.0,
                 }
@@ -561,7 +561,7 @@ mod tests {
         // State 1 has no data.
         assert_eq!(ce.action_probs(1), &[0.5, 0.5]);
         let ce = TabularClassifier::controlled_error(vec![0.1, 0.3])
-            .with_unvisited(Unlabelled::Action(1))
+            .with_unlabelled(Unlabelled::Action(1))
             .fit(&map, &data)
             .unwrap();
         assert_eq!(ce.action_probs(1), &[0.0, 1.0]);
@@ -569,8 +569,8 @@ mod tests {
             (TabularClassifier::log_loss(1.5), "smoothing"),
             (TabularClassifier::controlled_error(vec![0.1]), "error"),
             (
-                TabularClassifier::majority().with_unvisited(Unlabelled::Action(2)),
-                "unvisited",
+                TabularClassifier::majority().with_unlabelled(Unlabelled::Action(2)),
+                "unlabelled",
             ),
         ] {
             match c.fit(&map, &data) {

@@ -48,7 +48,7 @@ pub use crate::measure::nearest::{NearestLabelled, ObservationMetric};
 pub use aggregation::{DataAggregation, LearnerFactory, LinearLoss, PerObservation, PolicyLearner};
 pub use aggrevate::{Aggrevate, AggrevateIterate, AggrevateOutcome, Exploration};
 pub use behaviour_cloning::{BcOutcome, BehaviourCloning};
-pub use common::Data;
+pub use common::{Data, LabelCost, MixingOutcome};
 pub use dagger::{mixing_term, Dagger, DaggerIterate, DaggerOutcome};
 pub use expert::{
     non_stationary_expert, policy_expert, DeterministicExpert, Expert, ExpertTable, ExpertValues,
@@ -60,5 +60,5 @@ pub use learner::{
     Classifier, ControlledError, LabelledData, ObservationPolicy, TabularClassifier, Unlabelled,
 };
 pub use problem::{average_l1_distance, ImitationProblem, ObservationMap};
-pub use searn::{Searn, SearnOutcome};
-pub use smile::{Smile, SmileOutcome};
+pub use searn::Searn;
+pub use smile::Smile;

@@ -24,7 +24,7 @@
 //! use apprentice::imitate::{DeterministicExpert, ImitationProblem, Searn};
 //! let il3 = recovery_chain(6, 0.1)?;
 //! let problem = ImitationProblem::new(&il3.family.mdp, None)?;
-//! let out = Searn { beta: 0.5, iterations: 2, ..Default::default() }
+//! let out = Searn::default().with_beta(0.5).with_max_iterations(2)
 //!     .fit(&problem, &DeterministicExpert(il3.family.expert.clone()))?;
 //! assert_eq!(out.weights, vec![0.25, 0.5]);      // β(1−β)^{N−j}
 //! assert_eq!(out.expert_weight, 0.25);           // (1−β)^N
@@ -38,21 +38,23 @@ use crate::mdp::Policy;
 use super::aggregation::LinearLoss;
 use super::common::{
     check_iterations, check_probability, mixed_and_costed, mixture_output, roll_in, roll_out, Data,
+    MixingOutcome,
 };
 use super::expert::{Expert, ExpertTable};
 use super::learner::{ObservationPolicy, Unlabelled};
 use super::problem::ImitationProblem;
 use rand::Rng;
 
-/// Settings of SEARN.
+/// Settings of SEARN: `Searn::default()` and the `with_*` setters; [`Searn::run`] checks them.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Searn {
     /// Mixing rate `β ∈ (0, 1]`.
     pub beta: f64,
-    /// Iterations `N ≥ 1`.
-    pub iterations: usize,
+    /// Iterations `N ≥ 1` (all run: no early stop).
+    pub max_iterations: usize,
     /// The classifier's answer where it has no data.
-    pub unvisited: Unlabelled,
+    pub unlabelled: Unlabelled,
     /// Exact or sampled data.
     pub data: Data,
 }
@@ -62,39 +64,38 @@ impl Default for Searn {
     fn default() -> Self {
         Searn {
             beta: 0.1,
-            iterations: 10,
-            unvisited: Unlabelled::Uniform,
+            max_iterations: 10,
+            unlabelled: Unlabelled::Uniform,
             data: Data::Exact,
         }
     }
 }
 
-/// What SEARN returns.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SearnOutcome {
-    /// The cost-sensitive classifiers `h'_1, …, h'_N`.
-    pub learners: Vec<ObservationPolicy>,
-    /// Their weights in `h_N`: `β(1−β)^{N−j}`.
-    pub weights: Vec<f64>,
-    /// The reference policy's weight in `h_N`: `(1−β)^N`.
-    pub expert_weight: f64,
-    /// The renormalised weights of the output.
-    pub normalised_weights: Vec<f64>,
-    /// The output policy (reference removed).
-    pub policy: ObservationPolicy,
-    /// `J` of the output (exact).
-    pub cost: f64,
-    /// `J(h_n)` for `n = 0..=N`.
-    pub mixture_costs: Vec<f64>,
-    /// `J(π*)`.
-    pub expert_cost: f64,
-    /// Roll-outs performed (0 for exact data).
-    pub rollouts: usize,
-}
-
 impl Searn {
-    /// Checks the settings (`beta` in (0, 1], `iterations`, `episodes`, `unvisited`).
-    pub fn check(&self, problem: &ImitationProblem) -> Result<()> {
+    /// Sets the mixing rate `β ∈ (0, 1]`.
+    pub fn with_beta(mut self, beta: f64) -> Self {
+        self.beta = beta;
+        self
+    }
+    /// Sets the number of iterations `N ≥ 1`.
+    pub fn with_max_iterations(mut self, iterations: usize) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+    /// Sets the classifier's answer where it has no data ([`Unlabelled`]).
+    pub fn with_unlabelled(mut self, unlabelled: Unlabelled) -> Self {
+        self.unlabelled = unlabelled;
+        self
+    }
+    /// Sets exact or sampled data ([`Data`]).
+    pub fn with_data(mut self, data: Data) -> Self {
+        self.data = data;
+        self
+    }
+
+    /// Checks the settings (`beta` in (0, 1], `max_iterations`, `episodes`); the `unlabelled`
+    /// action is checked against the problem's observation map by [`run`](Self::run).
+    pub fn check(&self) -> Result<()> {
         check_probability("beta", self.beta)?;
         if self.beta == 0.0 {
             return Err(Error::setting(
@@ -102,28 +103,28 @@ impl Searn {
                 "must be positive (β = 0 never mixes)",
             ));
         }
-        check_iterations(self.iterations)?;
-        self.data.check()?;
-        super::learner::TabularClassifier::majority()
-            .with_unvisited(self.unvisited)
-            .check(problem.observations())
+        check_iterations(self.max_iterations)?;
+        self.data.check()
     }
 
-    /// Runs SEARN.
-    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<SearnOutcome> {
-        self.fit_with_progress(problem, expert, &mut |_, _| {})
+    /// Runs SEARN (it rolls out the current mixture of the reference policy and the learners).
+    pub fn run(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<MixingOutcome> {
+        self.run_observed(problem, expert, &mut |_, _| {})
     }
 
-    /// [`fit`](Self::fit), calling `progress(n, N)` after iteration `n`. Refuses a number of
+    /// [`run`](Self::run), calling `progress(n, N)` after iteration `n`. Refuses a number of
     /// iterations whose stored learners exceed the memory budget.
-    pub fn fit_with_progress(
+    pub fn run_observed(
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
         progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<SearnOutcome> {
-        self.check(problem)?;
-        super::common::check_rounds_memory(problem, self.iterations)?;
+    ) -> Result<MixingOutcome> {
+        self.check()?;
+        super::learner::TabularClassifier::majority()
+            .with_unlabelled(self.unlabelled)
+            .check(problem.observations())?;
+        super::common::check_rounds_memory(problem, self.max_iterations)?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let beta = self.beta;
@@ -131,9 +132,9 @@ impl Searn {
         let mut learners: Vec<ObservationPolicy> = Vec::new();
         let mut weights: Vec<f64> = Vec::new();
         let mut expert_weight = 1.0;
-        let mut mixture_costs = Vec::with_capacity(self.iterations + 1);
+        let mut mixture_costs = Vec::with_capacity(self.max_iterations + 1);
         let mut rollouts = 0;
-        for round in 1..=self.iterations {
+        for round in 1..=self.max_iterations {
             let learner = if learners.is_empty() {
                 Policy::uniform(mdp)
             } else {
@@ -188,35 +189,27 @@ impl Searn {
                     }
                 }
             }
-            learners.push(cost_sensitive_fit(map, &loss, self.unvisited)?);
+            learners.push(cost_sensitive_fit(map, &loss, self.unlabelled)?);
             for w in weights.iter_mut() {
                 *w *= 1.0 - beta;
             }
             weights.push(beta);
             expert_weight *= 1.0 - beta;
-            progress(round, self.iterations);
+            progress(round, self.max_iterations);
         }
         let total: f64 = weights.iter().sum();
         let normalised_weights: Vec<f64> = weights.iter().map(|w| w / total).collect();
-        let (policy, cost, expert_cost) = mixture_output(
+        mixture_output(
             problem,
             &expert,
-            &learners,
-            &normalised_weights,
-            expert_weight,
-            &mut mixture_costs,
-        )?;
-        Ok(SearnOutcome {
             learners,
             weights,
+            normalised_weights.clone(),
+            &normalised_weights,
             expert_weight,
-            normalised_weights,
-            policy,
-            cost,
             mixture_costs,
-            expert_cost,
-            rollouts,
-        })
+            (0, 0, rollouts),
+        )
     }
 }
 

@@ -20,7 +20,7 @@
 //! use apprentice::imitate::{DeterministicExpert, ImitationProblem, Smile};
 //! let il2 = uniform_cliff(8, 0.01)?;
 //! let problem = ImitationProblem::new(&il2.family.mdp, None)?;
-//! let out = Smile { alpha: 0.5, iterations: 3, ..Default::default() }
+//! let out = Smile::default().with_alpha(0.5).with_max_iterations(3)
 //!     .fit(&problem, &DeterministicExpert(il2.family.expert.clone()))?;
 //! assert!((out.expert_weight - 0.125).abs() < 1e-15);          // (1 − α)^N
 //! let w: Vec<f64> = out.weights.clone();
@@ -31,18 +31,21 @@
 use crate::error::{Error, Result};
 use crate::mdp::Policy;
 
-use super::common::{check_iterations, mixed_and_costed, mixture_output, sample_trajectory, Data};
+use super::common::{
+    check_iterations, mixed_and_costed, mixture_output, sample_trajectory, Data, MixingOutcome,
+};
 use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
 
-/// Settings of SMILe.
+/// Settings of SMILe: `Smile::default()` and the `with_*` setters; [`Smile::run`] checks them.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Smile {
     /// Mixing rate `α ∈ (0, 1]`.
     pub alpha: f64,
-    /// Iterations `N ≥ 1`.
-    pub iterations: usize,
+    /// Iterations `N ≥ 1` (all run: no early stop).
+    pub max_iterations: usize,
     /// The classifier fitted at every iteration.
     pub classifier: TabularClassifier,
     /// Exact or sampled data.
@@ -54,79 +57,75 @@ impl Default for Smile {
     fn default() -> Self {
         Smile {
             alpha: 0.1,
-            iterations: 10,
+            max_iterations: 10,
             classifier: TabularClassifier::default(),
             data: Data::Exact,
         }
     }
 }
 
-/// What SMILe returns.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SmileOutcome {
-    /// The learned policies `π̂_1, …, π̂_N`.
-    pub learners: Vec<ObservationPolicy>,
-    /// Their weights in `π_N`: `α(1−α)^{j−1}`.
-    pub weights: Vec<f64>,
-    /// The expert's weight in `π_N`: `(1−α)^N`.
-    pub expert_weight: f64,
-    /// The renormalised weights of `π̃_N`: `α(1−α)^{j−1}/(1 − (1−α)^N)`.
-    pub normalised_weights: Vec<f64>,
-    /// `π̃_N` (the expert removed).
-    pub policy: ObservationPolicy,
-    /// `J(π̃_N)` (exact).
-    pub cost: f64,
-    /// `J(π_n)` for `n = 0..=N` (`π_0 = π*`; the expert still acts with probability `(1−α)^n`).
-    pub mixture_costs: Vec<f64>,
-    /// `J(π*)`.
-    pub expert_cost: f64,
-    /// Expert labels used (0 for exact data).
-    pub labels: usize,
-    /// Expert answers the fit used: `labels` for sampled data; for exact data one per
-    /// (iteration, step, state) with positive probability under the iteration's policy.
-    pub expert_queries: usize,
-}
-
 impl Smile {
-    /// Checks the settings (`alpha`, `iterations`, `episodes`, the classifier).
-    pub fn check(&self, problem: &ImitationProblem) -> Result<()> {
+    /// Sets the mixing rate `α ∈ (0, 1]`.
+    pub fn with_alpha(mut self, alpha: f64) -> Self {
+        self.alpha = alpha;
+        self
+    }
+    /// Sets the number of iterations `N ≥ 1`.
+    pub fn with_max_iterations(mut self, iterations: usize) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+    /// Sets the classifier fitted at every iteration.
+    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
+        self.classifier = classifier;
+        self
+    }
+    /// Sets exact or sampled data ([`Data`]).
+    pub fn with_data(mut self, data: Data) -> Self {
+        self.data = data;
+        self
+    }
+
+    /// Checks the settings (`alpha`, `max_iterations`, `episodes`); the classifier is checked
+    /// against the problem's observation map by [`run`](Self::run).
+    pub fn check(&self) -> Result<()> {
         if !(self.alpha.is_finite() && self.alpha > 0.0 && self.alpha <= 1.0) {
             return Err(Error::setting(
                 "alpha",
                 format!("must be in (0, 1], got {}", self.alpha),
             ));
         }
-        check_iterations(self.iterations)?;
-        self.data.check()?;
-        self.classifier.check(problem.observations())
+        check_iterations(self.max_iterations)?;
+        self.data.check()
     }
 
-    /// Runs SMILe.
-    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<SmileOutcome> {
-        self.fit_with_progress(problem, expert, &mut |_, _| {})
+    /// Runs SMILe (it queries the expert on the distribution of every mixture it builds).
+    pub fn run(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<MixingOutcome> {
+        self.run_observed(problem, expert, &mut |_, _| {})
     }
 
-    /// [`fit`](Self::fit), calling `progress(n, N)` after iteration `n`. Refuses a number of
+    /// [`run`](Self::run), calling `progress(n, N)` after iteration `n`. Refuses a number of
     /// iterations whose stored learners exceed the memory budget.
-    pub fn fit_with_progress(
+    pub fn run_observed(
         &self,
         problem: &ImitationProblem,
         expert: &dyn Expert,
         progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<SmileOutcome> {
-        self.check(problem)?;
-        super::common::check_rounds_memory(problem, self.iterations)?;
+    ) -> Result<MixingOutcome> {
+        self.check()?;
+        self.classifier.check(problem.observations())?;
+        super::common::check_rounds_memory(problem, self.max_iterations)?;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let alpha = self.alpha;
         let mut rng = self.data.rng();
         let mut learners: Vec<ObservationPolicy> = Vec::new();
         let mut weights: Vec<f64> = Vec::new();
-        let mut mixture_costs = Vec::with_capacity(self.iterations + 1);
+        let mut mixture_costs = Vec::with_capacity(self.max_iterations + 1);
         let mut labels = 0;
         let mut queries = 0;
         let mut pi_tilde: Option<Policy> = None;
-        for n in 1..=self.iterations {
+        for n in 1..=self.max_iterations {
             // π_{n−1} = (1−α)^{n−1} π* + (1 − (1−α)^{n−1}) π̃_{n−1}.
             let expert_w = (1.0 - alpha).powi(n as i32 - 1);
             let learner = pi_tilde.clone().unwrap_or_else(|| Policy::uniform(mdp));
@@ -163,37 +162,29 @@ impl Smile {
             let total: f64 = weights.iter().sum();
             let normalised: Vec<f64> = weights.iter().map(|w| w / total).collect();
             pi_tilde = Some(ObservationPolicy::mixture(&learners, &normalised)?.lift());
-            progress(n, self.iterations);
+            progress(n, self.max_iterations);
         }
-        let expert_weight = (1.0 - alpha).powi(self.iterations as i32);
+        let expert_weight = (1.0 - alpha).powi(self.max_iterations as i32);
         let total = 1.0 - expert_weight;
         let normalised_weights: Vec<f64> = weights.iter().map(|w| w / total).collect();
         // The weights sum to 1 − (1−α)^N up to rounding; renormalise by their computed sum.
         let sum: f64 = normalised_weights.iter().sum();
         let exact_weights: Vec<f64> = normalised_weights.iter().map(|w| w / sum).collect();
-        let (policy, cost, expert_cost) = mixture_output(
+        let queries = if self.data == Data::Exact {
+            queries
+        } else {
+            labels
+        };
+        mixture_output(
             problem,
             &expert,
-            &learners,
-            &exact_weights,
-            expert_weight,
-            &mut mixture_costs,
-        )?;
-        Ok(SmileOutcome {
             learners,
             weights,
-            expert_weight,
             normalised_weights,
-            policy,
-            cost,
+            &exact_weights,
+            expert_weight,
             mixture_costs,
-            expert_cost,
-            labels,
-            expert_queries: if self.data == Data::Exact {
-                queries
-            } else {
-                labels
-            },
-        })
+            (labels, queries, 0),
+        )
     }
 }

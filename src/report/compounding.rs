@@ -39,10 +39,12 @@ pub struct Curve {
 fn bc_il2(t: usize, eps: f64) -> Result<f64> {
     let f = uniform_cliff(t, eps)?;
     let p = ImitationProblem::new(&f.family.mdp, None)?;
-    let out = BehaviourCloning::new(
-        TabularClassifier::controlled_error(vec![eps, 0.0]).with_unvisited(Unlabelled::Action(1)),
-    )
-    .fit(&p, &DeterministicExpert(f.family.expert.clone()))?;
+    let out = BehaviourCloning::default()
+        .with_classifier(
+            TabularClassifier::controlled_error(vec![eps, 0.0])
+                .with_unlabelled(Unlabelled::Action(1)),
+        )
+        .fit(&p, &DeterministicExpert(f.family.expert.clone()))?;
     Ok(out.cost - out.expert_cost)
 }
 
@@ -50,8 +52,9 @@ fn bc_il2(t: usize, eps: f64) -> Result<f64> {
 fn forward_il3(t: usize, eps: f64) -> Result<f64> {
     let f = recovery_chain(t, eps)?;
     let p = ImitationProblem::new(&f.family.mdp, None)?;
-    let out = ForwardTraining::new(TabularClassifier::controlled_error(vec![eps, eps]))
-        .fit(&p, &DeterministicExpert(f.family.expert.clone()))?;
+    let out = ForwardTraining::default()
+        .with_classifier(TabularClassifier::controlled_error(vec![eps, eps]))
+        .run(&p, &DeterministicExpert(f.family.expert.clone()))?;
     Ok(out.cost - out.expert_cost)
 }
 
@@ -59,8 +62,9 @@ fn forward_il3(t: usize, eps: f64) -> Result<f64> {
 fn forward_il3b(t: usize, eps: f64) -> Result<f64> {
     let f = absorbing_cliff(t, eps)?;
     let p = ImitationProblem::new(&f.family.mdp, None)?;
-    let out = ForwardTraining::new(TabularClassifier::controlled_error(vec![eps, 0.0]))
-        .fit(&p, &DeterministicExpert(f.family.expert.clone()))?;
+    let out = ForwardTraining::default()
+        .with_classifier(TabularClassifier::controlled_error(vec![eps, 0.0]))
+        .run(&p, &DeterministicExpert(f.family.expert.clone()))?;
     Ok(out.cost - out.expert_cost)
 }
 

@@ -123,17 +123,16 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
                 ),
                 None => (TabularClassifier::majority(), DataAggregation::default()),
             };
-            let bc = BehaviourCloning::new(classifier)
+            let bc = BehaviourCloning::default()
+                .with_classifier(classifier)
                 .with_data(data)
                 .with_label_budget(m)
                 .fit(&problem, &expert)?;
-            let dg = Dagger {
-                iterations: exp.rounds,
-                data,
-                label_budget: Some(m),
-                ..Default::default()
-            }
-            .run(&problem, &expert, &mut ftl)?;
+            let dg = Dagger::default()
+                .with_max_iterations(exp.rounds)
+                .with_data(data)
+                .with_label_budget(m)
+                .run(&problem, &expert, &mut ftl)?;
             let (policy, cost) = dg.output();
             Ok((
                 [
