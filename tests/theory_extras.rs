@@ -923,14 +923,7 @@ proptest! {
         let mut r = rng(seed, 12);
         let q0: Vec<f64> = (0..mdp.n_rows()).map(|_| 2.0 * sc * r.random::<f64>()).collect();
         let e0 = sup_diff(&q0, &qstar);
-        let out = SynchronousQLearning {
-            rounds: 60,
-            step_size: StepSize::Constant(1.0),
-            target: SyncTarget::Expected,
-            initial_q: Some(q0),
-            trace_every: Some(1),
-            ..Default::default()
-        }
+        let out = SynchronousQLearning::default().with_max_iterations(60).with_step_size(StepSize::Constant(1.0)).with_target(SyncTarget::Expected).with_initial_q(q0).with_trace_every(1)
         .run(&mdp)
         .unwrap();
         prop_assert_eq!(out.trace.len(), 61);
@@ -959,15 +952,13 @@ fn p6_ratio(g: f64, step: StepSize, updates: u64) -> f64 {
     let q = if updates == 0 {
         0.0
     } else {
-        QLearning {
-            step_size: step,
-            epsilon: 0.0,
-            regime: Regime::Continuing { steps: updates },
-            ..Default::default()
-        }
-        .run(&p6(g))
-        .unwrap()
-        .q[0]
+        QLearning::default()
+            .with_step_size(step)
+            .with_epsilon(0.0)
+            .with_regime(Regime::Continuing { steps: updates })
+            .run(&p6(g))
+            .unwrap()
+            .q[0]
     };
     (qstar - q) / qstar
 }
@@ -1029,15 +1020,13 @@ fn q_learning_converges_on_small_garnet() {
         let mdp = garnet(5, 2, 0.5, seed);
         let pi = optimal(&mdp);
         let qstar = q_from_v(&mdp, &pi.values);
-        let out = QLearning {
-            step_size: StepSize::Polynomial { omega: 0.8 },
-            epsilon: 1.0,
-            regime: Regime::Continuing { steps: 400_000 },
-            seed: 100 + seed,
-            ..Default::default()
-        }
-        .run(&mdp)
-        .unwrap();
+        let out = QLearning::default()
+            .with_step_size(StepSize::Polynomial { omega: 0.8 })
+            .with_epsilon(1.0)
+            .with_regime(Regime::Continuing { steps: 400_000 })
+            .with_seed(100 + seed)
+            .run(&mdp)
+            .unwrap();
         let min_visits = *out.visits.iter().min().unwrap();
         assert!(
             min_visits >= 5_000,
@@ -1050,7 +1039,11 @@ fn q_learning_converges_on_small_garnet() {
             let rows = mdp.rows_of(s);
             let (q0, q1) = (qstar[rows.start], qstar[rows.start + 1]);
             if (q0 - q1).abs() > 2.0 * tol {
-                assert_eq!(out.policy[s], pi.policy[s], "seed {seed}, state {s}");
+                assert_eq!(
+                    out.policy.greedy_actions(&mdp)[s],
+                    pi.policy[s],
+                    "seed {seed}, state {s}"
+                );
             }
         }
     }

@@ -22,7 +22,8 @@
 use crate::error::{Error, Result};
 
 use super::learner::{argmin, copy_nearest, ObservationPolicy};
-use super::problem::ObservationMap;
+use super::problem::{ImitationProblem, ObservationMap};
+use crate::demos::Demonstrations;
 use crate::measure::nearest::NearestLabelled;
 
 /// A linear loss over policies on observations.
@@ -67,6 +68,41 @@ impl LinearLoss {
             .map(|o| argmin(&self.costs[map.rows_of(o)]) as u32)
             .collect()
     }
+    /// Adds one label `label` at state `s` with weight `w` to the 0-1 loss: `w` at `o(s)` and at
+    /// every action of `s` other than `label`.
+    pub fn add_label(&mut self, map: &ObservationMap, s: usize, label: usize, w: f64) {
+        let o = map.observation(s);
+        self.weights[o] += w;
+        for a in 0..map.n_actions(o) {
+            if a != label {
+                self.costs[map.row(s, a)] += w;
+            }
+        }
+    }
+
+    /// The 0-1 loss of demonstrations, DAgger's `D_0`: every acted pair `(s_t, a_t)` with
+    /// `t < T` of the `m` trajectories is a label of weight `1/(mT)` (the weighting of sampled
+    /// expert labels, so the demonstrations weigh as much as one sampled round). Returns the loss
+    /// and the number of pairs used. Errors: the demonstrations do not fit the model
+    /// ([`Demonstrations::validate`](crate::demos::Demonstrations::validate)).
+    pub fn from_demonstrations(
+        problem: &ImitationProblem,
+        demos: &Demonstrations,
+    ) -> Result<(LinearLoss, usize)> {
+        demos.validate(problem.mdp())?;
+        let map = problem.observations();
+        let w = 1.0 / (demos.n_trajectories() * problem.horizon()) as f64;
+        let mut loss = LinearLoss::zero(map);
+        let mut pairs = 0;
+        for traj in demos.trajectories() {
+            for (s, a) in traj.pairs().take(problem.horizon()) {
+                loss.add_label(map, s as usize, a as usize, w);
+                pairs += 1;
+            }
+        }
+        Ok((loss, pairs))
+    }
+
     /// `self += other`.
     pub fn add(&mut self, other: &LinearLoss) {
         for (x, y) in self.costs.iter_mut().zip(&other.costs) {
@@ -199,6 +235,50 @@ impl PolicyLearner for DataAggregation {
         crate::error::ensure_finite(&loss.costs, "online loss")?;
         total.add(loss);
         Ok(())
+    }
+}
+
+/// A learner whose every run starts from data: after [`reset`](PolicyLearner::reset) the inner
+/// learner is fed `seed` once, so DAgger's aggregated data set starts as `D_0 = seed` (e.g.
+/// [`LinearLoss::from_demonstrations`]) and `π̂_1` is trained on it; the rounds then add the
+/// expert's labels as usual. DAgger's bound stays a true statement: Theorem 4.1 holds for any
+/// sequence `π̂_1..π̂_N`, and its `ε_N`, `γ_N` are computed on the played rounds' losses only.
+#[derive(Debug, Clone)]
+pub struct Seeded<L> {
+    /// The learner.
+    pub learner: L,
+    /// The loss fed after every reset.
+    pub seed: LinearLoss,
+}
+
+impl<L: PolicyLearner> PolicyLearner for Seeded<L> {
+    fn name(&self) -> &'static str {
+        self.learner.name()
+    }
+    fn reset(&mut self, map: &ObservationMap) -> Result<()> {
+        self.learner.reset(map)?;
+        self.learner.update(&self.seed)
+    }
+    fn current(&self) -> Result<ObservationPolicy> {
+        self.learner.current()
+    }
+    fn update(&mut self, loss: &LinearLoss) -> Result<()> {
+        self.learner.update(loss)
+    }
+}
+
+impl PolicyLearner for Box<dyn PolicyLearner> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn reset(&mut self, map: &ObservationMap) -> Result<()> {
+        (**self).reset(map)
+    }
+    fn current(&self) -> Result<ObservationPolicy> {
+        (**self).current()
+    }
+    fn update(&mut self, loss: &LinearLoss) -> Result<()> {
+        (**self).update(loss)
     }
 }
 

@@ -39,7 +39,10 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use crate::demos::Demonstrations;
 use crate::error::Result;
+use crate::mdp::NonStationaryPolicy;
+use crate::measure::occupancy::FiniteHorizonOccupancy;
 
 use super::common::{
     check_budget_setting, check_label_budget, sample_episode, sample_trajectory, Data, LabelCost,
@@ -211,11 +214,95 @@ impl BehaviourCloning {
                 }
             }
         }
-        let policy = self.classifier.fit(map, &data)?;
+        let queries = if self.data == Data::Exact {
+            queries
+        } else {
+            labels
+        };
+        self.finish(
+            problem,
+            &expert,
+            &expert_policy,
+            &expert_d,
+            &data,
+            (labels, queries, visits),
+        )
+    }
+
+    /// Behaviour cloning from a user's demonstrations: the classifier is fitted on every acted
+    /// pair `(s_t, a_t)` with `t < T` (each weighted `1/(mT)` for `m` trajectories, the
+    /// weighting of sampled expert labels), and the result is evaluated against `reference`, a
+    /// deterministic expert for the bound (e.g. the model's optimal policy): `J(π*)`, `ε_t` and
+    /// both bounds are the reference's, for which Theorem 2.1 holds whatever data `π̂` was fitted
+    /// on. `labels` and `visits` count the demonstrated pairs used; `expert_queries` is 0 (the
+    /// reference is evaluated, never asked for training labels). The `data` and label-budget
+    /// settings are not used. Errors: demonstrations that do not fit the model
+    /// ([`Demonstrations::validate`]), a classifier that does not fit the observation map.
+    ///
+    /// ```
+    /// use apprentice::demos::Demonstrations;
+    /// use apprentice::envs::imitation::start_cliff;
+    /// use apprentice::imitate::{BehaviourCloning, DeterministicExpert, ImitationProblem};
+    /// let il1 = start_cliff(3, 0.1)?;
+    /// let problem = ImitationProblem::new(&il1.family.mdp, None)?;
+    /// let expert = DeterministicExpert(il1.family.expert.clone());
+    /// // One demonstration that acts as the expert at every step.
+    /// let demos = apprentice::demos::Sampling::new(1, 3).seed(0)
+    ///     .sample(problem.mdp(), &apprentice::Policy::Deterministic(expert.0.clone()))?;
+    /// let out = BehaviourCloning::default().fit_demonstrations(&problem, &demos, &expert)?;
+    /// assert_eq!(out.labels, 3);
+    /// assert!(out.cost <= out.refined_bound + 1e-12);
+    /// # Ok::<(), apprentice::Error>(())
+    /// ```
+    pub fn fit_demonstrations(
+        &self,
+        problem: &ImitationProblem,
+        demos: &Demonstrations,
+        reference: &dyn Expert,
+    ) -> Result<BcOutcome> {
+        self.classifier.check(problem.observations())?;
+        demos.validate(problem.mdp())?;
+        let expert = ExpertTable::new(problem, reference)?;
+        let map = problem.observations();
+        let horizon = problem.horizon();
+        let w = 1.0 / (demos.n_trajectories() * horizon) as f64;
+        let mut data = LabelledData::empty(map);
+        let mut pairs = 0;
+        for traj in demos.trajectories() {
+            for (s, a) in traj.pairs().take(horizon) {
+                data.add_example(map, s as usize, a as usize, w);
+                pairs += 1;
+            }
+        }
+        let expert_policy = expert.policy();
+        let expert_d = problem.distributions(&expert_policy)?;
+        self.finish(
+            problem,
+            &expert,
+            &expert_policy,
+            &expert_d,
+            &data,
+            (pairs, 0, pairs),
+        )
+    }
+
+    /// Fits the classifier on `data` and evaluates it against the expert: `(labels,
+    /// expert_queries, visits)` are reported as given.
+    fn finish(
+        &self,
+        problem: &ImitationProblem,
+        expert: &ExpertTable,
+        expert_policy: &NonStationaryPolicy,
+        expert_d: &FiniteHorizonOccupancy,
+        data: &LabelledData,
+        (labels, expert_queries, visits): (usize, usize, usize),
+    ) -> Result<BcOutcome> {
+        let horizon = problem.horizon();
+        let policy = self.classifier.fit(problem.observations(), data)?;
         let lifted = problem.repeat(&policy.lift())?;
         let cost = problem.cost(&lifted)?;
-        let expert_cost = problem.cost(&expert_policy)?;
-        let epsilon_t = expert.errors_on(problem, &lifted, &expert_d)?;
+        let expert_cost = problem.cost(expert_policy)?;
+        let epsilon_t = expert.errors_on(problem, &lifted, expert_d)?;
         let epsilon = epsilon_t.iter().sum::<f64>() / horizon as f64;
         let refined: f64 = epsilon_t
             .iter()
@@ -232,11 +319,7 @@ impl BehaviourCloning {
             refined_bound: expert_cost + refined,
             bound: expert_cost + t * t * epsilon,
             labels,
-            expert_queries: if self.data == Data::Exact {
-                queries
-            } else {
-                labels
-            },
+            expert_queries,
             visits,
             expert_deterministic: expert.is_deterministic(),
         })

@@ -315,7 +315,7 @@ impl Dagger {
                     let w = 1.0 / (m.max(1) * horizon) as f64;
                     visits += examples.len();
                     for (s, label) in examples {
-                        add_label(problem, s, label, w, loss);
+                        loss.add_label(problem.observations(), s, label, w);
                     }
                     labels += used;
                 } else if let Data::Sampled { episodes, .. } = self.data {
@@ -428,20 +428,8 @@ fn sample_labels(
     for _ in 0..episodes {
         sample_trajectory(mdp, policy, horizon, rng, |t, s, rng| {
             let label = expert.sample(mdp, t, s, rng.random::<f64>());
-            add_label(problem, s, label, w, loss);
+            loss.add_label(problem.observations(), s, label, w);
         });
-    }
-}
-
-/// Adds one expert label `label` at `s` with weight `w`: `w` at `o(s)` and at every other action.
-fn add_label(problem: &ImitationProblem, s: usize, label: usize, w: f64, loss: &mut LinearLoss) {
-    let (mdp, map) = (problem.mdp(), problem.observations());
-    let o = map.observation(s);
-    loss.weights[o] += w;
-    for a in 0..mdp.n_actions(s) {
-        if a != label {
-            loss.costs[map.row(s, a)] += w;
-        }
     }
 }
 

@@ -45,7 +45,9 @@ pub mod searn;
 pub mod smile;
 
 pub use crate::measure::nearest::{NearestLabelled, ObservationMetric};
-pub use aggregation::{DataAggregation, LearnerFactory, LinearLoss, PerObservation, PolicyLearner};
+pub use aggregation::{
+    DataAggregation, LearnerFactory, LinearLoss, PerObservation, PolicyLearner, Seeded,
+};
 pub use aggrevate::{Aggrevate, AggrevateIterate, AggrevateOutcome, Exploration};
 pub use behaviour_cloning::{BcOutcome, BehaviourCloning};
 pub use common::{Data, LabelCost, MixingOutcome};

@@ -28,8 +28,8 @@
 //! // docs/theory.md P6: one state, one action, r = 1, γ = 0.9: Q* = 10.
 //! let mdp = Mdp::builder(1, 1).transition(0, 0, 0, 1.0)
 //!     .rewards(Rewards::PerRow(vec![1.0])).discount(0.9).build()?;
-//! let run = QLearning { step_size: StepSize::RescaledLinear,
-//!     regime: Regime::Continuing { steps: 99 }, ..Default::default() }.run(&mdp)?;
+//! let run = QLearning::default().with_step_size(StepSize::RescaledLinear)
+//!     .with_regime(Regime::Continuing { steps: 99 }).run(&mdp)?;
 //! // e_{n+1}/e_1 = 1/(1 + (1−γ)n): after 99 updates the error is 10/(1 + 9.9).
 //! assert!((10.0 - run.q[0] - 10.0 / 10.9).abs() < 1e-12);
 //! # Ok::<(), apprentice::Error>(())
@@ -39,7 +39,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::mdp::Mdp;
+use crate::mdp::{Mdp, Policy};
 
 /// Step-size schedule `α_n` as a function of the pair's update count `n ≥ 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +49,10 @@ pub enum StepSize {
     /// `α_n = 1/n`.
     Harmonic,
     /// `α_n = 1/n^ω`, `ω ∈ (0, 1]` (convergent for ω ∈ (½, 1]).
-    Polynomial { omega: f64 },
+    Polynomial {
+        /// The exponent ω.
+        omega: f64,
+    },
     /// `α_n = 1/(1 + (1−γ)n)`.
     RescaledLinear,
 }
@@ -92,9 +95,17 @@ impl StepSize {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Regime {
     /// One trajectory of `steps` transitions from `s_0 ∼ ρ`.
-    Continuing { steps: u64 },
+    Continuing {
+        /// Transitions (updates) in all.
+        steps: u64,
+    },
     /// `episodes` trajectories of `length` transitions, each from `s_0 ∼ ρ`.
-    Episodic { episodes: u64, length: u64 },
+    Episodic {
+        /// Episodes.
+        episodes: u64,
+        /// Transitions per episode.
+        length: u64,
+    },
 }
 
 impl Regime {
@@ -117,13 +128,14 @@ pub struct QSnapshot {
 
 /// What a Q-learning run returns.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct QLearningOutcome {
     /// Final `Q` per row.
     pub q: Vec<f64>,
     /// `max_a Q(s,a)` per state.
     pub values: Vec<f64>,
-    /// Greedy action per state (ties → lowest).
-    pub policy: Vec<u32>,
+    /// The greedy policy (a deterministic [`Policy`]; ties → lowest action).
+    pub policy: Policy,
     /// Updates per row.
     pub visits: Vec<u64>,
     /// Total updates (asynchronous) or rounds (synchronous).
@@ -132,8 +144,10 @@ pub struct QLearningOutcome {
     pub trace: Vec<QSnapshot>,
 }
 
-/// Settings of asynchronous Q-learning.
+/// Settings of asynchronous Q-learning: `QLearning::default()` and the `with_*` setters;
+/// [`QLearning::run`] checks them.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct QLearning {
     /// Step-size schedule (per-pair counts).
     pub step_size: StepSize,
@@ -162,14 +176,51 @@ impl Default for QLearning {
     }
 }
 
-fn check_common(
-    mdp: &Mdp,
-    step: &StepSize,
-    q0: &Option<Vec<f64>>,
-    trace: Option<u64>,
-) -> Result<()> {
+/// The settings both drivers share: fields `step_size`, `seed`, `initial_q` and
+/// `trace_every`, their `with_*` setters and their part of the checks.
+macro_rules! shared_settings {
+    ($t:ty) => {
+        impl $t {
+            /// Sets the step-size schedule ([`StepSize`]).
+            pub fn with_step_size(mut self, step_size: StepSize) -> Self {
+                self.step_size = step_size;
+                self
+            }
+            /// Sets the seed of the ChaCha8 generator.
+            pub fn with_seed(mut self, seed: u64) -> Self {
+                self.seed = seed;
+                self
+            }
+            /// Starts from `Q_0 = q` (one value per row of the model; default 0).
+            pub fn with_initial_q(mut self, q: Vec<f64>) -> Self {
+                self.initial_q = Some(q);
+                self
+            }
+            /// Records `Q` every `every ≥ 1` updates (asynchronous) or rounds (synchronous).
+            pub fn with_trace_every(mut self, every: u64) -> Self {
+                self.trace_every = Some(every);
+                self
+            }
+            fn check_shared(&self) -> Result<()> {
+                self.step_size.check()?;
+                if let Some(q) = &self.initial_q {
+                    crate::error::ensure_finite(q, "initial Q")?;
+                }
+                if self.trace_every == Some(0) {
+                    return Err(Error::setting("trace_every", "must be at least 1"));
+                }
+                Ok(())
+            }
+        }
+    };
+}
+
+shared_settings!(QLearning);
+shared_settings!(SynchronousQLearning);
+
+/// The checks against the model: discounted, `initial_q` of one value per row.
+fn check_model(mdp: &Mdp, q0: &Option<Vec<f64>>) -> Result<()> {
     crate::plan::require_discounted(mdp, "Q-learning")?;
-    step.check()?;
     if let Some(q) = q0 {
         if q.len() != mdp.n_rows() {
             return Err(Error::setting(
@@ -181,10 +232,6 @@ fn check_common(
                 ),
             ));
         }
-        crate::error::ensure_finite(q, "initial Q")?;
-    }
-    if trace == Some(0) {
-        return Err(Error::setting("trace_every", "must be at least 1"));
     }
     Ok(())
 }
@@ -237,7 +284,7 @@ fn finish(
     Ok(QLearningOutcome {
         q,
         values,
-        policy,
+        policy: Policy::Deterministic(policy),
         visits,
         updates,
         trace,
@@ -245,9 +292,22 @@ fn finish(
 }
 
 impl QLearning {
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
-        check_common(mdp, &self.step_size, &self.initial_q, self.trace_every)?;
+    /// Sets the exploration probability ε ∈ [0, 1] of the ε-greedy behaviour.
+    pub fn with_epsilon(mut self, epsilon: f64) -> Self {
+        self.epsilon = epsilon;
+        self
+    }
+    /// Sets the interaction ([`Regime`]).
+    pub fn with_regime(mut self, regime: Regime) -> Self {
+        self.regime = regime;
+        self
+    }
+
+    /// Checks the settings (`step_size`, `epsilon`, `regime`, a finite `initial_q`,
+    /// `trace_every ≥ 1`); [`run`](Self::run) also checks them against the model (discounted,
+    /// one `initial_q` value per row).
+    pub fn check(&self) -> Result<()> {
+        self.check_shared()?;
         if !(self.epsilon.is_finite() && (0.0..=1.0).contains(&self.epsilon)) {
             return Err(Error::setting(
                 "epsilon",
@@ -260,9 +320,10 @@ impl QLearning {
         Ok(())
     }
 
-    /// Runs asynchronous Q-learning.
+    /// Runs asynchronous Q-learning (it samples the model as an environment while learning).
     pub fn run(&self, mdp: &Mdp) -> Result<QLearningOutcome> {
-        self.check(mdp)?;
+        check_model(mdp, &self.initial_q)?;
+        self.check()?;
         let g = mdp.discount();
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let mut q = self
@@ -324,11 +385,13 @@ pub enum SyncTarget {
     Expected,
 }
 
-/// Settings of synchronous Q-learning.
+/// Settings of synchronous Q-learning: `SynchronousQLearning::default()` and the `with_*`
+/// setters; [`SynchronousQLearning::run`] checks them.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct SynchronousQLearning {
-    /// Rounds (each updates every pair once).
-    pub rounds: u64,
+    /// Rounds (each updates every pair once; all are run: no early stop).
+    pub max_iterations: usize,
     /// Step-size schedule (the count is the round number).
     pub step_size: StepSize,
     /// Sampled or expected next-state values.
@@ -344,7 +407,7 @@ pub struct SynchronousQLearning {
 impl Default for SynchronousQLearning {
     fn default() -> Self {
         SynchronousQLearning {
-            rounds: 1000,
+            max_iterations: 1000,
             step_size: StepSize::RescaledLinear,
             target: SyncTarget::Sampled,
             seed: 0,
@@ -355,18 +418,31 @@ impl Default for SynchronousQLearning {
 }
 
 impl SynchronousQLearning {
-    /// Checks the settings against the model.
-    pub fn check(&self, mdp: &Mdp) -> Result<()> {
-        check_common(mdp, &self.step_size, &self.initial_q, self.trace_every)?;
-        if self.rounds == 0 {
-            return Err(Error::setting("rounds", "must be at least 1"));
+    /// Sets the number of rounds (each updates every pair once).
+    pub fn with_max_iterations(mut self, rounds: usize) -> Self {
+        self.max_iterations = rounds;
+        self
+    }
+    /// Sets where the next-state value comes from ([`SyncTarget`]).
+    pub fn with_target(mut self, target: SyncTarget) -> Self {
+        self.target = target;
+        self
+    }
+
+    /// Checks the settings (`step_size`, `max_iterations ≥ 1`, a finite `initial_q`,
+    /// `trace_every ≥ 1`); [`run`](Self::run) also checks them against the model.
+    pub fn check(&self) -> Result<()> {
+        self.check_shared()?;
+        if self.max_iterations == 0 {
+            return Err(Error::setting("max_iterations", "must be at least 1"));
         }
         Ok(())
     }
 
-    /// Runs synchronous Q-learning.
+    /// Runs synchronous Q-learning (one sampled transition per pair and round).
     pub fn run(&self, mdp: &Mdp) -> Result<QLearningOutcome> {
-        self.check(mdp)?;
+        check_model(mdp, &self.initial_q)?;
+        self.check()?;
         let g = mdp.discount();
         let n = mdp.n_states();
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
@@ -382,7 +458,8 @@ impl SynchronousQLearning {
                 q: q.clone(),
             });
         }
-        for k in 1..=self.rounds {
+        let rounds = self.max_iterations as u64;
+        for k in 1..=rounds {
             for (s, v) in vmax.iter_mut().enumerate() {
                 *v = greedy(mdp, &q, s).0;
             }
@@ -405,8 +482,8 @@ impl SynchronousQLearning {
                 }
             }
         }
-        let visits = vec![self.rounds; mdp.n_rows()];
-        finish(mdp, q, visits, self.rounds, trace)
+        let visits = vec![rounds; mdp.n_rows()];
+        finish(mdp, q, visits, rounds, trace)
     }
 }
 
@@ -485,12 +562,18 @@ mod tests {
         .unwrap_err();
         assert!(matches!(e, Error::NonFinite { .. }));
         let e = SynchronousQLearning {
-            rounds: 0,
+            max_iterations: 0,
             ..Default::default()
         }
         .run(&m)
         .unwrap_err();
-        assert!(matches!(e, Error::Setting { name: "rounds", .. }));
+        assert!(matches!(
+            e,
+            Error::Setting {
+                name: "max_iterations",
+                ..
+            }
+        ));
         let e = SynchronousQLearning {
             trace_every: Some(0),
             ..Default::default()
@@ -538,7 +621,7 @@ mod tests {
             .build()
             .unwrap();
         let e = SynchronousQLearning {
-            rounds: 10,
+            max_iterations: 10,
             step_size: StepSize::Constant(1.0),
             target: SyncTarget::Expected,
             ..Default::default()
