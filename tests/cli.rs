@@ -4203,3 +4203,145 @@ fn birl_shows_progress_when_asked() {
         );
     }
 }
+
+/// A 3-state cycle `0 → 1 → 2 → 0` (both actions move on), horizon 5, undiscounted, start 0;
+/// costs (= −rewards, binary fractions, exact in f64): state 0 (0.5, 0.25), state 1 (0.125, 1),
+/// state 2 (0.75, 0.0625). The optimal policy is (1, 0, 1) with `J* = 0.25 + 0.125 + 0.0625 +
+/// 0.25 + 0.125 = 0.8125` (actions do not change the path 0, 1, 2, 0, 1).
+const CYCLE3: &str = r#"{"format": "apprentice.mdp/1", "states": 3, "actions": 2, "discount": 1.0,
+  "horizon": 5, "initial": [1, 0, 0],
+  "transitions": [[[1, 1.0]], [[1, 1.0]], [[2, 1.0]], [[2, 1.0]], [[0, 1.0]], [[0, 1.0]]],
+  "rewards": [-0.5, -0.25, -0.125, -1.0, -0.75, -0.0625]}"#;
+
+/// One demonstration of the deterministic policy (0, 1, 0), which acts in every state within
+/// the horizon (pairs (0,0), (1,1), (2,0), (0,0), (1,1)).
+const CYCLE3_DEMOS: &str = "{\"format\": \"apprentice.demos/1\"}\n{\"states\": [0, 1, 2, 0, 1, 2], \"actions\": [0, 1, 0, 0, 1]}\n";
+
+/// `imitate bc --demos`: behaviour cloning from a user's demonstrations reproduces the
+/// demonstrated deterministic policy (0, 1, 0) — not the optimal (1, 0, 1) the reference expert
+/// would have taught — since the majority label of every state is its demonstrated action.
+/// Expected values by hand on [`CYCLE3`]: `J(π̂) = 0.5 + 1 + 0.75 + 0.5 + 1 = 3.75`; the reference
+/// is the optimal policy (`J* = 0.8125`), which π̂ contradicts at every step, so `ε_t = 1`,
+/// `ε = 1`, `refined_bound = J* + (5+4+3+2+1) = 15.8125`, `bound = J* + T²ε = 25.8125`;
+/// `labels` (expert answers) is 0 and `demo_pairs` 5. The
+/// file's `cost` equals the `J(pi_hat)` on stderr and minus the `objective` (a reward) that
+/// `apprentice evaluate` computes exactly for the written policy: the sign convention.
+/// `--episodes` with `--demos` and `--demos` with another method are one-line errors.
+#[test]
+fn imitate_bc_from_demos_reproduces_the_demonstrated_policy() {
+    let dir = scratch("imitate-bc-demos");
+    let m = write(&dir, "cycle.json", CYCLE3);
+    let d = write(&dir, "demos.jsonl", CYCLE3_DEMOS);
+    let out = dir.join("bc.json");
+    let (m, d, o_path) = (
+        m.to_str().unwrap(),
+        d.to_str().unwrap(),
+        out.to_str().unwrap(),
+    );
+    let o = run(["imitate", "bc", "--mdp", m, "--demos", d, "--out", o_path]);
+    assert_ok(&o);
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(file["policy"], serde_json::json!([0, 1, 0]));
+    let i = &file["imitation"];
+    assert_eq!(i["cost"], 3.75);
+    assert_eq!(i["expert_cost"], 0.8125);
+    assert_eq!(i["epsilon"], 1.0);
+    assert_eq!(i["refined_bound"], 15.8125);
+    assert_eq!(i["bound"], 25.8125);
+    // The reference expert is evaluated, never asked: its answers are 0, the data 5 pairs.
+    assert_eq!(i["labels"], 0);
+    assert_eq!(i["data"], "demonstrations");
+    assert_eq!(i["demo_trajectories"], 1);
+    assert_eq!(i["demo_pairs"], 5);
+    assert!(
+        stderr(&o).contains("J(pi_hat) = 3.75, J(pi*) = 0.8125"),
+        "{}",
+        stderr(&o)
+    );
+    let e = run(["evaluate", m, "--policy", o_path]);
+    assert_ok(&e);
+    assert!((json(&e)["objective"].as_f64().unwrap() + 3.75).abs() < 1e-12);
+    assert_one_line_error(
+        &run([
+            "imitate",
+            "bc",
+            "--mdp",
+            m,
+            "--demos",
+            d,
+            "--episodes",
+            "3",
+            "--out",
+            "-",
+        ]),
+        &["--episodes", "--demos"],
+    );
+    assert_one_line_error(
+        &run(["imitate", "smile", "--mdp", m, "--demos", d, "--out", "-"]),
+        &["--demos", "bc and dagger"],
+    );
+}
+
+/// `imitate dagger --demos`: the demonstrations seed the aggregated data set (`D_0`), the
+/// expert (`--expert`, required: without it one line names the flag) labels every round. By
+/// hand on [`CYCLE3`] with the optimal expert (1, 0, 1), exact data, one round, β_1 = 1:
+/// `π̂_1` is Follow-the-Leader on `D_0` alone, the demonstrated (0, 1, 0), so the iterates'
+/// mixture costs `J(π̂_1) = 3.75` (unseeded, `π̂_1` would be uniform: 2.28125). Round 1 adds the
+/// expert's 0-1 loss on its own path (weights 2/5, 2/5, 1/5 on states 0, 1, 2): at every state
+/// the two actions then tie (state 0: 2/5 each; 1: 2/5; 2: 1/5), so `π̂_2 = (0, 0, 0)` (ties →
+/// lowest action) with `J = 0.5 + 0.125 + 0.75 + 0.5 + 0.125 = 2`, better on (exact) validation
+/// than `π̂_1`: the written policy. `labels` = 5 exact expert answers (one per step on the
+/// expert's deterministic path). The file's numbers are those printed on stderr.
+#[test]
+fn imitate_dagger_from_demos_seeds_the_aggregated_data() {
+    let dir = scratch("imitate-dagger-demos");
+    let m = write(&dir, "cycle.json", CYCLE3);
+    let d = write(&dir, "demos.jsonl", CYCLE3_DEMOS);
+    let s = write(
+        &dir,
+        "expert.json",
+        r#"{"format": "apprentice.solution/1", "policy": [1, 0, 1]}"#,
+    );
+    let (m, d, s) = (
+        m.to_str().unwrap(),
+        d.to_str().unwrap(),
+        s.to_str().unwrap(),
+    );
+    assert_one_line_error(
+        &run(["imitate", "dagger", "--mdp", m, "--demos", d, "--out", "-"]),
+        &["--expert", "--demos"],
+    );
+    let o = run([
+        "imitate",
+        "dagger",
+        "--mdp",
+        m,
+        "--demos",
+        d,
+        "--expert",
+        s,
+        "--max-iterations",
+        "1",
+        "--out",
+        "-",
+    ]);
+    assert_ok(&o);
+    let file = json(&o);
+    assert_eq!(file["policy"], serde_json::json!([0, 0, 0]));
+    let i = &file["imitation"];
+    assert_eq!(i["mixture_cost"], 3.75);
+    assert_eq!(i["cost"], 2.0);
+    assert_eq!(i["expert_cost"], 0.8125);
+    assert_eq!(i["labels"], 5);
+    assert_eq!(i["demo_pairs"], 5);
+    assert_eq!(i["data"], "exact");
+    assert!(i["mixture_cost"].as_f64().unwrap() <= i["bound"].as_f64().unwrap());
+    let e = stderr(&o);
+    assert!(e.contains("J(pi_hat) = 2, J(pi*) = 0.8125"), "{e}");
+    assert!(e.contains("mixture_cost = 3.75"), "{e}");
+    assert!(
+        e.contains(&format!("bound = {}", i["bound"].as_f64().unwrap())),
+        "{e}"
+    );
+}

@@ -21,16 +21,31 @@
 //! exact `J` for exact data, `100` sampled episodes per candidate otherwise); the printed
 //! `J(pi_hat)` is that policy's exact `J`.
 //!
+//! **Sign convention** (the one of the whole `imitate` family, docs/formats.md): `J` is a
+//! **cost**, `J(π) = E[Σ_{t<T} C(s_t, a_t)]` with `C = −r ∈ [0, 1]`, lower is better; it is minus
+//! the model's finite-horizon return (the `objective` that `solve` and `evaluate` report, a
+//! reward). Every imitation number — `cost`, `expert_cost`, `mixture_cost`, `bound`,
+//! `refined_bound` — is a cost, on stderr and in the file alike.
+//!
+//! `--demos D` (apprentice.demos/1) learns from a user's own demonstrations: `bc` fits the
+//! classifier on their acted pairs `(s_t, a_t)`, `t < T` (each weighted `1/(mT)`), and reports
+//! `J(π*)` and the bounds against the reference expert (`--expert`, or the optimal policy);
+//! `dagger` seeds its aggregated data set with them (`D_0`: the learner is fed their 0-1 loss
+//! before round 1, so `π̂_1` is trained on them) and then runs as usual, `--expert` labelling
+//! every round — it is required with `--demos` (the demonstrator, not the planner's optimum, is
+//! the expert). The file then also holds `demo_trajectories` and `demo_pairs`.
+//!
 //! `--beta`: DAgger / AggreVaTe schedule `first` (β₁ = 1 then 0), `exp:P` (β_i = P^{i−1}),
 //! `linear:K`, a constant `B`, or a comma-separated list (one per round); SMILe's α and SEARN's
 //! β are a single number.
 
 use std::path::PathBuf;
 
+use apprentice::demos::Demonstrations;
 use apprentice::imitate::{
     non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, Dagger, Data,
-    DataAggregation, Expert, ForwardTraining, ImitationProblem, ObservationPolicy, Searn, Smile,
-    TabularClassifier,
+    DataAggregation, Expert, ForwardTraining, ImitationProblem, LinearLoss, ObservationPolicy,
+    PolicyLearner, Searn, Seeded, Smile, TabularClassifier,
 };
 use apprentice::io::{self, PolicyProbs, SolutionFile};
 use apprentice::mdp::NonStationaryPolicy;
@@ -63,6 +78,9 @@ pub enum ImitateMethod {
 
 /// Arguments of `apprentice imitate`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Sign convention: J is a cost, J(pi) = E[sum_t C(s_t, a_t)] with C = -reward in [0, 1] (lower is better), minus the model's finite-horizon return; cost, expert_cost, mixture_cost and bound on stderr and in the output file are all costs."
+)]
 pub struct ImitateArgs {
     /// The algorithm.
     #[arg(value_enum)]
@@ -90,6 +108,11 @@ pub struct ImitateArgs {
     /// Seed of the sampled variant (ChaCha8).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Demonstrations (apprentice.demos/1) to learn from: bc fits on their (state, action)
+    /// pairs; dagger seeds its aggregated data set with them and needs --expert to label its
+    /// rounds.
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
     /// No-regret learner aggregating the rounds (dagger, aggrevate): Follow-the-Leader on the
     /// aggregated data, or Hedge / projected OGD per observation (`src/online`).
     #[arg(long, value_enum, default_value = "ftl")]
@@ -116,16 +139,15 @@ pub enum LearnerArg {
 fn aggregation_learner(
     which: LearnerArg,
     scale: f64,
-) -> apprentice::Result<Box<dyn apprentice::imitate::PolicyLearner>> {
-    let named =
-        |name: &'static str| -> apprentice::Result<Box<dyn apprentice::imitate::PolicyLearner>> {
-            Ok(Box::new(
-                apprentice::imitate::PerObservation::new(move |k| {
-                    apprentice::online::LearnerSpec::build_named(name, k)
-                })
-                .with_scale(scale)?,
-            ))
-        };
+) -> apprentice::Result<Box<dyn PolicyLearner>> {
+    let named = |name: &'static str| -> apprentice::Result<Box<dyn PolicyLearner>> {
+        Ok(Box::new(
+            apprentice::imitate::PerObservation::new(move |k| {
+                apprentice::online::LearnerSpec::build_named(name, k)
+            })
+            .with_scale(scale)?,
+        ))
+    };
     match which {
         LearnerArg::Ftl => Ok(Box::new(DataAggregation::default())),
         LearnerArg::Hedge => named("hedge"),
@@ -260,10 +282,25 @@ fn stationary_report(
     }
 }
 
+/// The report of DAgger or AggreVaTe: their `output()` (the best on validation among
+/// `π̂_1..π̂_{N+1}`), with a bound on the iterates' mixture.
+fn interactive_report(
+    mdp: &Mdp,
+    (policy, cost): (&ObservationPolicy, f64),
+    expert_cost: f64,
+    terms: Vec<(&'static str, f64)>,
+) -> Report {
+    Report {
+        bound_on: Some("mixture_cost"),
+        ..stationary_report(mdp, policy, cost, expert_cost, terms)
+    }
+}
+
 fn learn(
     args: &ImitateArgs,
     problem: &ImitationProblem,
     expert: &dyn Expert,
+    demos: Option<&Demonstrations>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> apprentice::Result<Report> {
     let mdp = problem.mdp();
@@ -288,10 +325,13 @@ fn learn(
     };
     Ok(match args.method {
         ImitateMethod::Bc => {
-            let out = BehaviourCloning::default()
+            let bc = BehaviourCloning::default()
                 .with_classifier(TabularClassifier::majority())
-                .with_data(data)
-                .fit(problem, expert)?;
+                .with_data(data);
+            let out = match demos {
+                Some(d) => bc.fit_demonstrations(problem, d, expert)?,
+                None => bc.fit(problem, expert)?,
+            };
             Report {
                 bound_on: Some("cost"),
                 ..stationary_report(
@@ -372,32 +412,34 @@ fn learn(
             )
         }
         ImitateMethod::Dagger => {
-            let mut learner = aggregation_learner(args.learner, 1.0)?;
+            let learner = aggregation_learner(args.learner, 1.0)?;
+            let mut learner: Box<dyn PolicyLearner> = match demos {
+                Some(d) => Box::new(Seeded {
+                    learner,
+                    seed: LinearLoss::from_demonstrations(problem, d)?.0,
+                }),
+                None => learner,
+            };
             let out = Dagger::default()
                 .with_max_iterations(args.iterations)
                 .with_beta(sched(BetaSchedule::FirstOnly)?)
                 .with_data(data)
                 .run_observed(problem, expert, learner.as_mut(), progress)?;
-            let (policy, cost) = out.output();
-            Report {
-                bound_on: Some("mixture_cost"),
-                ..stationary_report(
-                    mdp,
-                    policy,
-                    cost,
-                    out.expert_cost,
-                    vec![
-                        ("mixture_cost", out.mixture_cost),
-                        ("epsilon_n", out.epsilon_n),
-                        ("regret", out.regret),
-                        ("online_regret", out.online_regret),
-                        ("mixing_term", out.mixing_term),
-                        ("u", out.u),
-                        ("bound", out.bound),
-                        ("labels", out.expert_queries as f64),
-                    ],
-                )
-            }
+            interactive_report(
+                mdp,
+                out.output(),
+                out.expert_cost,
+                vec![
+                    ("mixture_cost", out.mixture_cost),
+                    ("epsilon_n", out.epsilon_n),
+                    ("regret", out.regret),
+                    ("online_regret", out.online_regret),
+                    ("mixing_term", out.mixing_term),
+                    ("u", out.u),
+                    ("bound", out.bound),
+                    ("labels", out.expert_queries as f64),
+                ],
+            )
         }
         ImitateMethod::Aggrevate => {
             let mut learner = aggregation_learner(args.learner, problem.horizon() as f64)?;
@@ -406,25 +448,20 @@ fn learn(
                 .with_beta(sched(BetaSchedule::Constant { beta: 0.0 })?)
                 .with_data(data)
                 .run_observed(problem, expert, learner.as_mut(), progress)?;
-            let (policy, cost) = out.output();
-            Report {
-                bound_on: Some("mixture_cost"),
-                ..stationary_report(
-                    mdp,
-                    policy,
-                    cost,
-                    out.expert_cost,
-                    vec![
-                        ("mixture_cost", out.mixture_cost),
-                        ("epsilon_class", out.epsilon_class),
-                        ("epsilon_regret", out.epsilon_regret),
-                        ("online_regret", out.online_regret),
-                        ("mixing_term", out.mixing_term),
-                        ("bound", out.bound),
-                        ("rollouts", out.rollouts as f64),
-                    ],
-                )
-            }
+            interactive_report(
+                mdp,
+                out.output(),
+                out.expert_cost,
+                vec![
+                    ("mixture_cost", out.mixture_cost),
+                    ("epsilon_class", out.epsilon_class),
+                    ("epsilon_regret", out.epsilon_regret),
+                    ("online_regret", out.online_regret),
+                    ("mixing_term", out.mixing_term),
+                    ("bound", out.bound),
+                    ("rollouts", out.rollouts as f64),
+                ],
+            )
         }
     })
 }
@@ -455,6 +492,22 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
             }
         }
     }
+    if args.demos.is_some() {
+        match args.method {
+            ImitateMethod::Bc if args.episodes.is_some() => {
+                return Err(Failure::msg(
+                    "--episodes does not apply to bc --demos: the data are the demonstrations",
+                ))
+            }
+            ImitateMethod::Dagger if args.expert.is_none() => {
+                return Err(Failure::msg(
+                    "imitate dagger --demos needs --expert SOLUTION: DAgger asks the expert to label every round (the demonstrations only seed its data set)",
+                ))
+            }
+            ImitateMethod::Bc | ImitateMethod::Dagger => {}
+            _ => return Err(Failure::msg("--demos applies to bc and dagger")),
+        }
+    }
     let file = io::read_mdp(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
     let problem = ImitationProblem::new(&file.mdp, args.horizon)
         .map_err(|e| Failure::reading(&args.mdp, e))?;
@@ -471,6 +524,16 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         ),
     };
     let expert_path = args.expert.clone().unwrap_or_else(|| args.mdp.clone());
+    let demos = match &args.demos {
+        Some(d) => {
+            let demos = io::read_demos(d).map_err(|e| Failure::reading(d, e))?;
+            demos
+                .validate(mdp)
+                .map_err(|e| Failure::reading(d, e.into()))?;
+            Some(demos)
+        }
+        None => None,
+    };
     let method = match args.method {
         ImitateMethod::Bc => "bc",
         ImitateMethod::Forward => "forward",
@@ -480,9 +543,12 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         ImitateMethod::Aggrevate => "aggrevate",
     };
     let iterative = !matches!(args.method, ImitateMethod::Bc | ImitateMethod::Forward);
-    let data = match args.episodes {
-        Some(m) => format!("{m} sampled episodes per round"),
-        None => "exact data".to_string(),
+    let data = match (&args.demos, args.episodes) {
+        (Some(d), _) if args.method == ImitateMethod::Bc => {
+            format!("demonstrations {}", d.display())
+        }
+        (_, Some(m)) => format!("{m} sampled episodes per round"),
+        (_, None) => "exact data".to_string(),
     };
     if global.progress {
         if iterative {
@@ -503,11 +569,11 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
     let report = match &expert_policy {
         ExpertPolicy::Stationary(p) => {
             let e = policy_expert(mdp, p).map_err(|e| Failure::reading(&expert_path, e))?;
-            learn(&args, &problem, &e, &mut progress)
+            learn(&args, &problem, &e, demos.as_ref(), &mut progress)
         }
         ExpertPolicy::NonStationary(p) => {
             let e = non_stationary_expert(mdp, p).map_err(|e| Failure::reading(&expert_path, e))?;
-            learn(&args, &problem, &e, &mut progress)
+            learn(&args, &problem, &e, demos.as_ref(), &mut progress)
         }
     }
     .map_err(|e| Failure::reading(&expert_path, e))?;
@@ -556,14 +622,26 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         metrics.insert("bound_on".into(), json!(on));
     }
     metrics.insert("horizon".into(), json!(horizon));
+    let bc_demos = args.demos.is_some() && args.method == ImitateMethod::Bc;
     metrics.insert(
         "data".into(),
-        json!(if args.episodes.is_some() {
+        json!(if bc_demos {
+            "demonstrations"
+        } else if args.episodes.is_some() {
             "sampled"
         } else {
             "exact"
         }),
     );
+    if let Some(d) = &demos {
+        metrics.insert("demo_trajectories".into(), json!(d.n_trajectories()));
+        let pairs: usize = d
+            .trajectories()
+            .iter()
+            .map(|t| t.pairs().take(horizon).count())
+            .sum();
+        metrics.insert("demo_pairs".into(), json!(pairs));
+    }
     metrics.insert("episodes".into(), json!(args.episodes));
     if iterative {
         metrics.insert("rounds".into(), json!(args.iterations));

@@ -33,11 +33,20 @@ pub enum BetaSchedule {
     #[default]
     FirstOnly,
     /// `β_i = p^{i−1}` (docs/theory.md's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
-    Exponential { p: f64 },
+    Exponential {
+        /// The ratio `p ∈ [0, 1]`.
+        p: f64,
+    },
     /// `β_i = max(0, 1 − (i − 1)/k)`: from 1 down to 0 over `k ≥ 1` rounds.
-    Linear { rounds: usize },
+    Linear {
+        /// `k ≥ 1`, the rounds over which β decreases to 0.
+        rounds: usize,
+    },
     /// `β_i = β` for every round.
-    Constant { beta: f64 },
+    Constant {
+        /// `β ∈ [0, 1]`.
+        beta: f64,
+    },
     /// `β_i = values[i − 1]` (one per round, each in `[0, 1]`).
     Custom(Vec<f64>),
 }

@@ -12,6 +12,12 @@ use crate::measure::nearest::NearestLabelled;
 
 /// A stationary policy over observations, `π(a|o)`, stored observation-major (the rows of
 /// [`ObservationMap::rows_of`]). Acting in state `s` it uses `π(·|o(s))`.
+///
+/// This is the one wrapper for observation-based policies: every imitation algorithm returns
+/// its learned policy as an `ObservationPolicy` (Forward Training one per step, with the
+/// [`NonStationaryPolicy`] on states beside them), and [`lift`](Self::lift) gives the crate's
+/// [`Policy`] on states. (The fully observed class is [`ObservationMap::identity`], where it is
+/// that policy exactly.)
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationPolicy {
     map: ObservationMap,
@@ -232,10 +238,16 @@ pub enum Classifier {
     Majority,
     /// Log loss (cross-entropy) on labels smoothed to `(1 − ε)·y + ε/K` (label smoothing, as in
     /// the THOR report): `π(a|o) = (1 − ε)·labels(o,a)/weight(o) + ε/K`. `smoothing ∈ [0, 1]`.
-    LogLoss { smoothing: f64 },
+    LogLoss {
+        /// `ε ∈ [0, 1]`.
+        smoothing: f64,
+    },
     /// The controlled-error learner (for the theory tests): the majority label with probability
     /// `1 − error[o]`, each other action with probability `error[o]/(K − 1)`.
-    ControlledError { error: Vec<f64> },
+    ControlledError {
+        /// One error probability per observation.
+        error: Vec<f64>,
+    },
 }
 
 /// A per-observation tabular classifier.

@@ -4,7 +4,9 @@
 //! **Conventions** (docs/theory.md §0, finite horizon). Steps `t = 1..T` in the theorems are indices
 //! `0..T` in arrays. Costs `C(s, a) ∈ [0, 1]` are minimised and stored in the model as rewards
 //! `r = −C` with discount 1 ([`ImitationProblem`] checks both); `J(π) = E[Σ_t C(s_t, a_t)]`.
-//! `d^t_π` is the state distribution at step `t` and `d_π = (1/T) Σ_t d^t_π`. The expert `E`
+//! `J` is a cost (lower is better), minus the model's finite-horizon return; the command line
+//! and its files use the same sign (docs/formats.md, "Solutions"). `d^t_π` is the state
+//! distribution at step `t` and `d_π = (1/T) Σ_t d^t_π`. The expert `E`
 //! ([`Expert`]: any `(t, s) → action distribution`) is deterministic in the theorems; its
 //! cost-to-go is `Q^E_t`, `V^E_t`, `A^E_t = Q^E_t − V^E_t` ([`ExpertValues`]). The 0-1 loss is
 //! `e_π(s) = 1 − π(π*(s)|s)` (for a stochastic expert, `1 − Σ_a E(a|s) π(a|s)`).
@@ -18,9 +20,16 @@
 //! reported only through their average costs.
 //!
 //! **Learner class.** Stationary stochastic policies over observations `π(a|o)`
-//! ([`ObservationPolicy`]) with an observation map `o(s)` ([`ObservationMap`]); aliasing
+//! ([`ObservationPolicy`], the one type every algorithm returns its policy in; `lift()` gives the
+//! crate's [`Policy`](crate::Policy)) with an observation map `o(s)` ([`ObservationMap`]); aliasing
 //! `o(s_A) = o(s_B)` makes the best-in-class error positive (IL4, IL5). Forward training learns
 //! one such policy per step.
+//!
+//! **Verbs.** Behaviour cloning *fits* (`fit`, or `fit_demonstrations` on a user's data) on
+//! data fixed before it starts; Forward Training, SMILe, SEARN, DAgger and AggreVaTe *run*
+//! (`run`, and `run_observed` with a progress callback): they query the expert while they learn.
+//! Settings are `Type::default()` with `with_*` setters and one `check()`; every iterative
+//! method runs exactly `max_iterations` rounds (no early stop).
 //!
 //! **Exactness.** Every algorithm has an exact variant (distributions by forward DP with
 //! [`crate::measure::occupancy::finite_horizon_occupancy`], costs-to-go by backward DP with
