@@ -59,7 +59,7 @@ use super::common::{roll_in, roll_out, Data};
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{
     best_on_validation, interactive_outcome, interactive_settings, mean, output, play_rounds,
-    uniform_mixture, BetaSchedule, FinalPolicy, Settings,
+    uniform_mixture, BetaSchedule, FinalPolicy, Run, Settings,
 };
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -164,7 +164,7 @@ pub struct AggrevateOutcome {
 }
 
 interactive_outcome!(AggrevateOutcome);
-interactive_settings!(Aggrevate);
+interactive_settings!(Aggrevate, AggrevateOutcome);
 
 impl Aggrevate {
     /// Sets the exploration of the sampled variant ([`Exploration`]).
@@ -173,25 +173,14 @@ impl Aggrevate {
         self
     }
 
-    /// Runs AggreVaTe with an online learner (reset at the start).
-    pub fn run(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn PolicyLearner,
-    ) -> Result<AggrevateOutcome> {
-        self.run_observed(problem, expert, learner, &mut |_, _| {})
-    }
-
-    /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
-    pub fn run_observed(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn PolicyLearner,
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<AggrevateOutcome> {
-        self.check()?;
+    /// The rounds of a checked run.
+    fn play(&self, run: Run<'_>) -> Result<AggrevateOutcome> {
+        let Run {
+            problem,
+            expert,
+            learner,
+            progress,
+        } = run;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let values = expert.values(problem)?;

@@ -76,7 +76,7 @@ use super::common::{
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{
     interactive_outcome, interactive_settings, output, play_rounds, uniform_mixture, BetaSchedule,
-    FinalPolicy, Settings,
+    FinalPolicy, Run, Settings,
 };
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -203,7 +203,7 @@ pub struct DaggerOutcome {
 }
 
 interactive_outcome!(DaggerOutcome);
-interactive_settings!(Dagger);
+interactive_settings!(Dagger, DaggerOutcome);
 
 impl Dagger {
     /// Spends exactly `labels` expert queries, split evenly over the rounds (sampled data only,
@@ -218,25 +218,14 @@ impl Dagger {
         self
     }
 
-    /// Runs DAgger with an online learner (reset at the start).
-    pub fn run(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn PolicyLearner,
-    ) -> Result<DaggerOutcome> {
-        self.run_observed(problem, expert, learner, &mut |_, _| {})
-    }
-
-    /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
-    pub fn run_observed(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn PolicyLearner,
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<DaggerOutcome> {
-        self.check()?;
+    /// The rounds of a checked run.
+    fn play(&self, run: Run<'_>) -> Result<DaggerOutcome> {
+        let Run {
+            problem,
+            expert,
+            learner,
+            progress,
+        } = run;
         let terminal = match self.label_budget {
             Some(b) => Some(check_label_budget(
                 problem,

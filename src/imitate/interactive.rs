@@ -121,11 +121,45 @@ fn check_interactive(settings: &Settings<'_>) -> Result<()> {
     Ok(())
 }
 
+/// The arguments of a run of DAgger or AggreVaTe, for their own `play`.
+pub(crate) struct Run<'a> {
+    pub(crate) problem: &'a ImitationProblem,
+    pub(crate) expert: &'a dyn super::expert::Expert,
+    pub(crate) learner: &'a mut dyn PolicyLearner,
+    pub(crate) progress: &'a mut dyn FnMut(usize, usize),
+}
+
 /// The settings shared by DAgger and AggreVaTe: fields `max_iterations`, `beta`, `data` and
-/// `validation_episodes`, their `with_*` setters and the one `check()`.
+/// `validation_episodes`, their `with_*` setters, the one `check()`, and `run` /
+/// `run_observed` (which check, then call the reduction's own `play`).
 macro_rules! interactive_settings {
-    ($t:ty) => {
+    ($t:ty, $out:ty) => {
         impl $t {
+            /// Runs the reduction with an online learner (reset at the start).
+            pub fn run(
+                &self,
+                problem: &ImitationProblem,
+                expert: &dyn Expert,
+                learner: &mut dyn PolicyLearner,
+            ) -> Result<$out> {
+                self.run_observed(problem, expert, learner, &mut |_, _| {})
+            }
+            /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
+            pub fn run_observed(
+                &self,
+                problem: &ImitationProblem,
+                expert: &dyn Expert,
+                learner: &mut dyn PolicyLearner,
+                progress: &mut dyn FnMut(usize, usize),
+            ) -> Result<$out> {
+                self.check()?;
+                self.play(Run {
+                    problem,
+                    expert,
+                    learner,
+                    progress,
+                })
+            }
             /// Sets the number of rounds `N ≥ 1` (every round is played: there is no early
             /// stop, so this is also the limit).
             pub fn with_max_iterations(mut self, rounds: usize) -> Self {
