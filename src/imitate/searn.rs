@@ -25,7 +25,7 @@
 //! let il3 = recovery_chain(6, 0.1)?;
 //! let problem = ImitationProblem::new(&il3.family.mdp, None)?;
 //! let out = Searn::default().with_beta(0.5).with_max_iterations(2)
-//!     .fit(&problem, &DeterministicExpert(il3.family.expert.clone()))?;
+//!     .run(&problem, &DeterministicExpert(il3.family.expert.clone()))?;
 //! assert_eq!(out.weights, vec![0.25, 0.5]);      // β(1−β)^{N−j}
 //! assert_eq!(out.expert_weight, 0.25);           // (1−β)^N
 //! assert!(out.cost.abs() < 1e-12);               // the expert is cost-optimal here

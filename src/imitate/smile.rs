@@ -21,7 +21,7 @@
 //! let il2 = uniform_cliff(8, 0.01)?;
 //! let problem = ImitationProblem::new(&il2.family.mdp, None)?;
 //! let out = Smile::default().with_alpha(0.5).with_max_iterations(3)
-//!     .fit(&problem, &DeterministicExpert(il2.family.expert.clone()))?;
+//!     .run(&problem, &DeterministicExpert(il2.family.expert.clone()))?;
 //! assert!((out.expert_weight - 0.125).abs() < 1e-15);          // (1 − α)^N
 //! let w: Vec<f64> = out.weights.clone();
 //! assert!((w[0] - 0.5).abs() < 1e-15 && (w[2] - 0.125).abs() < 1e-15); // α(1−α)^{j−1}
