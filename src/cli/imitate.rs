@@ -44,8 +44,8 @@ use std::path::PathBuf;
 use apprentice::demos::Demonstrations;
 use apprentice::imitate::{
     non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, Dagger, Data,
-    DataAggregation, Expert, ForwardTraining, ImitationProblem, LinearLoss, ObservationPolicy,
-    PolicyLearner, Searn, Seeded, Smile, TabularClassifier,
+    DataAggregation, Expert, ForwardTraining, ImitationProblem, LinearLoss, MixingOutcome,
+    ObservationPolicy, PolicyLearner, Searn, Seeded, Smile, TabularClassifier,
 };
 use apprentice::io::{self, PolicyProbs, SolutionFile};
 use apprentice::mdp::NonStationaryPolicy;
@@ -282,6 +282,23 @@ fn stationary_report(
     }
 }
 
+/// The report of SMILe or SEARN: the output mixture `π̃_N`, the expert's weight, `J(π_N)` and
+/// the method's own count.
+fn mixing_report(mdp: &Mdp, out: &MixingOutcome, count: (&'static str, f64)) -> Report {
+    let last = *out.mixture_costs.last().unwrap_or(&f64::NAN);
+    stationary_report(
+        mdp,
+        &out.policy,
+        out.cost,
+        out.expert_cost,
+        vec![
+            ("expert_weight", out.expert_weight),
+            ("mixture_cost", last),
+            count,
+        ],
+    )
+}
+
 /// The report of DAgger or AggreVaTe: their `output()` (the best on validation among
 /// `π̂_1..π̂_{N+1}`), with a bound on the iterates' mixture.
 fn interactive_report(
@@ -375,20 +392,7 @@ fn learn(
                 .with_classifier(TabularClassifier::majority())
                 .with_data(data)
                 .run_observed(problem, expert, progress)?;
-            stationary_report(
-                mdp,
-                &out.policy,
-                out.cost,
-                out.expert_cost,
-                vec![
-                    ("expert_weight", out.expert_weight),
-                    (
-                        "mixture_cost",
-                        *out.mixture_costs.last().unwrap_or(&f64::NAN),
-                    ),
-                    ("labels", out.expert_queries as f64),
-                ],
-            )
+            mixing_report(mdp, &out, ("labels", out.expert_queries as f64))
         }
         ImitateMethod::Searn => {
             let out = Searn::default()
@@ -396,20 +400,7 @@ fn learn(
                 .with_max_iterations(args.iterations)
                 .with_data(data)
                 .run_observed(problem, expert, progress)?;
-            stationary_report(
-                mdp,
-                &out.policy,
-                out.cost,
-                out.expert_cost,
-                vec![
-                    ("expert_weight", out.expert_weight),
-                    (
-                        "mixture_cost",
-                        *out.mixture_costs.last().unwrap_or(&f64::NAN),
-                    ),
-                    ("rollouts", out.rollouts as f64),
-                ],
-            )
+            mixing_report(mdp, &out, ("rollouts", out.rollouts as f64))
         }
         ImitateMethod::Dagger => {
             let learner = aggregation_learner(args.learner, 1.0)?;
