@@ -27,8 +27,8 @@ use apprentice::envs::navigation::{Navigation, NavigationTask};
 use apprentice::imitate::common::LabelCost;
 use apprentice::imitate::problem::ObservationMap;
 use apprentice::imitate::{
-    BehaviourCloning, BetaSchedule, Dagger, Data, DeterministicExpert, FollowTheLeader,
-    ImitationProblem, LinearLoss, ObservationPolicy, OnlineLearner, TabularClassifier, Unvisited,
+    BehaviourCloning, BetaSchedule, Dagger, Data, DataAggregation, DeterministicExpert,
+    ImitationProblem, LinearLoss, ObservationPolicy, PolicyLearner, TabularClassifier, Unlabelled,
 };
 use apprentice::{Mdp, Policy};
 
@@ -117,19 +117,16 @@ fn main() {
     // expert's J and u by one backward DP) is amortised in `time(N)/N` and removed in the
     // marginal `(time(20) − time(10))/10`.
     let time = |iterations: usize| {
-        let dagger = Dagger {
-            iterations,
-            ..Default::default()
-        };
+        let dagger = Dagger::default().with_max_iterations(iterations);
         let _ = dagger
-            .run(&problem, &expert, &mut FollowTheLeader::new())
+            .run(&problem, &expert, &mut DataAggregation::default())
             .unwrap();
         let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..7 {
             let c0 = cpu_seconds();
             let start = Instant::now();
             let out = dagger
-                .run(&problem, &expert, &mut FollowTheLeader::new())
+                .run(&problem, &expert, &mut DataAggregation::default())
                 .unwrap();
             wall = wall.min(start.elapsed().as_secs_f64());
             if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
@@ -219,11 +216,11 @@ const SMOOTHING: f64 = 0.1;
 /// `ε = 0`), the online counterpart of BC's smoothed classifier.
 #[derive(Debug, Clone)]
 struct SmoothedLeader {
-    leader: FollowTheLeader,
+    leader: DataAggregation,
     smoothing: f64,
 }
 
-impl OnlineLearner for SmoothedLeader {
+impl PolicyLearner for SmoothedLeader {
     fn name(&self) -> &'static str {
         "smoothed ftl"
     }
@@ -256,7 +253,7 @@ impl Learner {
             smoothing: 0.0,
         };
         let (classifier, leader) = match self {
-            Learner::Uniform => (majority, FollowTheLeader::new()),
+            Learner::Uniform => (majority, DataAggregation::default()),
             Learner::Corridor | Learner::Position => {
                 let nn = if self == Learner::Corridor {
                     task.corridor_metric().unwrap()
@@ -265,24 +262,23 @@ impl Learner {
                 };
                 (
                     majority.with_nearest(nn.clone()),
-                    FollowTheLeader::new().with_nearest(nn),
+                    DataAggregation::default().with_nearest(nn),
                 )
             }
             Learner::Fixed => {
                 let map = problem.observations();
                 let forward = vec![0u32; map.n_observations()];
                 (
-                    majority.with_unvisited(Unvisited::Action(0)),
-                    FollowTheLeader::with_initial(
-                        ObservationPolicy::deterministic(map, &forward).unwrap(),
-                    ),
+                    majority.with_unlabelled(Unlabelled::Action(0)),
+                    DataAggregation::default()
+                        .with_initial(ObservationPolicy::deterministic(map, &forward).unwrap()),
                 )
             }
             Learner::Smoothed => {
                 return (
                     TabularClassifier::log_loss(SMOOTHING),
                     SmoothedLeader {
-                        leader: FollowTheLeader::new(),
+                        leader: DataAggregation::default(),
                         smoothing: SMOOTHING,
                     },
                 )
@@ -339,7 +335,8 @@ fn navigation_table(
             for seed in 0..seeds {
                 let data = Data::Sampled { episodes: 1, seed };
                 let bc_with = |classifier: TabularClassifier| {
-                    BehaviourCloning::new(classifier)
+                    BehaviourCloning::default()
+                        .with_classifier(classifier)
                         .with_data(data)
                         .with_label_budget(b)
                         .with_label_cost(cost)
@@ -347,16 +344,14 @@ fn navigation_table(
                         .unwrap()
                 };
                 let bc = bc_with(classifier.clone());
-                let dg = Dagger {
-                    iterations: protocol.rounds,
-                    beta: protocol.beta.clone(),
-                    data,
-                    label_budget: Some(b),
-                    label_cost: cost,
-                    ..Default::default()
-                }
-                .run(&problem, &expert, &mut ftl.clone())
-                .unwrap();
+                let dg = Dagger::default()
+                    .with_max_iterations(protocol.rounds)
+                    .with_beta(protocol.beta.clone())
+                    .with_data(data)
+                    .with_label_budget(b)
+                    .with_label_cost(cost)
+                    .run(&problem, &expert, &mut ftl.clone())
+                    .unwrap();
                 match cost {
                     LabelCost::PerVisit => {
                         assert_eq!((bc.labels, dg.labels), (b, b), "equal label budgets")

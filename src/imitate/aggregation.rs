@@ -1,6 +1,12 @@
-//! Aggregation as online learning: the per-round linear losses of DAgger and AggreVaTe and a
-//! small learner trait with Follow-the-Leader as its implementation (the no-regret learners of
-//! `src/online/` can implement the same trait).
+//! Aggregation as online learning: the per-round linear losses of DAgger and AggreVaTe, the
+//! learner trait over policies on observations ([`PolicyLearner`]) and its two
+//! implementations: [`DataAggregation`] (Follow-the-Leader on the aggregated losses, i.e.
+//! training on the aggregated data set) and [`PerObservation`] (one no-regret learner of
+//! [`crate::online`] per observation).
+//!
+//! **Two traits, two jobs.** [`crate::online::OnlineLearner`] plays a point of a simplex or a box
+//! and is fed loss vectors; [`PolicyLearner`] plays a whole policy over observations and is fed a
+//! round's [`LinearLoss`]. [`PerObservation`] builds the second from the first.
 //!
 //! A round's loss is linear in the policy over observations:
 //! `ℓ_i(π) = Σ_{o,a} c_i(o, a) π(a|o)`, with `weight_i(o)` the mass of the round's data at `o`
@@ -8,7 +14,7 @@
 //! **Follow-the-Leader** plays `π̂_{i+1}(·|o) = 1[· = argmin_a Σ_{j ≤ i} c_j(o, a)]` (ties →
 //! lowest index) where the aggregated weight is positive and its initial policy elsewhere:
 //! training on the aggregated data set (docs/theory.md §2.5). With
-//! [`FollowTheLeader::with_nearest`] it plays, where it has no data, its choice at the nearest
+//! [`DataAggregation::with_nearest`] it plays, where it has no data, its choice at the nearest
 //! observation that has data ([`NearestLabelled`]), and the initial policy only where none is
 //! at finite distance. It is no-regret only for strongly convex
 //! losses; on linear losses it can have linear regret (docs/theory.md §3.2, family IL4).
@@ -16,8 +22,9 @@
 use crate::error::{Error, Result};
 
 use super::learner::{argmin, copy_nearest, ObservationPolicy};
-use super::nearest::NearestLabelled;
-use super::problem::ObservationMap;
+use super::problem::{ImitationProblem, ObservationMap};
+use crate::demos::Demonstrations;
+use crate::measure::nearest::NearestLabelled;
 
 /// A linear loss over policies on observations.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +68,41 @@ impl LinearLoss {
             .map(|o| argmin(&self.costs[map.rows_of(o)]) as u32)
             .collect()
     }
+    /// Adds one label `label` at state `s` with weight `w` to the 0-1 loss: `w` at `o(s)` and at
+    /// every action of `s` other than `label`.
+    pub fn add_label(&mut self, map: &ObservationMap, s: usize, label: usize, w: f64) {
+        let o = map.observation(s);
+        self.weights[o] += w;
+        for a in 0..map.n_actions(o) {
+            if a != label {
+                self.costs[map.row(s, a)] += w;
+            }
+        }
+    }
+
+    /// The 0-1 loss of demonstrations, DAgger's `D_0`: every acted pair `(s_t, a_t)` with
+    /// `t < T` of the `m` trajectories is a label of weight `1/(mT)` (the weighting of sampled
+    /// expert labels, so the demonstrations weigh as much as one sampled round). Returns the loss
+    /// and the number of pairs used. Errors: the demonstrations do not fit the model
+    /// ([`Demonstrations::validate`](crate::demos::Demonstrations::validate)).
+    pub fn from_demonstrations(
+        problem: &ImitationProblem,
+        demos: &Demonstrations,
+    ) -> Result<(LinearLoss, usize)> {
+        demos.validate(problem.mdp())?;
+        let map = problem.observations();
+        let w = 1.0 / (demos.n_trajectories() * problem.horizon()) as f64;
+        let mut loss = LinearLoss::zero(map);
+        let mut pairs = 0;
+        for traj in demos.trajectories() {
+            for (s, a) in traj.pairs().take(problem.horizon()) {
+                loss.add_label(map, s as usize, a as usize, w);
+                pairs += 1;
+            }
+        }
+        Ok((loss, pairs))
+    }
+
     /// `self += other`.
     pub fn add(&mut self, other: &LinearLoss) {
         for (x, y) in self.costs.iter_mut().zip(&other.costs) {
@@ -72,8 +114,9 @@ impl LinearLoss {
     }
 }
 
-/// An online learner over policies on observations, fed one [`LinearLoss`] per round.
-pub trait OnlineLearner {
+/// An online learner over policies on observations, fed one [`LinearLoss`] per round (what
+/// DAgger and AggreVaTe aggregate their rounds with; module docs).
+pub trait PolicyLearner {
     /// A short name for reports.
     fn name(&self) -> &'static str;
     /// Starts a run on `map` (forgets earlier rounds).
@@ -84,9 +127,13 @@ pub trait OnlineLearner {
     fn update(&mut self, loss: &LinearLoss) -> Result<()>;
 }
 
-/// Follow-the-Leader over the aggregated losses (training on the aggregated data set).
+/// Follow-the-Leader over the aggregated losses (training on the aggregated data set), the
+/// aggregation of DAgger's and AggreVaTe's papers. Built as `DataAggregation::default()` (uniform
+/// where no data) and configured with [`with_initial`](Self::with_initial) and
+/// [`with_nearest`](Self::with_nearest). (Its one-simplex counterpart is
+/// [`crate::online::FollowTheLeader`].)
 #[derive(Debug, Clone, Default)]
-pub struct FollowTheLeader {
+pub struct DataAggregation {
     /// The policy played where no data has been seen (default: uniform).
     pub initial: Option<ObservationPolicy>,
     /// Where no data has been seen, play the leader's choice at the nearest observation with
@@ -95,31 +142,25 @@ pub struct FollowTheLeader {
     run: Option<(ObservationMap, LinearLoss)>,
 }
 
-impl FollowTheLeader {
-    /// FTL with a uniform initial policy.
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// FTL with a given initial policy (it must be for the run's map).
-    pub fn with_initial(initial: ObservationPolicy) -> Self {
-        FollowTheLeader {
-            initial: Some(initial),
-            ..Self::default()
-        }
+impl DataAggregation {
+    /// Plays `initial` where no data has been seen (it must be for the run's map).
+    pub fn with_initial(mut self, initial: ObservationPolicy) -> Self {
+        self.initial = Some(initial);
+        self
     }
     /// Generalises where there is no data: plays the leader's action of the nearest observation
     /// with positive aggregated weight under `metric` (ties → lowest index; the initial policy
     /// where none is at finite distance). For the 0-1 loss of DAgger the leader's action is the
     /// majority label, so this is [`TabularClassifier::with_nearest`](super::TabularClassifier::with_nearest)
     /// trained on the aggregated data. Adds one [`NearestLabelled::nearest`] call to
-    /// [`OnlineLearner::current`].
+    /// [`PolicyLearner::current`].
     ///
     /// ```
     /// use apprentice::envs::imitation::oscillator;
-    /// use apprentice::imitate::{FollowTheLeader, ImitationProblem, LinearLoss, NearestLabelled, OnlineLearner};
+    /// use apprentice::imitate::{DataAggregation, ImitationProblem, LinearLoss, NearestLabelled, PolicyLearner};
     /// let f = oscillator(3)?.family;
     /// let map = ImitationProblem::new(&f.mdp, None)?.observations().clone();
-    /// let mut ftl = FollowTheLeader::new().with_nearest(NearestLabelled::graph(2, &[(0, 1)])?);
+    /// let mut ftl = DataAggregation::default().with_nearest(NearestLabelled::graph(2, &[(0, 1)])?);
     /// ftl.reset(&map)?;
     /// // Data at observation 0 only, where action 1 has the lower aggregated cost.
     /// ftl.update(&LinearLoss { costs: vec![1.0, 0.0, 0.0, 0.0], weights: vec![1.0, 0.0] })?;
@@ -136,7 +177,7 @@ impl FollowTheLeader {
     }
 }
 
-impl OnlineLearner for FollowTheLeader {
+impl PolicyLearner for DataAggregation {
     fn name(&self) -> &'static str {
         "ftl"
     }
@@ -151,7 +192,7 @@ impl OnlineLearner for FollowTheLeader {
             }
         }
         if let Some(nn) = &self.nearest {
-            nn.check(map)?;
+            nn.check(&map.action_counts())?;
         }
         self.run = Some((map.clone(), LinearLoss::zero(map)));
         Ok(())
@@ -161,7 +202,7 @@ impl OnlineLearner for FollowTheLeader {
         let (map, total) = self
             .run
             .as_ref()
-            .ok_or_else(|| Error::Unsupported("FollowTheLeader: call reset first".into()))?;
+            .ok_or_else(|| Error::Unsupported("DataAggregation: call reset first".into()))?;
         let start = match &self.initial {
             Some(p) => p.clone(),
             None => ObservationPolicy::uniform(map),
@@ -187,7 +228,7 @@ impl OnlineLearner for FollowTheLeader {
         let (map, total) = self
             .run
             .as_mut()
-            .ok_or_else(|| Error::Unsupported("FollowTheLeader: call reset first".into()))?;
+            .ok_or_else(|| Error::Unsupported("DataAggregation: call reset first".into()))?;
         if loss.costs.len() != map.n_rows() || loss.weights.len() != map.n_observations() {
             return Err(Error::setting("loss", "does not fit the observation map"));
         }
@@ -197,13 +238,57 @@ impl OnlineLearner for FollowTheLeader {
     }
 }
 
+/// A learner whose every run starts from data: after [`reset`](PolicyLearner::reset) the inner
+/// learner is fed `seed` once, so DAgger's aggregated data set starts as `D_0 = seed` (e.g.
+/// [`LinearLoss::from_demonstrations`]) and `π̂_1` is trained on it; the rounds then add the
+/// expert's labels as usual. DAgger's bound stays a true statement: Theorem 4.1 holds for any
+/// sequence `π̂_1..π̂_N`, and its `ε_N`, `γ_N` are computed on the played rounds' losses only.
+#[derive(Debug, Clone)]
+pub struct Seeded<L> {
+    /// The learner.
+    pub learner: L,
+    /// The loss fed after every reset.
+    pub seed: LinearLoss,
+}
+
+impl<L: PolicyLearner> PolicyLearner for Seeded<L> {
+    fn name(&self) -> &'static str {
+        self.learner.name()
+    }
+    fn reset(&mut self, map: &ObservationMap) -> Result<()> {
+        self.learner.reset(map)?;
+        self.learner.update(&self.seed)
+    }
+    fn current(&self) -> Result<ObservationPolicy> {
+        self.learner.current()
+    }
+    fn update(&mut self, loss: &LinearLoss) -> Result<()> {
+        self.learner.update(loss)
+    }
+}
+
+impl PolicyLearner for Box<dyn PolicyLearner> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn reset(&mut self, map: &ObservationMap) -> Result<()> {
+        (**self).reset(map)
+    }
+    fn current(&self) -> Result<ObservationPolicy> {
+        (**self).current()
+    }
+    fn update(&mut self, loss: &LinearLoss) -> Result<()> {
+        (**self).update(loss)
+    }
+}
+
 /// Builds one no-regret learner over `k` actions (for [`PerObservation`]).
 pub type LearnerFactory =
     Box<dyn Fn(usize) -> Result<Box<dyn crate::online::OnlineLearner + Send + Sync>> + Send + Sync>;
 
 /// One [`crate::online`] learner per observation, playing the product of their distributions.
 ///
-/// **Rule.** At [`reset`](OnlineLearner::reset) a fresh learner over the `|A(o)|` actions of
+/// **Rule.** At [`reset`](PolicyLearner::reset) a fresh learner over the `|A(o)|` actions of
 /// each observation `o` is built (from a [`LearnerSpec`](crate::online::LearnerSpec) or a
 /// closure). The policy played is `π̂(·|o) = play_o` for every `o` (the product policy). A
 /// round's loss is fed to learner `o` as `ℓ_{i,o} = c_i(o, ·) / B`, with `B > 0` the
@@ -222,7 +307,7 @@ pub type LearnerFactory =
 /// `Σ_o R_o ≤ |O| ln|A|/η + (η/8) Σ_{i,o} b_{i,o}²`; with `B = 1` and `Σ_o b_{i,o}² ≤
 /// Σ_o weight_i(o)² ≤ 1` and `η = √(8|O| ln|A|/N)` this is docs/theory.md §2.5's
 /// `γ_N ≤ √(|O| ln|A| / (2N))`.
-/// On an [`update`](OnlineLearner::update) error (a loss outside a learner's range) the
+/// On an [`update`](PolicyLearner::update) error (a loss outside a learner's range) the
 /// learners of lower observations may already have been updated: reset before reusing it.
 pub struct PerObservation {
     factory: LearnerFactory,
@@ -307,7 +392,7 @@ impl PerObservation {
     }
 }
 
-impl OnlineLearner for PerObservation {
+impl PolicyLearner for PerObservation {
     fn name(&self) -> &'static str {
         self.learners()
             .first()
@@ -387,7 +472,7 @@ mod tests {
         let f = oscillator(3).unwrap().family;
         let p = ImitationProblem::new(&f.mdp, None).unwrap();
         let map = p.observations().clone();
-        let mut ftl = FollowTheLeader::new();
+        let mut ftl = DataAggregation::default();
         assert!(ftl.current().is_err(), "reset first");
         ftl.reset(&map).unwrap();
         assert_eq!(ftl.current().unwrap(), ObservationPolicy::uniform(&map));
@@ -428,7 +513,7 @@ mod tests {
         let map = il4_map();
         let mut ours = PerObservation::from_spec(crate::online::LearnerSpec::FollowTheLeader);
         assert!(ours.current().is_err(), "reset first");
-        let mut ftl = FollowTheLeader::new();
+        let mut ftl = DataAggregation::default();
         ours.reset(&map).unwrap();
         ftl.reset(&map).unwrap();
         // Observation 1 gets data from round 3 on; cumulative costs never tie.

@@ -5,7 +5,7 @@
 //! `t`, take an exploration action `a` at `s_t`, then let the expert act until `T`; the observed
 //! cost estimates `Q^E_t(s_t, a)`. The round's loss is the cost-sensitive
 //! `ℓ_i(π) = E_{t∼U, s∼d^t_{π_i}} E_{a∼π}[Q^E_t(s, a)] = Σ_{o,a} c_i(o,a) π(a|o)`, fed to an online
-//! learner (Follow-the-Leader = aggregation, or any [`OnlineLearner`]). Exact:
+//! learner (Follow-the-Leader = aggregation, or any [`PolicyLearner`]). Exact:
 //! `c_i(o,a) = (1/T) Σ_t Σ_{s: o(s)=o} d^t_{π_i}(s) Q^E_t(s,a)` with `Q^E` by backward DP.
 //! Sampled: `m` episodes per round, each at a uniform step `t`; [`Exploration::AllActions`] rolls
 //! out every action once (`c += Q̂(a)/m`), [`Exploration::Uniform`] one uniformly drawn action,
@@ -37,14 +37,14 @@
 //!
 //! ```
 //! use apprentice::envs::imitation::aliased_cliff_edge;
-//! use apprentice::imitate::{Aggrevate, DeterministicExpert, FollowTheLeader, ImitationProblem};
+//! use apprentice::imitate::{Aggrevate, DeterministicExpert, DataAggregation, ImitationProblem};
 //! let il5 = aliased_cliff_edge(20, 0.05, 0.1)?;
 //! let problem = ImitationProblem::new(&il5.family.mdp, None)?
 //!     .with_observation_map(il5.family.observation.clone())?;
 //! let out = Aggrevate::default().run(
 //!     &problem,
 //!     &DeterministicExpert(il5.family.expert.clone()),
-//!     &mut FollowTheLeader::new(),
+//!     &mut DataAggregation::default(),
 //! )?;
 //! assert!((out.iterates[out.best].cost - 1.9).abs() < 1e-9);  // J = T(1 − p)c_A
 //! # Ok::<(), apprentice::Error>(())
@@ -54,12 +54,12 @@ use rand::Rng;
 
 use crate::error::Result;
 
-use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{check_interactive, roll_in, roll_out, Data};
-use super::dagger::{BetaSchedule, FinalPolicy};
+use super::aggregation::{LinearLoss, PolicyLearner};
+use super::common::{roll_in, roll_out, Data};
 use super::expert::{Expert, ExpertTable};
 use super::interactive::{
-    best_on_validation, mean, output, play_rounds, uniform_mixture, Settings,
+    best_on_validation, interactive_outcome, interactive_settings, mean, output, play_rounds,
+    uniform_mixture, BetaSchedule, FinalPolicy, Run, Settings,
 };
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
@@ -74,11 +74,13 @@ pub enum Exploration {
     Uniform,
 }
 
-/// Settings of AggreVaTe.
+/// Settings of AggreVaTe: `Aggrevate::default()` and the `with_*` setters; [`Aggrevate::run`]
+/// checks them ([`Aggrevate::check`]).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Aggrevate {
-    /// Rounds `N ≥ 1`.
-    pub iterations: usize,
+    /// Rounds `N ≥ 1` (all played: no early stop).
+    pub max_iterations: usize,
     /// The β schedule.
     pub beta: BetaSchedule,
     /// Exact or sampled data.
@@ -93,7 +95,7 @@ impl Default for Aggrevate {
     /// `N = 10`, `β ≡ 0` (the exact identity's setting), exact data.
     fn default() -> Self {
         Aggrevate {
-            iterations: 10,
+            max_iterations: 10,
             beta: BetaSchedule::Constant { beta: 0.0 },
             data: Data::Exact,
             exploration: Exploration::AllActions,
@@ -104,6 +106,7 @@ impl Default for Aggrevate {
 
 /// One AggreVaTe round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AggrevateIterate {
     /// `π̂_i`.
     pub policy: ObservationPolicy,
@@ -127,6 +130,7 @@ pub struct AggrevateIterate {
 
 /// What AggreVaTe returns, with the terms of its bound.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct AggrevateOutcome {
     /// Every iterate.
     pub iterates: Vec<AggrevateIterate>,
@@ -159,65 +163,31 @@ pub struct AggrevateOutcome {
     pub rollouts: usize,
 }
 
-impl AggrevateOutcome {
-    /// The best iterate on validation.
-    pub fn best_policy(&self) -> &ObservationPolicy {
-        &self.iterates[self.best].policy
-    }
-    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`.
-    pub fn output(&self) -> (&ObservationPolicy, f64) {
-        let b = &self.iterates[self.best];
-        output((&b.policy, b.validation_cost, b.cost), &self.last)
-    }
-    /// The uniform per-episode mixture: each iterate with weight `1/N` (not a Markov policy;
-    /// its `J` is [`AggrevateOutcome::mixture_cost`]).
-    pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
-    }
-}
+interactive_outcome!(AggrevateOutcome);
+interactive_settings!(Aggrevate, AggrevateOutcome);
 
 impl Aggrevate {
-    /// Checks the settings (`iterations`, `beta`, `episodes`, `validation_episodes`).
-    pub fn check(&self) -> Result<()> {
-        check_interactive(
-            self.iterations,
-            &self.beta,
-            &self.data,
-            self.validation_episodes,
-        )
+    /// Sets the exploration of the sampled variant ([`Exploration`]).
+    pub fn with_exploration(mut self, exploration: Exploration) -> Self {
+        self.exploration = exploration;
+        self
     }
 
-    /// Runs AggreVaTe with an online learner (reset at the start).
-    pub fn run(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
-    ) -> Result<AggrevateOutcome> {
-        self.run_with_progress(problem, expert, learner, &mut |_, _| {})
-    }
-
-    /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
-    pub fn run_with_progress(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<AggrevateOutcome> {
-        self.check()?;
+    /// The rounds of a checked run.
+    fn play(&self, run: Run<'_>) -> Result<AggrevateOutcome> {
+        let Run {
+            problem,
+            expert,
+            learner,
+            progress,
+        } = run;
         let expert = ExpertTable::new(problem, expert)?;
         let (mdp, map, horizon) = (problem.mdp(), problem.observations(), problem.horizon());
         let values = expert.values(problem)?;
         let mut rollouts = 0;
         let scale = 1.0 / horizon as f64;
         let exact = self.data == Data::Exact;
-        let settings = Settings {
-            iterations: self.iterations,
-            beta: &self.beta,
-            data: &self.data,
-            validation_episodes: self.validation_episodes,
-        };
+        let settings = self.settings();
         let rounds = play_rounds(
             problem,
             &expert,
@@ -302,7 +272,7 @@ impl Aggrevate {
             })
             .collect();
         let (total, last) = (rounds.total, rounds.last);
-        let n = self.iterations as f64;
+        let n = self.max_iterations as f64;
         let t = horizon as f64;
         let online_best = total.minimum(map);
         let online_regret =
@@ -338,7 +308,7 @@ impl Aggrevate {
                 .sum::<f64>();
         let validation: Vec<f64> = iterates.iter().map(|it| it.validation_cost).collect();
         let best = best_on_validation(&validation);
-        let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.iterations);
+        let mixture_cost = mean(iterates.iter().map(|it| it.cost), self.max_iterations);
         Ok(AggrevateOutcome {
             best,
             last,

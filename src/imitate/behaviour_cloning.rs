@@ -39,15 +39,23 @@
 //! # Ok::<(), apprentice::Error>(())
 //! ```
 
+use crate::demos::Demonstrations;
 use crate::error::Result;
+use crate::mdp::NonStationaryPolicy;
+use crate::measure::occupancy::FiniteHorizonOccupancy;
 
-use super::common::{check_label_budget, sample_episode, sample_trajectory, Data, LabelCost, Memo};
+use super::common::{
+    check_budget_setting, check_label_budget, sample_episode, sample_trajectory, Data, LabelCost,
+    Memo,
+};
 use super::expert::{Expert, ExpertTable};
 use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
 use super::problem::ImitationProblem;
 
-/// Settings of behaviour cloning.
+/// Settings of behaviour cloning: `BehaviourCloning::default()` and the `with_*` setters;
+/// [`BehaviourCloning::fit`] checks them.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct BehaviourCloning {
     /// The classifier (default: 0-1 majority, uniform where unvisited).
     pub classifier: TabularClassifier,
@@ -61,6 +69,7 @@ pub struct BehaviourCloning {
 
 /// What behaviour cloning returns, with the terms of its bound.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct BcOutcome {
     /// The learned policy `π̂(a|o)`.
     pub policy: ObservationPolicy,
@@ -90,14 +99,10 @@ pub struct BcOutcome {
 }
 
 impl BehaviourCloning {
-    /// BC with a given classifier and exact data.
-    pub fn new(classifier: TabularClassifier) -> Self {
-        BehaviourCloning {
-            classifier,
-            data: Data::Exact,
-            label_budget: None,
-            label_cost: LabelCost::PerVisit,
-        }
+    /// Sets the classifier (default: 0-1 majority, uniform where unlabelled).
+    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
+        self.classifier = classifier;
+        self
     }
     /// Sets what the label budget charges ([`LabelCost`]); memoised queries need a
     /// deterministic stationary expert (checked by [`BehaviourCloning::fit`]).
@@ -117,18 +122,24 @@ impl BehaviourCloning {
         self
     }
 
-    /// Checks the settings against the problem.
-    pub fn check(&self, problem: &ImitationProblem) -> Result<()> {
+    /// Checks the settings (`episodes`; a `label_budget` needs sampled data and at least one
+    /// label). What depends on the problem (the classifier against its observation map, a start
+    /// distribution not entirely on terminal states) is checked by [`fit`](Self::fit).
+    pub fn check(&self) -> Result<()> {
         self.data.check()?;
+        if let Some(b) = self.label_budget {
+            check_budget_setting(&self.data, b, 1)?;
+        }
+        Ok(())
+    }
+
+    /// Runs behaviour cloning: fits the classifier once on the expert's state distribution.
+    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<BcOutcome> {
+        self.check()?;
         if let Some(b) = self.label_budget {
             check_label_budget(problem, &self.data, b, 1)?;
         }
-        self.classifier.check(problem.observations())
-    }
-
-    /// Runs behaviour cloning.
-    pub fn fit(&self, problem: &ImitationProblem, expert: &dyn Expert) -> Result<BcOutcome> {
-        self.check(problem)?;
+        self.classifier.check(problem.observations())?;
         let expert = ExpertTable::new(problem, expert)?;
         self.label_cost.check(&expert)?;
         let horizon = problem.horizon();
@@ -203,11 +214,95 @@ impl BehaviourCloning {
                 }
             }
         }
-        let policy = self.classifier.fit(map, &data)?;
+        let queries = if self.data == Data::Exact {
+            queries
+        } else {
+            labels
+        };
+        self.finish(
+            problem,
+            &expert,
+            &expert_policy,
+            &expert_d,
+            &data,
+            (labels, queries, visits),
+        )
+    }
+
+    /// Behaviour cloning from a user's demonstrations: the classifier is fitted on every acted
+    /// pair `(s_t, a_t)` with `t < T` (each weighted `1/(mT)` for `m` trajectories, the
+    /// weighting of sampled expert labels), and the result is evaluated against `reference`, a
+    /// deterministic expert for the bound (e.g. the model's optimal policy): `J(π*)`, `ε_t` and
+    /// both bounds are the reference's, for which Theorem 2.1 holds whatever data `π̂` was fitted
+    /// on. `labels` and `visits` count the demonstrated pairs used; `expert_queries` is 0 (the
+    /// reference is evaluated, never asked for training labels). The `data` and label-budget
+    /// settings are not used. Errors: demonstrations that do not fit the model
+    /// ([`Demonstrations::validate`]), a classifier that does not fit the observation map.
+    ///
+    /// ```
+    /// use apprentice::demos::Demonstrations;
+    /// use apprentice::envs::imitation::start_cliff;
+    /// use apprentice::imitate::{BehaviourCloning, DeterministicExpert, ImitationProblem};
+    /// let il1 = start_cliff(3, 0.1)?;
+    /// let problem = ImitationProblem::new(&il1.family.mdp, None)?;
+    /// let expert = DeterministicExpert(il1.family.expert.clone());
+    /// // One demonstration that acts as the expert at every step.
+    /// let demos = apprentice::demos::Sampling::new(1, 3).seed(0)
+    ///     .sample(problem.mdp(), &apprentice::Policy::Deterministic(expert.0.clone()))?;
+    /// let out = BehaviourCloning::default().fit_demonstrations(&problem, &demos, &expert)?;
+    /// assert_eq!(out.labels, 3);
+    /// assert!(out.cost <= out.refined_bound + 1e-12);
+    /// # Ok::<(), apprentice::Error>(())
+    /// ```
+    pub fn fit_demonstrations(
+        &self,
+        problem: &ImitationProblem,
+        demos: &Demonstrations,
+        reference: &dyn Expert,
+    ) -> Result<BcOutcome> {
+        self.classifier.check(problem.observations())?;
+        demos.validate(problem.mdp())?;
+        let expert = ExpertTable::new(problem, reference)?;
+        let map = problem.observations();
+        let horizon = problem.horizon();
+        let w = 1.0 / (demos.n_trajectories() * horizon) as f64;
+        let mut data = LabelledData::empty(map);
+        let mut pairs = 0;
+        for traj in demos.trajectories() {
+            for (s, a) in traj.pairs().take(horizon) {
+                data.add_example(map, s as usize, a as usize, w);
+                pairs += 1;
+            }
+        }
+        let expert_policy = expert.policy();
+        let expert_d = problem.distributions(&expert_policy)?;
+        self.finish(
+            problem,
+            &expert,
+            &expert_policy,
+            &expert_d,
+            &data,
+            (pairs, 0, pairs),
+        )
+    }
+
+    /// Fits the classifier on `data` and evaluates it against the expert: `(labels,
+    /// expert_queries, visits)` are reported as given.
+    fn finish(
+        &self,
+        problem: &ImitationProblem,
+        expert: &ExpertTable,
+        expert_policy: &NonStationaryPolicy,
+        expert_d: &FiniteHorizonOccupancy,
+        data: &LabelledData,
+        (labels, expert_queries, visits): (usize, usize, usize),
+    ) -> Result<BcOutcome> {
+        let horizon = problem.horizon();
+        let policy = self.classifier.fit(problem.observations(), data)?;
         let lifted = problem.repeat(&policy.lift())?;
         let cost = problem.cost(&lifted)?;
-        let expert_cost = problem.cost(&expert_policy)?;
-        let epsilon_t = expert.errors_on(problem, &lifted, &expert_d)?;
+        let expert_cost = problem.cost(expert_policy)?;
+        let epsilon_t = expert.errors_on(problem, &lifted, expert_d)?;
         let epsilon = epsilon_t.iter().sum::<f64>() / horizon as f64;
         let refined: f64 = epsilon_t
             .iter()
@@ -224,11 +319,7 @@ impl BehaviourCloning {
             refined_bound: expert_cost + refined,
             bound: expert_cost + t * t * epsilon,
             labels,
-            expert_queries: if self.data == Data::Exact {
-                queries
-            } else {
-                labels
-            },
+            expert_queries,
             visits,
             expert_deterministic: expert.is_deterministic(),
         })

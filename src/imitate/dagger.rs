@@ -8,7 +8,7 @@
 //! `ℓ_i(π) = Σ_{o,a} c_i(o,a) π(a|o)` with `c_i(o,a) = (1/T) Σ_t Σ_{s: o(s)=o} d^t_{π_i}(s)
 //! (1 − E_t(a|s))` (exact: forward DP; sampled: `m` trajectories of `π_i`, one expert label per
 //! visited state, each weighted `1/(mT)`). Aggregation (training on `D ← D ∪ D_i`) is
-//! Follow-the-Leader ([`FollowTheLeader`](super::FollowTheLeader)); any [`OnlineLearner`] can
+//! Follow-the-Leader ([`DataAggregation`](super::DataAggregation)); any [`PolicyLearner`] can
 //! be plugged in. β schedules: [`BetaSchedule`].
 //!
 //! **Label budget** ([`Dagger::label_budget`], sampled data only): `B` expert queries in all,
@@ -50,14 +50,14 @@
 //!
 //! ```
 //! use apprentice::envs::imitation::oscillator;
-//! use apprentice::imitate::{Dagger, DeterministicExpert, FollowTheLeader, ImitationProblem};
+//! use apprentice::imitate::{Dagger, DeterministicExpert, DataAggregation, ImitationProblem};
 //! let il4 = oscillator(20)?;
 //! let problem = ImitationProblem::new(&il4.family.mdp, None)?
 //!     .with_observation_map(il4.family.observation.clone())?;
-//! let out = Dagger { iterations: 40, ..Default::default() }.run(
+//! let out = Dagger::default().with_max_iterations(40).run(
 //!     &problem,
 //!     &DeterministicExpert(il4.family.expert.clone()),
-//!     &mut FollowTheLeader::new(),
+//!     &mut DataAggregation::default(),
 //! )?;
 //! // FTL oscillates between q = 1 and q = 0: its average regret does not vanish.
 //! assert!(out.regret > 0.4);
@@ -67,74 +67,19 @@
 
 use rand::Rng;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
-use super::aggregation::{LinearLoss, OnlineLearner};
+use super::aggregation::{LinearLoss, PolicyLearner};
 use super::common::{
-    check_interactive, check_label_budget, check_probability, sample_episode, sample_trajectory,
-    Data, LabelCost, Memo, Steps,
+    check_label_budget, sample_episode, sample_trajectory, Data, LabelCost, Memo, Steps,
 };
 use super::expert::{Expert, ExpertTable};
-use super::interactive::{output, play_rounds, uniform_mixture, Settings};
+use super::interactive::{
+    interactive_outcome, interactive_settings, output, play_rounds, uniform_mixture, BetaSchedule,
+    FinalPolicy, Run, Settings,
+};
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
-
-/// The probability `β_i` that the expert acts in round `i` (1-based).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub enum BetaSchedule {
-    /// `β_1 = 1`, then `β_i = 0` (the paper's usual choice).
-    #[default]
-    FirstOnly,
-    /// `β_i = p^{i−1}` (docs/theory.md's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
-    Exponential { p: f64 },
-    /// `β_i = max(0, 1 − (i − 1)/k)`: from 1 down to 0 over `k ≥ 1` rounds.
-    Linear { rounds: usize },
-    /// `β_i = β` for every round.
-    Constant { beta: f64 },
-    /// `β_i = values[i − 1]` (one per round, each in `[0, 1]`).
-    Custom(Vec<f64>),
-}
-
-impl BetaSchedule {
-    /// Checks the schedule for `n` rounds; errors name `beta`.
-    pub fn check(&self, n: usize) -> Result<()> {
-        match self {
-            BetaSchedule::FirstOnly => Ok(()),
-            BetaSchedule::Exponential { p } => check_probability("beta", *p),
-            BetaSchedule::Linear { rounds } => {
-                if *rounds == 0 {
-                    Err(Error::setting(
-                        "beta",
-                        "a linear schedule needs at least 1 round",
-                    ))
-                } else {
-                    Ok(())
-                }
-            }
-            BetaSchedule::Constant { beta } => check_probability("beta", *beta),
-            BetaSchedule::Custom(v) => {
-                if v.len() < n {
-                    return Err(Error::setting(
-                        "beta",
-                        format!("{} values for {n} rounds", v.len()),
-                    ));
-                }
-                v.iter().try_for_each(|&b| check_probability("beta", b))
-            }
-        }
-    }
-
-    /// `β_i` for round `i ≥ 1`.
-    pub fn beta(&self, i: usize) -> f64 {
-        match self {
-            BetaSchedule::FirstOnly => f64::from(i == 1),
-            BetaSchedule::Exponential { p } => p.powi(i as i32 - 1),
-            BetaSchedule::Linear { rounds } => (1.0 - (i as f64 - 1.0) / *rounds as f64).max(0.0),
-            BetaSchedule::Constant { beta } => *beta,
-            BetaSchedule::Custom(v) => v[i - 1],
-        }
-    }
-}
 
 /// `n_β = max{n ≤ N : β_n > 1/T}` (0 if none) and the mixing term
 /// `(2ℓ_max/N)[n_β + T Σ_{i>n_β} β_i]` of Theorem 4.1, for a non-increasing schedule.
@@ -152,11 +97,13 @@ pub fn mixing_term(betas: &[f64], horizon: usize, loss_max: f64) -> (usize, f64)
     )
 }
 
-/// Settings of DAgger.
+/// Settings of DAgger: `Dagger::default()` and the `with_*` setters; [`Dagger::run`] checks
+/// them ([`Dagger::check`]).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Dagger {
-    /// Rounds `N ≥ 1`.
-    pub iterations: usize,
+    /// Rounds `N ≥ 1` (all played: no early stop).
+    pub max_iterations: usize,
     /// The β schedule.
     pub beta: BetaSchedule,
     /// Exact or sampled data.
@@ -175,7 +122,7 @@ impl Default for Dagger {
     /// (per-visit accounting when one is set).
     fn default() -> Self {
         Dagger {
-            iterations: 10,
+            max_iterations: 10,
             beta: BetaSchedule::FirstOnly,
             data: Data::Exact,
             validation_episodes: 100,
@@ -187,6 +134,7 @@ impl Default for Dagger {
 
 /// One DAgger round.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DaggerIterate {
     /// `π̂_i`.
     pub policy: ObservationPolicy,
@@ -206,22 +154,9 @@ pub struct DaggerIterate {
     pub shift: f64,
 }
 
-/// `π̂_{N+1}`: the learner's decision after the last round, trained on the data of all `N`
-/// rounds. It is never executed, so it is not among Theorem 4.1's `π̂_1..π̂_N`, but it is the
-/// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
-/// and returns the best `π̂_i` on validation).
-#[derive(Debug, Clone, PartialEq)]
-pub struct FinalPolicy {
-    /// `π̂_{N+1}`.
-    pub policy: ObservationPolicy,
-    /// `J(π̂_{N+1})` (exact).
-    pub cost: f64,
-    /// The validation estimate of `J(π̂_{N+1})` (equal to `cost` for exact data).
-    pub validation_cost: f64,
-}
-
 /// What DAgger returns, with every term of Theorem 4.1.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DaggerOutcome {
     /// Every iterate.
     pub iterates: Vec<DaggerIterate>,
@@ -267,58 +202,37 @@ pub struct DaggerOutcome {
     pub expert_deterministic: bool,
 }
 
-impl DaggerOutcome {
-    /// The best iterate on validation.
-    pub fn best_policy(&self) -> &ObservationPolicy {
-        &self.iterates[self.best].policy
-    }
-
-    /// The returned policy and its exact `J`: the best on validation among `π̂_1..π̂_{N+1}`
-    /// (the best iterate unless [`DaggerOutcome::last`] is strictly better on validation).
-    pub fn output(&self) -> (&ObservationPolicy, f64) {
-        let b = &self.iterates[self.best];
-        output((&b.policy, b.validation_cost, b.cost), &self.last)
-    }
-
-    /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per episode
-    /// and keep it; not a Markov policy — its `J` is [`DaggerOutcome::mixture_cost`]).
-    pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
-        uniform_mixture(self.iterates.iter().map(|it| &it.policy))
-    }
-}
+interactive_outcome!(DaggerOutcome);
+interactive_settings!(Dagger, DaggerOutcome);
 
 impl Dagger {
-    /// Checks the settings (`iterations`, `beta`, `episodes`, `validation_episodes`).
-    pub fn check(&self) -> Result<()> {
-        check_interactive(
-            self.iterations,
-            &self.beta,
-            &self.data,
-            self.validation_episodes,
-        )
+    /// Spends exactly `labels` expert queries, split evenly over the rounds (sampled data only,
+    /// `labels ≥ N`; module docs).
+    pub fn with_label_budget(mut self, labels: usize) -> Self {
+        self.label_budget = Some(labels);
+        self
+    }
+    /// Sets what the label budget charges ([`LabelCost`]).
+    pub fn with_label_cost(mut self, cost: LabelCost) -> Self {
+        self.label_cost = cost;
+        self
     }
 
-    /// Runs DAgger with an online learner (reset at the start).
-    pub fn run(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
-    ) -> Result<DaggerOutcome> {
-        self.run_with_progress(problem, expert, learner, &mut |_, _| {})
-    }
-
-    /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
-    pub fn run_with_progress(
-        &self,
-        problem: &ImitationProblem,
-        expert: &dyn Expert,
-        learner: &mut dyn OnlineLearner,
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<DaggerOutcome> {
-        self.check()?;
+    /// The rounds of a checked run.
+    fn play(&self, run: Run<'_>) -> Result<DaggerOutcome> {
+        let Run {
+            problem,
+            expert,
+            learner,
+            progress,
+        } = run;
         let terminal = match self.label_budget {
-            Some(b) => Some(check_label_budget(problem, &self.data, b, self.iterations)?),
+            Some(b) => Some(check_label_budget(
+                problem,
+                &self.data,
+                b,
+                self.max_iterations,
+            )?),
             None => None,
         };
         let expert = ExpertTable::new(problem, expert)?;
@@ -362,7 +276,7 @@ impl Dagger {
                 )?;
                 round_index += 1;
                 if let (Some(budget), Some(terminal)) = (self.label_budget, &terminal) {
-                    let n = self.iterations;
+                    let n = self.max_iterations;
                     let b = budget / n + usize::from(round_index <= budget % n);
                     let mut examples = Vec::with_capacity(b);
                     let mut used = 0;
@@ -390,7 +304,7 @@ impl Dagger {
                     let w = 1.0 / (m.max(1) * horizon) as f64;
                     visits += examples.len();
                     for (s, label) in examples {
-                        add_label(problem, s, label, w, loss);
+                        loss.add_label(problem.observations(), s, label, w);
                     }
                     labels += used;
                 } else if let Data::Sampled { episodes, .. } = self.data {
@@ -407,7 +321,7 @@ impl Dagger {
             },
             progress,
         )?;
-        let n = self.iterations as f64;
+        let n = self.max_iterations as f64;
         let online_epsilon = rounds.total.minimum(map) / n;
         let online_regret = rounds.mean(|p| p.online_loss) - online_epsilon;
         let (epsilon_n, regret) = if exact {
@@ -464,15 +378,6 @@ impl Dagger {
                 .collect(),
         })
     }
-
-    fn settings(&self) -> Settings<'_> {
-        Settings {
-            iterations: self.iterations,
-            beta: &self.beta,
-            data: &self.data,
-            validation_episodes: self.validation_episodes,
-        }
-    }
 }
 
 /// Adds `scale · d(s) · (1 − E_t(a|s))` at `(o(s), a)` and `scale · d(s)` at `o(s)`.
@@ -512,20 +417,8 @@ fn sample_labels(
     for _ in 0..episodes {
         sample_trajectory(mdp, policy, horizon, rng, |t, s, rng| {
             let label = expert.sample(mdp, t, s, rng.random::<f64>());
-            add_label(problem, s, label, w, loss);
+            loss.add_label(problem.observations(), s, label, w);
         });
-    }
-}
-
-/// Adds one expert label `label` at `s` with weight `w`: `w` at `o(s)` and at every other action.
-fn add_label(problem: &ImitationProblem, s: usize, label: usize, w: f64, loss: &mut LinearLoss) {
-    let (mdp, map) = (problem.mdp(), problem.observations());
-    let o = map.observation(s);
-    loss.weights[o] += w;
-    for a in 0..mdp.n_actions(s) {
-        if a != label {
-            loss.costs[map.row(s, a)] += w;
-        }
     }
 }
 

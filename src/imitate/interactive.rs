@@ -1,4 +1,6 @@
-//! The round loop shared by the interactive reductions (DAgger, AggreVaTe): the round's
+//! The round loop shared by the interactive reductions (DAgger, AggreVaTe), with the types it
+//! owns — the β schedule ([`BetaSchedule`]) and the final decision `π̂_{N+1}`
+//! ([`FinalPolicy`]) — and the settings and outcome methods both reductions share: the round's
 //! policies `π̂_i` and `π_i = β_i π* + (1 − β_i) π̂_i`, their distributions by one forward pass
 //! each (one in all when `β_i = 0`), the learner's update, and the exact and validation costs of
 //! `π̂_i`.
@@ -13,15 +15,216 @@
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::mdp::Policy;
 
-use super::aggregation::{LinearLoss, OnlineLearner};
-use super::common::{forward_pass, mix_steps, sampled_cost, Data, Markov, Steps};
-use super::dagger::{BetaSchedule, FinalPolicy};
+use super::aggregation::{LinearLoss, PolicyLearner};
+use super::common::{
+    check_iterations, check_probability, forward_pass, mix_steps, sampled_cost, Data, Markov, Steps,
+};
 use super::expert::ExpertTable;
 use super::learner::ObservationPolicy;
 use super::problem::ImitationProblem;
+
+/// The probability `β_i` that the expert acts in round `i` (1-based).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum BetaSchedule {
+    /// `β_1 = 1`, then `β_i = 0` (the paper's usual choice).
+    #[default]
+    FirstOnly,
+    /// `β_i = p^{i−1}` (docs/theory.md's `(1 − α)^{i−1}` with `p = 1 − α`), `p ∈ [0, 1]`.
+    Exponential {
+        /// The ratio `p ∈ [0, 1]`.
+        p: f64,
+    },
+    /// `β_i = max(0, 1 − (i − 1)/k)`: from 1 down to 0 over `k ≥ 1` rounds.
+    Linear {
+        /// `k ≥ 1`, the rounds over which β decreases to 0.
+        rounds: usize,
+    },
+    /// `β_i = β` for every round.
+    Constant {
+        /// `β ∈ [0, 1]`.
+        beta: f64,
+    },
+    /// `β_i = values[i − 1]` (one per round, each in `[0, 1]`).
+    Custom(Vec<f64>),
+}
+
+impl BetaSchedule {
+    /// Checks the schedule for `n` rounds; errors name `beta`.
+    pub fn check(&self, n: usize) -> Result<()> {
+        match self {
+            BetaSchedule::FirstOnly => Ok(()),
+            BetaSchedule::Exponential { p } => check_probability("beta", *p),
+            BetaSchedule::Linear { rounds } => {
+                if *rounds == 0 {
+                    Err(Error::setting(
+                        "beta",
+                        "a linear schedule needs at least 1 round",
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+            BetaSchedule::Constant { beta } => check_probability("beta", *beta),
+            BetaSchedule::Custom(v) => {
+                if v.len() < n {
+                    return Err(Error::setting(
+                        "beta",
+                        format!("{} values for {n} rounds", v.len()),
+                    ));
+                }
+                v.iter().try_for_each(|&b| check_probability("beta", b))
+            }
+        }
+    }
+
+    /// `β_i` for round `i ≥ 1`.
+    pub fn beta(&self, i: usize) -> f64 {
+        match self {
+            BetaSchedule::FirstOnly => f64::from(i == 1),
+            BetaSchedule::Exponential { p } => p.powi(i as i32 - 1),
+            BetaSchedule::Linear { rounds } => (1.0 - (i as f64 - 1.0) / *rounds as f64).max(0.0),
+            BetaSchedule::Constant { beta } => *beta,
+            BetaSchedule::Custom(v) => v[i - 1],
+        }
+    }
+}
+
+/// `π̂_{N+1}`: the learner's decision after the last round, trained on the data of all `N`
+/// rounds. It is never executed, so it is not among Theorem 4.1's `π̂_1..π̂_N`, but it is the
+/// only candidate that has seen the last round's labels (Ross et al.'s Algorithm 3.1 trains it
+/// and returns the best `π̂_i` on validation).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct FinalPolicy {
+    /// `π̂_{N+1}`.
+    pub policy: ObservationPolicy,
+    /// `J(π̂_{N+1})` (exact).
+    pub cost: f64,
+    /// The validation estimate of `J(π̂_{N+1})` (equal to `cost` for exact data).
+    pub validation_cost: f64,
+}
+
+/// The settings check shared by the interactive reductions (DAgger, AggreVaTe): at least one
+/// round, a β schedule valid for that many, valid data, and at least one validation episode
+/// when the data are sampled. Errors name `max_iterations`, `beta`, `episodes` or
+/// `validation_episodes`.
+fn check_interactive(settings: &Settings<'_>) -> Result<()> {
+    check_iterations(settings.iterations)?;
+    settings.beta.check(settings.iterations)?;
+    settings.data.check()?;
+    if matches!(settings.data, Data::Sampled { .. }) && settings.validation_episodes == 0 {
+        return Err(Error::setting("validation_episodes", "must be at least 1"));
+    }
+    Ok(())
+}
+
+/// The arguments of a run of DAgger or AggreVaTe, for their own `play`.
+pub(crate) struct Run<'a> {
+    pub(crate) problem: &'a ImitationProblem,
+    pub(crate) expert: &'a dyn super::expert::Expert,
+    pub(crate) learner: &'a mut dyn PolicyLearner,
+    pub(crate) progress: &'a mut dyn FnMut(usize, usize),
+}
+
+/// The settings shared by DAgger and AggreVaTe: fields `max_iterations`, `beta`, `data` and
+/// `validation_episodes`, their `with_*` setters, the one `check()`, and `run` /
+/// `run_observed` (which check, then call the reduction's own `play`).
+macro_rules! interactive_settings {
+    ($t:ty, $out:ty) => {
+        impl $t {
+            /// Runs the reduction with an online learner (reset at the start).
+            pub fn run(
+                &self,
+                problem: &ImitationProblem,
+                expert: &dyn Expert,
+                learner: &mut dyn PolicyLearner,
+            ) -> Result<$out> {
+                self.run_observed(problem, expert, learner, &mut |_, _| {})
+            }
+            /// [`run`](Self::run), calling `progress(i, N)` after round `i`.
+            pub fn run_observed(
+                &self,
+                problem: &ImitationProblem,
+                expert: &dyn Expert,
+                learner: &mut dyn PolicyLearner,
+                progress: &mut dyn FnMut(usize, usize),
+            ) -> Result<$out> {
+                self.check()?;
+                self.play(Run {
+                    problem,
+                    expert,
+                    learner,
+                    progress,
+                })
+            }
+            /// Sets the number of rounds `N ≥ 1` (every round is played: there is no early
+            /// stop, so this is also the limit).
+            pub fn with_max_iterations(mut self, rounds: usize) -> Self {
+                self.max_iterations = rounds;
+                self
+            }
+            /// Sets the β schedule ([`BetaSchedule`]).
+            pub fn with_beta(mut self, beta: BetaSchedule) -> Self {
+                self.beta = beta;
+                self
+            }
+            /// Sets exact or sampled data ([`Data`]).
+            pub fn with_data(mut self, data: Data) -> Self {
+                self.data = data;
+                self
+            }
+            /// Sets the episodes per candidate of the sampled validation (`≥ 1`).
+            pub fn with_validation_episodes(mut self, episodes: usize) -> Self {
+                self.validation_episodes = episodes;
+                self
+            }
+            /// Checks the settings (`max_iterations ≥ 1`, `beta` valid for that many rounds,
+            /// `episodes`, `validation_episodes ≥ 1` for sampled data); called by `run`.
+            pub fn check(&self) -> Result<()> {
+                self.settings().check()
+            }
+            fn settings(&self) -> Settings<'_> {
+                Settings {
+                    iterations: self.max_iterations,
+                    beta: &self.beta,
+                    data: &self.data,
+                    validation_episodes: self.validation_episodes,
+                }
+            }
+        }
+    };
+}
+pub(crate) use interactive_settings;
+
+/// What the outcomes of DAgger and AggreVaTe share: fields `iterates` (each with `policy`,
+/// `validation_cost`, `cost`), `best` and `last`, and the methods `best_policy`, `output` and
+/// `mixture`.
+macro_rules! interactive_outcome {
+    ($t:ty) => {
+        impl $t {
+            /// The best iterate on validation (among `π̂_1..π̂_N`, the theorem's candidates).
+            pub fn best_policy(&self) -> &ObservationPolicy {
+                &self.iterates[self.best].policy
+            }
+            /// The returned policy and its exact `J`: the best on validation among
+            /// `π̂_1..π̂_{N+1}` (the best iterate unless `last` is strictly better on
+            /// validation).
+            pub fn output(&self) -> (&ObservationPolicy, f64) {
+                let b = &self.iterates[self.best];
+                output((&b.policy, b.validation_cost, b.cost), &self.last)
+            }
+            /// The uniform per-episode mixture: each iterate with weight `1/N` (draw one per
+            /// episode and keep it; not a Markov policy — its `J` is `mixture_cost`).
+            pub fn mixture(&self) -> Vec<(&ObservationPolicy, f64)> {
+                uniform_mixture(self.iterates.iter().map(|it| &it.policy))
+            }
+        }
+    };
+}
+pub(crate) use interactive_outcome;
 
 /// The policies of round `i`.
 #[derive(Debug)]
@@ -41,7 +244,7 @@ impl Round {
     pub(crate) fn start(
         problem: &ImitationProblem,
         expert: &ExpertTable,
-        learner: &dyn OnlineLearner,
+        learner: &dyn PolicyLearner,
         schedule: &BetaSchedule,
         i: usize,
     ) -> Result<Round> {
@@ -131,7 +334,7 @@ impl Round {
         problem: &ImitationProblem,
         loss: &LinearLoss,
         cost: f64,
-        learner: &mut dyn OnlineLearner,
+        learner: &mut dyn PolicyLearner,
         total: &mut LinearLoss,
         settings: (&Data, usize),
         rng: &mut ChaCha8Rng,
@@ -148,7 +351,7 @@ impl Round {
     }
 }
 
-/// The settings every interactive reduction shares.
+/// The settings every interactive reduction shares (a view of DAgger's or AggreVaTe's).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Settings<'a> {
     /// Rounds `N`.
@@ -159,6 +362,13 @@ pub(crate) struct Settings<'a> {
     pub(crate) data: &'a Data,
     /// Validation episodes per candidate (sampled data).
     pub(crate) validation_episodes: usize,
+}
+
+impl Settings<'_> {
+    /// [`check_interactive`].
+    pub(crate) fn check(&self) -> Result<()> {
+        check_interactive(self)
+    }
 }
 
 /// What every interactive reduction records of a round, plus the algorithm's own `extra`.
@@ -202,7 +412,7 @@ impl<X> Rounds<X> {
 pub(crate) fn play_rounds<X>(
     problem: &ImitationProblem,
     expert: &ExpertTable,
-    learner: &mut dyn OnlineLearner,
+    learner: &mut dyn PolicyLearner,
     settings: Settings<'_>,
     mut round_data: impl FnMut(&Round, &mut LinearLoss, &mut ChaCha8Rng) -> Result<(f64, f64, X)>,
     progress: &mut dyn FnMut(usize, usize),
@@ -265,7 +475,7 @@ fn step_costs(problem: &ImitationProblem, policy: &Policy) -> Vec<f64> {
 /// as for the iterates) and its validation estimate.
 pub(crate) fn last_policy(
     problem: &ImitationProblem,
-    learner: &dyn OnlineLearner,
+    learner: &dyn PolicyLearner,
     settings: (&Data, usize),
     rng: &mut ChaCha8Rng,
 ) -> Result<FinalPolicy> {

@@ -7,11 +7,17 @@ use crate::mdp::policy::POLICY_SUM_TOLERANCE;
 use crate::mdp::{NonStationaryPolicy, Policy};
 
 use super::expert::ExpertTable;
-use super::nearest::NearestLabelled;
 use super::problem::{ImitationProblem, ObservationMap};
+use crate::measure::nearest::NearestLabelled;
 
 /// A stationary policy over observations, `π(a|o)`, stored observation-major (the rows of
 /// [`ObservationMap::rows_of`]). Acting in state `s` it uses `π(·|o(s))`.
+///
+/// This is the one wrapper for observation-based policies: every imitation algorithm returns
+/// its learned policy as an `ObservationPolicy` (Forward Training one per step, with the
+/// [`NonStationaryPolicy`] on states beside them), and [`lift`](Self::lift) gives the crate's
+/// [`Policy`] on states. (The fully observed class is [`ObservationMap::identity`], where it is
+/// that policy exactly.)
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationPolicy {
     map: ObservationMap,
@@ -216,7 +222,7 @@ impl LabelledData {
 
 /// What a classifier predicts at an observation it has no data for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Unvisited {
+pub enum Unlabelled {
     /// The uniform distribution.
     #[default]
     Uniform,
@@ -232,10 +238,16 @@ pub enum Classifier {
     Majority,
     /// Log loss (cross-entropy) on labels smoothed to `(1 − ε)·y + ε/K` (label smoothing, as in
     /// the THOR report): `π(a|o) = (1 − ε)·labels(o,a)/weight(o) + ε/K`. `smoothing ∈ [0, 1]`.
-    LogLoss { smoothing: f64 },
+    LogLoss {
+        /// `ε ∈ [0, 1]`.
+        smoothing: f64,
+    },
     /// The controlled-error learner (for the theory tests): the majority label with probability
     /// `1 − error[o]`, each other action with probability `error[o]/(K − 1)`.
-    ControlledError { error: Vec<f64> },
+    ControlledError {
+        /// One error probability per observation.
+        error: Vec<f64>,
+    },
 }
 
 /// A per-observation tabular classifier.
@@ -245,9 +257,9 @@ pub struct TabularClassifier {
     pub classifier: Classifier,
     /// Its answer where it has no data (and, with `nearest`, no labelled observation is at
     /// finite distance).
-    pub unvisited: Unvisited,
+    pub unlabelled: Unlabelled,
     /// Where it has no data, copy the fitted row of the nearest labelled observation
-    /// ([`NearestLabelled`]; default `None`: the `unvisited` rule everywhere without data).
+    /// ([`NearestLabelled`]; default `None`: the `unlabelled` rule everywhere without data).
     pub nearest: Option<NearestLabelled>,
 }
 
@@ -255,7 +267,7 @@ impl Default for TabularClassifier {
     fn default() -> Self {
         TabularClassifier {
             classifier: Classifier::Majority,
-            unvisited: Unvisited::Uniform,
+            unlabelled: Unlabelled::Uniform,
             nearest: None,
         }
     }
@@ -281,12 +293,12 @@ impl TabularClassifier {
         }
     }
     /// Sets the answer where there is no data.
-    pub fn with_unvisited(mut self, unvisited: Unvisited) -> Self {
-        self.unvisited = unvisited;
+    pub fn with_unlabelled(mut self, unvisited: Unlabelled) -> Self {
+        self.unlabelled = unvisited;
         self
     }
     /// Generalises: where there is no data, predicts as at the nearest labelled observation
-    /// under `metric` (ties → lowest index), falling back to the `unvisited` rule where none is
+    /// under `metric` (ties → lowest index), falling back to the `unlabelled` rule where none is
     /// at finite distance. Labelled observations keep their own fit. Adds the cost of one
     /// [`NearestLabelled::nearest`] call to [`TabularClassifier::fit`].
     ///
@@ -309,11 +321,11 @@ impl TabularClassifier {
     }
 
     /// Checks the settings against a map: `smoothing` and `error` entries in `[0, 1]`, one error
-    /// per observation, the `unvisited` action present at every observation, the `nearest`
+    /// per observation, the `unlabelled` action present at every observation, the `nearest`
     /// metric fitting the map ([`NearestLabelled::check`]).
     pub fn check(&self, map: &ObservationMap) -> Result<()> {
         if let Some(nn) = &self.nearest {
-            nn.check(map)?;
+            nn.check(&map.action_counts())?;
         }
         match &self.classifier {
             Classifier::Majority => {}
@@ -347,10 +359,10 @@ impl TabularClassifier {
                 }
             }
         }
-        if let Unvisited::Action(a) = self.unvisited {
+        if let Unlabelled::Action(a) = self.unlabelled {
             if let Some(o) = (0..map.n_observations()).find(|&o| a as usize >= map.n_actions(o)) {
                 return Err(Error::setting(
-                    "unvisited",
+                    "unlabelled",
                     format!("action {a} does not exist at observation {o}"),
                 ));
             }
@@ -374,9 +386,9 @@ impl TabularClassifier {
             let out = &mut probs[rows.clone()];
             let w = data.weight[o];
             if w <= 0.0 {
-                match self.unvisited {
-                    Unvisited::Uniform => out.fill(1.0 / k as f64),
-                    Unvisited::Action(a) => out[a as usize] = 1.0,
+                match self.unlabelled {
+                    Unlabelled::Uniform => out.fill(1.0 / k as f64),
+                    Unlabelled::Action(a) => out[a as usize] = 1.0,
                 }
                 continue;
             }
@@ -561,7 +573,7 @@ mod tests {
         // State 1 has no data.
         assert_eq!(ce.action_probs(1), &[0.5, 0.5]);
         let ce = TabularClassifier::controlled_error(vec![0.1, 0.3])
-            .with_unvisited(Unvisited::Action(1))
+            .with_unlabelled(Unlabelled::Action(1))
             .fit(&map, &data)
             .unwrap();
         assert_eq!(ce.action_probs(1), &[0.0, 1.0]);
@@ -569,8 +581,8 @@ mod tests {
             (TabularClassifier::log_loss(1.5), "smoothing"),
             (TabularClassifier::controlled_error(vec![0.1]), "error"),
             (
-                TabularClassifier::majority().with_unvisited(Unvisited::Action(2)),
-                "unvisited",
+                TabularClassifier::majority().with_unlabelled(Unlabelled::Action(2)),
+                "unlabelled",
             ),
         ] {
             match c.fit(&map, &data) {

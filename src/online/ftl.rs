@@ -33,9 +33,9 @@
 //! ```
 
 use super::domain::Domain;
+use super::learner::OnlineLearner;
 use super::loss::Loss;
 use super::regret::RegretTracker;
-use super::OnlineLearner;
 use crate::error::Result;
 use crate::numeric::Sum;
 

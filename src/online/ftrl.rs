@@ -40,9 +40,9 @@
 
 use super::domain::Domain;
 use super::hedge::gibbs;
+use super::learner::OnlineLearner;
 use super::loss::Loss;
 use super::regret::RegretTracker;
-use super::OnlineLearner;
 use crate::error::{Error, Result};
 use crate::numeric::Sum;
 

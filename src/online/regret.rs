@@ -20,7 +20,6 @@
 use super::domain::Domain;
 use super::loss::Loss;
 use crate::error::Result;
-
 use crate::numeric::Sum;
 
 /// The regret of a learner after some rounds.

@@ -14,7 +14,7 @@ use super::stats::{fixed, mean_se, pm};
 use super::{nums, table, Event, EventObserver, Figure, Section, Settings};
 use crate::envs::navigation::{Navigation, NavigationTask};
 use crate::imitate::{
-    BehaviourCloning, Dagger, Data, DeterministicExpert, FollowTheLeader, ImitationProblem,
+    BehaviourCloning, Dagger, Data, DataAggregation, DeterministicExpert, ImitationProblem,
     NearestLabelled, TabularClassifier,
 };
 use crate::{Policy, Result};
@@ -119,21 +119,20 @@ pub fn run(exp: &Experiment, step: &mut dyn FnMut(&str)) -> Result<Outcome> {
             let (classifier, mut ftl) = match nn {
                 Some(nn) => (
                     TabularClassifier::majority().with_nearest(nn.clone()),
-                    FollowTheLeader::new().with_nearest(nn.clone()),
+                    DataAggregation::default().with_nearest(nn.clone()),
                 ),
-                None => (TabularClassifier::majority(), FollowTheLeader::new()),
+                None => (TabularClassifier::majority(), DataAggregation::default()),
             };
-            let bc = BehaviourCloning::new(classifier)
+            let bc = BehaviourCloning::default()
+                .with_classifier(classifier)
                 .with_data(data)
                 .with_label_budget(m)
                 .fit(&problem, &expert)?;
-            let dg = Dagger {
-                iterations: exp.rounds,
-                data,
-                label_budget: Some(m),
-                ..Default::default()
-            }
-            .run(&problem, &expert, &mut ftl)?;
+            let dg = Dagger::default()
+                .with_max_iterations(exp.rounds)
+                .with_data(data)
+                .with_label_budget(m)
+                .run(&problem, &expert, &mut ftl)?;
             let (policy, cost) = dg.output();
             Ok((
                 [
