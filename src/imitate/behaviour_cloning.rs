@@ -247,7 +247,7 @@ impl BehaviourCloning {
     /// let problem = ImitationProblem::new(&il1.family.mdp, None)?;
     /// let expert = DeterministicExpert(il1.family.expert.clone());
     /// // One demonstration that acts as the expert at every step.
-    /// let demos = apprentice::demos::Sampling::new(1, 3).seed(0)
+    /// let demos = apprentice::demos::Sampling::new(1, 3).with_seed(0)
     ///     .sample(problem.mdp(), &apprentice::Policy::Deterministic(expert.0.clone()))?;
     /// let out = BehaviourCloning::default().fit_demonstrations(&problem, &demos, &expert)?;
     /// assert_eq!(out.labels, 3);
