@@ -356,7 +356,7 @@ pub enum Error {
     Format(String),
     /// Demonstrations that are malformed or do not fit the model (see `demos`).
     #[error("invalid demonstrations: {0}")]
-    Demos(#[from] crate::demos::DemoError),
+    Demos(#[from] DemoError),
     /// An argument has the wrong number of entries for the model (metrics, rewards, weights).
     #[error("`{what}` has {found} entries, expected {expected}")]
     Shape {
@@ -452,5 +452,97 @@ pub(crate) fn check_values_length(
             format!("has length {}, the model has {n_states} states", v.len()),
         )),
         _ => Ok(()),
+    }
+}
+
+/// Demonstrations that are malformed or do not fit a model. Every variant names the trajectory
+/// (0-based, in file order) and, where it applies, the step and the offending value.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum DemoError {
+    /// No trajectories at all.
+    #[error("there are no trajectories (at least one is needed)")]
+    Empty,
+    /// A trajectory without states.
+    #[error("{}has no states", at(*.trajectory))]
+    EmptyTrajectory {
+        /// Trajectory index, when known.
+        trajectory: Option<usize>,
+    },
+    /// `len(states)` is neither `len(actions)` nor `len(actions) + 1`.
+    #[error("{}has {states} states and {actions} actions (expected as many states as actions, or one more)", at(*.trajectory))]
+    Lengths {
+        /// Trajectory index, when known.
+        trajectory: Option<usize>,
+        /// Number of states given.
+        states: usize,
+        /// Number of actions given.
+        actions: usize,
+    },
+    /// A state index outside `0..n_states`.
+    #[error("trajectory {trajectory}, step {step}: state {state} is out of range 0..{n_states}")]
+    StateOutOfRange {
+        /// Trajectory index (0-based, in file order).
+        trajectory: usize,
+        /// Step within the trajectory.
+        step: usize,
+        /// The state given.
+        state: u32,
+        /// Number of states of the model.
+        n_states: usize,
+    },
+    /// An action index outside the actions of its state.
+    #[error("trajectory {trajectory}, step {step}: action {action} does not exist in state {state}, which has {n_actions} actions")]
+    ActionOutOfRange {
+        /// Trajectory index (0-based, in file order).
+        trajectory: usize,
+        /// Step within the trajectory.
+        step: usize,
+        /// The state at that step.
+        state: u32,
+        /// The action given.
+        action: u32,
+        /// Number of actions of the state.
+        n_actions: usize,
+    },
+    /// A transition the model gives probability 0.
+    #[error("trajectory {trajectory}, step {step}: state {state}, action {action} cannot lead to state {next} (probability 0 in the model)")]
+    ImpossibleTransition {
+        /// Trajectory index (0-based, in file order).
+        trajectory: usize,
+        /// Step within the trajectory.
+        step: usize,
+        /// The state at that step.
+        state: u32,
+        /// The action taken.
+        action: u32,
+        /// The next state recorded.
+        next: u32,
+    },
+}
+
+fn at(trajectory: Option<usize>) -> String {
+    match trajectory {
+        Some(i) => format!("trajectory {i} "),
+        None => "a trajectory ".into(),
+    }
+}
+
+impl DemoError {
+    /// The same error, labelled with the index of the trajectory it concerns.
+    pub(crate) fn in_trajectory(self, index: usize) -> DemoError {
+        match self {
+            DemoError::EmptyTrajectory { .. } => DemoError::EmptyTrajectory {
+                trajectory: Some(index),
+            },
+            DemoError::Lengths {
+                states, actions, ..
+            } => DemoError::Lengths {
+                trajectory: Some(index),
+                states,
+                actions,
+            },
+            other => other,
+        }
     }
 }

@@ -705,3 +705,341 @@ fn section_anchors_match_headings() {
         assert!(seen.len() >= 7, "{doc}: {} anchors", seen.len());
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Import circles (issue 18: "no import circle between source files").
+
+/// Module path of each library source file (`src/a/b.rs` and `src/a/b/mod.rs` → `["a", "b"]`,
+/// `src/lib.rs` → `[]`); the binary's `main.rs` is its own crate root and is left out.
+fn module_files(root: &Path) -> std::collections::BTreeMap<Vec<String>, PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let src = root.join("src");
+    let mut paths = Vec::new();
+    walk(&src, &mut paths);
+    let mut out = std::collections::BTreeMap::new();
+    for p in paths {
+        let rel = p.strip_prefix(&src).unwrap().with_extension("");
+        let mut parts: Vec<String> = rel
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .collect();
+        match parts.as_slice() {
+            [m] if m == "main" => continue,
+            [m] if m == "lib" => parts.clear(),
+            _ if parts.last().is_some_and(|m| m == "mod") => {
+                parts.pop();
+            }
+            _ => {}
+        }
+        out.insert(parts, p);
+    }
+    out
+}
+
+/// The code of a file without comments, string contents and its test module (everything from
+/// the first `#[cfg(test)]`): only what the library itself compiles.
+fn code_only(text: &str) -> String {
+    let text = match text.find("#[cfg(test)]") {
+        Some(i) => &text[..i],
+        None => text,
+    };
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        let line = match line.find("//") {
+            Some(i) => &line[..i],
+            None => line,
+        };
+        let mut in_str = false;
+        let mut prev = ' ';
+        for ch in line.chars() {
+            if ch == '"' && prev != '\\' && prev != '\'' {
+                in_str = !in_str;
+                out.push('"');
+            } else if !in_str {
+                out.push(ch);
+            }
+            prev = ch;
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Expands a use tree (`a::{b, c::{d, e}}`) into its paths (`a::b`, `a::c::d`, `a::c::e`).
+fn expand_use_tree(tree: &str) -> Vec<String> {
+    let tree = tree.trim();
+    let Some(open) = tree.find('{') else {
+        let path = tree.split(" as ").next().unwrap().trim();
+        return vec![path.to_string()];
+    };
+    let prefix = tree[..open].trim_end_matches("::").trim();
+    let inner = &tree[open + 1..tree.rfind('}').unwrap()];
+    let mut parts = Vec::new();
+    let (mut depth, mut start) = (0, 0);
+    for (i, ch) in inner.char_indices() {
+        match ch {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(&inner[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&inner[start..]);
+    parts
+        .into_iter()
+        .filter(|p| !p.trim().is_empty())
+        .flat_map(expand_use_tree)
+        .map(|p| match p.as_str() {
+            "self" => prefix.to_string(),
+            _ => format!("{prefix}::{p}"),
+        })
+        .collect()
+}
+
+/// The paths a file uses (not re-exports: `pub use` only names an item), from its `use`
+/// statements and from paths written inline (`crate::x::f()`, `super::y::T`).
+fn used_paths(code: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let bytes = code.as_bytes();
+    let mut i = 0;
+    let boundary = |j: usize| {
+        j == 0 || !(bytes[j - 1].is_ascii_alphanumeric() || b"_:".contains(&bytes[j - 1]))
+    };
+    while i < code.len() {
+        let rest = &code[i..];
+        if rest.starts_with("use ") && boundary(i) {
+            let end = rest.find(';').unwrap_or(rest.len());
+            let stmt_start = code[..i].rfind([';', '{', '}']).map_or(0, |j| j + 1);
+            let head = code[stmt_start..i].trim();
+            let head = head.rsplit(']').next().unwrap().trim();
+            if !head.starts_with("pub") {
+                out.extend(expand_use_tree(&rest[4..end]));
+            }
+            i += end.max(1);
+            continue;
+        }
+        for key in ["crate::", "super::"] {
+            if rest.starts_with(key) && boundary(i) {
+                let len = rest
+                    .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                    .unwrap_or(rest.len());
+                out.push(rest[..len].trim_end_matches(':').to_string());
+            }
+        }
+        i += rest.chars().next().unwrap().len_utf8();
+    }
+    out
+}
+
+/// The file-level import graph: an edge `a → b` when file `a` uses an item of file `b` (a path
+/// is resolved to the deepest module that is a file; an item a `mod.rs` re-exports from its
+/// child `c` with `pub use c::…` is resolved to `c`).
+fn import_graph(
+    root: &Path,
+) -> std::collections::BTreeMap<Vec<String>, std::collections::BTreeSet<Vec<String>>> {
+    let files = module_files(root);
+    let codes: std::collections::BTreeMap<_, _> = files
+        .iter()
+        .map(|(m, p)| (m.clone(), code_only(&std::fs::read_to_string(p).unwrap())))
+        .collect();
+    let mut graph = std::collections::BTreeMap::new();
+    for (module, code) in &codes {
+        let mut targets = std::collections::BTreeSet::new();
+        for path in used_paths(code) {
+            let mut segs: Vec<&str> = path.split("::").collect();
+            let mut full: Vec<String> = match segs.first() {
+                Some(&"crate") => {
+                    segs.remove(0);
+                    Vec::new()
+                }
+                Some(&"super") => {
+                    let mut base = module.clone();
+                    while segs.first() == Some(&"super") {
+                        base.pop();
+                        segs.remove(0);
+                    }
+                    base
+                }
+                Some(&"self") => {
+                    segs.remove(0);
+                    module.clone()
+                }
+                _ => continue,
+            };
+            full.extend(segs.iter().map(|s| s.to_string()));
+            let Some(k) = (0..=full.len())
+                .rev()
+                .find(|&k| files.contains_key(&full[..k]))
+            else {
+                continue;
+            };
+            let mut target = full[..k].to_vec();
+            if let Some(name) = full.get(k) {
+                let reexport = codes[&target]
+                    .split(';')
+                    .filter_map(|stmt| {
+                        let stmt = stmt.trim();
+                        let tree = stmt
+                            .strip_prefix("pub use ")
+                            .or_else(|| stmt.strip_prefix("pub(crate) use "))?;
+                        let child = tree.split("::").next()?.trim().to_string();
+                        let names = expand_use_tree(tree);
+                        names
+                            .iter()
+                            .any(|p| p.rsplit("::").next() == Some(name.as_str()))
+                            .then_some(child)
+                    })
+                    .find(|child| {
+                        let mut c = target.clone();
+                        c.push(child.clone());
+                        files.contains_key(&c)
+                    });
+                if let Some(child) = reexport {
+                    target.push(child);
+                }
+            }
+            if &target != module {
+                targets.insert(target);
+            }
+        }
+        graph.insert(module.clone(), targets);
+    }
+    graph
+}
+
+/// The strongly connected components with more than one file (Tarjan's algorithm).
+fn import_circles(
+    graph: &std::collections::BTreeMap<Vec<String>, std::collections::BTreeSet<Vec<String>>>,
+) -> Vec<Vec<String>> {
+    struct State<'g> {
+        graph: &'g std::collections::BTreeMap<Vec<String>, std::collections::BTreeSet<Vec<String>>>,
+        index: std::collections::HashMap<&'g [String], (usize, usize)>,
+        stack: Vec<&'g [String]>,
+        on: std::collections::HashSet<&'g [String]>,
+        next: usize,
+        out: Vec<Vec<String>>,
+    }
+    fn visit<'g>(st: &mut State<'g>, v: &'g [String]) {
+        st.index.insert(v, (st.next, st.next));
+        st.next += 1;
+        st.stack.push(v);
+        st.on.insert(v);
+        for w in st.graph.get(v).into_iter().flatten() {
+            let w: &'g [String] = w;
+            if !st.index.contains_key(w) {
+                visit(st, w);
+                let lw = st.index[w].1;
+                let e = st.index.get_mut(v).unwrap();
+                e.1 = e.1.min(lw);
+            } else if st.on.contains(w) {
+                let iw = st.index[w].0;
+                let e = st.index.get_mut(v).unwrap();
+                e.1 = e.1.min(iw);
+            }
+        }
+        let (i, low) = st.index[v];
+        if i == low {
+            let mut comp = Vec::new();
+            loop {
+                let w = st.stack.pop().unwrap();
+                st.on.remove(w);
+                comp.push(if w.is_empty() {
+                    "lib".to_string()
+                } else {
+                    w.join("/")
+                });
+                if w == v {
+                    break;
+                }
+            }
+            if comp.len() > 1 {
+                comp.sort();
+                st.out.push(comp);
+            }
+        }
+    }
+    let mut st = State {
+        graph,
+        index: Default::default(),
+        stack: Vec::new(),
+        on: Default::default(),
+        next: 0,
+        out: Vec::new(),
+    };
+    for v in graph.keys() {
+        if !st.index.contains_key(v.as_slice()) {
+            visit(&mut st, v);
+        }
+    }
+    st.out
+}
+
+/// No two source files of the library import each other, directly or through others
+/// (docs/design.md: a piece two files share lives in a third). The failure lists each circle
+/// and its edges.
+#[test]
+fn no_import_circles() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let graph = import_graph(root);
+    assert!(graph.len() > 100, "only {} files", graph.len());
+    let circles = import_circles(&graph);
+    let described: Vec<String> = circles
+        .iter()
+        .map(|c| {
+            let edges: Vec<String> = graph
+                .iter()
+                .filter(|(v, _)| c.contains(&v.join("/")))
+                .flat_map(|(v, ws)| {
+                    ws.iter()
+                        .filter(|w| c.contains(&w.join("/")))
+                        .map(move |w| format!("{} -> {}", v.join("/"), w.join("/")))
+                })
+                .collect();
+            format!("{c:?}: {}", edges.join(", "))
+        })
+        .collect();
+    assert!(
+        circles.is_empty(),
+        "import circles:\n{}",
+        described.join("\n")
+    );
+}
+
+/// The checker finds what it must: a use tree expands to every path, `pub use` is not a use,
+/// and a two-file circle written by hand is one component (inputs by hand; expected by
+/// reading them).
+#[test]
+fn import_checker_sees_circles() {
+    assert_eq!(
+        expand_use_tree("crate::a::{b, c::{d, e as f}, self}"),
+        [
+            "crate::a::b",
+            "crate::a::c::d",
+            "crate::a::c::e",
+            "crate::a"
+        ]
+    );
+    let code = code_only(
+        "use super::x::T;\npub use crate::y::U;\nfn f() { crate::z::g(); } // crate::w\n",
+    );
+    assert_eq!(used_paths(&code), ["super::x::T", "crate::z::g"]);
+    let m = |s: &str| s.split('/').map(String::from).collect::<Vec<_>>();
+    let mut g = std::collections::BTreeMap::new();
+    g.insert(m("a/b"), [m("a/c")].into_iter().collect());
+    g.insert(m("a/c"), [m("a/d")].into_iter().collect());
+    g.insert(m("a/d"), [m("a/b")].into_iter().collect());
+    g.insert(m("e"), [m("a/b")].into_iter().collect());
+    assert_eq!(import_circles(&g), vec![vec!["a/b", "a/c", "a/d"]]);
+}
