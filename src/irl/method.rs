@@ -2,7 +2,52 @@
 //! policy and a [`Termination`], callable through one trait object.
 //!
 //! Each method keeps its own settings type and its own outcome (with the diagnostics only it
-//! has); [`IrlMethod`] is the common view, so that a study can loop over methods.
+//! has); [`IrlMethod`] is the common view, so that a study can loop over methods. Every method
+//! of the crate, called the same way (Ng & Russell's LP is given the expert's policy, which it
+//! needs; the others the same demonstrations):
+//!
+//! ```
+//! use apprentice::demos::Sampling;
+//! use apprentice::envs::SlipperyGridworld;
+//! use apprentice::irl::abbeel_ng::AbbeelNg;
+//! use apprentice::irl::birl::PolicyWalk;
+//! use apprentice::irl::maxent::MaxEnt;
+//! use apprentice::irl::mce::MaxCausalEntropy;
+//! use apprentice::irl::mlirl::{Horizon, Mlirl};
+//! use apprentice::irl::mlirl_em::MlirlEm;
+//! use apprentice::irl::mwal::Mwal;
+//! use apprentice::irl::mwal_lp::Lpal;
+//! use apprentice::irl::ng_russell::NgRussell;
+//! use apprentice::irl::ng_russell_trajectories::NgRussellTrajectories;
+//! use apprentice::irl::{ExpertData, IrlMethod};
+//! use apprentice::plan::PolicyIteration;
+//! use apprentice::Policy;
+//!
+//! let mdp = SlipperyGridworld::new(3).build()?;
+//! let expert = Policy::Deterministic(PolicyIteration::default().solve(&mdp)?.policy);
+//! let demos = Sampling::new(20, 6).with_seed(1).sample(&mdp, &expert)?;
+//! let mlirl = Mlirl::default().with_horizon(Horizon::Finite(6)).with_restarts(1).with_l2(0.1);
+//! let methods: Vec<(Box<dyn IrlMethod>, ExpertData)> = vec![
+//!     (Box::new(NgRussell::default()), ExpertData::from(&expert)),
+//!     (Box::new(NgRussellTrajectories::default()), ExpertData::from(&demos)),
+//!     (Box::new(AbbeelNg::projection()), ExpertData::from(&demos)),
+//!     (Box::new(AbbeelNg::max_margin()), ExpertData::from(&demos)),
+//!     (Box::new(Mwal::default().with_max_iterations(20)), ExpertData::from(&demos)),
+//!     (Box::new(Lpal::default()), ExpertData::from(&demos)),
+//!     (Box::new(MaxEnt::default().with_horizon(6).with_l2(0.1)), ExpertData::from(&demos)),
+//!     (Box::new(MaxCausalEntropy::default().with_l2(0.1)), ExpertData::from(&demos)),
+//!     (Box::new(mlirl.clone()), ExpertData::from(&demos)),
+//!     (Box::new(MlirlEm::new(2).with_mlirl(mlirl).with_max_iterations(3)), ExpertData::from(&demos)),
+//!     (Box::new(PolicyWalk::default().with_samples(200).with_burn_in(0)), ExpertData::from(&demos)),
+//! ];
+//! for (method, data) in methods {
+//!     let fit = method.fit_expert(&mdp, data)?;
+//!     assert_eq!(fit.method, method.name());
+//!     assert_eq!(fit.reward.row_rewards().len(), mdp.n_rows());
+//!     fit.policy.check(&mdp)?;
+//! }
+//! # Ok::<(), apprentice::Error>(())
+//! ```
 
 use crate::error::Result;
 use crate::mdp::{Mdp, Policy};
