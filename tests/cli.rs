@@ -4159,8 +4159,22 @@ fn help_names_every_method_and_no_source_file() {
         );
     }
     let mut texts = vec![top];
-    for sub in ["solve", "evaluate", "env", "compare", "sample", "report"] {
+    for sub in [
+        "solve", "evaluate", "certify", "env", "compare", "sample", "report", "irl", "imitate",
+    ] {
         texts.push(String::from_utf8(run_ok(&[sub, "--help"]).stdout).unwrap());
+    }
+    for method in [
+        "ng-russell",
+        "projection",
+        "max-margin",
+        "mwal",
+        "maxent",
+        "mce",
+        "mlirl",
+        "birl",
+    ] {
+        texts.push(String::from_utf8(run_ok(&["irl", method, "--help"]).stdout).unwrap());
     }
     let worlds = String::from_utf8(run_ok(&["env", "--help"]).stdout).unwrap();
     for line in worlds

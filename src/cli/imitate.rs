@@ -114,7 +114,7 @@ pub struct ImitateArgs {
     #[arg(long)]
     pub demos: Option<PathBuf>,
     /// No-regret learner aggregating the rounds (dagger, aggrevate): Follow-the-Leader on the
-    /// aggregated data, or Hedge / projected OGD per observation (`src/online`).
+    /// aggregated data, or Hedge / projected OGD per observation (the no-regret learners of the library's `online` module).
     #[arg(long, value_enum, default_value = "ftl")]
     pub learner: LearnerArg,
     /// Output file for the learned policy (JSON); standard output when absent or -.

@@ -273,7 +273,7 @@ fn learn_ng_russell(
                 objective: out.objective,
                 margin_term: out.margin_term,
                 l1_norm: out.l1_norm,
-                status: out.status.clone(),
+                status: output::kebab(&out.status),
                 expert_optimal_under_reward: out.resolve.optimal,
             });
             file.state_rewards = Some(out.reward_values().to_vec());

@@ -60,6 +60,23 @@ impl From<Error> for Failure {
     }
 }
 
+/// A status name from another library (`"AlmostSolved"`, `"Optimal"`) in the kebab-case every
+/// enum-like value of our files uses (`"almost-solved"`, `"optimal"`).
+pub fn kebab(name: &str) -> String {
+    let mut out = String::with_capacity(name.len() + 4);
+    for (i, c) in name.chars().enumerate() {
+        if c.is_uppercase() && i > 0 {
+            out.push('-');
+        }
+        if c == '_' || c == ' ' {
+            out.push('-');
+        } else {
+            out.extend(c.to_lowercase());
+        }
+    }
+    out
+}
+
 /// Collapses line breaks so that a report is exactly one line.
 ///
 /// Decimal numbers longer than [`LONG_NUMBER`] characters (a subnormal printed in full
@@ -326,7 +343,15 @@ pub fn write_result(
 
 #[cfg(test)]
 mod tests {
-    use super::{compact_numbers, one_line};
+    use super::{compact_numbers, kebab, one_line};
+
+    /// By hand: camel case and snake case become kebab case.
+    #[test]
+    fn kebab_case_of_foreign_names() {
+        assert_eq!(kebab("AlmostSolved"), "almost-solved");
+        assert_eq!(kebab("Optimal"), "optimal");
+        assert_eq!(kebab("max_iterations"), "max-iterations");
+    }
 
     /// The smallest subnormal, 2⁻¹⁰⁷⁴, prints in plain decimal as `0.` followed by 323 zeros and
     /// a 5 (`format!("{}", 5e-324)`, Rust's shortest round-trip digits without an exponent); in a

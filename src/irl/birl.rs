@@ -113,8 +113,10 @@ pub const DENSE_INVERSE_MAX_STATES: usize = 256;
 /// `V^π(R)` is recomputed by an exact solve after this many incremental updates.
 pub const REFRESH_INTERVAL: usize = 1000;
 
-/// A prior over rewards, a product of identical per-state densities (module docs).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A prior over rewards, a product of identical per-state densities (module docs). Written to
+/// files as `{"kind": "gaussian", "std_dev": σ}` (kebab-case kinds).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Prior {
     /// Uniform on the box `[−R_max, R_max]^n`.
     Uniform,
