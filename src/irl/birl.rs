@@ -19,7 +19,7 @@
 //! **PolicyWalk.** A Metropolis chain on the grid `(δℤ)^n ∩ [−R_max, R_max]^n` started at
 //! `R = 0`. Each step picks a coordinate `j` and a sign uniformly and proposes `R̃ = R ± δe_j`.
 //! - A proposal outside the box is **rejected** (the chain stays put and the step counts as a
-//!   [boundary rejection](PolicyWalkOutcome::boundary_rejections)). Re-drawing among in-box
+//!   [boundary rejection](PolicyWalkChain::boundary_rejections)). Re-drawing among in-box
 //!   neighbours instead would make the proposal asymmetric at the boundary and break detailed
 //!   balance.
 //! - The chain keeps a policy `π` optimal for the current `R` and `V^π(R)`. Because `V^π` is

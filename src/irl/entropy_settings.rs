@@ -5,7 +5,7 @@
 //! `EntropyIrl<MaxEntOptions>` and [`MaxCausalEntropy`](super::mce::MaxCausalEntropy) is
 //! `EntropyIrl<MceOptions>`; the `with_*` setters below serve both.
 //!
-//! Also here: how both read the expert ([`EntropyIrl::expert_target`]): demonstrations give
+//! Also here: how both read the expert (`EntropyIrl::expert_target`): demonstrations give
 //! their empirical counts `f̃` and the model with their empirical start distribution, feature
 //! expectations are taken as `f̃` itself on the given model.
 

@@ -36,7 +36,7 @@
 //! one).
 //!
 //! **Fitting** ([`MaxCausalEntropy::fit`]): `f̃` is the demonstrations' empirical count
-//! ([`RewardModel::empirical`], discount `γ`, cut at the horizon), the start distribution `ρ` is
+//! ([`RewardModel::empirical`](super::reward_model::RewardModel::empirical), discount `γ`, cut at the horizon), the start distribution `ρ` is
 //! the demonstrations' empirical one (as for the other IRL methods, so that start-state
 //! sampling noise is not mistaken for behaviour), and `g(θ) − (λ/2)‖θ‖²` is maximised by
 //! [`Lbfgs`](crate::optim::Lbfgs) from `θ = 0`, stopping on the gradient norm.

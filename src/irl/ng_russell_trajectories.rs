@@ -16,7 +16,7 @@
 //! `μ(π_i)` by simulation; here the model is known, so `μ(π_i)` is exact (an
 //! [occupancy solve](crate::measure::occupancy()); on a model with a horizon `T` the truncated
 //! `μ_T(π_i) = Σ_{t<T} γ^t E[φ(s_t)]` by forward DP, the quantity `T`-step demonstrations
-//! estimate, [`exact_feature_expectations`](crate::measure::exact_feature_expectations)). It stops after `max_iterations` rounds, or
+//! estimate, [`crate::measure::exact_feature_expectations`]). It stops after `max_iterations` rounds, or
 //! when the optimal policy for `w_k` is already in the set (the next LP would be the same).
 //! Every round's `w`, objective and policy are returned; the reward is the last round's `w·φ`,
 //! and [`TrajectoryOutcome::closest_policy`] names the policy whose `μ` is nearest `μ̂_E`.

@@ -20,7 +20,7 @@
 //! | [`OnlineGradientDescent`] | Δ_K or box | any, ‖g‖ ≤ G | `(3/2)GD√T`; `(G²/2λ)(1 + ln T)` | `proofs/online_gradient_descent.md` |
 //!
 //! All learners are deterministic (ties → lowest index), compute weights in log space with the
-//! extreme subtracted, reject non-finite or out-of-range losses with a typed [`Error`] (leaving
+//! extreme subtracted, reject non-finite or out-of-range losses with a typed [`Error`](crate::Error) (leaving
 //! their state unchanged), and validate their settings at construction (η > 0, β ∈ (0, 1),
 //! K ≥ 1, horizons ≥ 1, G, λ > 0).
 //!

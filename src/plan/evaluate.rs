@@ -107,7 +107,7 @@ impl PolicyEvaluation {
     }
 }
 
-/// [`PolicyEvaluation::evaluate`] with default settings.
+/// [`PolicyEvaluation::solve`] with default settings.
 pub fn evaluate_policy(mdp: &Mdp, policy: &Policy) -> Result<Evaluation> {
     PolicyEvaluation::default().solve(mdp, policy)
 }

@@ -533,7 +533,7 @@ pub struct SoftFiniteHorizonSolution {
     pub bound: f64,
     /// Backward steps done (the horizon).
     pub iterations: usize,
-    /// Always [`Termination::Direct`](super::Termination::Direct): soft backward induction is a
+    /// Always [`super::Termination::Direct`]: soft backward induction is a
     /// direct method.
     pub termination: super::Termination,
 }
