@@ -101,7 +101,7 @@ pub struct BayesArgs {
     /// K = 1: at most --max-iterations L-BFGS iterations per restart).
     #[arg(long, default_value_t = 1)]
     pub intentions: usize,
-    /// mlirl: Boltzmann β; birl: confidence α.
+    /// Inverse temperature β of the Boltzmann expert model π(a|s) ∝ exp(β·Q(s, a)) — what Ramachandran & Amir call the confidence α (with Q = Q* of the reward for birl, the soft Q for mlirl).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub beta: f64,
     /// mlirl: seeded starting points (K = 1) or EM restarts (K > 1).
