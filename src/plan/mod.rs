@@ -117,6 +117,12 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// The greedy policy as the crate's [`Policy`](crate::Policy) (the field `policy` holds its
+    /// action per state).
+    pub fn to_policy(&self) -> crate::Policy {
+        crate::Policy::Deterministic(self.policy.clone())
+    }
+
     /// A solution of values found elsewhere (a soft or finite-horizon solve, a file), with a
     /// proven `bound` on their error: `lower`/`upper` are `values ∓ bound`; `iterations` 0,
     /// `policy_loss_bound` and `residual` infinite (unknown) until the caller sets them.
