@@ -178,3 +178,7 @@ Proof.
   intros x n Hx. induction n; simpl; [lra|].
   assert (0 <= x ^ n) by (apply pow_le; lra). nra.
 Qed.
+
+(** [c = g/(1-g) >= 0] for a discount [0 <= g < 1]. *)
+Lemma c_nonneg : forall g, 0 <= g < 1 -> 0 <= g / (1 - g).
+Proof. intros g H. unfold Rdiv. apply Rmult_le_pos; [lra | apply Rlt_le, Rinv_0_lt_compat; lra]. Qed.
