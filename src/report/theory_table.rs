@@ -1,7 +1,9 @@
 //! The theory table: each file of `proofs/` with the tests its "Tests" section names, and
 //! whether each named test function exists in the repository's `tests/` or `src/` (read at run
-//! time, so the table describes the tree the report runs in). Without a `proofs/` directory
-//! the section says so instead of failing.
+//! time, so the table describes the tree the report runs in), and the Coq theorems its
+//! `Machine-checked:` line names, with whether each is a `Theorem`, `Lemma` or `Corollary` of
+//! the named file of `proofs/coq/` (a text check; `make -C proofs/coq` checks the proofs).
+//! Without a `proofs/` directory the section says so instead of failing.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -23,6 +25,9 @@ pub struct ProofEntry {
     pub tests: Vec<(String, bool)>,
     /// Other lines of the Tests section (doc examples, notes), shortened.
     pub notes: Vec<String>,
+    /// Coq theorems of its `Machine-checked:` line: (file under `proofs/coq/`, theorem, whether
+    /// the file states a theorem of that name).
+    pub machine_checked: Vec<(String, String, bool)>,
 }
 
 /// The repository root: `settings.repository` if given (and only it), else the current
@@ -78,6 +83,57 @@ pub fn parse_tests(markdown: &str) -> (Vec<String>, Vec<String>) {
     (names, notes)
 }
 
+fn is_coq_identifier(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '\'')
+}
+
+/// The Coq theorems a proof file names on its `Machine-checked:` line(s): every backticked
+/// identifier, as (file, theorem) with the file the last `proofs/coq/NAME.v` mentioned before
+/// it on the line (names before any file are ignored).
+pub fn parse_machine_checked(markdown: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for line in markdown.lines() {
+        let Some(rest) = line.trim().strip_prefix("Machine-checked:") else {
+            continue;
+        };
+        let mut file: Option<String> = None;
+        for (i, part) in rest.split('`').enumerate() {
+            if i % 2 == 0 {
+                if let Some(at) = part.rfind("proofs/coq/") {
+                    let name: String = part[at + "proofs/coq/".len()..]
+                        .chars()
+                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == '.')
+                        .collect();
+                    file = Some(name.trim_end_matches('.').to_string());
+                }
+            } else if let (true, Some(f)) = (is_coq_identifier(part), &file) {
+                out.push((f.clone(), part.to_string()));
+            }
+        }
+    }
+    out
+}
+
+/// Whether Coq source `source` states `Theorem NAME`, `Lemma NAME` or `Corollary NAME`.
+pub fn coq_theorem_exists(source: &str, name: &str) -> bool {
+    ["Theorem", "Lemma", "Corollary"].iter().any(|kw| {
+        let key = format!("{kw} {name}");
+        source.match_indices(&key).any(|(i, _)| {
+            let before_ok = !source[..i]
+                .chars()
+                .next_back()
+                .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_');
+            let after_ok = !source[i + key.len()..]
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == '\'');
+            before_ok && after_ok
+        })
+    })
+}
+
 fn collect_sources(dir: &Path, out: &mut String) {
     let Ok(entries) = fs::read_dir(dir) else {
         return;
@@ -122,6 +178,15 @@ pub fn read_proofs(root: &Path) -> Result<Vec<ProofEntry>> {
             .map(|l| l.trim().to_string())
             .unwrap_or_default();
         let (names, notes) = parse_tests(&text);
+        let machine_checked = parse_machine_checked(&text)
+            .into_iter()
+            .map(|(file, theorem)| {
+                let source = fs::read_to_string(root.join("proofs").join("coq").join(&file))
+                    .unwrap_or_default();
+                let found = coq_theorem_exists(&source, &theorem);
+                (file, theorem, found)
+            })
+            .collect();
         let tests = names
             .into_iter()
             .map(|n| {
@@ -137,9 +202,34 @@ pub fn read_proofs(root: &Path) -> Result<Vec<ProofEntry>> {
             title,
             tests,
             notes,
+            machine_checked,
         });
     }
     Ok(out)
+}
+
+/// The table cell: the theorems grouped by file (`Bellman.v`: `a`, `b`), or "—".
+fn machine_checked_cell(items: &[(String, String, bool)]) -> String {
+    if items.is_empty() {
+        return "—".into();
+    }
+    let mut groups: Vec<(String, Vec<String>)> = Vec::new();
+    for (file, theorem, found) in items {
+        let name = if *found {
+            format!("`{theorem}`")
+        } else {
+            format!("`{theorem}` (not found)")
+        };
+        match groups.iter_mut().find(|g| &g.0 == file) {
+            Some(g) => g.1.push(name),
+            None => groups.push((file.clone(), vec![name])),
+        }
+    }
+    groups
+        .iter()
+        .map(|(f, names)| format!("`{f}`: {}", names.join(", ")))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// The report section.
@@ -179,10 +269,25 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
                 } else {
                     tests.join(", ")
                 },
+                machine_checked_cell(&p.machine_checked),
             ]
         })
         .collect();
     let n_tests: usize = proofs.iter().map(|p| p.tests.len()).sum();
+    let n_formal = proofs
+        .iter()
+        .filter(|p| !p.machine_checked.is_empty())
+        .count();
+    let n_theorems: usize = proofs.iter().map(|p| p.machine_checked.len()).sum();
+    let unknown: Vec<String> = proofs
+        .iter()
+        .flat_map(|p| {
+            p.machine_checked
+                .iter()
+                .filter(|m| !m.2)
+                .map(move |m| format!("{}: {} ({})", m.0, m.1, p.file))
+        })
+        .collect();
     let missing: Vec<String> = proofs
         .iter()
         .flat_map(|p| {
@@ -196,7 +301,9 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         "Each file of `proofs/` (statement, proof, tight example, numerical check) with the test \
          functions its Tests section names: {np} proofs, {nt} named tests, {nm} not found as a \
          `fn` under `tests/` or `src/`{list}. Doc examples named in a Tests section are not \
-         listed. Run them all with `cargo test --release`.\n\n{t}",
+         listed. Run them all with `cargo test --release`. {nf} proofs name machine-checked Coq \
+         theorems ({nth} theorems of `proofs/coq/`, {nu} not found there{ulist}); check them with \
+         `make -C proofs/coq`.\n\n{t}",
         np = proofs.len(),
         nt = n_tests,
         nm = missing.len(),
@@ -205,7 +312,15 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         } else {
             format!(" ({})", missing.join(", "))
         },
-        t = table(&["proof", "result", "tests"], &rows),
+        nf = n_formal,
+        nth = n_theorems,
+        nu = unknown.len(),
+        ulist = if unknown.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", unknown.join(", "))
+        },
+        t = table(&["proof", "result", "tests", "machine-checked"], &rows),
     );
     Ok(Section {
         key: "theory",
@@ -214,7 +329,8 @@ pub fn section(settings: &Settings, observer: &mut Observer<'_>) -> Result<Secti
         json: json!({
             "found": true,
             "proofs": proofs.iter().map(|p| json!({"file": p.file, "title": p.title,
-                "tests": p.tests.iter().map(|t| json!({"name": t.0, "found": t.1})).collect::<Vec<_>>()})).collect::<Vec<_>>(),
+                "tests": p.tests.iter().map(|t| json!({"name": t.0, "found": t.1})).collect::<Vec<_>>(),
+                "machine_checked": p.machine_checked.iter().map(|m| json!({"file": m.0, "theorem": m.1, "found": m.2})).collect::<Vec<_>>()})).collect::<Vec<_>>(),
         }),
         figures: Vec::new(),
     })
@@ -231,6 +347,62 @@ mod tests {
         let (names, notes) = parse_tests(md);
         assert_eq!(names, vec!["a_test", "b_test"]);
         assert_eq!(notes, vec!["doc example of `Mdp`"]);
+    }
+
+    /// The `Machine-checked:` line: each backticked name belongs to the last `proofs/coq/` file
+    /// before it; other lines are ignored; the existence check matches whole names only.
+    #[test]
+    fn parses_the_machine_checked_line() {
+        let md = "# T\n\nMachine-checked: proofs/coq/A.v, theorems `t1`, `t2'`; proofs/coq/B.v, \
+                  theorem `t3`.\nFormal scope: `not_this_one`.\n## Tests\n- `a_test`\n";
+        let got = parse_machine_checked(md);
+        let want: Vec<(String, String)> = [("A.v", "t1"), ("A.v", "t2'"), ("B.v", "t3")]
+            .iter()
+            .map(|(f, t)| (f.to_string(), t.to_string()))
+            .collect();
+        assert_eq!(got, want);
+        let src = "Lemma t10 : True.\nTheorem t1 : True.\nDefinition t3 := 0.";
+        assert!(coq_theorem_exists(src, "t1"));
+        assert!(!coq_theorem_exists(src, "t"));
+        assert!(!coq_theorem_exists(src, "t3"));
+        assert_eq!(machine_checked_cell(&[]), "—");
+    }
+
+    /// Every Coq theorem that a file of `proofs/` names on its `Machine-checked:` line is a
+    /// `Theorem`, `Lemma` or `Corollary` of the named file of `proofs/coq/` (issue 16: the
+    /// prose, the report's column and the Coq development name the same theorems; that they are
+    /// proved is `make -C proofs/coq`'s job), and the eight results of issue 16 have one.
+    #[test]
+    fn every_named_coq_theorem_exists() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let proofs = read_proofs(root).unwrap();
+        let missing: Vec<String> = proofs
+            .iter()
+            .flat_map(|p| {
+                p.machine_checked
+                    .iter()
+                    .filter(|m| !m.2)
+                    .map(move |m| format!("{}: {} {}", p.file, m.0, m.1))
+            })
+            .collect();
+        assert!(missing.is_empty(), "{missing:?}");
+        for f in [
+            "bellman_contraction.md",
+            "value_iteration_error.md",
+            "greedy_policy_loss.md",
+            "macqueen_bounds.md",
+            "policy_evaluation.md",
+            "performance_difference.md",
+            "behaviour_cloning.md",
+            "forward_training.md",
+        ] {
+            assert!(
+                proofs
+                    .iter()
+                    .any(|p| p.file == f && !p.machine_checked.is_empty()),
+                "{f} names no Coq theorem"
+            );
+        }
     }
 
     /// A repository without `proofs/` gives a section that says so (no error, no panic).
