@@ -11,6 +11,6 @@ $(COQMF): _CoqProject
 
 clean:
 	if [ -f $(COQMF) ]; then $(MAKE) --no-print-directory -f $(COQMF) cleanall; fi
-	rm -f $(COQMF) $(COQMF).conf .$(COQMF).d Assumptions.v Assumptions.vo Assumptions.glob Assumptions.vok Assumptions.vos .Assumptions.aux assumptions.log
+	rm -f $(COQMF) $(COQMF).conf .$(COQMF).d Assumptions*.v Assumptions*.vo Assumptions*.glob Assumptions*.vok Assumptions*.vos .Assumptions*.aux assumptions.log
 
 .PHONY: all clean
