@@ -75,5 +75,5 @@ check Assumptions.v "$allowed" $core
 # shellcheck disable=SC2086
 check AssumptionsClassic.v "$allowed_classic" $extra
 used=$(printf '%s\n' $used_all | sort -u | tr '\n' ' ')
-echo "check_assumptions: $total theorems/lemmas checked, no Admitted; axioms used (all from Coq.Reals): ${used:-none}; Classical_Prop.classic only in: ${extra:-none}" | tr '\n' ' '
+echo "check_assumptions: $total theorems/lemmas checked, no Admitted; axioms used (those of Coq.Reals): ${used:-none}; Classical_Prop.classic only in: ${extra:-none}" | tr '\n' ' '
 echo
