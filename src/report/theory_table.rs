@@ -387,19 +387,19 @@ mod tests {
             .collect();
         assert!(missing.is_empty(), "{missing:?}");
         for f in [
-            "bellman_contraction.md",
-            "value_iteration_error.md",
-            "greedy_policy_loss.md",
-            "macqueen_bounds.md",
-            "policy_evaluation.md",
-            "performance_difference.md",
-            "behaviour_cloning.md",
-            "forward_training.md",
+            "proofs/bellman_contraction.md",
+            "proofs/value_iteration_error.md",
+            "proofs/greedy_policy_loss.md",
+            "proofs/macqueen_bounds.md",
+            "proofs/policy_evaluation.md",
+            "proofs/performance_difference.md",
+            "proofs/behaviour_cloning.md",
+            "proofs/forward_training.md",
         ] {
             assert!(
                 proofs
                     .iter()
-                    .any(|p| p.file == f && !p.machine_checked.is_empty()),
+                    .any(|p| format!("proofs/{}", p.file) == f && !p.machine_checked.is_empty()),
                 "{f} names no Coq theorem"
             );
         }
