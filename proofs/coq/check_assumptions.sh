@@ -20,7 +20,7 @@ allowed='^(ClassicalDedekindReals\.sig_forall_dec|ClassicalDedekindReals\.sig_no
 # Files whose statements use ln/exp: Coq.Reals' own lemmas about ln and exp (exp_ineq1, exp_ln,
 # ln_exp, ln_increasing, ...) rest on Classical_Prop.classic as well, so these files may use it
 # too (and nothing else).
-classic_files="MultiplicativeWeights.v Hedge.v SoftValueIteration.v"
+classic_files="MultiplicativeWeights.v Hedge.v SoftValueIteration.v Shaping.v"
 allowed_classic='^(ClassicalDedekindReals\.sig_forall_dec|ClassicalDedekindReals\.sig_not_dec|FunctionalExtensionality\.functional_extensionality_dep|Classical_Prop\.classic)$'
 
 names_of() {
