@@ -20,10 +20,6 @@ Proof.
   nra.
 Qed.
 
-Lemma ssum_const : forall n x, ssum n (fun _ => x) = INR n * x.
-Proof. induction n; intros x; [simpl; ring|]. change (ssum (S n) (fun _ => x)) with (ssum n (fun _ => x) + x).
-  rewrite IHn, S_INR. ring. Qed.
-
 Section Shift.
 Variable N : nat.
 Variable A : nat -> nat.

@@ -41,6 +41,12 @@ Proof.
   - apply ssum_le. auto.
 Qed.
 
+Lemma ssum_const : forall n x, ssum n (fun _ => x) = INR n * x.
+Proof.
+  induction n; intros x; [simpl; ring|].
+  change (ssum (S n) (fun _ => x)) with (ssum n (fun _ => x) + x). rewrite IHn, S_INR. ring.
+Qed.
+
 (** Telescoping: [sum_(k<n) (a_k + X_(k+1) - X_k) = sum_(k<n) a_k + X_n - X_0]. *)
 Lemma ssum_telescope : forall n a X,
   ssum n (fun k => a k + X (S k) - X k) = ssum n a + X n - X O.
