@@ -167,3 +167,89 @@ Proof.
     + eapply Rle_trans; [apply bernoulli_le; auto|]. apply Rmult_le_compat_r; [lra|]. apply le_INR. lia.
 Qed.
 End Mixture.
+
+(** ** Theorem 4.1's chain (proofs/dagger.md item 2):
+    with per-state losses [lossf i s = l(s, pih_i)] in [0, lmax], the own-distribution loss
+    [own_i = E_(s ~ d_(pih_i)) l(s, pih_i)] and the online loss [l_i(pih_i) = E_(s ~ d_(pi_i)) l(s, pih_i)]
+    (d the step averages, pi_i the per-step mixture), for ANY real M (the crate: M = N eps_N,
+    the best policy in hindsight):
+      (1/N) sum_i own_i <= gamma_N + eps_N + (2 lmax/N) sum_i min(1, T beta_i),
+      gamma_N = (1/N)(sum_i l_i(pih_i) - M),  eps_N = M/N;
+    and [sum_i min(1, T beta_i) <= n + T sum_(i >= n) beta_i] for every split n (n_beta in the crate). *)
+Section Theorem41.
+Variable N : nat.
+Variable A : nat -> nat.
+Variable P : nat -> nat -> nat -> R.
+Variable T : nat.
+Variable rho : vec.
+Hypothesis P_nonneg : forall s a s', (s <= N)%nat -> (a <= A s)%nat -> (s' <= N)%nat -> 0 <= P s a s'.
+Hypothesis P_row_sum : forall s a, (s <= N)%nat -> (a <= A s)%nat -> bsum N (P s a) = 1.
+Hypothesis rho_nonneg : forall s, (s <= N)%nat -> 0 <= rho s.
+Hypothesis rho_sum : bsum N rho = 1.
+Hypothesis T_pos : (0 < T)%nat.
+Variable expert : nat -> nat -> nat -> R.
+Hypothesis expert_pol : mpolicy N A T expert.
+Variable Nit : nat.
+Hypothesis Nit_pos : (0 < Nit)%nat.
+Variable pih : nat -> nat -> nat -> nat -> R.
+Hypothesis pih_pol : forall i, mpolicy N A T (pih i).
+Variable beta : nat -> R.
+Hypothesis beta_range : forall i, 0 <= beta i <= 1.
+Variable lossf : nat -> vec.
+Variable lmax : R.
+Hypothesis loss_range : forall i s, (s <= N)%nat -> 0 <= lossf i s <= lmax.
+
+Local Notation avg := (avg_dist N A P T rho).
+Definition own (i : nat) : R := bsum N (fun s => avg (pih i) s * lossf i s).
+Definition online (i : nat) : R := bsum N (fun s => avg (mixture expert (pih i) (beta i)) s * lossf i s).
+
+Lemma own_le_online : forall i, own i <= online i + 2 * lmax * Rmin 1 (INR T * beta i).
+Proof.
+  intros i. unfold own, online.
+  destruct (dagger_lemma_4_1_avg N A P T rho P_nonneg P_row_sum rho_nonneg rho_sum expert (pih i)
+              expert_pol (pih_pol i) (beta i) (beta_range i) T_pos) as [H1 H2].
+  assert (Hl : bsum N (fun s => avg (pih i) s * lossf i s) - bsum N (fun s => avg (mixture expert (pih i) (beta i)) s * lossf i s)
+               <= lmax * l1 N (avg (mixture expert (pih i) (beta i))) (avg (pih i))).
+  { rewrite <- bsum_minus. unfold l1. rewrite <- bsum_scal_l. apply bsum_le. intros s Hs.
+    destruct (loss_range i s Hs) as [L0 L1].
+    replace (avg (pih i) s * lossf i s - avg (mixture expert (pih i) (beta i)) s * lossf i s)
+      with (- (avg (mixture expert (pih i) (beta i)) s - avg (pih i) s) * lossf i s) by ring.
+    eapply Rle_trans; [apply Rle_abs|]. rewrite Rabs_mult, Rabs_Ropp, (Rabs_right (lossf i s)) by lra.
+    rewrite Rmult_comm. apply Rmult_le_compat_r; [apply Rabs_pos | lra]. }
+  assert (0 <= lmax) by (destruct (loss_range i 0%nat ltac:(lia)); lra).
+  assert (lmax * l1 N (avg (mixture expert (pih i) (beta i))) (avg (pih i)) <= lmax * (2 * Rmin 1 (INR T * beta i)))
+    by (apply Rmult_le_compat_l; lra).
+  lra.
+Qed.
+
+Theorem dagger_theorem_4_1 : forall M,
+  ssum Nit own / INR Nit <=
+  (ssum Nit online - M) / INR Nit + M / INR Nit + 2 * lmax * ssum Nit (fun i => Rmin 1 (INR T * beta i)) / INR Nit.
+Proof.
+  intros M. assert (HN : 0 < INR Nit) by (apply lt_0_INR; lia).
+  assert (H : ssum Nit own <= ssum Nit online + 2 * lmax * ssum Nit (fun i => Rmin 1 (INR T * beta i))).
+  { rewrite <- ssum_scal_l, <- ssum_plus. apply ssum_le. intros i Hi. apply own_le_online. }
+  apply Rmult_le_reg_r with (INR Nit); [lra|].
+  replace ((ssum Nit online - M) / INR Nit + M / INR Nit + 2 * lmax * ssum Nit (fun i => Rmin 1 (INR T * beta i)) / INR Nit)
+    with ((ssum Nit online + 2 * lmax * ssum Nit (fun i => Rmin 1 (INR T * beta i))) / INR Nit) by (field; lra).
+  unfold Rdiv. rewrite !Rmult_assoc, !Rinv_l, !Rmult_1_r by lra. lra.
+Qed.
+
+End Theorem41.
+
+(** The mixing sum with a split at any n (the crate splits at n_beta):
+    [sum_(i<Nit) min(1, T beta_i) <= n + T sum_(n <= i < Nit) beta_i]. *)
+Lemma mixing_split : forall (b : nat -> R) (t : R) m n, (n <= m)%nat ->
+  ssum m (fun i => Rmin 1 (t * b i)) <= INR n + t * (ssum m b - ssum n b).
+Proof.
+  intros b t m. induction m as [|m IH]; intros n Hn.
+  - replace n with 0%nat by lia. simpl. lra.
+  - destruct (Nat.eq_dec n (S m)) as [->|Hne].
+    + rewrite Rminus_diag_eq by reflexivity. rewrite Rmult_0_r, Rplus_0_r.
+      eapply Rle_trans; [apply (ssum_le (S m) _ (fun _ => 1)); intros; apply Rmin_l|].
+      rewrite ssum_const. lra.
+    + change (ssum (S m) (fun i => Rmin 1 (t * b i))) with (ssum m (fun i => Rmin 1 (t * b i)) + Rmin 1 (t * b m)).
+      change (ssum (S m) b) with (ssum m b + b m).
+      specialize (IH n ltac:(lia)).
+      assert (Rmin 1 (t * b m) <= t * b m) by apply Rmin_r. lra.
+Qed.
