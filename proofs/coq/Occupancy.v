@@ -165,3 +165,27 @@ Proof.
   apply H0; auto.
 Qed.
 End Occupancy.
+
+(** ** The performance difference lemma in occupancy form (proofs/performance_difference.md):
+    [J(pi') - J(pi) = sum_s x^pi'(s) sum_a pi'(a|s) A^pi(s,a)], x^pi' the occupancy of pi'.
+    (It holds with any vector in place of V^pi, A^pi(s,a) = Q_V(s,a) - V(s); with V = V^pi,
+    rho^T V = J(pi), it is the lemma.) *)
+From Apprentice Require Import PerformanceDifference.
+
+Theorem performance_difference_occupancy :
+  forall N A P r g (g_range : 0 <= g < 1)
+    (P_nonneg : forall s a s', (s <= N)%nat -> (a <= A s)%nat -> (s' <= N)%nat -> 0 <= P s a s')
+    (P_row_sum : forall s a, (s <= N)%nat -> (a <= A s)%nat -> bsum N (P s a) = 1)
+    pi' (pi'_pol : policy N A pi') (rho Vpi Vpi' : vec),
+  fixed_point N (Tpi N A P r g pi') Vpi' ->
+  bsum N (fun s => rho s * Vpi' s) - bsum N (fun s => rho s * Vpi s) =
+  bsum N (fun s => occ N A P g g_range P_nonneg P_row_sum pi' pi'_pol rho s *
+                   bsum (A s) (fun a => pi' s a * adv N P r g Vpi s a)).
+Proof.
+  intros N A P r g g_range P_nonneg P_row_sum pi' pi'_pol rho Vpi Vpi' HV'.
+  pose proof (pdl_fixed_point N A P r g pi' pi'_pol Vpi Vpi' HV') as Hf.
+  pose proof (occupancy_value N A P g g_range P_nonneg P_row_sum pi' pi'_pol rho (adv N P r g Vpi) _ Hf) as H.
+  rewrite <- bsum_minus. rewrite (bsum_ext N (fun s => rho s * Vpi' s - rho s * Vpi s) (fun s => rho s * vsub Vpi' Vpi s))
+    by (intros; unfold vsub; ring).
+  rewrite H. reflexivity.
+Qed.
