@@ -2119,3 +2119,165 @@ fn exact_expert_queries_and_memory_budget() {
         "{e}"
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// The reductions over function classes (apprentice::approx; issue 12, item 3).
+
+/// One-hot features of `n` observations as a linear class with `k` outputs.
+fn one_hot_linear(n: usize, k: usize) -> std::sync::Arc<dyn apprentice::approx::FunctionClass> {
+    use apprentice::approx::{LinearSoftmax, ObservationFeatures};
+    std::sync::Arc::new(LinearSoftmax::new(
+        std::sync::Arc::new(ObservationFeatures::one_hot(n).unwrap()),
+        k,
+    ))
+}
+
+/// DAgger's Theorem 4.1 chain holds for any sequence of learner policies, so it must hold when
+/// the learner is a function class — the linear class over one-hot observations (refitting the
+/// aggregate, or projected gradient steps) and a small tanh MLP — on the families of
+/// `dagger_theorem_4_1_chain_holds_exactly` (IL2, IL4 and IL5 with their aliased
+/// observations); `assert_theorem_4_1_chain` recomputes every term of the chain independently
+/// (exact expert Q-values, the iterates' own distributions).
+#[test]
+fn dagger_over_function_classes_satisfies_theorem_4_1() {
+    use apprentice::approx::{Activation, BatchFit, Mlp, ObservationFeatures};
+    use apprentice::imitate::{ClassFit, ClassLearner, ClassUpdate};
+    let families = [
+        uniform_cliff(10, 0.0).unwrap().family,
+        oscillator(20).unwrap().family,
+        aliased_cliff_edge(20, 0.05, 0.1).unwrap().family,
+    ];
+    for f in &families {
+        let pb = problem(f);
+        let k = f.mdp.n_actions(0);
+        let n = f.n_observations;
+        let fit = BatchFit::default()
+            .with_l2(1e-3)
+            .with_gradient_tolerance(1e-9);
+        let mlp: std::sync::Arc<dyn apprentice::approx::FunctionClass> = std::sync::Arc::new(
+            Mlp::new(
+                std::sync::Arc::new(ObservationFeatures::one_hot(n).unwrap()),
+                &[4],
+                k,
+                Activation::Tanh,
+            )
+            .unwrap(),
+        );
+        let learners = [
+            ClassLearner::new(ClassFit::new(one_hot_linear(n, k)).with_fit(fit.clone())),
+            ClassLearner::new(ClassFit::new(one_hot_linear(n, k)).with_fit(fit.clone()))
+                .with_update(ClassUpdate::GradientStep {
+                    radius: 10.0,
+                    gradient_bound: 2f64.sqrt(),
+                }),
+            ClassLearner::new(ClassFit::new(mlp).with_fit(fit.clone().with_seed(3))),
+        ];
+        for mut learner in learners {
+            let out = Dagger::default()
+                .with_max_iterations(6)
+                .with_beta(BetaSchedule::Exponential { p: 0.5 })
+                .run(&pb, &expert(f), &mut learner)
+                .unwrap();
+            assert_theorem_4_1_chain(f, &out);
+        }
+    }
+}
+
+/// The linear class over one-hot observations fitted by the log-loss without L2 is the tabular
+/// log-loss classifier (`proofs/function_classes.md`, part 1): at every labelled observation its
+/// policy is the empirical label frequencies, within `(W/W_o)·‖∇L‖₂ ≤ (W/W_o)·1e-10` — checked
+/// against `TabularClassifier::log_loss(0)`, which computes the frequencies directly. A class of
+/// the wrong width is refused, naming `class`.
+#[test]
+fn one_hot_linear_class_fits_the_empirical_frequencies() {
+    use apprentice::approx::BatchFit;
+    use apprentice::imitate::{ClassFit, LabelledData, PolicyClass};
+    let f = oscillator(4).unwrap().family;
+    let pb = problem(&f);
+    let map = pb.observations();
+    let mut data = LabelledData::empty(map);
+    // Labels at observation 0 only (3 : 1), none at observation 1.
+    data.add_example(map, 0, 0, 3.0);
+    data.add_example(map, 0, 1, 1.0);
+    let k = f.mdp.n_actions(0);
+    let class = PolicyClass::from(
+        ClassFit::new(one_hot_linear(f.n_observations, k))
+            .with_fit(BatchFit::default().with_gradient_tolerance(1e-10)),
+    );
+    let fitted = class.fit(map, &data).unwrap();
+    let table = TabularClassifier::log_loss(0.0).fit(map, &data).unwrap();
+    let o = map.observation(0);
+    for a in 0..k {
+        let (x, y) = (fitted.prob(o, a), table.prob(o, a));
+        assert!((x - y).abs() <= 1e-9, "action {a}: {x} vs {y}");
+    }
+    let wrong = PolicyClass::from(ClassFit::new(one_hot_linear(f.n_observations, k + 1)));
+    let err = wrong.fit(map, &data).unwrap_err().to_string();
+    assert!(err.contains("class"), "{err}");
+}
+
+/// Behaviour cloning accepts any class: on IL1 (start_cliff, every expert state labelled
+/// exactly) the one-hot linear class with greedy prediction copies the expert wherever the
+/// expert goes, so BC's `ε` is 0 as with the tabular class (the doc example of
+/// `behaviour_cloning`), and the refined bound holds.
+#[test]
+fn behaviour_cloning_over_a_linear_class() {
+    use apprentice::approx::BatchFit;
+    use apprentice::imitate::{ClassFit, Prediction};
+    let il1 = start_cliff(10, 0.01).unwrap();
+    let f = &il1.family;
+    let pb = ImitationProblem::new(&f.mdp, None).unwrap();
+    let n = f.mdp.n_states();
+    let k = f.mdp.n_actions(0);
+    let class = ClassFit::new(one_hot_linear(n, k))
+        .with_fit(BatchFit::default().with_l2(1e-4))
+        .with_prediction(Prediction::Greedy);
+    let out = BehaviourCloning::default()
+        .with_classifier(class)
+        .fit(&pb, &expert(f))
+        .unwrap();
+    assert_eq!(out.epsilon, 0.0);
+    assert!(out.cost <= out.refined_bound + 1e-12);
+}
+
+/// AggreVaTe over a function class: its bound `J(π*) + T(ε_regret + ε_class) + mixing` sums to
+/// `J(π*) + (T/N)[Σ_i ℓ_i(π̂_i) − Σ_i min q_i] + mixing`, which does not depend on the learner,
+/// so the mixture's exact cost must stay below it with the linear class and the expected-cost
+/// surrogate too (IL2 and IL5). The log-loss surrogate reads labels from 0-1 losses only and
+/// must refuse a loss no labels produce (costs 0.3 and 0.5 at unit mass), naming the surrogate
+/// to use.
+#[test]
+fn aggrevate_over_a_function_class_keeps_its_bound() {
+    use apprentice::approx::BatchFit;
+    use apprentice::imitate::{ClassFit, ClassLearner, Surrogate};
+    for f in [
+        uniform_cliff(8, 0.0).unwrap().family,
+        aliased_cliff_edge(12, 0.05, 0.1).unwrap().family,
+    ] {
+        let pb = problem(&f);
+        let (n, k) = (f.n_observations, f.mdp.n_actions(0));
+        let fit = ClassFit::new(one_hot_linear(n, k)).with_fit(BatchFit::default().with_l2(1e-3));
+        let mut learner = ClassLearner::new(fit.clone()).with_surrogate(Surrogate::ExpectedCost);
+        let out = Aggrevate::default()
+            .with_max_iterations(5)
+            .run(&pb, &expert(&f), &mut learner)
+            .unwrap();
+        let t = f.horizon() as f64;
+        assert!(
+            out.mixture_cost <= out.bound + 1e-9 * t,
+            "{} > {}",
+            out.mixture_cost,
+            out.bound
+        );
+        // A loss that is not 0-1 (costs 0.3 and 0.5 at a unit mass: no labels give them).
+        use apprentice::imitate::{LinearLoss, PolicyLearner};
+        let mut log_loss = ClassLearner::new(fit);
+        log_loss.reset(pb.observations()).unwrap();
+        let mut loss = LinearLoss::zero(pb.observations());
+        loss.weights[0] = 1.0;
+        loss.costs[0] = 0.3;
+        loss.costs[1] = 0.5;
+        let err = log_loss.update(&loss).unwrap_err().to_string();
+        assert!(err.contains("expected-cost"), "{err}");
+    }
+}

@@ -44,12 +44,13 @@ use crate::error::Result;
 use crate::mdp::NonStationaryPolicy;
 use crate::measure::occupancy::FiniteHorizonOccupancy;
 
+use super::class_learner::PolicyClass;
 use super::common::{
     check_budget_setting, check_label_budget, sample_episode, sample_trajectory, Data, LabelCost,
     Memo,
 };
 use super::expert::{Expert, ExpertTable};
-use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
+use super::learner::{LabelledData, ObservationPolicy};
 use super::problem::ImitationProblem;
 
 /// Settings of behaviour cloning: `BehaviourCloning::default()` and the `with_*` setters;
@@ -58,7 +59,7 @@ use super::problem::ImitationProblem;
 #[non_exhaustive]
 pub struct BehaviourCloning {
     /// The classifier (default: 0-1 majority, uniform where unvisited).
-    pub classifier: TabularClassifier,
+    pub classifier: PolicyClass,
     /// Exact distributions or sampled expert trajectories.
     pub data: Data,
     /// Expert queries in all (sampled data only; `None`: `episodes` full-length episodes).
@@ -100,8 +101,8 @@ pub struct BcOutcome {
 
 impl BehaviourCloning {
     /// Sets the classifier (default: 0-1 majority, uniform where unlabelled).
-    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
-        self.classifier = classifier;
+    pub fn with_classifier(mut self, classifier: impl Into<PolicyClass>) -> Self {
+        self.classifier = classifier.into();
         self
     }
     /// Sets what the label budget charges ([`LabelCost`]); memoised queries need a

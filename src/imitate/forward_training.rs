@@ -32,9 +32,10 @@ use rand::Rng;
 use crate::error::Result;
 use crate::mdp::NonStationaryPolicy;
 
+use super::class_learner::PolicyClass;
 use super::common::{propagate, roll_in, Data};
 use super::expert::{Expert, ExpertTable};
-use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
+use super::learner::{LabelledData, ObservationPolicy};
 use super::problem::ImitationProblem;
 
 /// Settings of forward training: `ForwardTraining::default()` and the `with_*` setters;
@@ -43,7 +44,7 @@ use super::problem::ImitationProblem;
 #[non_exhaustive]
 pub struct ForwardTraining {
     /// The classifier fitted at every step.
-    pub classifier: TabularClassifier,
+    pub classifier: PolicyClass,
     /// Exact distributions or `m` sampled roll-ins per step.
     pub data: Data,
 }
@@ -79,8 +80,8 @@ pub struct ForwardOutcome {
 
 impl ForwardTraining {
     /// Sets the classifier fitted at every step.
-    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
-        self.classifier = classifier;
+    pub fn with_classifier(mut self, classifier: impl Into<PolicyClass>) -> Self {
+        self.classifier = classifier.into();
         self
     }
     /// Uses `data`.

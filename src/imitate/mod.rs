@@ -42,6 +42,7 @@
 pub mod aggregation;
 pub mod aggrevate;
 pub mod behaviour_cloning;
+pub mod class_learner;
 pub mod common;
 pub mod dagger;
 pub mod expert;
@@ -59,6 +60,7 @@ pub use aggregation::{
 };
 pub use aggrevate::{Aggrevate, AggrevateIterate, AggrevateOutcome, Exploration};
 pub use behaviour_cloning::{BcOutcome, BehaviourCloning};
+pub use class_learner::{ClassFit, ClassLearner, ClassUpdate, PolicyClass, Prediction, Surrogate};
 pub use common::{Data, LabelCost, MixingOutcome};
 pub use dagger::{mixing_term, Dagger, DaggerIterate, DaggerOutcome};
 pub use expert::{

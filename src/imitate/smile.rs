@@ -31,11 +31,12 @@
 use crate::error::{Error, Result};
 use crate::mdp::Policy;
 
+use super::class_learner::PolicyClass;
 use super::common::{
     check_iterations, mixed_and_costed, mixture_output, sample_trajectory, Data, MixingOutcome,
 };
 use super::expert::{Expert, ExpertTable};
-use super::learner::{LabelledData, ObservationPolicy, TabularClassifier};
+use super::learner::{LabelledData, ObservationPolicy};
 use super::problem::ImitationProblem;
 
 /// Settings of SMILe: `Smile::default()` and the `with_*` setters; [`Smile::run`] checks them.
@@ -47,7 +48,7 @@ pub struct Smile {
     /// Iterations `N ≥ 1` (all run: no early stop).
     pub max_iterations: usize,
     /// The classifier fitted at every iteration.
-    pub classifier: TabularClassifier,
+    pub classifier: PolicyClass,
     /// Exact or sampled data.
     pub data: Data,
 }
@@ -58,7 +59,7 @@ impl Default for Smile {
         Smile {
             alpha: 0.1,
             max_iterations: 10,
-            classifier: TabularClassifier::default(),
+            classifier: PolicyClass::default(),
             data: Data::Exact,
         }
     }
@@ -76,8 +77,8 @@ impl Smile {
         self
     }
     /// Sets the classifier fitted at every iteration.
-    pub fn with_classifier(mut self, classifier: TabularClassifier) -> Self {
-        self.classifier = classifier;
+    pub fn with_classifier(mut self, classifier: impl Into<PolicyClass>) -> Self {
+        self.classifier = classifier.into();
         self
     }
     /// Sets exact or sampled data ([`Data`]).
