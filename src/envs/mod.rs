@@ -8,6 +8,7 @@ pub mod imitation;
 pub mod levine;
 pub mod macro_gridworld;
 pub mod navigation;
+pub mod navigation_targets;
 pub mod slippery;
 pub mod theory;
 
