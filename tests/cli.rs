@@ -4504,3 +4504,456 @@ fn imitate_dagger_from_demos_seeds_the_aggregated_data() {
         "{e}"
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 12, item 6: the theory families on the command line.
+
+/// Runs `apprentice --quiet ARGS... --out -` and returns its `imitation` metrics.
+fn imitation_metrics(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["--quiet"];
+    all.extend(args);
+    all.extend(["--out", "-"]);
+    run_json(&all)["imitation"].clone()
+}
+
+/// `metrics[key]` as a number.
+fn metric(metrics: &serde_json::Value, key: &str) -> f64 {
+    metrics[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} in {metrics}"))
+}
+
+/// A number as printed in a table of the docs, with half a unit of its last printed digit
+/// (`3.5992e-3` → 0.5e-4·1e-3, `0.4` → 0.05): the tolerance of "the docs print this value".
+fn printed(text: &str) -> (f64, f64) {
+    let t = text.trim().trim_matches('*');
+    let value: f64 = t
+        .parse()
+        .unwrap_or_else(|_| panic!("`{t}` is not a number"));
+    let (mantissa, exp) = match t.split_once('e') {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap()),
+        None => (t, 0),
+    };
+    let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    (value, 0.5 * 10f64.powi(exp - decimals))
+}
+
+/// Least-squares slope of ln y against ln x.
+fn log_log_slope(xs: &[f64], ys: &[f64]) -> f64 {
+    let (lx, ly): (Vec<f64>, Vec<f64>) = xs.iter().zip(ys).map(|(x, y)| (x.ln(), y.ln())).unzip();
+    let n = lx.len() as f64;
+    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
+    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = lx.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// `a` and `b` agree to `rel` relative (with an absolute floor of `rel` for values near 0).
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()).max(1.0)
+}
+
+/// docs/compounding-errors.md, "From the command line": the commands it shows reproduce every
+/// number of the page and IL1/IL5 of docs/theory.md §2.1/§2.6. Expected values are the closed
+/// forms of docs/theory.md, evaluated here term by term (not by the library): with ε = 1e-4,
+/// BC on IL2 `J − J* = Σ_{t=1}^T (1 − (1−ε)^t)` (still at g with probability (1−ε)^{t−1}, then
+/// paying ε; at b paying 1, where BC answers action 1), Forward Training on IL3 `Tε` (error ε
+/// at every step, each costing exactly 1), on IL3′ `Σ_{t=1}^T (1 − (1−ε)^{t−1})` (absorbed at
+/// b), and the DAgger mixture on IL2 `(T/2)/10` (the first iterate is uniform, ½ per step in
+/// both states; the nine others are the expert). IL1 (T = 20, ε = 0.004, error p = Tε at s0):
+/// `J = pT = T²ε` = the refined bound = the crude bound. IL5 (env's defaults T = 20, p = 0.05,
+/// c_A = 0.1): with `n_t = (1 − pq)^{t−1}`, `J(q) = Σ_t n_t(1−p)(1−q)c_A + (1 − n_t)`; DAgger's
+/// decision after the last round is q = 1, `J(1) = T − (1 − (1−p)^T)/p = 7.1697`, its written
+/// policy the uniform first iterate `J(½)` (the best on validation), its mixture
+/// `(J(½) + 9·J(1))/10`; AggreVaTe's is q = 0, `J(0) = T(1−p)c_A = 1.9`, mixture
+/// `(J(½) + 9·J(0))/10`; DAgger with `--full-state` learns the expert (J = 0, mixture J(½)/10).
+/// Tolerance: these are exact dynamic programmes over ≤ 4 rows and T ≤ 128 steps, whose
+/// rounding error is below T²·4·2⁻⁵² ≈ 1.5e-11 against values ≥ 8e-4, so 1e-9 relative; the
+/// docs' printed numbers are checked to half a unit of their last printed digit.
+#[test]
+fn compounding_error_numbers_from_the_command_line() {
+    let dir = scratch("compounding-cli");
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/compounding-errors.md"),
+    )
+    .unwrap();
+    let eps = 1e-4f64;
+    let ts = [8usize, 16, 32, 64, 128];
+    let mut cli: Vec<[f64; 4]> = Vec::new();
+    let mut exact: Vec<[f64; 4]> = Vec::new();
+    for &t in &ts {
+        let h = t.to_string();
+        let il2 = World::env_as(&dir, "il2", &["uniform-cliff", "--horizon", &h]);
+        let il3 = World::env_as(&dir, "il3", &["recovery-chain", "--horizon", &h]);
+        let il3b = World::env_as(&dir, "il3b", &["absorbing-cliff", "--horizon", &h]);
+        let excess = |m: &serde_json::Value, key: &str| metric(m, key) - metric(m, "expert_cost");
+        let bc = imitation_metrics(&[
+            "imitate",
+            "bc",
+            "--mdp",
+            &il2.mdp,
+            "--learner",
+            "controlled-error",
+            "--epsilon",
+            "1e-4,0",
+            "--unlabelled",
+            "1",
+        ]);
+        let fw3 = imitation_metrics(&[
+            "imitate",
+            "forward",
+            "--mdp",
+            &il3.mdp,
+            "--learner",
+            "controlled-error",
+            "--epsilon",
+            "1e-4",
+        ]);
+        let fw3b = imitation_metrics(&[
+            "imitate",
+            "forward",
+            "--mdp",
+            &il3b.mdp,
+            "--learner",
+            "controlled-error",
+            "--epsilon",
+            "1e-4,0",
+        ]);
+        let dagger = imitation_metrics(&["imitate", "dagger", "--mdp", &il2.mdp]);
+        assert_eq!(metric(&bc, "expert_cost"), 0.0);
+        cli.push([
+            excess(&bc, "cost"),
+            excess(&fw3, "cost"),
+            excess(&fw3b, "cost"),
+            excess(&dagger, "mixture_cost"),
+        ]);
+        let tf = t as f64;
+        exact.push([
+            (1..=t).map(|k| 1.0 - (1.0 - eps).powi(k as i32)).sum(),
+            tf * eps,
+            (1..=t).map(|k| 1.0 - (1.0 - eps).powi(k as i32 - 1)).sum(),
+            tf / 2.0 / 10.0,
+        ]);
+    }
+    for (i, (c, e)) in cli.iter().zip(&exact).enumerate() {
+        for k in 0..4 {
+            assert!(
+                close(c[k], e[k], 1e-9),
+                "T = {}, column {k}: CLI {} vs closed form {}",
+                ts[i],
+                c[k],
+                e[k]
+            );
+        }
+    }
+    // The table of the page, cell by cell, to its printed precision.
+    let rows: Vec<&str> = doc
+        .lines()
+        .skip_while(|l| !l.starts_with("| T | BC on IL2"))
+        .skip(2)
+        .take(ts.len() + 1)
+        .collect();
+    assert_eq!(
+        rows.len(),
+        ts.len() + 1,
+        "the table of docs/compounding-errors.md"
+    );
+    for (i, row) in rows[..ts.len()].iter().enumerate() {
+        let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+        assert_eq!(cells[0], ts[i].to_string());
+        for k in 0..4 {
+            let (v, tol) = printed(cells[k + 1]);
+            assert!(
+                (cli[i][k] - v).abs() <= tol * (1.0 + 1e-9),
+                "docs print {} at T = {}, column {k}; the CLI gives {}",
+                cells[k + 1],
+                ts[i],
+                cli[i][k]
+            );
+        }
+    }
+    // The slopes: the page's bold row (3 decimals) and its shell comment (5 decimals).
+    let x: Vec<f64> = ts.iter().map(|&t| t as f64).collect();
+    let slopes: Vec<f64> = (0..4)
+        .map(|k| log_log_slope(&x, &cli.iter().map(|c| c[k]).collect::<Vec<_>>()))
+        .collect();
+    for k in 0..4 {
+        let e = log_log_slope(&x, &exact.iter().map(|c| c[k]).collect::<Vec<_>>());
+        assert!(close(slopes[k], e, 1e-9), "slope {k}: {} vs {e}", slopes[k]);
+    }
+    let bold: Vec<&str> = rows[ts.len()]
+        .trim_matches('|')
+        .split('|')
+        .skip(1)
+        .collect();
+    for k in 0..4 {
+        let (v, tol) = printed(bold[k]);
+        assert!(
+            (slopes[k] - v).abs() <= tol,
+            "bold slope {} vs {}",
+            bold[k],
+            slopes[k]
+        );
+    }
+    let five = format!(
+        "{:.5} {:.5} {:.5} {:.5}",
+        slopes[0], slopes[1], slopes[2], slopes[3]
+    );
+    assert_eq!(five, "1.96037 1.00000 2.04192 1.00000");
+    assert!(doc.contains(&format!("slopes of ln(J − J*) against ln T: {five}")));
+
+    // IL1 StartCliff, T = 20, ε = 0.004: the bound is attained.
+    let il1 = World::env_as(&dir, "il1", &["start-cliff", "--horizon", "20"]);
+    assert!(doc.contains("--learner controlled-error --epsilon 0.08,0,0"));
+    let bc1 = imitation_metrics(&[
+        "imitate",
+        "bc",
+        "--mdp",
+        &il1.mdp,
+        "--learner",
+        "controlled-error",
+        "--epsilon",
+        "0.08,0,0",
+    ]);
+    let (t, e) = (20.0f64, 0.004f64);
+    let tol = 1e-12 * t * t;
+    assert_eq!(metric(&bc1, "expert_cost"), 0.0);
+    assert!((metric(&bc1, "cost") - t * t * e).abs() <= tol, "{bc1}");
+    assert!((metric(&bc1, "refined_bound") - metric(&bc1, "cost")).abs() <= tol);
+    assert!((metric(&bc1, "bound") - metric(&bc1, "cost")).abs() <= tol);
+    assert!((metric(&bc1, "epsilon") - e).abs() <= 1e-15);
+    assert_eq!(bc1["learner_error"], serde_json::json!([0.08, 0.0, 0.0]));
+
+    // IL5 AliasedCliffEdge with env's defaults.
+    let il5 = World::env_as(&dir, "il5", &["aliased-cliff-edge"]);
+    let file = read_json(&il5.mdp);
+    assert_eq!(file["horizon"], 20);
+    assert_eq!(file["observations"], serde_json::json!([0, 0, 1]));
+    assert_eq!(file["initial"], serde_json::json!([0.95, 0.05, 0.0]));
+    assert_eq!(file["rewards"][1], -0.1);
+    let (t, p, c_a) = (20usize, 0.05f64, 0.1f64);
+    let j = |q: f64| -> f64 {
+        (1..=t)
+            .map(|k| {
+                let n_t = (1.0 - p * q).powi(k as i32 - 1);
+                n_t * (1.0 - p) * (1.0 - q) * c_a + (1.0 - n_t)
+            })
+            .sum()
+    };
+    let j1 = t as f64 - (1.0 - (1.0 - p).powi(t as i32)) / p;
+    assert!(close(j(1.0), j1, 1e-12));
+    let dagger = imitation_metrics(&["imitate", "dagger", "--mdp", &il5.mdp]);
+    let aggrevate = imitation_metrics(&["imitate", "aggrevate", "--mdp", &il5.mdp]);
+    let full = imitation_metrics(&["imitate", "dagger", "--mdp", &il5.mdp, "--full-state"]);
+    assert_eq!(dagger["observations"], 2);
+    assert_eq!(full["observations"], 3);
+    for (name, m, key, want) in [
+        ("dagger", &dagger, "final_cost", j1),
+        ("dagger", &dagger, "cost", j(0.5)),
+        (
+            "dagger",
+            &dagger,
+            "mixture_cost",
+            (j(0.5) + 9.0 * j1) / 10.0,
+        ),
+        ("aggrevate", &aggrevate, "final_cost", j(0.0)),
+        ("aggrevate", &aggrevate, "cost", j(0.0)),
+        (
+            "aggrevate",
+            &aggrevate,
+            "mixture_cost",
+            (j(0.5) + 9.0 * j(0.0)) / 10.0,
+        ),
+        ("full-state dagger", &full, "cost", 0.0),
+        ("full-state dagger", &full, "final_cost", 0.0),
+        ("full-state dagger", &full, "mixture_cost", j(0.5) / 10.0),
+    ] {
+        assert!(
+            close(metric(m, key), want, 1e-9),
+            "{name} {key}: {} vs {want}",
+            metric(m, key)
+        );
+        assert_eq!(metric(m, "expert_cost"), 0.0);
+    }
+    assert!(close(j(0.0), 1.9, 1e-12));
+    // The numbers as the page prints them.
+    for (printed_text, value) in [
+        ("7.1697", j1),
+        ("1.900", j(0.0)),
+        ("4.8624", j(0.5)),
+        ("6.9390", (j(0.5) + 9.0 * j1) / 10.0),
+    ] {
+        assert!(doc.contains(printed_text), "{printed_text}");
+        let (v, tol) = printed(printed_text);
+        assert!((value - v).abs() <= tol, "{printed_text} vs {value}");
+    }
+}
+
+/// The observation map of a model file is what the learner sees: on IL5 written as `.npz`
+/// (states A and B share observation 0) every imitation method writes equal rows for A and B,
+/// and `--full-state` lets DAgger tell them apart (its written policy has J = 0, derived in
+/// `compounding_error_numbers_from_the_command_line`, which on A and B forces the expert's
+/// A → 0 (else it pays c_A) and B → 1 (else it crashes)). IL4's file holds `[0, 0]`
+/// and T = 20 (docs/theory.md §2.5). `env start-cliff --horizon 20` works with its default ε
+/// (10⁻⁴, capped at 1/T: at T = 20000 the default is 5e-5 and still valid), while an explicit
+/// ε = 0.1 violates Tε ≤ 1 and the message names `epsilon`. Bad flags and bad maps exit 1
+/// with one line naming the problem.
+#[test]
+fn imitate_honours_observations_and_rejects_bad_learner_flags() {
+    let dir = scratch("imitate-observations");
+    let npz = dir.join("il5.npz");
+    let npz = npz.to_str().unwrap();
+    run_ok(&["env", "aliased-cliff-edge", "--out", npz]);
+    for method in ["bc", "forward", "smile", "searn", "dagger", "aggrevate"] {
+        let doc = run_json(&["--quiet", "imitate", method, "--mdp", npz, "--out", "-"]);
+        let probs = &doc["policy_probs"];
+        let rows: Vec<&serde_json::Value> = if method == "forward" {
+            probs.as_array().unwrap().iter().collect()
+        } else {
+            vec![probs]
+        };
+        for r in rows {
+            assert_eq!(r[0], r[1], "{method}: A and B share an observation: {r}");
+        }
+        assert_eq!(doc["imitation"]["observations"], 2, "{method}");
+    }
+    let full = run_json(&[
+        "--quiet",
+        "imitate",
+        "dagger",
+        "--mdp",
+        npz,
+        "--full-state",
+        "--out",
+        "-",
+    ]);
+    // A → 0, B → 1 (X, where every action costs 1, may be left uniform: the first iterate of
+    // cost 0 was trained on the expert's own roll-in, which never reaches X).
+    assert_eq!(full["policy_probs"][0], serde_json::json!([1.0, 0.0]));
+    assert_eq!(full["policy_probs"][1], serde_json::json!([0.0, 1.0]));
+    let il4 = World::env(&dir, &["oscillator"]);
+    let f = read_json(&il4.mdp);
+    assert_eq!(
+        (&f["horizon"], &f["observations"]),
+        (&serde_json::json!(20), &serde_json::json!([0, 0]))
+    );
+    run_ok(&[
+        "env",
+        "start-cliff",
+        "--horizon",
+        "20",
+        "--out",
+        &il4.file("il1.json"),
+    ]);
+    run_ok(&[
+        "env",
+        "start-cliff",
+        "--horizon",
+        "20000",
+        "--out",
+        &il4.file("il1b.json"),
+    ]);
+    run_err(
+        &[
+            "env",
+            "start-cliff",
+            "--horizon",
+            "20",
+            "--epsilon",
+            "0.1",
+            "--out",
+            &il4.file("x.json"),
+        ],
+        &["epsilon", "Tε ≤ 1"],
+    );
+
+    let il2 = World::env_as(&dir, "il2", &["uniform-cliff", "--horizon", "5"]);
+    let m = il2.mdp.as_str();
+    let ce = ["--learner", "controlled-error"];
+    for (method, extra, needles) in [
+        ("bc", &ce[..], &["--epsilon"][..]),
+        (
+            "bc",
+            &[&ce[..], &["--epsilon", "1.5"]].concat()[..],
+            &["--epsilon", "1.5", "[0, 1]"],
+        ),
+        (
+            "bc",
+            &[&ce[..], &["--epsilon", "x"]].concat()[..],
+            &["--epsilon", "`x`"],
+        ),
+        (
+            "forward",
+            &[&ce[..], &["--epsilon", "0.1,0.2,0.3"]].concat()[..],
+            &["3 values", "2 observations"],
+        ),
+        (
+            "bc",
+            &["--epsilon", "0.1"][..],
+            &["--epsilon", "controlled-error"],
+        ),
+        (
+            "dagger",
+            &ce[..],
+            &["controlled-error", "ftl, hedge or ogd"],
+        ),
+        (
+            "bc",
+            &["--learner", "hedge"][..],
+            &["hedge", "majority or controlled-error"],
+        ),
+        (
+            "searn",
+            &["--learner", "majority"][..],
+            &["searn", "cost-sensitive"],
+        ),
+        (
+            "bc",
+            &["--unlabelled", "2"][..],
+            &["--unlabelled", "action 2", "observation 0"],
+        ),
+        (
+            "bc",
+            &["--unlabelled", "left"][..],
+            &["--unlabelled", "`left`"],
+        ),
+        (
+            "dagger",
+            &["--unlabelled", "1"][..],
+            &["--unlabelled", "bc, forward"],
+        ),
+    ] {
+        let mut args = vec!["imitate", method, "--mdp", m];
+        args.extend(extra);
+        args.extend(["--out", "-"]);
+        run_err(&args, needles);
+    }
+    // Bad observation maps in JSON and .npz files.
+    let text = std::fs::read_to_string(&il2.mdp).unwrap();
+    for (obs, needles) in [
+        ("[0]", &["observations", "length 1, expected 2"][..]),
+        ("[0, 2]", &["`observations`[1] is 2"][..]),
+        ("[1, 1]", &["observations", "observation 0"][..]),
+    ] {
+        let bad = text.replace(
+            "\"observations\": [0, 1]",
+            &format!("\"observations\": {obs}"),
+        );
+        assert_ne!(bad, text);
+        let w = World::json(&dir, "bad.json", &bad);
+        run_err(&["imitate", "bc", "--mdp", &w.mdp, "--out", "-"], needles);
+    }
+    let mut members = example_members();
+    set(&mut members, "observations", npy(&[2], [0i64, 0]));
+    let bad = write(&dir, "bad.npz", stored(&members));
+    run_err(
+        &["solve", bad.to_str().unwrap(), "--out", "-"],
+        &["observations", "length 2, expected 3"],
+    );
+    set(&mut members, "observations", npy(&[3], [0i64, -1, 1]));
+    let bad = write(&dir, "bad.npz", stored(&members));
+    run_err(
+        &["solve", bad.to_str().unwrap(), "--out", "-"],
+        &["`observations`[1]", "negative"],
+    );
+}

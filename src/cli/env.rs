@@ -12,7 +12,7 @@ use apprentice::envs::navigation::Navigation;
 use apprentice::envs::slippery::{SlipperyFeatures, SlipperyGridworld};
 use apprentice::envs::Garnet;
 use apprentice::io::{self, FileKind, MdpFile};
-use apprentice::{Error, Mdp};
+use apprentice::Error;
 use clap::{Args, Subcommand, ValueEnum};
 
 use super::output::Failure;
@@ -68,7 +68,7 @@ pub enum Generator {
     Branching(BranchingArgs),
     /// seals CliffWorld (docs/environments.md §7).
     CliffWorld(CliffArgs),
-    /// IL1 StartCliff (docs/theory.md §2.1; horizon default 10).
+    /// IL1 StartCliff (docs/theory.md §2.1; horizon default 10; --epsilon only checks Tε ≤ 1).
     StartCliff(IlArgs),
     /// IL2 UniformCliff (docs/theory.md §2.1; horizon default 10).
     UniformCliff(IlArgs),
@@ -76,29 +76,54 @@ pub enum Generator {
     RecoveryChain(IlArgs),
     /// IL3′ AbsorbingCliff (docs/theory.md §2.2; horizon default 10).
     AbsorbingCliff(IlArgs),
-    /// IL4 Oscillator (docs/theory.md §2.5; horizon default 10; observations are not written).
+    /// IL4 Oscillator (docs/theory.md §2.5; horizon default 20; states A and B share one
+    /// observation, written as `observations`).
     Oscillator(IlArgs),
-    /// IL5 AliasedCliffEdge (docs/theory.md §2.6; horizon default 10; observations are not written).
+    /// IL5 AliasedCliffEdge (docs/theory.md §2.6; defaults T = 20, p = 0.05, c_A = 0.1; states
+    /// A and B share one observation, written as `observations`).
     AliasedCliffEdge(IlArgs),
     /// FlipChain (docs/theory.md §2.1; horizon default 10).
     FlipChain(IlArgs),
 }
 
-/// Options of the docs/theory.md §2 imitation families (costs = −rewards, γ = 1).
+/// The default ε of the families that have one: docs/compounding-errors.md's regime (ε = 10⁻⁴).
+pub const DEFAULT_EPSILON: f64 = 1e-4;
+
+/// Options of the docs/theory.md §2 imitation families (costs = −rewards, γ = 1). Every family
+/// writes its observation map `o(s)` as the model's `observations` (the identity unless the
+/// family aliases states, as IL4 and IL5 do), which `apprentice imitate` gives the learner.
 #[derive(Debug, Args)]
 pub struct IlArgs {
-    /// The family's ε (start-cliff, uniform-cliff, recovery-chain, absorbing-cliff, flip-chain).
-    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
-    pub epsilon: f64,
-    /// The family's p (aliased-cliff-edge).
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    /// The family's ε (start-cliff, uniform-cliff, recovery-chain, absorbing-cliff,
+    /// flip-chain): the error of the family's reference learner, which the written model does
+    /// not depend on — it is only checked (start-cliff needs Tε ≤ 1, flip-chain ε ≤ ½). Give
+    /// the learner's error to `imitate --learner controlled-error --epsilon`. [default: 1e-4
+    /// (docs/compounding-errors.md), or 1/T for start-cliff when T > 10⁴, so that every horizon
+    /// is valid]
+    #[arg(long, allow_negative_numbers = true)]
+    pub epsilon: Option<f64>,
+    /// The family's p, the probability of drawing B (aliased-cliff-edge; docs/theory.md §2.6).
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub p: f64,
-    /// The family's c_A (aliased-cliff-edge).
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    /// The family's c_A = C(A, 1) (aliased-cliff-edge; docs/theory.md §2.6).
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub c_a: f64,
-    /// Common options (the horizon is the family's T; default 10).
+    /// Common options (the horizon is the family's T; default 20 for oscillator and
+    /// aliased-cliff-edge, the worked examples of docs/theory.md §2.5–2.6, 10 otherwise).
     #[command(flatten)]
     pub common: CommonEnvArgs,
+}
+
+impl IlArgs {
+    /// The horizon `T`: `--horizon`, or the family's default.
+    fn horizon(&self, default: usize) -> usize {
+        self.common.horizon.unwrap_or(default)
+    }
+    /// `--epsilon`, or [`DEFAULT_EPSILON`] capped at `1/T` (StartCliff's `Tε ≤ 1`).
+    fn epsilon(&self, horizon: usize) -> f64 {
+        self.epsilon
+            .unwrap_or_else(|| DEFAULT_EPSILON.min(1.0 / horizon.max(1) as f64))
+    }
 }
 
 /// Worlds with only the common options.
@@ -354,11 +379,17 @@ impl Generator {
 
     /// Generates the world's model with its own defaults (docs/environments.md), then applies
     /// `--horizon` and `--discount` when given (the random draws of a world do not depend on
-    /// either, so γ = 1 is allowed for finite-horizon models).
-    pub fn build(&self) -> apprentice::Result<Mdp> {
+    /// either, so γ = 1 is allowed for finite-horizon models). The imitation families' files
+    /// also hold their observation map (`observations`).
+    pub fn build(&self) -> apprentice::Result<MdpFile> {
         let common = self.common();
         let seed = common.seed;
-        let t = |a: &IlArgs| a.common.horizon.unwrap_or(10);
+        let mut observations = None;
+        // An imitation family's model; its observation map goes to the file beside it.
+        let mut family = |f: il::ImitationFamily| {
+            observations = Some(f.observation);
+            f.mdp
+        };
         let mdp = match self {
             Generator::Garnet(a) => {
                 // Generated with a placeholder discount; the real one is applied below.
@@ -434,13 +465,30 @@ impl Generator {
                 .size(a.width, a.height)
                 .fail(a.fail)
                 .build()?,
-            Generator::StartCliff(a) => il::start_cliff(t(a), a.epsilon)?.family.mdp,
-            Generator::UniformCliff(a) => il::uniform_cliff(t(a), a.epsilon)?.family.mdp,
-            Generator::RecoveryChain(a) => il::recovery_chain(t(a), a.epsilon)?.family.mdp,
-            Generator::AbsorbingCliff(a) => il::absorbing_cliff(t(a), a.epsilon)?.family.mdp,
-            Generator::Oscillator(a) => il::oscillator(t(a))?.family.mdp,
-            Generator::AliasedCliffEdge(a) => il::aliased_cliff_edge(t(a), a.p, a.c_a)?.family.mdp,
-            Generator::FlipChain(a) => il::flip_chain(t(a), a.epsilon)?.family.mdp,
+            Generator::StartCliff(a) => {
+                let t = a.horizon(10);
+                family(il::start_cliff(t, a.epsilon(t))?.family)
+            }
+            Generator::UniformCliff(a) => {
+                let t = a.horizon(10);
+                family(il::uniform_cliff(t, a.epsilon(t))?.family)
+            }
+            Generator::RecoveryChain(a) => {
+                let t = a.horizon(10);
+                family(il::recovery_chain(t, a.epsilon(t))?.family)
+            }
+            Generator::AbsorbingCliff(a) => {
+                let t = a.horizon(10);
+                family(il::absorbing_cliff(t, a.epsilon(t))?.family)
+            }
+            Generator::Oscillator(a) => family(il::oscillator(a.horizon(20))?.family),
+            Generator::AliasedCliffEdge(a) => {
+                family(il::aliased_cliff_edge(a.horizon(20), a.p, a.c_a)?.family)
+            }
+            Generator::FlipChain(a) => {
+                let t = a.horizon(10);
+                family(il::flip_chain(t, a.epsilon(t))?.family)
+            }
         };
         let discount = match (self, common.discount) {
             (_, Some(g)) => g,
@@ -451,7 +499,10 @@ impl Generator {
             Some(h) => mdp.with_horizon(Some(h))?,
             None => mdp,
         };
-        Ok(mdp.with_discount(discount)?)
+        Ok(MdpFile {
+            observations,
+            ..MdpFile::from(mdp.with_discount(discount)?)
+        })
     }
 }
 
@@ -460,6 +511,6 @@ pub fn run(args: EnvArgs, _global: Global) -> Result<(), Failure> {
     let out = args.world.common().out.clone();
     // Check the output's format before generating anything.
     FileKind::of(&out).map_err(|e| Failure::writing(&out, e))?;
-    let mdp = args.world.build()?;
-    io::write_mdp(&out, &MdpFile::from(mdp)).map_err(|e| Failure::writing(&out, e))
+    let file = args.world.build()?;
+    io::write_mdp(&out, &file).map_err(|e| Failure::writing(&out, e))
 }

@@ -1,6 +1,23 @@
 //! `apprentice imitate bc|forward|smile|searn|dagger|aggrevate --mdp MDP --horizon T
-//! [--expert SOLUTION] [--max-iterations N] [--beta SCHEDULE] [--episodes M] [--seed S] --out
-//! SOLUTION`: imitation learning on a known finite-horizon model (docs/theory.md §2).
+//! [--expert SOLUTION] [--max-iterations N] [--beta SCHEDULE] [--episodes M] [--seed S]
+//! [--learner L [--epsilon ε]] [--unlabelled uniform|A] [--full-state] --out SOLUTION`:
+//! imitation learning on a known finite-horizon model (docs/theory.md §2).
+//!
+//! **Observations.** When the model file has an observation map (`observations`, one index per
+//! state, docs/formats.md "Models"; `apprentice env oscillator|aliased-cliff-edge` write theirs)
+//! the learner's class is the tabular one over observations, `π(a|o(s))`: states that share an
+//! observation get the same action distribution (the library's
+//! `ImitationProblem::with_observation_map`). The expert still acts on the state. `--full-state`
+//! ignores the map (the learner sees the state). The written policy is on states (each state
+//! gets the row of its observation).
+//!
+//! **Learners.** `--learner` names the classifier of bc, forward and smile — `majority` (the 0-1
+//! loss, the default) or `controlled-error` (docs/theory.md's test-bed learner: the majority
+//! label with probability `1 − ε_o`, the other actions sharing `ε_o`, `--epsilon` one
+//! probability for every observation or one per observation) — or the aggregation learner of
+//! dagger and aggrevate — `ftl` (the default), `hedge` or `ogd`. searn has its own
+//! cost-sensitive learner. `--unlabelled` is the answer of the classifier (bc, forward, smile,
+//! searn) at an observation without data: `uniform` (the default) or an action index.
 //!
 //! The model's costs are its negated rewards (in `[0, 1]`, discount 1). The expert defaults to
 //! the model's optimal finite-horizon policy (backward induction on the costs); `--expert`
@@ -45,7 +62,7 @@ use apprentice::demos::Demonstrations;
 use apprentice::imitate::{
     non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, Dagger, Data,
     DataAggregation, Expert, ForwardTraining, ImitationProblem, LinearLoss, MixingOutcome,
-    ObservationPolicy, PolicyLearner, Searn, Seeded, Smile, TabularClassifier,
+    ObservationPolicy, PolicyLearner, Searn, Seeded, Smile, TabularClassifier, Unlabelled,
 };
 use apprentice::io::{self, PolicyProbs, SolutionFile};
 use apprentice::mdp::NonStationaryPolicy;
@@ -113,16 +130,31 @@ pub struct ImitateArgs {
     /// rounds.
     #[arg(long)]
     pub demos: Option<PathBuf>,
-    /// No-regret learner aggregating the rounds (dagger, aggrevate): Follow-the-Leader on the
-    /// aggregated data, or Hedge / projected OGD per observation (the no-regret learners of the library's `online` module).
-    #[arg(long, value_enum, default_value = "ftl")]
-    pub learner: LearnerArg,
+    /// The learner: for bc, forward and smile the classifier (majority [default] or
+    /// controlled-error with --epsilon); for dagger and aggrevate the no-regret learner
+    /// aggregating the rounds (Follow-the-Leader on the aggregated data [default], or Hedge /
+    /// projected OGD per observation, the no-regret learners of the library's `online`
+    /// module). Not for searn (its learner is cost-sensitive).
+    #[arg(long, value_enum)]
+    pub learner: Option<LearnerArg>,
+    /// Error probability ε ∈ [0, 1] of --learner controlled-error: one number for every
+    /// observation, or a comma-separated list with one per observation (e.g. 0.04,0,0).
+    #[arg(long, allow_negative_numbers = true)]
+    pub epsilon: Option<String>,
+    /// What the classifier of bc, forward, smile and searn answers at an observation without
+    /// data: `uniform` or an action index.
+    #[arg(long, allow_negative_numbers = true)]
+    pub unlabelled: Option<String>,
+    /// Ignore the model's observation map: the learner sees the state.
+    #[arg(long)]
+    pub full_state: bool,
     /// Output file for the learned policy (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
 
-/// The aggregation learners of `--learner`.
+/// The learners of `--learner`: the aggregation learners of dagger and aggrevate, and the
+/// classifiers of bc, forward and smile.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum LearnerArg {
     /// Follow-the-Leader over the aggregated losses (train on the aggregated data set).
@@ -131,6 +163,169 @@ pub enum LearnerArg {
     Hedge,
     /// Projected online gradient descent on the simplex per observation.
     Ogd,
+    /// The 0-1 (majority) classifier (bc, forward, smile).
+    Majority,
+    /// The controlled-error classifier (bc, forward, smile): the majority label with
+    /// probability 1 − ε, each other action with ε/(K − 1); ε from --epsilon.
+    ControlledError,
+}
+
+impl LearnerArg {
+    /// The name on the command line.
+    fn name(self) -> &'static str {
+        match self {
+            LearnerArg::Ftl => "ftl",
+            LearnerArg::Hedge => "hedge",
+            LearnerArg::Ogd => "ogd",
+            LearnerArg::Majority => "majority",
+            LearnerArg::ControlledError => "controlled-error",
+        }
+    }
+}
+
+/// The learners a run uses: the classifier (bc, forward, smile, searn's `unlabelled` rule) and
+/// the aggregation learner (dagger, aggrevate).
+struct Learners {
+    /// What `--learner` resolved to (its name goes into the output).
+    which: Option<LearnerArg>,
+    classifier: TabularClassifier,
+    aggregation: LearnerArg,
+}
+
+/// Resolves `--learner` for the method, before any file is read: dagger and aggrevate take
+/// ftl (default), hedge or ogd; bc, forward and smile majority (default) or controlled-error;
+/// searn none. `--epsilon` only with controlled-error (and required by it), `--unlabelled` not
+/// for dagger and aggrevate.
+fn check_learner(args: &ImitateArgs) -> Result<Option<LearnerArg>, Failure> {
+    use ImitateMethod::*;
+    use LearnerArg::*;
+    let method = method_name(args.method);
+    let which = match (args.method, args.learner) {
+        (Dagger | Aggrevate, None) => Some(Ftl),
+        (Dagger | Aggrevate, Some(l @ (Ftl | Hedge | Ogd))) => Some(l),
+        (Dagger | Aggrevate, Some(l)) => {
+            return Err(Failure::msg(format!(
+                "--learner {}: {method} aggregates its rounds with ftl, hedge or ogd (majority and controlled-error are the classifiers of bc, forward and smile)",
+                l.name()
+            )))
+        }
+        (Bc | Forward | Smile, None) => Some(Majority),
+        (Bc | Forward | Smile, Some(l @ (Majority | ControlledError))) => Some(l),
+        (Bc | Forward | Smile, Some(l)) => {
+            return Err(Failure::msg(format!(
+                "--learner {}: {method} fits a classifier, majority or controlled-error (ftl, hedge and ogd are the aggregation learners of dagger and aggrevate)",
+                l.name()
+            )))
+        }
+        (Searn, None) => None,
+        (Searn, Some(l)) => {
+            return Err(Failure::msg(format!(
+                "--learner {}: searn has its own cost-sensitive learner (--learner applies to bc, forward, smile, dagger and aggrevate)",
+                l.name()
+            )))
+        }
+    };
+    match (which, &args.epsilon) {
+        (Some(ControlledError), None) => {
+            return Err(Failure::msg(
+                "--learner controlled-error needs --epsilon ε (one error probability, or one per observation)",
+            ))
+        }
+        (Some(ControlledError), Some(text)) => {
+            // The values are checked now; their count once the observations are known.
+            epsilons(text, None)?;
+        }
+        (_, Some(_)) => {
+            return Err(Failure::msg(
+                "--epsilon applies to --learner controlled-error (bc, forward, smile)",
+            ))
+        }
+        (_, None) => {}
+    }
+    if args.unlabelled.is_some() && matches!(args.method, Dagger | Aggrevate) {
+        return Err(Failure::msg(
+            "--unlabelled applies to bc, forward, smile and searn",
+        ));
+    }
+    Ok(which)
+}
+
+/// Parses `--epsilon`: one probability, or a comma-separated list; with `observations = Some(k)`
+/// a single value is repeated `k` times and a list must have `k` values.
+fn epsilons(text: &str, observations: Option<usize>) -> Result<Vec<f64>, Failure> {
+    let values = text
+        .split(',')
+        .map(|t| {
+            let e: f64 = t
+                .trim()
+                .parse()
+                .map_err(|_| Failure::msg(format!("--epsilon: `{}` is not a number", t.trim())))?;
+            if !(e.is_finite() && (0.0..=1.0).contains(&e)) {
+                return Err(Failure::msg(format!(
+                    "--epsilon: {e} is outside [0, 1] (the controlled-error learner's error probability)"
+                )));
+            }
+            Ok(e)
+        })
+        .collect::<Result<Vec<f64>, Failure>>()?;
+    match observations {
+        Some(k) if values.len() == 1 => Ok(vec![values[0]; k]),
+        Some(k) if values.len() != k => Err(Failure::msg(format!(
+            "--epsilon has {} values, the learner sees {k} observations (give one value, or one per observation)",
+            values.len()
+        ))),
+        _ => Ok(values),
+    }
+}
+
+/// The classifier and aggregation learner for the problem (`--epsilon` per observation,
+/// `--unlabelled` checked against every observation's actions).
+fn learners(
+    args: &ImitateArgs,
+    which: Option<LearnerArg>,
+    problem: &ImitationProblem,
+) -> Result<Learners, Failure> {
+    let map = problem.observations();
+    let mut classifier = match (which, &args.epsilon) {
+        (Some(LearnerArg::ControlledError), Some(text)) => {
+            TabularClassifier::controlled_error(epsilons(text, Some(map.n_observations()))?)
+        }
+        _ => TabularClassifier::majority(),
+    };
+    if let Some(text) = &args.unlabelled {
+        let t = text.trim();
+        if t != "uniform" {
+            let a: u32 = t.parse().map_err(|_| {
+                Failure::msg(format!(
+                    "--unlabelled: `{t}` is neither `uniform` nor an action index"
+                ))
+            })?;
+            if let Some(o) = (0..map.n_observations()).find(|&o| a as usize >= map.n_actions(o)) {
+                return Err(Failure::msg(format!(
+                    "--unlabelled {a}: action {a} does not exist at observation {o} ({} actions)",
+                    map.n_actions(o)
+                )));
+            }
+            classifier = classifier.with_unlabelled(Unlabelled::Action(a));
+        }
+    }
+    Ok(Learners {
+        which,
+        classifier,
+        aggregation: which.unwrap_or(LearnerArg::Ftl),
+    })
+}
+
+/// The method's name on the command line.
+fn method_name(method: ImitateMethod) -> &'static str {
+    match method {
+        ImitateMethod::Bc => "bc",
+        ImitateMethod::Forward => "forward",
+        ImitateMethod::Smile => "smile",
+        ImitateMethod::Searn => "searn",
+        ImitateMethod::Dagger => "dagger",
+        ImitateMethod::Aggrevate => "aggrevate",
+    }
 }
 
 /// The learner for `--learner`; per-round losses are scaled by `scale` (the largest per-round
@@ -149,9 +344,12 @@ fn aggregation_learner(
         ))
     };
     match which {
-        LearnerArg::Ftl => Ok(Box::new(DataAggregation::default())),
         LearnerArg::Hedge => named("hedge"),
         LearnerArg::Ogd => named("ogd"),
+        // `check_learner` admits only ftl, hedge and ogd for the aggregating methods.
+        LearnerArg::Ftl | LearnerArg::Majority | LearnerArg::ControlledError => {
+            Ok(Box::new(DataAggregation::default()))
+        }
     }
 }
 
@@ -315,6 +513,7 @@ fn interactive_report(
 
 fn learn(
     args: &ImitateArgs,
+    learners: &Learners,
     problem: &ImitationProblem,
     expert: &dyn Expert,
     demos: Option<&Demonstrations>,
@@ -343,7 +542,7 @@ fn learn(
     Ok(match args.method {
         ImitateMethod::Bc => {
             let bc = BehaviourCloning::default()
-                .with_classifier(TabularClassifier::majority())
+                .with_classifier(learners.classifier.clone())
                 .with_data(data);
             let out = match demos {
                 Some(d) => bc.fit_demonstrations(problem, d, expert)?,
@@ -367,7 +566,7 @@ fn learn(
         }
         ImitateMethod::Forward => {
             let out = ForwardTraining::default()
-                .with_classifier(TabularClassifier::majority())
+                .with_classifier(learners.classifier.clone())
                 .with_data(data)
                 .run(problem, expert)?;
             let probs = out.policy.steps.iter().map(|p| rows(mdp, p)).collect();
@@ -389,7 +588,7 @@ fn learn(
             let out = Smile::default()
                 .with_alpha(single(0.1)?)
                 .with_max_iterations(args.iterations)
-                .with_classifier(TabularClassifier::majority())
+                .with_classifier(learners.classifier.clone())
                 .with_data(data)
                 .run_observed(problem, expert, progress)?;
             mixing_report(mdp, &out, ("labels", out.expert_queries as f64))
@@ -398,12 +597,13 @@ fn learn(
             let out = Searn::default()
                 .with_beta(single(0.1)?)
                 .with_max_iterations(args.iterations)
+                .with_unlabelled(learners.classifier.unlabelled)
                 .with_data(data)
                 .run_observed(problem, expert, progress)?;
             mixing_report(mdp, &out, ("rollouts", out.rollouts as f64))
         }
         ImitateMethod::Dagger => {
-            let learner = aggregation_learner(args.learner, 1.0)?;
+            let learner = aggregation_learner(learners.aggregation, 1.0)?;
             let mut learner: Box<dyn PolicyLearner> = match demos {
                 Some(d) => Box::new(Seeded {
                     learner,
@@ -422,6 +622,7 @@ fn learn(
                 out.expert_cost,
                 vec![
                     ("mixture_cost", out.mixture_cost),
+                    ("final_cost", out.last.cost),
                     ("epsilon_n", out.epsilon_n),
                     ("regret", out.regret),
                     ("online_regret", out.online_regret),
@@ -433,7 +634,7 @@ fn learn(
             )
         }
         ImitateMethod::Aggrevate => {
-            let mut learner = aggregation_learner(args.learner, problem.horizon() as f64)?;
+            let mut learner = aggregation_learner(learners.aggregation, problem.horizon() as f64)?;
             let out = Aggrevate::default()
                 .with_max_iterations(args.iterations)
                 .with_beta(sched(BetaSchedule::Constant { beta: 0.0 })?)
@@ -445,6 +646,7 @@ fn learn(
                 out.expert_cost,
                 vec![
                     ("mixture_cost", out.mixture_cost),
+                    ("final_cost", out.last.cost),
                     ("epsilon_class", out.epsilon_class),
                     ("epsilon_regret", out.epsilon_regret),
                     ("online_regret", out.online_regret),
@@ -483,6 +685,7 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
             }
         }
     }
+    let which = check_learner(&args)?;
     if args.demos.is_some() {
         match args.method {
             ImitateMethod::Bc if args.episodes.is_some() => {
@@ -500,8 +703,14 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         }
     }
     let file = io::read_mdp(&args.mdp).map_err(|e| Failure::reading(&args.mdp, e))?;
-    let problem = ImitationProblem::new(&file.mdp, args.horizon)
+    let mut problem = ImitationProblem::new(&file.mdp, args.horizon)
         .map_err(|e| Failure::reading(&args.mdp, e))?;
+    if let (Some(obs), false) = (&file.observations, args.full_state) {
+        problem = problem
+            .with_observation_map(obs.clone())
+            .map_err(|e| Failure::reading(&args.mdp, e))?;
+    }
+    let learners = learners(&args, which, &problem)?;
     let mdp = problem.mdp();
     let horizon = problem.horizon();
     let expert_policy = match &args.expert {
@@ -525,14 +734,7 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         }
         None => None,
     };
-    let method = match args.method {
-        ImitateMethod::Bc => "bc",
-        ImitateMethod::Forward => "forward",
-        ImitateMethod::Smile => "smile",
-        ImitateMethod::Searn => "searn",
-        ImitateMethod::Dagger => "dagger",
-        ImitateMethod::Aggrevate => "aggrevate",
-    };
+    let method = method_name(args.method);
     let iterative = !matches!(args.method, ImitateMethod::Bc | ImitateMethod::Forward);
     let data = match (&args.demos, args.episodes) {
         (Some(d), _) if args.method == ImitateMethod::Bc => {
@@ -560,11 +762,25 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
     let report = match &expert_policy {
         ExpertPolicy::Stationary(p) => {
             let e = policy_expert(mdp, p).map_err(|e| Failure::reading(&expert_path, e))?;
-            learn(&args, &problem, &e, demos.as_ref(), &mut progress)
+            learn(
+                &args,
+                &learners,
+                &problem,
+                &e,
+                demos.as_ref(),
+                &mut progress,
+            )
         }
         ExpertPolicy::NonStationary(p) => {
             let e = non_stationary_expert(mdp, p).map_err(|e| Failure::reading(&expert_path, e))?;
-            learn(&args, &problem, &e, demos.as_ref(), &mut progress)
+            learn(
+                &args,
+                &learners,
+                &problem,
+                &e,
+                demos.as_ref(),
+                &mut progress,
+            )
         }
     }
     .map_err(|e| Failure::reading(&expert_path, e))?;
@@ -613,6 +829,18 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         metrics.insert("bound_on".into(), json!(on));
     }
     metrics.insert("horizon".into(), json!(horizon));
+    metrics.insert(
+        "observations".into(),
+        json!(problem.observations().n_observations()),
+    );
+    metrics.insert(
+        "learner".into(),
+        json!(learners.which.map(LearnerArg::name)),
+    );
+    if let Some(text) = &args.epsilon {
+        let eps = epsilons(text, Some(problem.observations().n_observations()))?;
+        metrics.insert("learner_error".into(), json!(eps));
+    }
     let bc_demos = args.demos.is_some() && args.method == ImitateMethod::Bc;
     metrics.insert(
         "data".into(),

@@ -8,7 +8,9 @@
 //! the model's reward of the row is `Σ p · r` over its entries), `discount` (required unless `horizon` is given, when it
 //! defaults to 1), and the optional `horizon`, `initial`, `features` (`S` rows of `k`
 //! numbers), `state_names`, `action_names` (a list shared by all states, or one list per
-//! state). Optional fields may be `null`. Any other top-level field is rejected.
+//! state), `observations` (one observation index per state: the observation map of an
+//! imitation learner, [`MdpFile::observations`]). Optional fields may be `null`. Any other
+//! top-level field is rejected.
 //!
 //! The writer emits the same fields (per-row `rewards`, `actions` when the action count is
 //! uniform, `initial` always), one transition row per line, with numbers formatted so that
@@ -39,6 +41,7 @@ struct RawMdp {
     features: Option<Vec<Vec<f64>>>,
     state_names: Option<Vec<String>>,
     action_names: Option<ActionNames>,
+    observations: Option<Vec<u64>>,
 }
 
 /// Seed for a count-like `usize` field.
@@ -195,6 +198,7 @@ impl Document for RawMdp {
         "features",
         "state_names",
         "action_names",
+        "observations",
     ];
 
     fn read_field<'de, A: MapAccess<'de>>(
@@ -231,6 +235,10 @@ impl Document for RawMdp {
                     map.next_value_seed(Nullable(List::new(ctx, Plain::<String>::new())))?
             }
             "action_names" => self.action_names = map.next_value_seed(Nullable(Names(ctx)))?,
+            "observations" => {
+                self.observations =
+                    map.next_value_seed(Nullable(List::new(ctx, UInt::new(ctx, "observation"))))?
+            }
             _ => return Err(ctx.fail(format_args!("field `{name}` has no reader"))),
         }
         Ok(())
@@ -363,14 +371,32 @@ impl RawMdp {
         if let Some(rows) = self.features {
             builder = builder.features(FeatureMap::from_state_vectors(&rows)?);
         }
+        let mdp = builder.build()?;
+        let observations = match self.observations {
+            None => None,
+            Some(obs) => {
+                if obs.len() != mdp.n_states() {
+                    return Err(ModelError::Length {
+                        field: "observations",
+                        expected: mdp.n_states(),
+                        found: obs.len(),
+                    }
+                    .into());
+                }
+                super::check_observation_range(obs.iter().copied(), mdp.n_states())?;
+                Some(obs.into_iter().map(|o| o as u32).collect())
+            }
+        };
         let file = MdpFile {
-            mdp: builder.build()?,
+            mdp,
             state_names: self.state_names,
             action_names: self.action_names,
             transition_rewards: aligned,
+            observations,
         };
         file.check_names()?;
         file.check_transition_rewards()?;
+        file.check_observations()?;
         Ok(file)
     }
 }
@@ -409,6 +435,7 @@ pub fn from_reader(mut r: impl Read) -> Result<MdpFile> {
 pub fn to_writer(mut w: impl Write, file: &MdpFile) -> Result<()> {
     file.check_names()?;
     file.check_transition_rewards()?;
+    file.check_observations()?;
     write_doc(&mut w, file).map_err(|e| json::write_error("the model", e))
 }
 
@@ -484,6 +511,9 @@ fn write_doc(w: &mut dyn Write, file: &MdpFile) -> std::io::Result<()> {
             }
             w.write_all(b"\n  ]")?;
         }
+    }
+    if let Some(obs) = &file.observations {
+        json::write_uints(o.key("observations")?, obs)?;
     }
     o.end()
 }
@@ -601,5 +631,58 @@ mod tests {
         assert!(e.contains("`transitions` has length 6, expected 4"), "{e}");
         let e = err(&EXAMPLE.replace("\"discount\": 0.9", "\"discount\": 1.0"));
         assert!(e.contains("discount 1 is not in [0, 1)"), "{e}");
+    }
+
+    /// The observation map round-trips through JSON and `.npz` (the same indices), and each
+    /// way of getting it wrong — wrong length, an index ≥ S, a gap in the numbering, states of
+    /// different action counts sharing an observation, a negative index — is an error naming
+    /// `observations`. Expected values: the map written is read back unchanged.
+    #[test]
+    fn observations_round_trip_and_are_checked() {
+        let with = |obs: &str| {
+            EXAMPLE.replace(
+                "\"horizon\": null",
+                &format!("\"horizon\": null, \"observations\": {obs}"),
+            )
+        };
+        let f = from_slice(with("[0, 0, 1]").as_bytes()).unwrap();
+        assert_eq!(f.observations.as_deref(), Some(&[0u32, 0, 1][..]));
+        let mut out = Vec::new();
+        to_writer(&mut out, &f).unwrap();
+        let g = from_slice(&out).unwrap();
+        assert_eq!(g.observations, f.observations);
+        let mut npz = std::io::Cursor::new(Vec::new());
+        crate::io::mdp_npz::write(&mut npz, &f).unwrap();
+        npz.set_position(0);
+        let h = crate::io::mdp_npz::read(npz).unwrap();
+        assert_eq!(h.observations, f.observations);
+        // Absent and null both mean fully observed, and the writer then omits the field.
+        assert_eq!(
+            from_slice(with("null").as_bytes()).unwrap().observations,
+            None
+        );
+        let mut out = Vec::new();
+        to_writer(&mut out, &from_slice(EXAMPLE.as_bytes()).unwrap()).unwrap();
+        assert!(!String::from_utf8(out).unwrap().contains("observations"));
+        for (obs, needle) in [
+            ("[0, 1]", "`observations` has length 2, expected 3"),
+            ("[0, 3, 1]", "`observations`[1] is 3"),
+            ("[0, 0, 2]", "observation 1 is the observation of no state"),
+            ("[0, -1, 1]", "`observations`[1]"),
+            ("[0, 0.5, 1]", "`observations`[1]"),
+        ] {
+            let e = err(&with(obs));
+            assert!(e.contains(needle), "{obs}: {e}");
+        }
+        let per_state = r#"{"format": "apprentice.mdp/1", "states": 2, "actions_per_state": [1, 2],
+            "horizon": 4, "transitions": [[[1, 1]], [[0, 1]], [[1, 1]]],
+            "state_rewards": [1, 2], "observations": [0, 0]}"#;
+        let e = err(per_state);
+        assert!(
+            e.contains(
+                "`observations`: states 0 and 1 share observation 0 but have 1 and 2 actions"
+            ),
+            "{e}"
+        );
     }
 }

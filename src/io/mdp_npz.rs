@@ -16,6 +16,7 @@
 //! | `features` | float64 | S × k | optional |
 //! | `state_names` | str | S | optional |
 //! | `action_names` | str | max A (shared) or rows | optional |
+//! | `observations` | integer | S | optional: one observation index per state ([`MdpFile::observations`]) |
 //! | `format` | str | scalar | optional; if present `"apprentice.mdp/1"` |
 //!
 //! "integer" is any signed or unsigned integer dtype (numpy's `int32`/`int64` in practice);
@@ -34,7 +35,8 @@
 //! The writer stores (uncompressed) `format`, `n_states`, `n_actions` or `actions_per_state`,
 //! `indptr` and `indices` (int32 when the values fit, else int64), `data`, per-row `rewards`
 //! (or `transition_rewards` when the file has them),
-//! `discount`, `horizon` (if any), `initial`, and `features` / names when present.
+//! `discount`, `horizon` (if any), `initial`, and `features` / names / `observations` (int64)
+//! when present.
 
 use std::io::{Read, Seek, Write};
 
@@ -63,6 +65,7 @@ const KNOWN: &[&str] = &[
     "features",
     "state_names",
     "action_names",
+    "observations",
 ];
 
 struct Archive<R: Read + Seek> {
@@ -513,6 +516,13 @@ fn read_with<R: Read + Seek>(reader: R, rewards_optional: bool) -> Result<(MdpFi
         Actions::PerState(c) => c.iter().copied().max().unwrap_or(0),
     };
     let action_names = ar.strings("action_names", 1, "1-D", &[max_actions, rows])?;
+    let observations = match ar.uint_vector("observations", n)? {
+        None => None,
+        Some(obs) => {
+            super::check_observation_range(obs.iter().copied(), n)?;
+            Some(obs.into_iter().map(|o| o as u32).collect::<Vec<u32>>())
+        }
+    };
 
     let builder = match actions {
         Actions::Uniform(a) => Mdp::builder(n, a),
@@ -554,9 +564,11 @@ fn read_with<R: Read + Seek>(reader: R, rewards_optional: bool) -> Result<(MdpFi
         state_names,
         action_names,
         transition_rewards,
+        observations,
     };
     file.check_names()?;
     file.check_transition_rewards()?;
+    file.check_observations()?;
     Ok((file, rewards_given))
 }
 
@@ -564,6 +576,7 @@ fn read_with<R: Read + Seek>(reader: R, rewards_optional: bool) -> Result<(MdpFi
 pub fn write<W: Write + Seek>(w: W, file: &MdpFile) -> Result<()> {
     file.check_names()?;
     file.check_transition_rewards()?;
+    file.check_observations()?;
     let mdp = &file.mdp;
     let n = mdp.n_states();
     let rows = mdp.n_rows() as u64;
@@ -645,6 +658,14 @@ pub fn write<W: Write + Seek>(w: W, file: &MdpFile) -> Result<()> {
             let flat: Vec<String> = lists.iter().flatten().cloned().collect();
             z.strings("action_names", &[flat.len() as u64], &flat)?
         }
+    }
+    if let Some(obs) = &file.observations {
+        z.array(
+            "observations",
+            "<i8",
+            &[obs.len() as u64],
+            obs.iter().map(|&o| i64::from(o)),
+        )?;
     }
     let mut w = z.finish()?;
     w.flush().map_err(|source| Error::Io {

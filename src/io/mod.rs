@@ -88,7 +88,8 @@ pub enum ActionNames {
 }
 
 /// A model as stored in a file: the validated [`Mdp`] plus what the model itself does not
-/// carry: the optional names, and per-transition rewards when the file gave them.
+/// carry: the optional names, per-transition rewards when the file gave them, and the
+/// optional observation map of an imitation learner.
 #[derive(Debug, Clone)]
 pub struct MdpFile {
     /// The model.
@@ -103,6 +104,13 @@ pub struct MdpFile {
     /// `r(s, a) = Σ_{s'} P(s'|s, a) r(s, a, s')` ([`MdpFile::check_transition_rewards`]); when
     /// present, the writers store them instead of `rewards`.
     pub transition_rewards: Option<Vec<f64>>,
+    /// The observation map `o(s)` of the learner class (docs/formats.md, "Models"): one
+    /// observation index per state, numbered `0..K` without gaps (every observation is that of
+    /// some state, so `K ≤ S`), states that share an observation having the same number of
+    /// actions ([`MdpFile::check_observations`]). The imitation commands give the learner
+    /// `o(s)` instead of `s` when present (`apprentice imitate`; the library's
+    /// `ImitationProblem::with_observation_map`); absent means fully observed.
+    pub observations: Option<Vec<u32>>,
 }
 
 impl From<Mdp> for MdpFile {
@@ -112,11 +120,64 @@ impl From<Mdp> for MdpFile {
             state_names: None,
             action_names: None,
             transition_rewards: None,
+            observations: None,
         }
     }
 }
 
 impl MdpFile {
+    /// The same file with the observation map `observations` (checked when the file is
+    /// written or by [`MdpFile::check_observations`]).
+    pub fn with_observations(mut self, observations: Vec<u32>) -> MdpFile {
+        self.observations = Some(observations);
+        self
+    }
+
+    /// Checks the observation map (if any) against the model: one observation per state,
+    /// observations numbered `0..K` without gaps (each below the number of states and each
+    /// the observation of some state), and states sharing an observation having the same
+    /// number of actions. Errors name the field `observations` (and the state).
+    pub fn check_observations(&self) -> Result<()> {
+        let Some(obs) = &self.observations else {
+            return Ok(());
+        };
+        let mdp = &self.mdp;
+        let n = mdp.n_states();
+        if obs.len() != n {
+            return Err(ModelError::Length {
+                field: "observations",
+                expected: n,
+                found: obs.len(),
+            }
+            .into());
+        }
+        check_observation_range(obs.iter().map(|&o| u64::from(o)), n)?;
+        let k = obs.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
+        let mut first: Vec<Option<usize>> = vec![None; k];
+        for (s, &o) in obs.iter().enumerate() {
+            match first[o as usize] {
+                None => first[o as usize] = Some(s),
+                Some(s0) if mdp.n_actions(s0) != mdp.n_actions(s) => {
+                    return Err(Error::Format(format!(
+                        "`observations`: states {s0} and {s} share observation {o} but have {} \
+                         and {} actions",
+                        mdp.n_actions(s0),
+                        mdp.n_actions(s)
+                    )))
+                }
+                Some(_) => {}
+            }
+        }
+        if let Some(o) = first.iter().position(Option::is_none) {
+            return Err(Error::Format(format!(
+                "`observations`: observation {o} is the observation of no state (number the \
+                 observations 0..K−1 without gaps; the largest is {})",
+                k - 1
+            )));
+        }
+        Ok(())
+    }
+
     /// Checks that the per-transition rewards (if any) fit the model: one finite value per
     /// stored transition, and their expectation in each row equal to the model's reward of
     /// that row (to 1e-12 of the row's `Σ |P r|`, so a model whose rewards were replaced
@@ -215,6 +276,21 @@ impl MdpFile {
         }
         Ok(())
     }
+}
+
+/// Checks that every observation index is below the number of states `n` (a map numbered
+/// without gaps has at most `n` observations), naming the first offending state; run by the
+/// readers before the values are narrowed to `u32`.
+pub(crate) fn check_observation_range(obs: impl Iterator<Item = u64>, n: usize) -> Result<()> {
+    for (s, o) in obs.enumerate() {
+        if o >= n as u64 {
+            return Err(Error::Format(format!(
+                "`observations`[{s}] is {o}: observations are numbered 0..K−1 without gaps, so \
+                 each is below the number of states ({n})"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// How the rows of a file's model are laid out: the same action count in every state, or one
@@ -387,6 +463,7 @@ pub fn write_mdp(path: impl AsRef<Path>, file: &MdpFile) -> Result<()> {
     let path = path.as_ref();
     file.check_names()?;
     file.check_transition_rewards()?;
+    file.check_observations()?;
     match FileKind::of(path)? {
         FileKind::Json => write_output(path, |w| mdp_json::to_writer(w, file)),
         // `-` is always JSON, so an archive always goes to a real file.
