@@ -842,3 +842,64 @@ fn invalid_parameters_are_typed_errors() {
     );
     assert_eq!(setting(Maze::closed(3).unwrap().open_wall(2, 0)), "wall");
 }
+
+/// The observation maps of the imitation families (docs/theory.md §2, docs/environments.md §6),
+/// which `apprentice env` writes as the model's `observations`: the identity for IL1–IL3′ and
+/// FlipChain; IL4 Oscillator's two states share observation 0; IL5 AliasedCliffEdge's A and B
+/// share observation 0 and the crashed X is observation 1. Every map is one the imitation
+/// problem accepts (shared observations have equal action counts). IL5 at its worked example
+/// (T = 20, p = 0.05, c_A = 0.1), from its definition: the start and every draw is
+/// {A: 0.95, B: 0.05}; from B action 0 crashes into X; C(A, 1) = 0.1 is the model's reward
+/// −0.1; the closed forms J(1) = T − (1 − 0.95^T)/0.05 and J(0) = T·0.95·0.1 = 1.9.
+#[test]
+fn imitation_families_observation_maps() {
+    use apprentice::envs::imitation::{
+        absorbing_cliff, aliased_cliff_edge, flip_chain, oscillator, recovery_chain, start_cliff,
+        uniform_cliff,
+    };
+    use apprentice::imitate::ImitationProblem;
+    let identity = [
+        start_cliff(10, 1e-4).unwrap().family,
+        uniform_cliff(10, 1e-4).unwrap().family,
+        recovery_chain(10, 1e-4).unwrap().family,
+        absorbing_cliff(10, 1e-4).unwrap().family,
+        flip_chain(10, 1e-4).unwrap().family,
+    ];
+    for f in &identity {
+        let n = f.mdp.n_states();
+        assert_eq!(
+            f.observation,
+            (0..n as u32).collect::<Vec<_>>(),
+            "{}",
+            f.name
+        );
+        assert_eq!(f.n_observations, n);
+    }
+    let il4 = oscillator(20).unwrap().family;
+    assert_eq!(
+        (il4.observation.clone(), il4.n_observations),
+        (vec![0, 0], 1)
+    );
+    let il5 = aliased_cliff_edge(20, 0.05, 0.1).unwrap();
+    let f = &il5.family;
+    assert_eq!(
+        (f.observation.clone(), f.n_observations),
+        (vec![0, 0, 1], 2)
+    );
+    assert_eq!(f.mdp.initial(), &[0.95, 0.05, 0.0]);
+    for (s, a) in [(0, 0), (0, 1), (1, 1)] {
+        assert_eq!((p(&f.mdp, s, a, 0), p(&f.mdp, s, a, 1)), (0.95, 0.05));
+    }
+    assert_eq!(p(&f.mdp, 1, 0, 2), 1.0);
+    assert_eq!(f.mdp.rewards()[f.mdp.row(0, 1)], -0.1);
+    assert_eq!(f.mdp.horizon(), Some(20));
+    let j1 = 20.0 - (1.0 - 0.95f64.powi(20)) / 0.05;
+    assert!((il5.dagger_cost - j1).abs() < 1e-12 && (j1 - 7.1697).abs() < 5e-5);
+    assert!((il5.aggrevate_cost - 1.9).abs() < 1e-12);
+    for fam in identity.iter().chain([&il4, f]) {
+        ImitationProblem::new(&fam.mdp, None)
+            .unwrap()
+            .with_observation_map(fam.observation.clone())
+            .unwrap();
+    }
+}

@@ -119,8 +119,12 @@ impl IlArgs {
     fn horizon(&self, default: usize) -> usize {
         self.common.horizon.unwrap_or(default)
     }
-    /// `--epsilon`, or [`DEFAULT_EPSILON`] capped at `1/T` (StartCliff's `Tε ≤ 1`).
-    fn epsilon(&self, horizon: usize) -> f64 {
+    /// `--epsilon`, or [`DEFAULT_EPSILON`].
+    fn epsilon(&self) -> f64 {
+        self.epsilon.unwrap_or(DEFAULT_EPSILON)
+    }
+    /// StartCliff's `--epsilon`, or [`DEFAULT_EPSILON`] capped at `1/T` (it needs `Tε ≤ 1`).
+    fn start_cliff_epsilon(&self, horizon: usize) -> f64 {
         self.epsilon
             .unwrap_or_else(|| DEFAULT_EPSILON.min(1.0 / horizon.max(1) as f64))
     }
@@ -467,19 +471,19 @@ impl Generator {
                 .build()?,
             Generator::StartCliff(a) => {
                 let t = a.horizon(10);
-                family(il::start_cliff(t, a.epsilon(t))?.family)
+                family(il::start_cliff(t, a.start_cliff_epsilon(t))?.family)
             }
             Generator::UniformCliff(a) => {
                 let t = a.horizon(10);
-                family(il::uniform_cliff(t, a.epsilon(t))?.family)
+                family(il::uniform_cliff(t, a.epsilon())?.family)
             }
             Generator::RecoveryChain(a) => {
                 let t = a.horizon(10);
-                family(il::recovery_chain(t, a.epsilon(t))?.family)
+                family(il::recovery_chain(t, a.epsilon())?.family)
             }
             Generator::AbsorbingCliff(a) => {
                 let t = a.horizon(10);
-                family(il::absorbing_cliff(t, a.epsilon(t))?.family)
+                family(il::absorbing_cliff(t, a.epsilon())?.family)
             }
             Generator::Oscillator(a) => family(il::oscillator(a.horizon(20))?.family),
             Generator::AliasedCliffEdge(a) => {
@@ -487,7 +491,7 @@ impl Generator {
             }
             Generator::FlipChain(a) => {
                 let t = a.horizon(10);
-                family(il::flip_chain(t, a.epsilon(t))?.family)
+                family(il::flip_chain(t, a.epsilon())?.family)
             }
         };
         let discount = match (self, common.discount) {

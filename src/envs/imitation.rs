@@ -15,6 +15,13 @@
 //! controlled-error learner of [`crate::imitate::ControlledError`]); the closed forms are for
 //! that learner.
 //!
+//! From the command line, `apprentice env start-cliff|…|aliased-cliff-edge` writes a family's
+//! model with its observation map as the file's `observations` (docs/formats.md), which
+//! `apprentice imitate` gives the learner, and `imitate … --learner controlled-error --epsilon ε`
+//! is the controlled-error classifier; the defaults are the worked examples (IL4 and IL5 at
+//! `T = 20`, IL5's `p = 0.05`, `c_A = 0.1`; `ε = 10⁻⁴`, docs/compounding-errors.md, which shows
+//! the commands that reproduce its numbers).
+//!
 //! ```
 //! use apprentice::envs::imitation::uniform_cliff;
 //! let il2 = uniform_cliff(64, 1e-4)?;
