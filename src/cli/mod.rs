@@ -8,6 +8,7 @@
 
 mod certify;
 mod compare;
+mod convert;
 mod env;
 mod evaluate;
 mod imitate;
@@ -55,6 +56,8 @@ pub enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// Prove how far any solver's values (.npy, JSON, our solutions) are from optimal, and a policy's loss: exit 0 when within --tolerance.
     Certify(certify::CertifyArgs),
+    /// Convert models between .json, .npz and PETSc binary files (madupite's layout), and values to a PETSc Vec.
+    Convert(convert::ConvertArgs),
     /// Generate a benchmark world as an MDP file: garnet, gridworlds, objectworld, navigation, seals worlds, imitation families.
     Env(env::EnvArgs),
     /// Generate a Garnet model and solve it with every available method, printing a table.
@@ -193,6 +196,7 @@ pub fn run() -> i32 {
         Command::Solve(a) => solve::run(a, global),
         Command::Evaluate(a) => evaluate::run(a, global),
         Command::Certify(a) => certify::run(a, global),
+        Command::Convert(a) => convert::run(a, global),
         Command::Env(a) => env::run(a, global),
         Command::Compare(a) => compare::run(a, global),
         Command::Sample(a) => sample::run(a, global),

@@ -53,6 +53,7 @@ pub(crate) mod json;
 pub mod mdp_json;
 pub mod mdp_npz;
 pub(crate) mod npy;
+pub mod petsc;
 pub mod reward;
 pub mod solution;
 pub mod vector;

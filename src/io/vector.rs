@@ -5,7 +5,8 @@
 //! actions — what `numpy.save` writes for QuantEcon's `res.v`/`res.sigma`, pymdptoolbox's
 //! `vi.V`/`vi.policy` or mdpsolver's values and policy); a JSON list of numbers; or a JSON
 //! document with a `values` (or, for actions, `policy`) list — e.g. an `apprentice.solution/1`
-//! file. Lengths are checked by the caller against the model; non-finite values are errors.
+//! file; or, for values, a PETSc binary `Vec` (`VecView`, recognised by its class id whatever
+//! the extension, [`super::petsc`]). Lengths are checked by the caller against the model; non-finite values are errors.
 
 use std::path::Path;
 
@@ -54,7 +55,9 @@ fn json_list(bytes: &[u8], path: &Path, key: &str) -> Result<Vec<Value>> {
 pub fn read_values(path: &Path) -> Result<Vec<f64>> {
     let bytes = read_bytes(path)?;
     let name = path.display().to_string();
-    let values = if is_npy(path) {
+    let values = if super::petsc::sniff(&bytes).is_some() {
+        super::petsc::read_vec(&bytes[..])?
+    } else if is_npy(path) {
         npy_array(&bytes, &name)?.f64s()?
     } else {
         json_list(&bytes, path, "values")?
