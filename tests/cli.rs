@@ -4504,3 +4504,280 @@ fn imitate_dagger_from_demos_seeds_the_aggregated_data() {
         "{e}"
     );
 }
+
+/// Big-endian bytes of PETSc `int32`s and `float64`s, by hand from the layout of
+/// docs/formats.md ("PETSc binary files").
+fn petsc_bytes(ints: &[i32], floats: &[f64]) -> Vec<u8> {
+    let mut b: Vec<u8> = ints.iter().flat_map(|x| x.to_be_bytes()).collect();
+    b.extend(floats.iter().flat_map(|x| x.to_be_bytes()));
+    b
+}
+
+/// `convert --to petsc` then `--from petsc` gives back the same model (CSR arrays, rewards,
+/// discount) bit for bit, in both integer widths and with costs; the values of a solution go
+/// to a PETSc Vec that `certify` reads and accepts at the bound the JSON values get (the same
+/// numbers, so the same certificate).
+#[test]
+fn convert_round_trips_models_and_values_through_petsc_files() {
+    let dir = scratch("convert-petsc");
+    let w = World::env(
+        &dir,
+        &[
+            "garnet",
+            "--states",
+            "30",
+            "--actions",
+            "3",
+            "--branching",
+            "4",
+            "--seed",
+            "5",
+        ],
+    )
+    .solved(&["--tolerance", "1e-10"]);
+    let d = dir.join("petsc");
+    let d = d.to_str().unwrap();
+    for extra in [&[][..], &["--petsc-indices", "64", "--costs"][..]] {
+        let mut args = vec!["convert", &w.mdp, "--to", "petsc", "--out", d];
+        args.extend(extra);
+        run_ok(&args);
+        let back = dir.join("back.json");
+        let mut args = vec![
+            "convert",
+            d,
+            "--from",
+            "petsc",
+            "--discount",
+            "0.95",
+            "--out",
+            back.to_str().unwrap(),
+        ];
+        args.extend(extra.iter().filter(|a| **a == "--costs"));
+        run_ok(&args);
+        let (a, b) = (io::read_mdp(&w.mdp).unwrap(), io::read_mdp(&back).unwrap());
+        assert_eq!(a.mdp.csr(), b.mdp.csr());
+        let bits = |f: &MdpFile| {
+            f.mdp
+                .rewards()
+                .iter()
+                .map(|r| r.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(b.mdp.discount(), 0.95);
+    }
+    // The Vec (32-bit integers): the class id 1211214 = 0x127b4e, the length 30, the values.
+    let v = dir.join("v.bin");
+    run_ok(&[
+        "convert",
+        "--values",
+        &w.sol,
+        "--to",
+        "petsc",
+        "--out",
+        v.to_str().unwrap(),
+    ]);
+    let bytes = std::fs::read(&v).unwrap();
+    assert_eq!(&bytes[..8], &[0, 0x12, 0x7b, 0x4e, 0, 0, 0, 30]);
+    assert_eq!(bytes.len(), 8 + 30 * 8);
+    let a = run_json(&["certify", &w.mdp, "--values", &w.sol]);
+    let b = run_json(&[
+        "certify",
+        &w.mdp,
+        "--values",
+        v.to_str().unwrap(),
+        "--tolerance",
+        "1e-8",
+    ]);
+    assert_eq!(a["bound"], b["bound"]);
+}
+
+/// A model written by hand in madupite's layout: S = 2, A = 2, P rows s·A + a =
+/// [[1, 0], [0, 1], [0, 1], [0, 1]] (action 1 of state 0 moves to the absorbing state 1), stage
+/// rewards g = [[0, 0], [1, 1]] as a sparse S × A Mat holding only its nonzeros (what
+/// madupite's writePETScBinary writes). γ = 0.9: V*(1) = 1/(1 − 0.9) = 10, V*(0) = 0.9·10 = 9
+/// (TWO_STATE's closed form). With `--costs` the same g is a cost: rewards −1 in state 1.
+#[test]
+fn convert_reads_a_hand_written_madupite_model() {
+    let dir = scratch("convert-madupite");
+    let p = write(
+        &dir,
+        "P.bin",
+        petsc_bytes(
+            &[1_211_216, 4, 2, 4, 1, 1, 1, 1, 0, 1, 1, 1],
+            &[1.0, 1.0, 1.0, 1.0],
+        ),
+    );
+    let g = write(
+        &dir,
+        "g.bin",
+        petsc_bytes(&[1_211_216, 2, 2, 2, 0, 2, 0, 1], &[1.0, 1.0]),
+    );
+    let (p, g) = (p.to_str().unwrap(), g.to_str().unwrap());
+    let out = dir.join("m.json");
+    let o = out.to_str().unwrap();
+    run_ok(&[
+        "convert",
+        "--from",
+        "petsc",
+        "--transitions",
+        p,
+        "--rewards",
+        g,
+        "--discount",
+        "0.9",
+        "--out",
+        o,
+    ]);
+    let m = io::read_mdp(&out).unwrap().mdp;
+    assert_eq!(m.rewards(), [0.0, 0.0, 1.0, 1.0]);
+    let sol = run_json(&["solve", o, "--method", "pi", "--out", "-"]);
+    let v = floats(&sol["values"]);
+    assert!(
+        (v[0] - 9.0).abs() < 1e-12 && (v[1] - 10.0).abs() < 1e-12,
+        "{v:?}"
+    );
+    run_ok(&[
+        "convert",
+        "--from",
+        "petsc",
+        "--transitions",
+        p,
+        "--rewards",
+        g,
+        "--discount",
+        "0.9",
+        "--costs",
+        "--out",
+        o,
+    ]);
+    assert_eq!(
+        io::read_mdp(&out).unwrap().mdp.rewards(),
+        [0.0, 0.0, -1.0, -1.0]
+    );
+}
+
+/// Malformed PETSc files and misuse: exit 1 with one line naming the file and the problem.
+#[test]
+fn convert_refuses_bad_petsc_files_in_one_line() {
+    let dir = scratch("convert-bad");
+    let m = write(&dir, "two.json", TWO_STATE);
+    let m = m.to_str().unwrap();
+    let g = write(
+        &dir,
+        "g.bin",
+        petsc_bytes(&[1_211_216, 2, 2, 2, 0, 2, 0, 1], &[1.0, 1.0]),
+    );
+    let g = g.to_str().unwrap();
+    let from = |p: &Path, needles: &[&str]| {
+        run_err(
+            &[
+                "convert",
+                "--from",
+                "petsc",
+                "--transitions",
+                p.to_str().unwrap(),
+                "--rewards",
+                g,
+                "--discount",
+                "0.9",
+                "--out",
+                "-",
+            ],
+            needles,
+        );
+    };
+    let good = [1_211_216, 4, 2, 4, 1, 1, 1, 1, 0, 1, 1, 1];
+    let vals = [1.0; 4];
+    let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
+        (
+            "vec.bin",
+            petsc_bytes(&[1_211_214, 2], &[1.0, 2.0]),
+            vec!["vec.bin", "holds a PETSc Vec"],
+        ),
+        (
+            "short.bin",
+            petsc_bytes(&good, &vals)[..60].to_vec(),
+            vec!["short.bin", "truncated", "4 values"],
+        ),
+        (
+            "nnz.bin",
+            petsc_bytes(&[1_211_216, 4, 2, 5, 1, 1, 1, 1, 0, 1, 1, 1], &vals),
+            vec!["nnz.bin", "sum to 4", "5 nonzeros"],
+        ),
+        (
+            "col.bin",
+            petsc_bytes(&[1_211_216, 4, 2, 4, 1, 1, 1, 1, 0, 1, 2, 1], &vals),
+            vec!["col.bin", "column index 2", "row 2"],
+        ),
+        (
+            "nan.bin",
+            petsc_bytes(&good, &[1.0, f64::NAN, 1.0, 1.0]),
+            vec!["nan.bin", "NaN", "row 1"],
+        ),
+        (
+            "sum.bin",
+            petsc_bytes(&good, &[1.0, 0.5, 1.0, 1.0]),
+            vec!["row 1 (state 0, action 1)", "sum to 0.5"],
+        ),
+    ];
+    for (name, bytes, needles) in cases {
+        from(&write(&dir, name, bytes), &needles);
+    }
+    // A wrong-length values Vec for certify.
+    let v = write(
+        &dir,
+        "v.bin",
+        petsc_bytes(&[1_211_214, 3], &[1.0, 2.0, 3.0]),
+    );
+    run_err(
+        &["certify", m, "--values", v.to_str().unwrap()],
+        &["v.bin", "values", "2", "3"],
+    );
+    let v = write(
+        &dir,
+        "vnan.bin",
+        petsc_bytes(&[1_211_214, 2], &[1.0, f64::INFINITY]),
+    );
+    run_err(
+        &["certify", m, "--values", v.to_str().unwrap()],
+        &["vnan.bin", "value 1 is inf"],
+    );
+    run_err(
+        &[
+            "convert",
+            "--from",
+            "petsc",
+            "--transitions",
+            g,
+            "--rewards",
+            g,
+            "--out",
+            "-",
+        ],
+        &["--discount"],
+    );
+    run_err(
+        &["convert", m, "--discount", "0.9", "--out", "-"],
+        &["--discount", "--from petsc"],
+    );
+    let per_state = write(
+        &dir,
+        "ps.json",
+        r#"{"format": "apprentice.mdp/1", "states": 2, "actions_per_state": [1, 2],
+            "discount": 0.9, "transitions": [[[0, 1]], [[1, 1]], [[0, 1]]],
+            "rewards": [0, 0, 0]}"#,
+    );
+    let d = dir.join("out");
+    run_err(
+        &[
+            "convert",
+            per_state.to_str().unwrap(),
+            "--to",
+            "petsc",
+            "--out",
+            d.to_str().unwrap(),
+        ],
+        &["ps.json", "same number of actions"],
+    );
+}

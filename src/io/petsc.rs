@@ -740,7 +740,14 @@ pub fn read_model(
     };
     let p = read_mat_file(transitions).map_err(|e| name(transitions, e))?;
     let g = read_object(open_file(rewards)?).map_err(|e| name(rewards, e))?;
-    model_from_petsc(p, g, discount, objective)
+    model_from_petsc(p, g, discount, objective).map_err(|e| match e {
+        Error::Format(m) => Error::Format(format!(
+            "{m} (transitions {}, rewards {})",
+            transitions.display(),
+            rewards.display()
+        )),
+        other => other,
+    })
 }
 
 /// Checks that `mdp` can be written in madupite's layout: the same action count in every state
