@@ -4780,4 +4780,37 @@ fn convert_refuses_bad_petsc_files_in_one_line() {
         ],
         &["ps.json", "same number of actions"],
     );
+    // What PETSc files cannot hold is a warning, an error under --strict (nothing written).
+    let named = write(
+        &dir,
+        "named.json",
+        TWO_STATE.replace(
+            "\"state_rewards\"",
+            "\"state_names\": [\"a\", \"b\"], \"state_rewards\"",
+        ),
+    );
+    let o = run([
+        "convert",
+        named.to_str().unwrap(),
+        "--to",
+        "petsc",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_ok(&o);
+    assert!(stderr(&o).contains("warning: PETSc files do not store the model's names"));
+    let d2 = dir.join("strict");
+    run_err(
+        &[
+            "--strict",
+            "convert",
+            named.to_str().unwrap(),
+            "--to",
+            "petsc",
+            "--out",
+            d2.to_str().unwrap(),
+        ],
+        &["names", "--strict"],
+    );
+    assert!(!d2.exists());
 }

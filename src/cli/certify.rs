@@ -32,8 +32,8 @@ pub const CERTIFICATE_FORMAT: &str = "apprentice.certificate/1";
 pub struct CertifyArgs {
     /// Model file: .json, .npz, or - (JSON on standard input). Discounted (no horizon).
     pub mdp: PathBuf,
-    /// The values to certify: .npy (float64, shape (S,)), a JSON list, or a JSON document with
-    /// `values` (e.g. an apprentice.solution/1 file).
+    /// The values to certify: .npy (float64, shape (S,)), a JSON list, a JSON document with
+    /// `values` (e.g. an apprentice.solution/1 file), or a PETSc binary Vec.
     #[arg(long)]
     pub values: PathBuf,
     /// A policy to certify too: .npy integer actions, a JSON list of actions, or any apprentice
