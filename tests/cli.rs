@@ -5267,3 +5267,122 @@ fn convert_refuses_bad_petsc_files_in_one_line() {
     );
     assert!(!d2.exists());
 }
+
+/// `imitate --class linear|mlp` (issue 12, item 3): on IL1 every expert state is labelled, so
+/// behaviour cloning with the one-hot linear class acting greedily copies the expert wherever
+/// the tabular majority classifier does — the same `J` (second method: the tabular run) and
+/// `ε = 0`; DAgger with the linear and the MLP class and AggreVaTe with the linear class on
+/// IL5 (aliased observations) keep the file's `mixture_cost` within the file's own `bound`
+/// (Theorems 4.1 and AggreVaTe's hold for any learner sequence, `proofs/dagger.md`,
+/// `proofs/aggrevate.md`); and the options are checked in one line each.
+#[test]
+fn imitate_over_function_classes() {
+    let dir = scratch("imitate-class");
+    let il1 = World::env(&dir, &["start-cliff", "--horizon", "10"]);
+    let tab = run_json(&["imitate", "bc", "--mdp", &il1.mdp, "--out", "-"]);
+    let lin = run_json(&[
+        "imitate", "bc", "--mdp", &il1.mdp, "--class", "linear", "--greedy", "--out", "-",
+    ]);
+    let (t, l) = (&tab["imitation"], &lin["imitation"]);
+    assert_eq!(l["epsilon"], 0.0);
+    assert!((t["cost"].as_f64().unwrap() - l["cost"].as_f64().unwrap()).abs() <= 1e-12);
+    assert_eq!(l["class"], "linear");
+    assert_eq!(l["features"], "onehot");
+    let il5 = World::env(&dir, &["aliased-cliff-edge"]);
+    for extra in [
+        &["--class", "linear"][..],
+        &["--class", "mlp", "--hidden", "4"][..],
+    ] {
+        let mut args = vec![
+            "imitate",
+            "dagger",
+            "--mdp",
+            &il5.mdp,
+            "--max-iterations",
+            "4",
+        ];
+        args.extend(extra);
+        args.extend(["--out", "-"]);
+        let i = run_json(&args)["imitation"].clone();
+        let (cost, bound) = (
+            i["mixture_cost"].as_f64().unwrap(),
+            i["bound"].as_f64().unwrap(),
+        );
+        assert!(cost <= bound + 1e-9, "{extra:?}: {cost} > {bound}");
+    }
+    let agg = run_json(&[
+        "imitate",
+        "aggrevate",
+        "--mdp",
+        &il5.mdp,
+        "--class",
+        "linear",
+        "--max-iterations",
+        "3",
+        "--out",
+        "-",
+    ]);
+    let i = &agg["imitation"];
+    assert!(i["mixture_cost"].as_f64().unwrap() <= i["bound"].as_f64().unwrap() + 1e-9);
+    // Bad options, one line each.
+    let m = il5.mdp.as_str();
+    run_err(
+        &[
+            "imitate", "bc", "--mdp", m, "--class", "mlp", "--hidden", "0",
+        ],
+        &["--hidden", "width 0"],
+    );
+    run_err(
+        &["imitate", "bc", "--mdp", m, "--hidden", "8"],
+        &["--hidden", "--class mlp"],
+    );
+    run_err(
+        &["imitate", "bc", "--mdp", m, "--features", "onehot"],
+        &["--features", "--class"],
+    );
+    run_err(
+        &["imitate", "searn", "--mdp", m, "--class", "linear"],
+        &["searn"],
+    );
+    run_err(
+        &[
+            "imitate",
+            "dagger",
+            "--mdp",
+            m,
+            "--class",
+            "linear",
+            "--learner",
+            "hedge",
+        ],
+        &["--learner", "class fit"],
+    );
+    let wrong = write(&dir, "phi.json", "[[1, 0], [0, 1], [1, 1], [0, 0]]");
+    run_err(
+        &[
+            "imitate",
+            "bc",
+            "--mdp",
+            m,
+            "--class",
+            "linear",
+            "--features",
+            wrong.to_str().unwrap(),
+        ],
+        &["4 rows", "observations"],
+    );
+    let nan = write(&dir, "phi.npy", npy(&[2, 1], [f64::NAN, 1.0]));
+    run_err(
+        &[
+            "imitate",
+            "bc",
+            "--mdp",
+            m,
+            "--class",
+            "linear",
+            "--features",
+            nan.to_str().unwrap(),
+        ],
+        &["non-finite"],
+    );
+}

@@ -58,11 +58,17 @@
 
 use std::path::PathBuf;
 
+use std::sync::Arc;
+
+use apprentice::approx::{
+    Activation, BatchFit, FunctionClass, LinearSoftmax, Mlp, ObservationFeatures,
+};
 use apprentice::demos::Demonstrations;
 use apprentice::imitate::{
-    non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, Dagger, Data,
-    DataAggregation, Expert, ForwardTraining, ImitationProblem, LinearLoss, MixingOutcome,
-    ObservationPolicy, PolicyLearner, Searn, Seeded, Smile, TabularClassifier, Unlabelled,
+    non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, ClassFit,
+    ClassLearner, Dagger, Data, DataAggregation, Expert, ForwardTraining, ImitationProblem,
+    LinearLoss, MixingOutcome, ObservationPolicy, PolicyClass, PolicyLearner, Prediction, Searn,
+    Seeded, Smile, Surrogate, TabularClassifier, Unlabelled,
 };
 use apprentice::io::{self, PolicyProbs, SolutionFile};
 use apprentice::mdp::NonStationaryPolicy;
@@ -148,9 +154,53 @@ pub struct ImitateArgs {
     /// Ignore the model's observation map: the learner sees the state.
     #[arg(long)]
     pub full_state: bool,
+    /// The policy class the learner fits: `tabular` (a table over observations, with
+    /// --learner), `linear` (multinomial logistic regression over --features) or `mlp` (a tanh
+    /// network with --hidden layers over --features). With linear or mlp, bc, forward and smile
+    /// fit the class to their labels by the log-loss (L-BFGS), dagger refits it on the
+    /// aggregated labels every round and aggrevate on the aggregated costs-to-go (expected-cost
+    /// surrogate); searn has its own learner.
+    #[arg(long, value_enum, default_value = "tabular")]
+    pub class: ClassArg,
+    /// Observation features of --class linear|mlp: `onehot` [default], `model` (the model
+    /// file's state features; states sharing an observation must have equal rows), or a file: a
+    /// .npy float64 matrix of shape (observations, d) or a JSON list of one row per observation.
+    #[arg(long)]
+    pub features: Option<String>,
+    /// Hidden layer widths of --class mlp: one or two, comma-separated [default: 32].
+    #[arg(long)]
+    pub hidden: Option<String>,
+    /// L2 weight λ ≥ 0 of --class linear|mlp [default: 1e-4].
+    #[arg(long, allow_negative_numbers = true)]
+    pub l2: Option<f64>,
+    /// With --class linear|mlp: act with the class's greedy action instead of its softmax
+    /// policy.
+    #[arg(long)]
+    pub greedy: bool,
     /// Output file for the learned policy (JSON); standard output when absent or -.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
+}
+
+/// The policy classes of `--class`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClassArg {
+    /// A table over observations (the learners of --learner).
+    Tabular,
+    /// Multinomial logistic regression over the observation features.
+    Linear,
+    /// A tanh network with --hidden layers over the observation features.
+    Mlp,
+}
+
+impl ClassArg {
+    fn name(self) -> &'static str {
+        match self {
+            ClassArg::Tabular => "tabular",
+            ClassArg::Linear => "linear",
+            ClassArg::Mlp => "mlp",
+        }
+    }
 }
 
 /// The learners of `--learner`: the aggregation learners of dagger and aggrevate, and the
@@ -190,6 +240,190 @@ struct Learners {
     which: Option<LearnerArg>,
     classifier: TabularClassifier,
     aggregation: LearnerArg,
+    /// With `--class linear|mlp`: the class fit.
+    class_fit: Option<ClassFit>,
+}
+
+impl Learners {
+    /// What bc, forward and smile fit.
+    fn policy_class(&self) -> PolicyClass {
+        match &self.class_fit {
+            Some(f) => PolicyClass::from(f.clone()),
+            None => PolicyClass::from(self.classifier.clone()),
+        }
+    }
+    /// What dagger (`costs = false`: labels) and aggrevate (`costs = true`) aggregate with.
+    fn aggregator(&self, scale: f64, costs: bool) -> apprentice::Result<Box<dyn PolicyLearner>> {
+        match &self.class_fit {
+            Some(f) => Ok(Box::new(ClassLearner::new(f.clone()).with_surrogate(
+                if costs {
+                    Surrogate::ExpectedCost
+                } else {
+                    Surrogate::LogLoss
+                },
+            ))),
+            None => aggregation_learner(self.aggregation, scale),
+        }
+    }
+}
+
+/// Checks the --class options before any file is read.
+fn check_class(args: &ImitateArgs) -> Result<(), Failure> {
+    let tabular = args.class == ClassArg::Tabular;
+    for (given, flag) in [
+        (args.features.is_some(), "--features"),
+        (args.l2.is_some(), "--l2"),
+        (args.greedy, "--greedy"),
+    ] {
+        if given && tabular {
+            return Err(Failure::msg(format!(
+                "{flag} applies to --class linear|mlp"
+            )));
+        }
+    }
+    if args.hidden.is_some() && args.class != ClassArg::Mlp {
+        return Err(Failure::msg("--hidden applies to --class mlp"));
+    }
+    if tabular {
+        return Ok(());
+    }
+    if args.method == ImitateMethod::Searn {
+        return Err(Failure::msg(
+            "--class applies to bc, forward, smile, dagger and aggrevate (searn has its own cost-sensitive learner)",
+        ));
+    }
+    if args.learner.is_some() || args.unlabelled.is_some() {
+        return Err(Failure::msg(format!(
+            "--learner and --unlabelled choose the tabular learners; with --class {} the learner is the class fit (it generalises to observations without data)",
+            args.class.name()
+        )));
+    }
+    if let Some(l2) = args.l2 {
+        if !(l2.is_finite() && l2 >= 0.0) {
+            return Err(Failure::msg(format!(
+                "--l2 must be finite and ≥ 0, got {l2}"
+            )));
+        }
+    }
+    hidden_widths(args)?;
+    Ok(())
+}
+
+/// `--hidden` (default one layer of 32).
+fn hidden_widths(args: &ImitateArgs) -> Result<Vec<usize>, Failure> {
+    let Some(text) = &args.hidden else {
+        return Ok(vec![32]);
+    };
+    let widths = text
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<usize>()
+                .map_err(|_| Failure::msg(format!("--hidden: `{}` is not a width", t.trim())))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if widths.is_empty() || widths.len() > 2 {
+        return Err(Failure::msg(
+            "--hidden takes one or two widths, e.g. 32 or 32,32",
+        ));
+    }
+    if let Some(i) = widths.iter().position(|&w| w == 0) {
+        return Err(Failure::msg(format!(
+            "--hidden: layer {} has width 0 (each hidden layer needs at least 1 unit)",
+            i + 1
+        )));
+    }
+    Ok(widths)
+}
+
+/// The observation features of --class linear|mlp (see `--features`).
+fn observation_features(
+    args: &ImitateArgs,
+    problem: &ImitationProblem,
+) -> Result<ObservationFeatures, Failure> {
+    let map = problem.observations();
+    let n = map.n_observations();
+    let spec = args.features.as_deref().unwrap_or("onehot");
+    let bad = |e: Error| Failure::msg(format!("--features {spec}: {}", output::describe(&e)));
+    match spec {
+        "onehot" => ObservationFeatures::one_hot(n).map_err(bad),
+        "model" => {
+            let phi = problem
+                .mdp()
+                .features()
+                .ok_or_else(|| Failure::msg("--features model: the model file has no features"))?;
+            if phi.domain() != apprentice::mdp::features::FeatureDomain::States {
+                return Err(Failure::msg(
+                    "--features model: the model's features are per state-action row; observation features are per state",
+                ));
+            }
+            let mut rows: Vec<Option<&[f64]>> = vec![None; n];
+            for s in 0..map.n_states() {
+                let o = map.observation(s);
+                match rows[o] {
+                    None => rows[o] = Some(phi.row(s)),
+                    Some(r) if r != phi.row(s) => {
+                        return Err(Failure::msg(format!(
+                            "--features model: states sharing observation {o} have different feature rows (e.g. state {s})"
+                        )))
+                    }
+                    Some(_) => {}
+                }
+            }
+            let rows: Vec<Vec<f64>> = rows
+                .into_iter()
+                .map(|r| r.unwrap_or(&[]).to_vec())
+                .collect();
+            ObservationFeatures::from_rows(&rows).map_err(bad)
+        }
+        path => {
+            let p = std::path::Path::new(path);
+            let (rows, d, data) = io::vector::read_matrix(p).map_err(|e| Failure::reading(p, e))?;
+            if rows != n {
+                return Err(Failure::msg(format!(
+                    "--features {path}: {rows} rows, the learner sees {n} observations (one row per observation)"
+                )));
+            }
+            ObservationFeatures::from_matrix(rows, d, data).map_err(bad)
+        }
+    }
+}
+
+/// The class fit of --class linear|mlp for the problem.
+fn class_fit(args: &ImitateArgs, problem: &ImitationProblem) -> Result<Option<ClassFit>, Failure> {
+    if args.class == ClassArg::Tabular {
+        return Ok(None);
+    }
+    let map = problem.observations();
+    let width = map.n_actions(0);
+    if let Some(o) = (0..map.n_observations()).find(|&o| map.n_actions(o) != width) {
+        return Err(Failure::msg(format!(
+            "--class {}: observation {o} has {} actions and observation 0 has {width}; a function class needs the same actions everywhere",
+            args.class.name(),
+            map.n_actions(o)
+        )));
+    }
+    let features = Arc::new(observation_features(args, problem)?);
+    let class: Arc<dyn FunctionClass> = match args.class {
+        ClassArg::Linear => Arc::new(LinearSoftmax::new(features, width)),
+        _ => Arc::new(
+            Mlp::new(features, &hidden_widths(args)?, width, Activation::Tanh)
+                .map_err(|e| Failure::msg(format!("--hidden: {}", output::describe(&e))))?,
+        ),
+    };
+    let fit = BatchFit::default()
+        .with_l2(args.l2.unwrap_or(1e-4))
+        .with_seed(args.seed);
+    let prediction = if args.greedy {
+        Prediction::Greedy
+    } else {
+        Prediction::Softmax
+    };
+    Ok(Some(
+        ClassFit::new(class)
+            .with_fit(fit)
+            .with_prediction(prediction),
+    ))
 }
 
 /// Resolves `--learner` for the method, before any file is read: dagger and aggrevate take
@@ -313,6 +547,7 @@ fn learners(
         which,
         classifier,
         aggregation: which.unwrap_or(LearnerArg::Ftl),
+        class_fit: class_fit(args, problem)?,
     })
 }
 
@@ -542,7 +777,7 @@ fn learn(
     Ok(match args.method {
         ImitateMethod::Bc => {
             let bc = BehaviourCloning::default()
-                .with_classifier(learners.classifier.clone())
+                .with_classifier(learners.policy_class())
                 .with_data(data);
             let out = match demos {
                 Some(d) => bc.fit_demonstrations(problem, d, expert)?,
@@ -566,7 +801,7 @@ fn learn(
         }
         ImitateMethod::Forward => {
             let out = ForwardTraining::default()
-                .with_classifier(learners.classifier.clone())
+                .with_classifier(learners.policy_class())
                 .with_data(data)
                 .run(problem, expert)?;
             let probs = out.policy.steps.iter().map(|p| rows(mdp, p)).collect();
@@ -588,7 +823,7 @@ fn learn(
             let out = Smile::default()
                 .with_alpha(single(0.1)?)
                 .with_max_iterations(args.iterations)
-                .with_classifier(learners.classifier.clone())
+                .with_classifier(learners.policy_class())
                 .with_data(data)
                 .run_observed(problem, expert, progress)?;
             mixing_report(mdp, &out, ("labels", out.expert_queries as f64))
@@ -603,7 +838,7 @@ fn learn(
             mixing_report(mdp, &out, ("rollouts", out.rollouts as f64))
         }
         ImitateMethod::Dagger => {
-            let learner = aggregation_learner(learners.aggregation, 1.0)?;
+            let learner = learners.aggregator(1.0, false)?;
             let mut learner: Box<dyn PolicyLearner> = match demos {
                 Some(d) => Box::new(Seeded {
                     learner,
@@ -634,7 +869,7 @@ fn learn(
             )
         }
         ImitateMethod::Aggrevate => {
-            let mut learner = aggregation_learner(learners.aggregation, problem.horizon() as f64)?;
+            let mut learner = learners.aggregator(problem.horizon() as f64, true)?;
             let out = Aggrevate::default()
                 .with_max_iterations(args.iterations)
                 .with_beta(sched(BetaSchedule::Constant { beta: 0.0 })?)
@@ -685,7 +920,12 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
             }
         }
     }
-    let which = check_learner(&args)?;
+    check_class(&args)?;
+    let which = if args.class == ClassArg::Tabular {
+        check_learner(&args)?
+    } else {
+        None
+    };
     if args.demos.is_some() {
         match args.method {
             ImitateMethod::Bc if args.episodes.is_some() => {
@@ -837,6 +1077,18 @@ pub fn run(args: ImitateArgs, global: Global) -> Result<(), Failure> {
         "learner".into(),
         json!(learners.which.map(LearnerArg::name)),
     );
+    metrics.insert("class".into(), json!(args.class.name()));
+    if args.class != ClassArg::Tabular {
+        metrics.insert(
+            "features".into(),
+            json!(args.features.as_deref().unwrap_or("onehot")),
+        );
+        metrics.insert("l2".into(), json!(args.l2.unwrap_or(1e-4)));
+        metrics.insert("greedy".into(), json!(args.greedy));
+        if args.class == ClassArg::Mlp {
+            metrics.insert("hidden".into(), json!(hidden_widths(&args)?));
+        }
+    }
     if let Some(text) = &args.epsilon {
         let eps = epsilons(text, Some(problem.observations().n_observations()))?;
         metrics.insert("learner_error".into(), json!(eps));

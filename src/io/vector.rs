@@ -95,3 +95,41 @@ pub fn read_actions(path: &Path) -> Result<Vec<u64>> {
             .collect()
     }
 }
+
+/// Reads a dense matrix (rows × columns, row-major): a `.npy` `float64` array of shape `(n, d)`
+/// (C or Fortran order), or a JSON list of `n` equally long lists of numbers. Every entry must be
+/// finite; the error names the file and the first bad row or entry.
+pub fn read_matrix(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
+    let bytes = read_bytes(path)?;
+    let name = path.display().to_string();
+    if is_npy(path) {
+        let arr = npy::open_reader(bytes.as_slice(), &name)?;
+        arr.expect_ndim(2, "a matrix (shape (n, d))")?;
+        let (n, d) = (arr.shape[0] as usize, arr.shape[1] as usize);
+        let data = arr.f64s()?;
+        ensure_finite(&data, &format!("{name}: matrix"))?;
+        return Ok((n, d, data));
+    }
+    let rows = json_list(&bytes, path, "rows")?;
+    let mut data = Vec::new();
+    let mut d = None;
+    for (i, row) in rows.iter().enumerate() {
+        let row = row
+            .as_array()
+            .ok_or_else(|| Error::Format(format!("{name}: row {i} is not a list")))?;
+        if *d.get_or_insert(row.len()) != row.len() {
+            return Err(Error::Format(format!(
+                "{name}: row {i} has {} entries, row 0 has {}",
+                row.len(),
+                d.unwrap_or(0)
+            )));
+        }
+        for (j, v) in row.iter().enumerate() {
+            data.push(v.as_f64().ok_or_else(|| {
+                Error::Format(format!("{name}: entry ({i}, {j}) is not a number: {v}"))
+            })?);
+        }
+    }
+    ensure_finite(&data, &format!("{name}: matrix"))?;
+    Ok((rows.len(), d.unwrap_or(0), data))
+}
