@@ -5386,3 +5386,49 @@ fn imitate_over_function_classes() {
         &["non-finite"],
     );
 }
+
+/// `env navigation-targets` writes the many-target task (docs/environments.md §5): 2 targets on
+/// a 4 × 4 maze are 2·4·16 = 128 states with the 8 perceptual features, the first a constant 1
+/// and the wall indicators 0 or 1 (the documented layout); the start puts no mass on a target's
+/// own cell; a scene outside 1–4 is a one-line error naming `scene`; and the imitation commands
+/// read its features with `--class linear --features model`.
+#[test]
+fn env_navigation_targets_writes_the_task_set() {
+    let dir = scratch("nav-targets");
+    let w = World::env(
+        &dir,
+        &["navigation-targets", "--size", "4", "--targets", "2"],
+    );
+    let m = read_json(&w.mdp);
+    assert_eq!(m["states"], 128);
+    let features = m["features"].as_array().unwrap();
+    assert_eq!(features.len(), 128);
+    for row in features {
+        let row = floats(row);
+        assert_eq!(row.len(), 8);
+        assert_eq!(row[0], 1.0);
+        assert!(row[1..5].iter().all(|&x| x == 0.0 || x == 1.0));
+    }
+    let initial = floats(&m["initial"]);
+    assert!((initial.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    assert_eq!(initial.iter().filter(|&&p| p == 0.0).count(), 2 * 4);
+    run_err(
+        &["env", "navigation-targets", "--scene", "9", "--out", "-"],
+        &["scene"],
+    );
+    let i = run_json(&[
+        "imitate",
+        "bc",
+        "--mdp",
+        &w.mdp,
+        "--class",
+        "linear",
+        "--features",
+        "model",
+        "--out",
+        "-",
+    ])["imitation"]
+        .clone();
+    assert_eq!(i["features"], "model");
+    assert!(i["cost"].as_f64().unwrap() >= i["expert_cost"].as_f64().unwrap() - 1e-9);
+}

@@ -9,6 +9,7 @@ use apprentice::envs::imitation as il;
 use apprentice::envs::levine::{LevineFeatures, LevineGridworld, ObjectFeatures, Objectworld};
 use apprentice::envs::macro_gridworld::MacroGridworld;
 use apprentice::envs::navigation::Navigation;
+use apprentice::envs::navigation_targets::TargetNavigation;
 use apprentice::envs::slippery::{SlipperyFeatures, SlipperyGridworld};
 use apprentice::envs::Garnet;
 use apprentice::io::{self, FileKind, MdpFile};
@@ -58,6 +59,8 @@ pub enum Generator {
     SlipperyGridworld(SlipperyArgs),
     /// Target-driven navigation maze (docs/environments.md §5): state = (cell, heading), cost 1 per step.
     Navigation(NavigationArgs),
+    /// Navigation with many targets (docs/environments.md §5): state = (target, cell, heading), perceptual features.
+    NavigationTargets(NavigationTargetsArgs),
     /// seals RiskyPath (docs/environments.md §7).
     RiskyPath(OnlyCommon),
     /// seals EarlyTerm± (docs/environments.md §7).
@@ -252,6 +255,27 @@ pub struct NavigationArgs {
     pub common: CommonEnvArgs,
 }
 
+/// Options of `env navigation-targets`.
+#[derive(Debug, Args)]
+pub struct NavigationTargetsArgs {
+    /// One of the four scenes (1–4: 13², 20², 26², 22² cells, seeded by the scene number);
+    /// overrides --size and --seed.
+    #[arg(long)]
+    pub scene: Option<usize>,
+    /// Maze side n (cells).
+    #[arg(long, default_value_t = 8)]
+    pub size: usize,
+    /// Number of targets, distinct cells drawn by the seed.
+    #[arg(long, default_value_t = 20)]
+    pub targets: usize,
+    /// Probability of opening each remaining wall after the maze is carved (loops).
+    #[arg(long, default_value_t = 0.0)]
+    pub extra_openings: f64,
+    /// Common options (horizon 1000, discount 1 by default).
+    #[command(flatten)]
+    pub common: CommonEnvArgs,
+}
+
 /// Options of `env early-term`.
 #[derive(Debug, Args)]
 pub struct EarlyTermArgs {
@@ -366,6 +390,7 @@ impl Generator {
             Generator::Objectworld(a) => &a.common,
             Generator::SlipperyGridworld(a) => &a.common,
             Generator::Navigation(a) => &a.common,
+            Generator::NavigationTargets(a) => &a.common,
             Generator::RiskyPath(a) => &a.common,
             Generator::EarlyTerm(a) => &a.common,
             Generator::InitShift(a) => &a.common,
@@ -446,6 +471,17 @@ impl Generator {
                     .size(a.size)
                     .extra_openings(a.extra_openings)
                     .seed(seed)
+                    .build()?
+                    .mdp
+            }
+            Generator::NavigationTargets(a) => {
+                let settings = match a.scene {
+                    Some(k) => TargetNavigation::scene(k)?,
+                    None => TargetNavigation::new(a.size).with_seed(seed),
+                };
+                settings
+                    .with_n_targets(a.targets)
+                    .with_extra_openings(a.extra_openings)
                     .build()?
                     .mdp
             }
