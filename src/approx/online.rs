@@ -10,7 +10,7 @@
 use super::class::FunctionClass;
 use super::loss::{check_examples, objective, Example};
 use super::train::BatchFit;
-use crate::error::{Error, Result};
+use crate::error::{check_non_negative_finite, check_positive_finite, Result};
 
 /// How the trainer updates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,27 +54,10 @@ impl<'c> OnlineTrainer<'c> {
                 radius,
                 gradient_bound,
             } => {
-                if !(radius.is_finite() && radius > 0.0) {
-                    return Err(Error::setting(
-                        "radius",
-                        format!("must be finite and > 0, got {radius}"),
-                    ));
-                }
-                if !(gradient_bound.is_finite() && gradient_bound > 0.0) {
-                    return Err(Error::setting(
-                        "gradient_bound",
-                        format!("must be finite and > 0, got {gradient_bound}"),
-                    ));
-                }
+                check_positive_finite("radius", radius)?;
+                check_positive_finite("gradient_bound", gradient_bound)?;
             }
-            OnlineRule::RegularisedLeader { l2 } => {
-                if !(l2.is_finite() && l2 >= 0.0) {
-                    return Err(Error::setting(
-                        "l2",
-                        format!("must be finite and ≥ 0, got {l2}"),
-                    ));
-                }
-            }
+            OnlineRule::RegularisedLeader { l2 } => check_non_negative_finite("l2", l2)?,
         }
         let mut theta = class.init(fit.seed);
         if let OnlineRule::GradientDescent { radius, .. } = rule {
@@ -113,11 +96,13 @@ impl<'c> OnlineTrainer<'c> {
                 radius,
                 gradient_bound,
             } => {
-                let eta = 2.0 * radius / (gradient_bound * t.sqrt());
-                for (x, g) in self.theta.iter_mut().zip(&grad) {
-                    *x -= eta * g;
-                }
-                project(&mut self.theta, radius);
+                gradient_step(
+                    &mut self.theta,
+                    &grad,
+                    radius,
+                    gradient_bound,
+                    self.rounds.len(),
+                );
             }
             OnlineRule::RegularisedLeader { l2 } => {
                 let (all, _) = self.aggregate();
@@ -173,6 +158,22 @@ impl<'c> OnlineTrainer<'c> {
             OnlineRule::RegularisedLeader { .. } => None,
         }
     }
+}
+
+/// Round `t`'s (1-based) projected gradient step on the ball `‖θ‖₂ ≤ radius`,
+/// `θ ← Π(θ − η_t g)` with `η_t = 2·radius/(G√t)` (Zinkevich's step for diameter `2·radius`).
+pub(crate) fn gradient_step(
+    theta: &mut [f64],
+    grad: &[f64],
+    radius: f64,
+    gradient_bound: f64,
+    t: usize,
+) {
+    let eta = 2.0 * radius / (gradient_bound * (t as f64).sqrt());
+    for (x, g) in theta.iter_mut().zip(grad) {
+        *x -= eta * g;
+    }
+    project(theta, radius);
 }
 
 fn project(theta: &mut [f64], radius: f64) {

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::class::FunctionClass;
 use super::loss::{check_examples, objective, Example};
-use crate::error::{Error, Result};
+use crate::error::{check_non_negative_finite, check_positive_finite, Error, Result};
 use crate::optim::{Lbfgs, OptimTermination};
 
 /// A batch fit: minimise `L(θ) = (1/W) Σ wᵢ ℓᵢ(θ) + (λ/2)‖θ‖²` ([`super::loss::objective`]) by
@@ -15,7 +15,7 @@ use crate::optim::{Lbfgs, OptimTermination};
 /// For the tabular and linear classes `L` is convex (strictly when `λ > 0`), so the fit
 /// converges to the unique minimiser; for an MLP it finds a stationary point near the seeded
 /// start. Cost per iteration: one or a few passes over the examples.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct BatchFit {
     /// L2 weight `λ ≥ 0` (default 0).
@@ -55,16 +55,6 @@ pub struct Fitted {
     pub termination: OptimTermination,
 }
 
-fn check_l2(l2: f64) -> Result<()> {
-    if !(l2.is_finite() && l2 >= 0.0) {
-        return Err(Error::setting(
-            "l2",
-            format!("must be finite and ≥ 0, got {l2}"),
-        ));
-    }
-    Ok(())
-}
-
 impl BatchFit {
     /// Sets `λ`.
     pub fn with_l2(mut self, l2: f64) -> Self {
@@ -89,7 +79,7 @@ impl BatchFit {
 
     /// Checks the settings.
     pub fn check(&self) -> Result<()> {
-        check_l2(self.l2)?;
+        check_non_negative_finite("l2", self.l2)?;
         self.optimiser().check()
     }
 
@@ -206,13 +196,8 @@ impl Minibatch {
 
     /// Checks the settings.
     pub fn check(&self) -> Result<()> {
-        check_l2(self.l2)?;
-        if !(self.step_size.is_finite() && self.step_size > 0.0) {
-            return Err(Error::setting(
-                "step_size",
-                format!("must be finite and > 0, got {}", self.step_size),
-            ));
-        }
+        check_non_negative_finite("l2", self.l2)?;
+        check_positive_finite("step_size", self.step_size)?;
         if self.batch_size == 0 {
             return Err(Error::setting("batch_size", "must be at least 1"));
         }

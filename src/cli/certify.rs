@@ -20,7 +20,7 @@ use apprentice::{Error, Mdp, Policy};
 use clap::Args;
 use serde::Serialize;
 
-use super::evaluate::{read_any_policy, Held, Stored};
+use super::evaluate::{format_of, policy_from_bytes, Held, Stored};
 use super::output::{self, Failure};
 use super::Global;
 
@@ -76,13 +76,13 @@ struct CertificateFile {
 
 /// The policy in `path` (see the module docs).
 fn read_policy(mdp: &Mdp, path: &Path) -> apprentice::Result<Policy> {
-    let tagged = !path
+    // One read: an apprentice file (it has a `format` tag) or a bare action vector.
+    let bytes = io::read_bytes(path)?;
+    let npy = path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
-        && serde_json::from_slice::<serde_json::Value>(&io::read_bytes(path)?)
-            .is_ok_and(|v| v.get("format").is_some());
-    if tagged {
-        return match read_any_policy(mdp, path, false)? {
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+    if !npy && format_of(&bytes).is_some() {
+        return match policy_from_bytes(mdp, &bytes, false)? {
             Stored::One(Held::Stationary(p)) => Ok(p),
             Stored::One(Held::NonStationary(_)) => Err(Error::Unsupported(
                 "the file holds a non-stationary policy; certify checks stationary policies on a discounted model".into(),
@@ -92,7 +92,7 @@ fn read_policy(mdp: &Mdp, path: &Path) -> apprentice::Result<Policy> {
             )),
         };
     }
-    let actions = vector::read_actions(path)?;
+    let actions = vector::parse_actions(&bytes, path)?;
     if actions.len() != mdp.n_states() {
         return Err(Error::Shape {
             what: "policy",

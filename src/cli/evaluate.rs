@@ -81,7 +81,7 @@ pub(super) enum Stored {
 }
 
 /// The `format` tag of a JSON document, if it has one.
-fn format_of(bytes: &[u8]) -> Option<String> {
+pub(super) fn format_of(bytes: &[u8]) -> Option<String> {
     #[derive(serde::Deserialize)]
     struct Tag {
         format: Option<String>,
@@ -90,15 +90,19 @@ fn format_of(bytes: &[u8]) -> Option<String> {
 }
 
 /// Reads the policy file (see the module docs).
-pub(super) fn read_any_policy(
+fn read_any_policy(mdp: &Mdp, path: &Path, stationarised: bool) -> apprentice::Result<Stored> {
+    policy_from_bytes(mdp, &io::read_bytes(path)?, stationarised)
+}
+
+/// The policy a file's contents hold (see the module docs).
+pub(super) fn policy_from_bytes(
     mdp: &Mdp,
-    path: &Path,
+    bytes: &[u8],
     stationarised: bool,
 ) -> apprentice::Result<Stored> {
-    let bytes = io::read_bytes(path)?;
-    match format_of(&bytes).as_deref() {
+    match format_of(bytes).as_deref() {
         Some(io::REWARD_FORMAT) => {
-            let file = RewardFile::from_slice(&bytes)?;
+            let file = RewardFile::from_slice(bytes)?;
             match (&file.mixture, stationarised) {
                 (Some(mix), false) => Ok(Stored::Mixture(
                     mix.iter()
@@ -117,7 +121,7 @@ pub(super) fn read_any_policy(
             io::REWARD_FORMAT
         ))),
         _ => {
-            let solution = io::solution::from_slice(&bytes)?;
+            let solution = io::solution::from_slice(bytes)?;
             if stationarised {
                 return Err(Error::Unsupported(
                     "--stationarised applies to a reward file with a `mixture` (apprentice.reward/1), not to a solution".into(),

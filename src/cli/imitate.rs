@@ -64,6 +64,7 @@ use apprentice::approx::{
     Activation, BatchFit, FunctionClass, LinearSoftmax, Mlp, ObservationFeatures,
 };
 use apprentice::demos::Demonstrations;
+use apprentice::imitate::class_learner::uniform_actions;
 use apprentice::imitate::{
     non_stationary_expert, policy_expert, Aggrevate, BehaviourCloning, BetaSchedule, ClassFit,
     ClassLearner, Dagger, Data, DataAggregation, Expert, ForwardTraining, ImitationProblem,
@@ -394,15 +395,13 @@ fn class_fit(args: &ImitateArgs, problem: &ImitationProblem) -> Result<Option<Cl
     if args.class == ClassArg::Tabular {
         return Ok(None);
     }
-    let map = problem.observations();
-    let width = map.n_actions(0);
-    if let Some(o) = (0..map.n_observations()).find(|&o| map.n_actions(o) != width) {
-        return Err(Failure::msg(format!(
-            "--class {}: observation {o} has {} actions and observation 0 has {width}; a function class needs the same actions everywhere",
+    let width = uniform_actions(problem.observations()).map_err(|e| {
+        Failure::msg(format!(
+            "--class {}: {}",
             args.class.name(),
-            map.n_actions(o)
-        )));
-    }
+            output::describe(&e)
+        ))
+    })?;
     let features = Arc::new(observation_features(args, problem)?);
     let class: Arc<dyn FunctionClass> = match args.class {
         ClassArg::Linear => Arc::new(LinearSoftmax::new(features, width)),

@@ -20,6 +20,7 @@
 use std::sync::Arc;
 
 use crate::approx::loss::{check_examples, objective, policy_probs, Example, Target};
+use crate::approx::online::gradient_step;
 use crate::approx::{BatchFit, FunctionClass};
 use crate::error::{Error, Result};
 
@@ -37,6 +38,22 @@ pub enum Prediction {
     Greedy,
 }
 
+/// The number of actions when it is the same at every observation — the width a function class
+/// over `map` must have (an error naming the first observation that differs otherwise).
+pub fn uniform_actions(map: &ObservationMap) -> Result<usize> {
+    let width = map.n_actions(0);
+    match (0..map.n_observations()).find(|&o| map.n_actions(o) != width) {
+        None => Ok(width),
+        Some(o) => Err(Error::setting(
+            "class",
+            format!(
+                "observation {o} has {} actions and observation 0 has {width}: a function class needs the same actions everywhere",
+                map.n_actions(o)
+            ),
+        )),
+    }
+}
+
 /// Checks that `class` fits `map`: one input per observation, one output per action, the same
 /// number of actions everywhere.
 fn check_class(class: &dyn FunctionClass, map: &ObservationMap) -> Result<()> {
@@ -50,13 +67,13 @@ fn check_class(class: &dyn FunctionClass, map: &ObservationMap) -> Result<()> {
             ),
         ));
     }
-    if let Some(o) = (0..map.n_observations()).find(|&o| map.n_actions(o) != class.width()) {
+    let width = uniform_actions(map)?;
+    if width != class.width() {
         return Err(Error::setting(
             "class",
             format!(
-                "has {} outputs, observation {o} has {} actions (a function class needs the same actions everywhere)",
-                class.width(),
-                map.n_actions(o)
+                "has {} outputs, the observations have {width} actions",
+                class.width()
             ),
         ));
     }
@@ -102,7 +119,7 @@ impl PartialEq for ClassFit {
     fn eq(&self, other: &Self) -> bool {
         Arc::ptr_eq(&self.class, &other.class)
             && self.prediction == other.prediction
-            && format!("{:?}", self.fit) == format!("{:?}", other.fit)
+            && self.fit == other.fit
     }
 }
 
@@ -375,14 +392,7 @@ impl PolicyLearner for ClassLearner {
                 let total = check_examples(class.as_ref(), &examples)?;
                 let mut grad = vec![0.0; run.theta.len()];
                 objective(class.as_ref(), &run.theta, &examples, total, 0.0, &mut grad);
-                let eta = 2.0 * radius / (gradient_bound * (run.rounds as f64).sqrt());
-                for (x, g) in run.theta.iter_mut().zip(&grad) {
-                    *x -= eta * g;
-                }
-                let norm = run.theta.iter().map(|x| x * x).sum::<f64>().sqrt();
-                if norm > radius {
-                    run.theta.iter_mut().for_each(|x| *x *= radius / norm);
-                }
+                gradient_step(&mut run.theta, &grad, radius, gradient_bound, run.rounds);
             }
         }
         Ok(())

@@ -76,13 +76,18 @@ pub fn read_values(path: &Path) -> Result<Vec<f64>> {
 
 /// Reads a deterministic policy as one action index per state (see the module docs).
 pub fn read_actions(path: &Path) -> Result<Vec<u64>> {
-    let bytes = read_bytes(path)?;
+    parse_actions(&read_bytes(path)?, path)
+}
+
+/// [`read_actions`] on contents already read from `path` (which names the file in errors and
+/// whose extension tells `.npy` from JSON).
+pub fn parse_actions(bytes: &[u8], path: &Path) -> Result<Vec<u64>> {
     let name = path.display().to_string();
     if is_npy(path) {
-        npy_array(&bytes, &name)?
+        npy_array(bytes, &name)?
             .uints(|i, v| Error::Format(format!("{name}: action {v} at state {i} is negative")))
     } else {
-        json_list(&bytes, path, "policy")?
+        json_list(bytes, path, "policy")?
             .iter()
             .enumerate()
             .map(|(i, v)| {

@@ -55,10 +55,7 @@ impl LearnedReward {
             });
         }
         ensure_finite(&state_rewards, "learned state rewards")?;
-        let mut rows = Vec::with_capacity(mdp.n_rows());
-        for (s, &r) in state_rewards.iter().enumerate() {
-            rows.extend(std::iter::repeat_n(r, mdp.n_actions(s)));
-        }
+        let rows = mdp.expand_state_values(&state_rewards);
         Ok(LearnedReward {
             form: RewardForm::State(state_rewards),
             rows,
@@ -118,13 +115,7 @@ impl LearnedReward {
         let values = phi.linear(&weights);
         let rows = match phi.domain() {
             FeatureDomain::Rows => values,
-            FeatureDomain::States => {
-                let mut rows = Vec::with_capacity(mdp.n_rows());
-                for (s, &r) in values.iter().enumerate() {
-                    rows.extend(std::iter::repeat_n(r, mdp.n_actions(s)));
-                }
-                rows
-            }
+            FeatureDomain::States => mdp.expand_state_values(&values),
         };
         ensure_finite(&rows, "learned rewards w·φ")?;
         Ok(LearnedReward {

@@ -45,6 +45,22 @@ pub fn rounding_slack(mdp: &Mdp, v: &[f64], tv: &[f64]) -> f64 {
     backup_error(mdp, mdp.max_row_len(), norm)
 }
 
+/// `max_s max(U_s − v_s, v_s − L_s)` (0 at least): how far `v` can be from anything in the
+/// bracket `[L, U]`.
+fn bracket_distance(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+    v.iter()
+        .zip(lower.iter().zip(upper))
+        .fold(0.0f64, |m, (x, (l, u))| m.max(u - x).max(x - l))
+}
+
+/// `max_s (U_s − L_s)` (0 at least).
+fn widest_gap(upper: &[f64], lower: &[f64]) -> f64 {
+    upper
+        .iter()
+        .zip(lower)
+        .fold(0.0f64, |m, (u, l)| m.max(u - l))
+}
+
 /// One sweep at `v`, returning MacQueen bounds on `V*`, the bound on `‖v − V*‖∞` and the
 /// greedy policy with its loss bound. Optional `prior` bounds (valid bounds known from earlier
 /// iterations) are intersected with the new ones.
@@ -61,10 +77,7 @@ pub fn certify_with_prior(mdp: &Mdp, v: &[f64], prior: Option<(&[f64], &[f64])>)
     let c = g / (1.0 - g);
     let mut lower: Vec<f64> = tv.iter().map(|x| x + c * st.min_delta - slack).collect();
     let mut upper: Vec<f64> = tv.iter().map(|x| x + c * st.max_delta + slack).collect();
-    let policy_loss_bound = upper
-        .iter()
-        .zip(&lower)
-        .fold(0.0f64, |m, (u, l)| m.max(u - l));
+    let policy_loss_bound = widest_gap(&upper, &lower);
     if let Some((pl, pu)) = prior {
         for (l, p) in lower.iter_mut().zip(pl) {
             *l = l.max(*p);
@@ -73,10 +86,7 @@ pub fn certify_with_prior(mdp: &Mdp, v: &[f64], prior: Option<(&[f64], &[f64])>)
             *u = u.min(*p);
         }
     }
-    let bound = v
-        .iter()
-        .zip(lower.iter().zip(&upper))
-        .fold(0.0f64, |m, (x, (l, u))| m.max(u - x).max(x - l));
+    let bound = bracket_distance(v, &lower, &upper);
     Ok(Bounds {
         residual: st.sup_norm(),
         lower,
@@ -208,15 +218,8 @@ pub fn certify_policy(
     let c = g / (1.0 - g);
     let lower: Vec<f64> = tv.iter().map(|x| x + c * lo - slack).collect();
     let upper: Vec<f64> = tv.iter().map(|x| x + c * hi + slack).collect();
-    let value_bound = v
-        .iter()
-        .zip(lower.iter().zip(&upper))
-        .fold(0.0f64, |m, (x, (l, u))| m.max(u - x).max(x - l));
-    let loss_bound = optimal
-        .upper
-        .iter()
-        .zip(&lower)
-        .fold(0.0f64, |m, (u, l)| m.max(u - l));
+    let value_bound = bracket_distance(v, &lower, &upper);
+    let loss_bound = widest_gap(&optimal.upper, &lower);
     Ok(PolicyBounds {
         lower,
         upper,
